@@ -1,0 +1,51 @@
+//! The `vertebrox` command line: one file per subcommand, each with an `Args` struct (clap) and
+//! a `run` function. Errors print one line to stderr and map to the exit codes of
+//! [`crate::error::Error::exit_code`] (2 for bad input, like clap's own usage errors).
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod fit_rheology;
+pub mod mesh;
+pub mod rheology;
+pub mod tube_flow;
+
+/// vertebrox: Theory-of-Porous-Media simulation of bone-cement injection (vertebroplasty).
+///
+/// SI units throughout (m, s, Pa, Pa s, m², m³/s) unless a flag says otherwise.
+#[derive(Debug, Parser)]
+#[command(name = "vertebrox", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Effective (Darcy-scale) viscosity of a Carreau fluid against seepage velocity, as CSV.
+    Rheology(rheology::Args),
+    /// Pressure drop of a Carreau fluid pushed through a straight circular tube (cannula).
+    TubeFlow(tube_flow::Args),
+    /// Fit the Carreau time constant λ_rh and index n_rh to two measured tube-flow points.
+    FitRheology(fit_rheology::Args),
+    /// Generate a hexahedral mesh (lab-benchmark cylinder or structured box), report or write it.
+    Mesh(mesh::Args),
+}
+
+/// Parse the command line, run the subcommand, and turn any error into a message and exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Rheology(a) => rheology::run(a),
+        Command::TubeFlow(a) => tube_flow::run(a),
+        Command::FitRheology(a) => fit_rheology::run(a),
+        Command::Mesh(a) => mesh::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
