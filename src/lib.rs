@@ -21,5 +21,6 @@ pub mod fe;
 pub mod io;
 pub mod mesh;
 pub mod physics;
+pub mod solver;
 
 pub use error::{Error, Result};

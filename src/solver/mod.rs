@@ -1,0 +1,5 @@
+//! Linear and nonlinear solvers: sparse LU (faer) and a damped Newton method.
+
+pub mod csc_matrix;
+pub mod newton;
+pub mod sparse_lu;

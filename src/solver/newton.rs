@@ -1,0 +1,294 @@
+//! Damped Newton method on a scaled monolithic system, with a residual-based backtracking line
+//! search and a problem-supplied step limit (used for saturation updates).
+//!
+//! Scaling: the system supplies a reference magnitude per unknown (`D_x`, e.g. a reference
+//! pressure for p, 1 for s); at the first Jacobian of each solve Newton sets the row scale
+//! `D_r,i = 1 / Σ_j |J_ij| D_x,j`, so each scaled residual entry is the residual relative to
+//! the size of the terms of its own equation. Both scalings are built from dimensionally
+//! consistent quantities, so iterates and convergence decisions do not depend on the unit
+//! system. The linear solve uses the scaled matrix `D_r J D_x` (better pivoting).
+//!
+//! Convergence: `‖D_r r‖_∞ ≤ residual_tol` and `‖D_x⁻¹ Δx‖_∞ ≤ update_tol` (the last update).
+//! A plain Newton with clipping is known to converge to a wrong front when the injected fluid
+//! is much more viscous than the resident one (math-reference §4.4); the line search below is
+//! what prevents that.
+
+use super::csc_matrix::CscMatrix;
+use super::sparse_lu::SparseLu;
+use crate::error::{Error, Result};
+
+/// A nonlinear system r(x) = 0 with a Jacobian of fixed sparsity pattern.
+pub trait NonlinearSystem {
+    /// Number of unknowns.
+    fn len(&self) -> usize;
+    /// True when there are no unknowns.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Evaluate the residual `r(x)` and, when `jacobian` is given, its values (physical units).
+    fn evaluate(&mut self, x: &[f64], r: &mut [f64], jacobian: Option<&mut CscMatrix>) -> Result<()>;
+    /// A matrix with the Jacobian's pattern (values are overwritten by `evaluate`).
+    fn jacobian_pattern(&self) -> CscMatrix;
+    /// Reference magnitude of each unknown (`D_x`, > 0).
+    fn variable_scale(&self) -> Vec<f64>;
+    /// Largest admissible fraction α ∈ (0, 1] of the Newton update `dx` from `x` (e.g. to limit
+    /// saturation changes per iteration). Default: 1.
+    fn max_step(&self, _x: &[f64], _dx: &[f64]) -> f64 {
+        1.0
+    }
+}
+
+/// Newton parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NewtonParams {
+    /// Tolerance on the scaled residual ∞-norm.
+    pub residual_tol: f64,
+    /// Tolerance on the scaled update ∞-norm.
+    pub update_tol: f64,
+    /// Maximum Newton iterations.
+    pub max_iterations: u32,
+    /// Maximum step halvings in the line search.
+    pub max_backtracks: u32,
+}
+
+impl Default for NewtonParams {
+    fn default() -> Self {
+        NewtonParams { residual_tol: 1e-10, update_tol: 1e-8, max_iterations: 20, max_backtracks: 10 }
+    }
+}
+
+/// What a converged Newton solve did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NewtonInfo {
+    /// Newton iterations (linear solves).
+    pub iterations: u32,
+    /// Final scaled residual ∞-norm.
+    pub residual_norm: f64,
+    /// Last scaled update ∞-norm.
+    pub update_norm: f64,
+    /// Step halvings taken by the line search over all iterations.
+    pub backtracks: u32,
+    /// Iterations whose step was shortened by the problem's step limit.
+    pub limited_steps: u32,
+}
+
+/// Newton failure, with how far it got.
+#[derive(Debug)]
+pub enum NewtonError {
+    /// Iteration limit reached.
+    NoConvergence { iterations: u32, residual_norm: f64, update_norm: f64 },
+    /// The line search could not reduce the residual.
+    LineSearch { iteration: u32, residual_norm: f64 },
+    /// The linear solver or the residual evaluation failed.
+    Failed { iteration: u32, source: Error },
+}
+
+impl std::fmt::Display for NewtonError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NewtonError::NoConvergence { iterations, residual_norm, update_norm } => write!(
+                f,
+                "no convergence in {iterations} iterations (scaled residual {residual_norm:.3e}, update {update_norm:.3e})"
+            ),
+            NewtonError::LineSearch { iteration, residual_norm } => write!(
+                f,
+                "line search failed at iteration {iteration} (scaled residual {residual_norm:.3e})"
+            ),
+            NewtonError::Failed { iteration, source } => write!(f, "iteration {iteration}: {source}"),
+        }
+    }
+}
+
+impl From<NewtonError> for Error {
+    fn from(e: NewtonError) -> Self {
+        Error::numerical("Newton", e.to_string())
+    }
+}
+
+/// Reusable Newton solver state (Jacobian storage, LU with its symbolic analysis, work vectors).
+#[derive(Debug)]
+pub struct Newton {
+    /// Parameters.
+    pub params: NewtonParams,
+    jac: CscMatrix,
+    lu: SparseLu,
+    var_scale: Vec<f64>,
+    row_scale: Vec<f64>,
+}
+
+fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
+    v.iter().zip(s).fold(0.0, |m, (a, b)| m.max((a * b).abs()))
+}
+
+fn norm2_scaled(v: &[f64], s: &[f64]) -> f64 {
+    v.iter().zip(s).map(|(a, b)| (a * b) * (a * b)).sum::<f64>().sqrt()
+}
+
+impl Newton {
+    /// A solver for `system` (takes its pattern and variable scale).
+    pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
+        let var_scale = system.variable_scale();
+        Newton {
+            params,
+            jac: system.jacobian_pattern(),
+            lu: SparseLu::new(),
+            row_scale: vec![1.0; var_scale.len()],
+            var_scale,
+        }
+    }
+
+    /// Number of LU factorizations so far.
+    pub fn factorizations(&self) -> usize {
+        self.lu.factorizations
+    }
+
+    fn update_row_scale(&mut self) {
+        let n = self.jac.n;
+        let mut sum = vec![0.0; n];
+        for j in 0..n {
+            for k in self.jac.col_ptr[j]..self.jac.col_ptr[j + 1] {
+                sum[self.jac.row_idx[k]] += self.jac.values[k].abs() * self.var_scale[j];
+            }
+        }
+        for (rs, s) in self.row_scale.iter_mut().zip(sum) {
+            *rs = if s > 0.0 && s.is_finite() { 1.0 / s } else { 1.0 };
+        }
+    }
+
+    /// Solve `system` from the initial guess `x` (overwritten with the solution).
+    pub fn solve(&mut self, system: &mut impl NonlinearSystem, x: &mut [f64]) -> std::result::Result<NewtonInfo, NewtonError> {
+        let n = system.len();
+        let mut r = vec![0.0; n];
+        let mut info = NewtonInfo::default();
+        let fail = |iteration, source| NewtonError::Failed { iteration, source };
+        system.evaluate(x, &mut r, Some(&mut self.jac)).map_err(|e| fail(0, e))?;
+        self.update_row_scale();
+        let mut res_inf = norm_inf_scaled(&r, &self.row_scale);
+        let mut res_2 = norm2_scaled(&r, &self.row_scale);
+        if !res_2.is_finite() {
+            return Err(fail(0, Error::numerical("residual", "not finite at the initial guess")));
+        }
+        let mut dx = vec![0.0; n];
+        let mut x_trial = vec![0.0; n];
+        let mut r_trial = vec![0.0; n];
+        let mut update_inf = f64::INFINITY;
+        loop {
+            if res_inf <= self.params.residual_tol && (info.iterations == 0 || update_inf <= self.params.update_tol) {
+                info.residual_norm = res_inf;
+                info.update_norm = if info.iterations == 0 { 0.0 } else { update_inf };
+                return Ok(info);
+            }
+            if info.iterations >= self.params.max_iterations {
+                return Err(NewtonError::NoConvergence {
+                    iterations: info.iterations,
+                    residual_norm: res_inf,
+                    update_norm: update_inf,
+                });
+            }
+            info.iterations += 1;
+            let it = info.iterations;
+            // Scaled linear system: (D_r J D_x) dy = −D_r r,  dx = D_x dy.
+            self.jac.scale(&self.row_scale, &self.var_scale);
+            self.lu.factor(&self.jac).map_err(|e| fail(it, e))?;
+            for i in 0..n {
+                dx[i] = -r[i] * self.row_scale[i];
+            }
+            self.lu.solve_in_place(&mut dx).map_err(|e| fail(it, e))?;
+            for i in 0..n {
+                dx[i] *= self.var_scale[i];
+            }
+            let dx_scaled_inf = dx.iter().zip(&self.var_scale).fold(0.0f64, |m, (d, s)| m.max((d / s).abs()));
+            let alpha_max = system.max_step(x, &dx).clamp(1e-12, 1.0);
+            if alpha_max < 1.0 {
+                info.limited_steps += 1;
+            }
+            let mut alpha = alpha_max;
+            let mut accepted = false;
+            for _ in 0..=self.params.max_backtracks {
+                for i in 0..n {
+                    x_trial[i] = x[i] + alpha * dx[i];
+                }
+                system.evaluate(&x_trial, &mut r_trial, Some(&mut self.jac)).map_err(|e| fail(it, e))?;
+                let trial_2 = norm2_scaled(&r_trial, &self.row_scale);
+                if trial_2.is_finite() && trial_2 <= (1.0 - 1e-4 * alpha) * res_2 {
+                    accepted = true;
+                    break;
+                }
+                // Near convergence round-off can stall the decrease: accept a full, tiny step.
+                let step_small = alpha * dx_scaled_inf <= self.params.update_tol;
+                if trial_2.is_finite() && step_small {
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+                info.backtracks += 1;
+            }
+            if !accepted {
+                return Err(NewtonError::LineSearch { iteration: it, residual_norm: res_inf });
+            }
+            update_inf = alpha * dx_scaled_inf;
+            x.copy_from_slice(&x_trial);
+            std::mem::swap(&mut r, &mut r_trial);
+            res_inf = norm_inf_scaled(&r, &self.row_scale);
+            res_2 = norm2_scaled(&r, &self.row_scale);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// r_i = x_i³ + x_i − b_i (decoupled cubics): Newton converges quadratically to the root.
+    struct Cubic {
+        b: Vec<f64>,
+    }
+
+    impl NonlinearSystem for Cubic {
+        fn len(&self) -> usize {
+            self.b.len()
+        }
+        fn evaluate(&mut self, x: &[f64], r: &mut [f64], jac: Option<&mut CscMatrix>) -> Result<()> {
+            for i in 0..x.len() {
+                r[i] = x[i].powi(3) + x[i] - self.b[i];
+            }
+            if let Some(j) = jac {
+                for i in 0..x.len() {
+                    j.values[i] = 3.0 * x[i] * x[i] + 1.0;
+                }
+            }
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> CscMatrix {
+            let n = self.b.len();
+            CscMatrix { n, col_ptr: (0..=n).collect(), row_idx: (0..n).collect(), values: vec![0.0; n] }
+        }
+        fn variable_scale(&self) -> Vec<f64> {
+            vec![1.0; self.b.len()]
+        }
+    }
+
+    #[test]
+    fn converges_to_the_roots_of_cubics() {
+        // Roots chosen first, b computed from them: x³ + x is monotone so the root is unique.
+        let roots = [0.5, -2.0, 10.0];
+        let mut sys = Cubic { b: roots.iter().map(|x: &f64| x.powi(3) + x).collect() };
+        let mut newton = Newton::new(&sys, NewtonParams::default());
+        let mut x = vec![0.0; 3];
+        let info = newton.solve(&mut sys, &mut x).unwrap();
+        for (a, b) in x.iter().zip(roots) {
+            assert!((a - b).abs() < 1e-9 * b.abs());
+        }
+        assert!(info.iterations < 20);
+    }
+
+    #[test]
+    fn reports_no_convergence_with_too_few_iterations() {
+        let mut sys = Cubic { b: vec![1000.0 + 10.0] };
+        let params = NewtonParams { max_iterations: 2, ..Default::default() };
+        let mut newton = Newton::new(&sys, params);
+        let mut x = vec![0.0];
+        assert!(matches!(newton.solve(&mut sys, &mut x), Err(NewtonError::NoConvergence { .. })));
+    }
+}
