@@ -9,18 +9,28 @@
 //!
 //! | stage | module |
 //! |---|---|
-//! | pointwise physics (laws, rheology, tube flow) | [`physics`] |
+//! | scenario file → mesh + problem | [`scenario`], [`problem`] |
 //! | meshes and generators, Gmsh input | [`mesh`] |
 //! | Q1 elements, quadrature, box-method geometry | [`fe`] |
-//! | output (VTU, PVD, CSV, JSON) | [`io`] |
+//! | pointwise physics (laws, rheology closure, tube flow) | [`physics`] |
+//! | residual and exact Jacobian of the monolithic system | [`assembly`] |
+//! | sparse LU, Newton | [`solver`] |
+//! | adaptive implicit Euler | [`time`] |
+//! | the run driver: force, volume balance, outputs | [`simulation`] |
+//! | file output (VTU, PVD, atomic writes) | [`io`] |
 //! | command line | [`cli`] |
 
+pub mod assembly;
 pub mod cli;
 pub mod error;
 pub mod fe;
 pub mod io;
 pub mod mesh;
 pub mod physics;
+pub mod problem;
+pub mod scenario;
+pub mod simulation;
 pub mod solver;
+pub mod time;
 
 pub use error::{Error, Result};

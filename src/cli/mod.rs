@@ -8,6 +8,8 @@ use std::process::ExitCode;
 pub mod fit_rheology;
 pub mod mesh;
 pub mod rheology;
+pub mod run;
+pub mod scenarios;
 pub mod tube_flow;
 
 /// vertebrox: Theory-of-Porous-Media simulation of bone-cement injection (vertebroplasty).
@@ -30,6 +32,10 @@ enum Command {
     FitRheology(fit_rheology::Args),
     /// Generate a hexahedral mesh (lab-benchmark cylinder or structured box), report or write it.
     Mesh(mesh::Args),
+    /// Run a scenario (default: the air-filled foam benchmark) and write its results.
+    Run(run::Args),
+    /// List the built-in scenarios, or print one as TOML.
+    Scenarios(scenarios::Args),
 }
 
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
@@ -40,6 +46,8 @@ pub fn main() -> ExitCode {
         Command::TubeFlow(a) => tube_flow::run(a),
         Command::FitRheology(a) => fit_rheology::run(a),
         Command::Mesh(a) => mesh::run(a),
+        Command::Run(a) => run::run(a),
+        Command::Scenarios(a) => scenarios::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

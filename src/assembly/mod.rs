@@ -1,0 +1,5 @@
+//! Assembly of the monolithic TPM system: unknown layout, sparsity, residual and Jacobian.
+
+pub mod dof_map;
+pub mod sparsity;
+pub mod tpm_system;

@@ -1,0 +1,662 @@
+//! The monolithic TPM system: residual and exact Jacobian of momentum (Galerkin Q1) and the
+//! two fluid balances (box method, full upwinding, mass lumping, implicit Euler), model.md §2–5.
+//!
+//! Residual rows per vertex i (only those the physics needs):
+//!
+//! - momentum (δu): ∫ σ_E(u_h) : ε(δu) − p_h div δu dΩ − ∫ f_u·δu dΩ − ∫_Γ t̄·δu dΓ
+//! - first fluid, cement (δp): |B_i| n^F_0 (s^C_i − s^C_i,old)/Δt + ∫ s^C_h div(u_h − u_h,old)/Δt N_i dΩ
+//!   + Σ_f F_C,f − Q_i − ∫_{B_i} f_C dV
+//! - second fluid, marrow (δs): the same with s^M = s and no injection.
+//!
+//! Flux through a sub-control-volume face f from box i to box j:
+//! F̃_f = −K ∇p_h(x_f)·n_f A_f, F_β,f = λ_β(s_up) F̃_f with the upwind vertex `up` the one the
+//! phase flows out of (i if F̃ ≥ 0, else j) and λ_β = k_r^β/μ_β, μ_β from the implicit flux
+//! closure (Newtonian fluids skip it). The single-phase system is the same with s^C ≡ 1,
+//! k_r = 1 and no storage term (incompressible constituents).
+//!
+//! Dirichlet rows are replaced by x − x̄; fluxes into Dirichlet vertices are computed from the
+//! interior side like any other and summed as the outflow of each phase, so every interior box
+//! conserves exactly and the volume balance closes (model.md §5).
+
+use super::dof_map::DofMap;
+use super::sparsity::BlockPattern;
+use crate::error::{Error, Result};
+use crate::fe::box_geometry::BoxGeometry;
+use crate::fe::cell_quadrature::{cell_quadrature, QuadPoint};
+use crate::mesh::HexMesh;
+use crate::physics::flux_closure::{ClosureInput, ClosureParams, FluidLaw};
+use crate::problem::{BoundaryCondition, Field, FieldValue, Phases, Problem};
+use crate::solver::csc_matrix::CscMatrix;
+use crate::solver::newton::NonlinearSystem;
+
+/// Volume rates of one phase at the last evaluated state [m³/s], summed over interior boxes.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseRates {
+    /// Σ |B_i| n^F_0 (s_i − s_i,old)/Δt.
+    pub storage: f64,
+    /// Σ ∫ s_h div(u̇_h) N_i dΩ (the pore space opened by the skeleton).
+    pub deformation: f64,
+    /// Flux into Dirichlet vertices (leakage through open boundaries).
+    pub outflow: f64,
+    /// Injection through inlet tags.
+    pub injection: f64,
+}
+
+/// A Dirichlet-constrained unknown.
+#[derive(Debug, Clone)]
+struct FixedDof {
+    dof: usize,
+    vertex: usize,
+    value: FieldValue,
+    row_positions: Vec<usize>,
+    diagonal: usize,
+}
+
+/// Assembly options.
+#[derive(Debug, Clone, Copy)]
+pub struct AssemblyOptions {
+    /// Parameters of the rheology closure at every flux face.
+    pub closure: ClosureParams,
+    /// Largest saturation change per Newton iteration (limits the update, math-reference §4.4).
+    pub max_saturation_change: f64,
+}
+
+impl Default for AssemblyOptions {
+    fn default() -> Self {
+        AssemblyOptions { closure: ClosureParams::default(), max_saturation_change: 0.2 }
+    }
+}
+
+/// The nonlinear system of one implicit Euler step.
+pub struct TpmSystem<'a> {
+    /// Mesh.
+    pub mesh: &'a HexMesh,
+    /// Box geometry of the mesh.
+    pub geometry: &'a BoxGeometry,
+    /// Physics, materials, boundary conditions.
+    pub problem: &'a Problem,
+    /// Unknown layout.
+    pub dofs: DofMap,
+    /// Options.
+    pub options: AssemblyOptions,
+    pattern: BlockPattern,
+    quadrature: Vec<Vec<QuadPoint>>,
+    fixed: Vec<FixedDof>,
+    is_fixed: Vec<bool>,
+    injection: Vec<(usize, f64)>,
+    traction: Vec<(usize, [f64; 3])>,
+    /// Time at the end of the step [s].
+    pub time_s: f64,
+    /// Step length [s] (`f64::INFINITY` for a steady problem).
+    pub dt_s: f64,
+    /// State at the beginning of the step.
+    pub x_old: Vec<f64>,
+    /// Rates of the first (cement) and second (marrow) fluid at the last evaluated state.
+    pub rates: [PhaseRates; 2],
+    /// Number of rheology-closure evaluations so far (0 for Newtonian fluids).
+    pub closure_calls: u64,
+}
+
+/// Vertices of the boundary faces carrying `tag` (via the per-corner boundary pieces).
+fn tag_vertices(geometry: &BoxGeometry, tag: u32, n_vertices: usize) -> Vec<usize> {
+    let mut mark = vec![false; n_vertices];
+    for b in &geometry.boundary_scvf {
+        if b.tag == tag {
+            mark[b.vertex] = true;
+        }
+    }
+    (0..n_vertices).filter(|&v| mark[v]).collect()
+}
+
+impl<'a> TpmSystem<'a> {
+    /// Set up the system: unknown layout, pattern, quadrature, boundary data.
+    pub fn new(mesh: &'a HexMesh, geometry: &'a BoxGeometry, problem: &'a Problem, options: AssemblyOptions) -> Result<Self> {
+        let nv = mesh.vertices.len();
+        let dofs = DofMap::new(&problem.physics, nv);
+        for (c, &m) in mesh.material.iter().enumerate() {
+            if m as usize >= problem.materials.len() {
+                return Err(Error::Mesh {
+                    message: format!(
+                        "cell {c} has material id {m} but only {} material(s) are defined",
+                        problem.materials.len()
+                    ),
+                });
+            }
+        }
+        let pattern = BlockPattern::new(mesh, dofs.block);
+        let needs_quadrature = dofs.u.is_some();
+        let quadrature = if needs_quadrature {
+            (0..mesh.cells.len()).map(|c| cell_quadrature(mesh, c, 2)).collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        let mut is_fixed = vec![false; dofs.len()];
+        let mut fixed = Vec::new();
+        let mut injection = Vec::new();
+        let mut traction = Vec::new();
+        for bc in &problem.boundary {
+            let tag = mesh.tag_id(bc.tag())?;
+            match bc {
+                BoundaryCondition::Dirichlet { field, value, .. } => {
+                    for v in tag_vertices(geometry, tag, nv) {
+                        let Some(dof) = dofs.index(v, *field) else { continue };
+                        if is_fixed[dof] {
+                            continue;
+                        }
+                        is_fixed[dof] = true;
+                        let comp = dof % dofs.block;
+                        let row_positions = pattern.row_positions(v, comp);
+                        let diagonal = pattern.matrix.position(dof, dof).expect("diagonal in pattern");
+                        fixed.push(FixedDof { dof, vertex: v, value: value.clone(), row_positions, diagonal });
+                    }
+                }
+                BoundaryCondition::Injection { rate_m3_per_s, .. } => {
+                    let area = geometry.tag_area(tag);
+                    if area <= 0.0 {
+                        return Err(Error::Mesh { message: format!("injection tag '{}' has zero area", bc.tag()) });
+                    }
+                    for b in geometry.boundary_scvf.iter().filter(|b| b.tag == tag) {
+                        injection.push((b.vertex, rate_m3_per_s * b.area / area));
+                    }
+                }
+                BoundaryCondition::Traction { traction_pa, .. } => {
+                    if dofs.u.is_some() {
+                        for (k, b) in geometry.boundary_scvf.iter().enumerate() {
+                            if b.tag == tag {
+                                traction.push((k, *traction_pa));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let x_old = vec![0.0; dofs.len()];
+        Ok(TpmSystem {
+            mesh,
+            geometry,
+            problem,
+            dofs,
+            options,
+            pattern,
+            quadrature,
+            fixed,
+            is_fixed,
+            injection,
+            traction,
+            time_s: 0.0,
+            dt_s: f64::INFINITY,
+            x_old,
+            rates: [PhaseRates::default(); 2],
+            closure_calls: 0,
+        })
+    }
+
+    /// True if unknown `dof` carries a Dirichlet condition.
+    pub fn is_fixed(&self, dof: usize) -> bool {
+        self.is_fixed[dof]
+    }
+
+    /// The initial state of the problem, with Dirichlet values imposed at t = 0.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let ini = &self.problem.initial;
+        let mut x = vec![0.0; self.dofs.len()];
+        for (v, &xv) in self.mesh.vertices.iter().enumerate() {
+            x[v * self.dofs.block + self.dofs.p] = ini.pressure.eval(xv, 0.0);
+            if let Some(s) = self.dofs.s {
+                x[v * self.dofs.block + s] = ini.saturation.eval(xv, 0.0);
+            }
+            if let Some(u) = self.dofs.u {
+                for k in 0..3 {
+                    x[v * self.dofs.block + u + k] = ini.displacement[k].eval(xv, 0.0);
+                }
+            }
+        }
+        self.impose_dirichlet(&mut x, 0.0);
+        x
+    }
+
+    /// Overwrite the constrained unknowns of `x` with their Dirichlet values at time `t`.
+    pub fn impose_dirichlet(&self, x: &mut [f64], t: f64) {
+        for f in &self.fixed {
+            x[f.dof] = f.value.eval(self.mesh.vertices[f.vertex], t);
+        }
+    }
+
+    fn reference_length(&self) -> f64 {
+        let (lo, hi) = self.mesh.bounding_box();
+        ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
+    }
+
+    /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)².
+    fn cell_terms(&mut self, c: usize, x: &[f64], rl: &mut [f64], mut jl: Option<&mut [f64]>) -> Result<()> {
+        let bs = self.dofs.block;
+        let nl = 8 * bs;
+        let cell = self.mesh.cells[c];
+        let mat = self.problem.materials[self.mesh.material[c] as usize];
+        let inv_dt = if self.dt_s.is_finite() { 1.0 / self.dt_s } else { 0.0 };
+        let po = self.dofs.p;
+        let so = self.dofs.s;
+        let mut p = [0.0; 8];
+        let mut s = [1.0; 8];
+        let mut s_old = [1.0; 8];
+        for a in 0..8 {
+            p[a] = x[cell[a] * bs + po];
+            if let Some(so) = so {
+                s[a] = x[cell[a] * bs + so];
+                s_old[a] = self.x_old[cell[a] * bs + so];
+            }
+        }
+        // Rows of the two balances and their saturations: first fluid s^C = 1 − s (two-phase)
+        // or 1 (single-phase); second fluid s^M = s.
+        let two_phase = so.is_some();
+        let fixed_row = |a: usize, off: usize| self.is_fixed[cell[a] * bs + off];
+        let t = self.time_s;
+        macro_rules! jadd {
+            ($r:expr, $c:expr, $v:expr) => {
+                if let Some(j) = jl.as_deref_mut() {
+                    j[$r * nl + $c] += $v;
+                }
+            };
+        }
+
+        // --- Momentum and the deformation term (Galerkin Q1, 2×2×2 Gauss) ---
+        if let Some(uo) = self.dofs.u {
+            let (mu, lam) = (mat.lame.mu_pa, mat.lame.lambda_pa);
+            let mut u = [[0.0; 3]; 8];
+            let mut u_old = [[0.0; 3]; 8];
+            for a in 0..8 {
+                for k in 0..3 {
+                    u[a][k] = x[cell[a] * bs + uo + k];
+                    u_old[a][k] = self.x_old[cell[a] * bs + uo + k];
+                }
+            }
+            for q in &self.quadrature[c] {
+                let w = q.weight;
+                let mut gu = [[0.0; 3]; 3];
+                let mut div_old = 0.0;
+                let mut ph = 0.0;
+                let mut sh = 0.0;
+                for b in 0..8 {
+                    for k in 0..3 {
+                        for l in 0..3 {
+                            gu[k][l] += u[b][k] * q.grad[b][l];
+                        }
+                        div_old += u_old[b][k] * q.grad[b][k];
+                    }
+                    ph += q.shape[b] * p[b];
+                    sh += q.shape[b] * s[b];
+                }
+                let div = gu[0][0] + gu[1][1] + gu[2][2];
+                let mut sig = [[0.0; 3]; 3];
+                for k in 0..3 {
+                    for l in 0..3 {
+                        sig[k][l] = mu * (gu[k][l] + gu[l][k]);
+                    }
+                    sig[k][k] += lam * div;
+                }
+                let f_u = match &self.problem.sources {
+                    Some(src) => src.momentum(q.x, t),
+                    None => [0.0; 3],
+                };
+                for a in 0..8 {
+                    let ga = q.grad[a];
+                    for k in 0..3 {
+                        let mut v = -ph * ga[k] - f_u[k] * q.shape[a];
+                        for l in 0..3 {
+                            v += sig[k][l] * ga[l];
+                        }
+                        rl[a * bs + uo + k] += w * v;
+                    }
+                }
+                // Deformation term of each balance: ∫ s^β_h div(u − u_old)/Δt N_a.
+                let rate = (div - div_old) * inv_dt;
+                let phases: &[(usize, f64, f64)] = if let Some(so) = so {
+                    &[(po, 1.0 - sh, -1.0), (so, sh, 1.0)]
+                } else {
+                    &[(po, 1.0, 0.0)]
+                };
+                for &(row, sb, dsb) in phases {
+                    for a in 0..8 {
+                        let d = w * sb * rate * q.shape[a];
+                        rl[a * bs + row] += d;
+                        if !fixed_row(a, row) {
+                            let which = usize::from(row != po);
+                            self.rates[which].deformation += d;
+                        }
+                    }
+                }
+                if jl.is_some() {
+                    for a in 0..8 {
+                        let ga = q.grad[a];
+                        for b in 0..8 {
+                            let gb = q.grad[b];
+                            let dot = ga[0] * gb[0] + ga[1] * gb[1] + ga[2] * gb[2];
+                            for k in 0..3 {
+                                for m in 0..3 {
+                                    let mut v = mu * ga[m] * gb[k] + lam * ga[k] * gb[m];
+                                    if k == m {
+                                        v += mu * dot;
+                                    }
+                                    jadd!(a * bs + uo + k, b * bs + uo + m, w * v);
+                                }
+                                jadd!(a * bs + uo + k, b * bs + po, -w * q.shape[b] * ga[k]);
+                            }
+                            for &(row, sb, dsb) in phases {
+                                for m in 0..3 {
+                                    jadd!(a * bs + row, b * bs + uo + m, w * sb * gb[m] * inv_dt * q.shape[a]);
+                                }
+                                if let Some(so) = so {
+                                    jadd!(a * bs + row, b * bs + so, w * dsb * q.shape[b] * rate * q.shape[a]);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+
+        // --- Storage (mass-lumped), two-phase only ---
+        if let Some(so) = so {
+            let n0 = mat.porosity;
+            for a in 0..8 {
+                let v = self.geometry.scv_volume[c][a] * n0 * inv_dt;
+                let ds = s[a] - s_old[a];
+                rl[a * bs + po] -= v * ds;
+                rl[a * bs + so] += v * ds;
+                if !fixed_row(a, po) {
+                    self.rates[0].storage -= v * ds;
+                }
+                if !fixed_row(a, so) {
+                    self.rates[1].storage += v * ds;
+                }
+                jadd!(a * bs + po, a * bs + so, -v);
+                jadd!(a * bs + so, a * bs + so, v);
+            }
+        }
+
+        // --- Fluxes through the 12 interior sub-control-volume faces (full upwinding) ---
+        let k_perm = mat.permeability_m2;
+        let n0 = mat.porosity;
+        let closure_params = self.options.closure;
+        for f in &self.geometry.scvf[c] {
+            let (i, j) = (f.local[0] as usize, f.local[1] as usize);
+            let mut gp = [0.0; 3];
+            for k in 0..8 {
+                for d in 0..3 {
+                    gp[d] += p[k] * f.grad[k][d];
+                }
+            }
+            let gnorm = (gp[0] * gp[0] + gp[1] * gp[1] + gp[2] * gp[2]).sqrt();
+            let ft = -k_perm * (gp[0] * f.area_normal[0] + gp[1] * f.area_normal[1] + gp[2] * f.area_normal[2]);
+            let up = if ft >= 0.0 { i } else { j };
+            let n_phases = if two_phase { 2 } else { 1 };
+            for ph in 0..n_phases {
+                let (row, law): (usize, &FluidLaw) = match (&self.problem.physics.phases, ph) {
+                    (Phases::Single { fluid }, _) => (po, fluid),
+                    (Phases::Two { cement, .. }, 0) => (po, cement),
+                    (Phases::Two { marrow, .. }, _) => (so.expect("two-phase"), marrow),
+                };
+                let (kr, dkr, sb, dsb) = match &self.problem.physics.phases {
+                    Phases::Single { .. } => (1.0, 0.0, 1.0, 0.0),
+                    Phases::Two { relative_permeability: bc, .. } => {
+                        if ph == 0 {
+                            (bc.kr_cement(s[up]), bc.d_kr_cement(s[up]), 1.0 - s[up], -1.0)
+                        } else {
+                            (bc.kr_marrow(s[up]), bc.d_kr_marrow(s[up]), s[up], 1.0)
+                        }
+                    }
+                };
+                let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
+                    (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
+                } else {
+                    self.closure_calls += 1;
+                    let input = ClosureInput {
+                        k_r: kr,
+                        phase_fraction: n0 * sb.max(0.0),
+                        permeability_m2: k_perm,
+                        grad_p_pa_per_m: gnorm,
+                    };
+                    let out = law.closure(&input, &closure_params).map_err(|e| {
+                        Error::numerical("flux closure", format!("cell {c}, face {i}-{j}: {e}"))
+                    })?;
+                    (out.mu_pa_s, out.d_mu_d_kr, out.d_mu_d_phase_fraction, out.d_mu_d_grad_p)
+                };
+                let lam_b = kr / mu;
+                let flux = lam_b * ft;
+                rl[i * bs + row] += flux;
+                rl[j * bs + row] -= flux;
+                let (fi, fj) = (fixed_row(i, row), fixed_row(j, row));
+                if fj && !fi {
+                    self.rates[ph].outflow += flux;
+                } else if fi && !fj {
+                    self.rates[ph].outflow -= flux;
+                }
+                if jl.is_some() {
+                    let dlam_dg = -kr / (mu * mu) * dmu_dg;
+                    for k in 0..8 {
+                        let gk = f.grad[k];
+                        let dft = -k_perm * (gk[0] * f.area_normal[0] + gk[1] * f.area_normal[1] + gk[2] * f.area_normal[2]);
+                        let mut d = lam_b * dft;
+                        if gnorm > 0.0 && dlam_dg != 0.0 {
+                            d += ft * dlam_dg * (gp[0] * gk[0] + gp[1] * gk[1] + gp[2] * gk[2]) / gnorm;
+                        }
+                        jadd!(i * bs + row, k * bs + po, d);
+                        jadd!(j * bs + row, k * bs + po, -d);
+                    }
+                    if let Some(so) = so {
+                        let dlam_ds = (dkr * mu - kr * (dmu_dkr * dkr + dmu_dn * n0 * dsb)) / (mu * mu);
+                        let d = ft * dlam_ds;
+                        jadd!(i * bs + row, up * bs + so, d);
+                        jadd!(j * bs + row, up * bs + so, -d);
+                    }
+                }
+            }
+        }
+        let _ = nl;
+        Ok(())
+    }
+
+    /// Full assembly of residual and (optionally) Jacobian at state `x`.
+    pub fn assemble(&mut self, x: &[f64], r: &mut [f64], mut jac: Option<&mut CscMatrix>) -> Result<()> {
+        let bs = self.dofs.block;
+        let nl = 8 * bs;
+        r.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(j) = jac.as_deref_mut() {
+            j.values.iter_mut().for_each(|v| *v = 0.0);
+        }
+        self.rates = [PhaseRates::default(); 2];
+        let mut rl = vec![0.0; nl];
+        let mut jl = vec![0.0; nl * nl];
+        for c in 0..self.mesh.cells.len() {
+            rl.iter_mut().for_each(|v| *v = 0.0);
+            let want_j = jac.is_some();
+            if want_j {
+                jl.iter_mut().for_each(|v| *v = 0.0);
+            }
+            self.cell_terms(c, x, &mut rl, want_j.then_some(&mut jl[..]))?;
+            let cell = self.mesh.cells[c];
+            for a in 0..8 {
+                for ci in 0..bs {
+                    r[cell[a] * bs + ci] += rl[a * bs + ci];
+                }
+            }
+            if let Some(j) = jac.as_deref_mut() {
+                let slots = &self.pattern.cell_slot[c];
+                for b in 0..8 {
+                    for cj in 0..bs {
+                        let col = cell[b] * bs + cj;
+                        let base = j.col_ptr[col];
+                        for a in 0..8 {
+                            let pos = base + slots[a][b] as usize * bs;
+                            for ci in 0..bs {
+                                j.values[pos + ci] += jl[(a * bs + ci) * nl + b * bs + cj];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Injection of the first fluid through inlet tags.
+        for &(v, q) in &self.injection {
+            let dof = v * bs + self.dofs.p;
+            r[dof] -= q;
+            if !self.is_fixed[dof] {
+                self.rates[0].injection += q;
+            }
+        }
+        // Effective traction on loaded tags: −∫ t̄·N_b dΓ, one point per corner piece.
+        if let Some(uo) = self.dofs.u {
+            for &(k, tr) in &self.traction {
+                let b = &self.geometry.boundary_scvf[k];
+                let cell = self.mesh.cells[b.cell];
+                for a in 0..8 {
+                    for d in 0..3 {
+                        r[cell[a] * bs + uo + d] -= tr[d] * b.area * b.shape[a];
+                    }
+                }
+            }
+        }
+        // Dirichlet rows.
+        for f in &self.fixed {
+            r[f.dof] = x[f.dof] - f.value.eval(self.mesh.vertices[f.vertex], self.time_s);
+            if let Some(j) = jac.as_deref_mut() {
+                for &p in &f.row_positions {
+                    j.values[p] = 0.0;
+                }
+                j.values[f.diagonal] = 1.0;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-cell fluid quantities for output: viscosity and Darcy velocity of each fluid.
+#[derive(Debug, Clone, Default)]
+pub struct CellFluidFields {
+    /// Effective viscosity of the first fluid (cement), mean over the cell's 12 faces [Pa s].
+    pub mu_first: Vec<f64>,
+    /// Effective viscosity of the second fluid (marrow/air) [Pa s] (empty if single-phase).
+    pub mu_second: Vec<f64>,
+    /// Darcy velocity of the first fluid at the cell centre [m/s].
+    pub q_first: Vec<[f64; 3]>,
+    /// Darcy velocity of the second fluid [m/s] (empty if single-phase).
+    pub q_second: Vec<[f64; 3]>,
+}
+
+impl TpmSystem<'_> {
+    /// Viscosities and Darcy velocities per cell at state `x`: q_β = −λ̄_β K ∇p̄ with ∇p̄ and the
+    /// upwind mobility λ̄_β averaged over the cell's 12 sub-control-volume faces (a display
+    /// quantity; the balances use the face fluxes themselves).
+    pub fn cell_fluid_fields(&self, x: &[f64]) -> Result<CellFluidFields> {
+        let bs = self.dofs.block;
+        let mut out = CellFluidFields::default();
+        let two = self.dofs.s.is_some();
+        for (c, cell) in self.mesh.cells.iter().enumerate() {
+            let mat = self.problem.materials[self.mesh.material[c] as usize];
+            let mut p = [0.0; 8];
+            let mut s = [1.0; 8];
+            for a in 0..8 {
+                p[a] = x[cell[a] * bs + self.dofs.p];
+                if let Some(so) = self.dofs.s {
+                    s[a] = x[cell[a] * bs + so];
+                }
+            }
+            let mut gbar = [0.0; 3];
+            let mut mu_sum = [0.0; 2];
+            let mut lam_sum = [0.0; 2];
+            for f in &self.geometry.scvf[c] {
+                let mut gp = [0.0; 3];
+                for k in 0..8 {
+                    for d in 0..3 {
+                        gp[d] += p[k] * f.grad[k][d];
+                    }
+                }
+                for d in 0..3 {
+                    gbar[d] += gp[d] / 12.0;
+                }
+                let gnorm = (gp[0] * gp[0] + gp[1] * gp[1] + gp[2] * gp[2]).sqrt();
+                let ft = -(gp[0] * f.area_normal[0] + gp[1] * f.area_normal[1] + gp[2] * f.area_normal[2]);
+                let up = if ft >= 0.0 { f.local[0] as usize } else { f.local[1] as usize };
+                for ph in 0..(1 + usize::from(two)) {
+                    let (law, kr, sb) = match &self.problem.physics.phases {
+                        Phases::Single { fluid } => (fluid, 1.0, 1.0),
+                        Phases::Two { cement, relative_permeability: bc, .. } if ph == 0 => {
+                            (cement, bc.kr_cement(s[up]), 1.0 - s[up])
+                        }
+                        Phases::Two { marrow, relative_permeability: bc, .. } => (marrow, bc.kr_marrow(s[up]), s[up]),
+                    };
+                    let mu = if law.is_newtonian() {
+                        law.carreau.mu_0_pa_s
+                    } else {
+                        let input = ClosureInput {
+                            k_r: kr,
+                            phase_fraction: mat.porosity * sb.max(0.0),
+                            permeability_m2: mat.permeability_m2,
+                            grad_p_pa_per_m: gnorm,
+                        };
+                        law.closure(&input, &self.options.closure)?.mu_pa_s
+                    };
+                    mu_sum[ph] += mu / 12.0;
+                    lam_sum[ph] += kr / mu / 12.0;
+                }
+            }
+            let q = |l: f64| [-l * mat.permeability_m2 * gbar[0], -l * mat.permeability_m2 * gbar[1], -l * mat.permeability_m2 * gbar[2]];
+            out.mu_first.push(mu_sum[0]);
+            out.q_first.push(q(lam_sum[0]));
+            if two {
+                out.mu_second.push(mu_sum[1]);
+                out.q_second.push(q(lam_sum[1]));
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl NonlinearSystem for TpmSystem<'_> {
+    fn len(&self) -> usize {
+        self.dofs.len()
+    }
+
+    fn evaluate(&mut self, x: &[f64], r: &mut [f64], jacobian: Option<&mut CscMatrix>) -> Result<()> {
+        self.assemble(x, r, jacobian)
+    }
+
+    fn jacobian_pattern(&self) -> CscMatrix {
+        self.pattern.matrix.clone()
+    }
+
+    fn variable_scale(&self) -> Vec<f64> {
+        let p_ref = self.problem.pressure_scale_pa;
+        let lame = self.problem.materials[0].lame;
+        let u_ref = p_ref * self.reference_length() / (2.0 * lame.mu_pa + lame.lambda_pa);
+        let mut v = vec![1.0; self.dofs.len()];
+        for vert in 0..self.dofs.n_vertices {
+            let base = vert * self.dofs.block;
+            v[base + self.dofs.p] = p_ref;
+            if let Some(u) = self.dofs.u {
+                for k in 0..3 {
+                    v[base + u + k] = u_ref;
+                }
+            }
+        }
+        v
+    }
+
+    fn max_step(&self, _x: &[f64], dx: &[f64]) -> f64 {
+        let Some(so) = self.dofs.s else { return 1.0 };
+        let bs = self.dofs.block;
+        let max_ds = (0..self.dofs.n_vertices).fold(0.0f64, |m, v| m.max(dx[v * bs + so].abs()));
+        if max_ds > self.options.max_saturation_change {
+            self.options.max_saturation_change / max_ds
+        } else {
+            1.0
+        }
+    }
+}
+
+/// The field of unknown `field` as a vector over vertices.
+pub fn vertex_field(dofs: &DofMap, x: &[f64], field: Field) -> Option<Vec<f64>> {
+    dofs.index(0, field)?;
+    Some((0..dofs.n_vertices).map(|v| x[dofs.index(v, field).expect("field present")]).collect())
+}
+

@@ -1,0 +1,91 @@
+//! `vertebrox run`: run a scenario and write its results.
+
+use crate::error::Result;
+use crate::scenario::{builtin, load};
+use crate::simulation::{self, Progress, RunOptions};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Run a scenario: a built-in name (see `vertebrox scenarios`) or a TOML file.
+///
+/// Writes DIR/summary.json, DIR/history.csv (one row per accepted step) and DIR/fields.pvd
+/// (VTU snapshots: displacement, pressure, cement saturation, viscosities, Darcy velocities).
+/// Results are always in SI units. The folder is replaced only when the run has finished.
+///
+/// Examples:
+///   vertebrox run
+///   vertebrox run foam-benchmark-cannella --set mechanics=rigid
+///   vertebrox run my-case.toml --out results/my-case --set injection.rate_m3_per_s=1e-7
+#[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Built-in scenario name or path to a scenario TOML file.
+    #[arg(default_value = builtin::DEFAULT)]
+    pub scenario: String,
+    /// Output folder [default: results/<scenario name>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override a scenario key (dotted for tables), e.g. --set mechanics=rigid,
+    /// --set mesh.level=1, --set cement.upscaling.model=cannella. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No progress display.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Run the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    let loaded = load::load(&args.scenario, &args.set)?;
+    let sc = &loaded.scenario;
+    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    let progress = if args.quiet {
+        Progress::Quiet
+    } else if std::io::stderr().is_terminal() {
+        Progress::Bar
+    } else {
+        Progress::Lines
+    };
+    eprintln!(
+        "vertebrox run: {} ({}), mechanics {:?}, phases {:?}, mesh {:?}, output {}",
+        sc.name,
+        loaded.origin,
+        sc.mechanics,
+        sc.phases,
+        sc.mesh,
+        out_dir.display()
+    );
+    let base = loaded.path.as_ref().and_then(|p| p.parent().map(|d| d.to_path_buf()));
+    let summary = simulation::run(sc, base.as_deref(), &RunOptions { out_dir: out_dir.clone(), progress })?;
+    println!(
+        "status {}: {} cells, {} dofs, {} steps ({} rejected), {} Newton iterations, {:.2} s wall",
+        summary.status,
+        summary.cells,
+        summary.dofs,
+        summary.time_steps,
+        summary.rejected_steps,
+        summary.newton_iterations,
+        summary.wall_seconds
+    );
+    println!(
+        "t_end {:.3} s: injection force {:.4} N (max {:.4} N) = plunger {:.4e} m² × (p_inlet {:.5e} Pa + device {:.5e} Pa)",
+        summary.t_end_s,
+        summary.final_injection_force_n,
+        summary.max_injection_force_n,
+        summary.plunger_area_m2,
+        summary.final_inlet_pressure_pa,
+        summary.device_pressure_pa
+    );
+    println!(
+        "cement: injected {:.6e} m³, in domain {:.6e} m³, outflow {:.3e} m³, balance error {:.2e}; max |u| {:.3e} m; s in [{:.3e}, {:.6}]",
+        summary.injected_volume_m3,
+        summary.cement_volume_in_domain_m3,
+        summary.cement_outflow_m3,
+        summary.volume_balance_rel_error,
+        summary.max_displacement_m,
+        summary.min_saturation,
+        summary.max_saturation
+    );
+    println!("results in {}", out_dir.display());
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! From a [`Scenario`] to what the solver needs: the mesh, the [`Problem`], the injection
+//! device and the end time. All values stay in the scenario's unit system (the solver is
+//! unit-agnostic); conversion to SI happens only when results are reported.
+
+use super::schema::{FluidSpec, MechanicsChoice, MeshSpec, PhasesChoice, Scenario, Units};
+use crate::error::{Error, Result};
+use crate::fe::box_geometry::BoxGeometry;
+use crate::mesh::HexMesh;
+use crate::physics::brooks_corey::BrooksCorey;
+use crate::physics::carreau::Carreau;
+use crate::physics::flux_closure::FluidLaw;
+use crate::physics::hooke::LameParameters;
+use crate::physics::tube_flow::Pipe;
+use crate::problem::{BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics, Problem};
+use std::path::Path;
+
+/// The syringe and cannula through which the cement is pushed (model.md §6).
+#[derive(Debug, Clone, Copy)]
+pub struct InjectionDevice {
+    /// Plunger cross-section [length²].
+    pub plunger_area: f64,
+    /// The cannula as a straight pipe.
+    pub cannula: Pipe,
+}
+
+/// Everything a run needs, in the scenario's units.
+pub struct BuiltScenario {
+    /// The mesh.
+    pub mesh: HexMesh,
+    /// Its box-method geometry.
+    pub geometry: BoxGeometry,
+    /// The discrete problem.
+    pub problem: Problem,
+    /// The injection device.
+    pub device: InjectionDevice,
+    /// The cement's Carreau law (for the device pressure loss).
+    pub cement: Carreau,
+    /// Injection rate [length³/s].
+    pub rate: f64,
+    /// End time [s].
+    pub t_end_s: f64,
+    /// Unit system of all values above.
+    pub units: Units,
+}
+
+fn positive(key: &str, v: f64, what: &str) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::invalid(key, v, format!("a finite {what} > 0")))
+    }
+}
+
+/// Build the fluid law of `spec` (scenario table `key`).
+pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
+    positive(&format!("{key}.mu0_pa_s"), spec.mu0_pa_s, "viscosity [Pa s]")?;
+    let mu_inf = spec.mu_inf_pa_s.unwrap_or(spec.mu0_pa_s);
+    if !(mu_inf.is_finite() && mu_inf >= 0.0 && mu_inf <= spec.mu0_pa_s) {
+        return Err(Error::invalid(
+            format!("{key}.mu_inf_pa_s"),
+            mu_inf,
+            format!("a viscosity in [0, mu0_pa_s = {}] Pa s", spec.mu0_pa_s),
+        ));
+    }
+    if !(spec.lambda_s.is_finite() && spec.lambda_s >= 0.0) {
+        return Err(Error::invalid(format!("{key}.lambda_s"), spec.lambda_s, "a time constant >= 0 s"));
+    }
+    if !(spec.n.is_finite() && spec.n > 0.0 && spec.n <= 1.0) {
+        return Err(Error::invalid(format!("{key}.n"), spec.n, "a Carreau index in (0, 1]"));
+    }
+    let carreau = Carreau::new(spec.mu0_pa_s, mu_inf, spec.lambda_s, spec.n)?;
+    let upscaling = if carreau.is_newtonian() {
+        None
+    } else {
+        let model = spec.upscaling.as_ref().ok_or_else(|| {
+            Error::invalid(
+                format!("{key}.upscaling"),
+                "(missing)",
+                "an upscaling model for a non-Newtonian fluid, e.g. { model = \"cannella\" }",
+            )
+        })?;
+        Some(model.build()?)
+    };
+    Ok(FluidLaw { carreau, upscaling })
+}
+
+/// Generate or read the mesh of `spec`; `base` is the folder relative file paths refer to.
+pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
+    match spec {
+        MeshSpec::Cylinder { level, diameter_m, height_m, cannula_diameter_m, tip_depth_m } => {
+            let spec = crate::mesh::CylinderSpec {
+                level: *level,
+                diameter_m: *diameter_m,
+                height_m: *height_m,
+                cannula_diameter_m: *cannula_diameter_m,
+                tip_depth_m: tip_depth_m.unwrap_or(0.5 * height_m),
+            };
+            crate::mesh::benchmark_cylinder(&spec)
+        }
+        MeshSpec::Box { cells, size_m } => crate::mesh::structured_box(*cells, *size_m),
+        MeshSpec::Gmsh { file } => {
+            let p = match base {
+                Some(b) => b.join(file),
+                None => Path::new(file).to_path_buf(),
+            };
+            crate::mesh::read_msh(&p)
+        }
+    }
+}
+
+/// Translate a scenario (`base`: folder of the scenario file, for relative paths).
+pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
+    let mesh = mesh(&sc.mesh, base)?;
+    let sk = &sc.skeleton;
+    positive("skeleton.lame_mu_pa", sk.lame_mu_pa, "shear modulus")?;
+    if !(sk.lame_lambda_pa.is_finite() && sk.lame_lambda_pa > -2.0 / 3.0 * sk.lame_mu_pa) {
+        return Err(Error::invalid("skeleton.lame_lambda_pa", sk.lame_lambda_pa, "a Lamé constant > -2/3 lame_mu_pa"));
+    }
+    positive("skeleton.permeability_m2", sk.permeability_m2, "permeability")?;
+    if !(sk.porosity > 0.0 && sk.porosity < 1.0) {
+        return Err(Error::invalid("skeleton.porosity", sk.porosity, "a porosity in (0, 1)"));
+    }
+    let cement_law = fluid_law("cement", &sc.cement)?;
+    let mechanics = match sc.mechanics {
+        MechanicsChoice::Coupled => Mechanics::Coupled,
+        MechanicsChoice::Rigid => Mechanics::Rigid,
+    };
+    let phases = match sc.phases {
+        PhasesChoice::SinglePhase => Phases::Single { fluid: cement_law.clone() },
+        PhasesChoice::TwoPhase => Phases::Two {
+            cement: cement_law.clone(),
+            marrow: fluid_law("resident", &sc.resident)?,
+            relative_permeability: BrooksCorey::new(sc.relative_permeability.lambda_bc)?,
+        },
+    };
+    let material = Material {
+        permeability_m2: sk.permeability_m2,
+        porosity: sk.porosity,
+        lame: LameParameters { mu_pa: sk.lame_mu_pa, lambda_pa: sk.lame_lambda_pa },
+    };
+    let inj = &sc.injection;
+    let rate = positive("injection.rate_m3_per_s", inj.rate_m3_per_s, "flow rate")?;
+    let volume = positive("injection.volume_m3", inj.volume_m3, "volume")?;
+    let mut boundary = vec![BoundaryCondition::Injection { tag: inj.tag.clone(), rate_m3_per_s: rate }];
+    for tag in &sc.boundary.outlet_tags {
+        boundary.push(BoundaryCondition::Dirichlet {
+            tag: tag.clone(),
+            field: Field::Pressure,
+            value: FieldValue::Constant(sc.boundary.outlet_pressure_pa),
+        });
+        boundary.push(BoundaryCondition::Dirichlet {
+            tag: tag.clone(),
+            field: Field::Saturation,
+            value: FieldValue::Constant(1.0),
+        });
+    }
+    if mechanics == Mechanics::Coupled {
+        for tag in &sc.boundary.clamped_tags {
+            for k in 0..3 {
+                boundary.push(BoundaryCondition::Dirichlet {
+                    tag: tag.clone(),
+                    field: Field::Displacement(k),
+                    value: FieldValue::Constant(0.0),
+                });
+            }
+        }
+    }
+    for bc in &boundary {
+        mesh.tag_id(bc.tag())?;
+    }
+    let dev = &sc.device;
+    positive("device.plunger_diameter_m", dev.plunger_diameter_m, "diameter")?;
+    let cannula = Pipe::new(0.5 * dev.cannula_inner_diameter_m, dev.cannula_length_m)?;
+    let device = InjectionDevice { plunger_area: std::f64::consts::PI * 0.25 * dev.plunger_diameter_m.powi(2), cannula };
+    // Pressure scale for the unknowns: radial Darcy flow from the inlet, p ~ μ v L / K with
+    // v = Q/A_inlet, L = √A_inlet and μ the cement viscosity at the Darcy shear rate v/√K.
+    // Dimensionally consistent, so the scaled system is the same in every unit system.
+    let geometry = BoxGeometry::new(&mesh)?;
+    let inlet_area = geometry.tag_area(mesh.tag_id(&inj.tag)?);
+    if inlet_area <= 0.0 {
+        return Err(Error::invalid("injection.tag", &inj.tag, "a tag with boundary faces of positive area"));
+    }
+    let v_in = rate / inlet_area;
+    let mu_ref = cement_law.carreau.viscosity(v_in / sk.permeability_m2.sqrt());
+    let pressure_scale = (mu_ref * v_in * inlet_area.sqrt() / sk.permeability_m2).max(f64::MIN_POSITIVE);
+    let problem = Problem {
+        physics: Physics { mechanics, phases },
+        materials: vec![material],
+        boundary,
+        sources: None,
+        initial: InitialState::default(),
+        pressure_scale_pa: pressure_scale,
+    };
+    Ok(BuiltScenario {
+        mesh,
+        geometry,
+        problem,
+        device,
+        cement: cement_law.carreau,
+        rate,
+        t_end_s: volume / rate,
+        units: sc.units,
+    })
+}

@@ -1,0 +1,296 @@
+//! What a run records after every accepted step: inlet pressure, device pressure loss and
+//! injection force (model.md §6), the cement volume balance (model.md §5), saturation bounds,
+//! displacement, and the VTU field snapshots.
+
+use super::outputs::{history_csv, write_file, HistoryRow, OutputFolder, Summary};
+use super::Progress;
+use crate::assembly::tpm_system::{vertex_field, TpmSystem};
+use crate::error::{Error, Result};
+use crate::io::pvd::PvdWriter;
+use crate::io::vtu::{write_vtu, FieldData};
+use crate::problem::{Field, Phases};
+use crate::scenario::build::BuiltScenario;
+use crate::scenario::schema::{MechanicsChoice, PhasesChoice, Scenario};
+use crate::time::adaptive_euler::{StepInfo, TimeInfo};
+use std::io::Write;
+
+/// Records a run.
+pub struct Observer<'a> {
+    scenario: &'a Scenario,
+    built: &'a BuiltScenario,
+    folder: &'a OutputFolder,
+    progress: Progress,
+    inlet_pieces: Vec<usize>,
+    inlet_area: f64,
+    device_pressure: f64,
+    injected: f64,
+    in_domain: f64,
+    outflow: f64,
+    rows: Vec<HistoryRow>,
+    max_balance: f64,
+    max_inlet_pressure: f64,
+    max_force: f64,
+    min_s: f64,
+    max_s: f64,
+    max_u: f64,
+    pvd: Option<PvdWriter>,
+    next_field_time: f64,
+    field_count: usize,
+}
+
+impl<'a> Observer<'a> {
+    /// Set up the recorder: inlet faces, device pressure loss (constant rate ⇒ constant loss).
+    pub fn new(scenario: &'a Scenario, built: &'a BuiltScenario, folder: &'a OutputFolder, progress: Progress) -> Result<Self> {
+        let tag = built.mesh.tag_id(&scenario.injection.tag)?;
+        let inlet_pieces: Vec<usize> =
+            built.geometry.boundary_scvf.iter().enumerate().filter(|(_, b)| b.tag == tag).map(|(k, _)| k).collect();
+        let inlet_area = built.geometry.tag_area(tag);
+        let device_pressure = built.device.cannula.pressure_drop(&built.cement, built.rate)?;
+        let pvd = if scenario.output.fields { Some(PvdWriter::new(&folder.path("fields.pvd"))?) } else { None };
+        Ok(Observer {
+            scenario,
+            built,
+            folder,
+            progress,
+            inlet_pieces,
+            inlet_area,
+            device_pressure,
+            injected: 0.0,
+            in_domain: 0.0,
+            outflow: 0.0,
+            rows: Vec::new(),
+            max_balance: 0.0,
+            max_inlet_pressure: f64::NEG_INFINITY,
+            max_force: f64::NEG_INFINITY,
+            min_s: f64::INFINITY,
+            max_s: f64::NEG_INFINITY,
+            max_u: 0.0,
+            pvd,
+            next_field_time: 0.0,
+            field_count: 0,
+        })
+    }
+
+    /// Times the integrator must hit (field output times).
+    pub fn output_times(&self) -> Vec<f64> {
+        let dt = self.scenario.output.field_interval_s;
+        if !self.scenario.output.fields || dt <= 0.0 {
+            return Vec::new();
+        }
+        let n = (self.built.t_end_s / dt).floor() as usize;
+        (1..=n).map(|k| k as f64 * dt).collect()
+    }
+
+    /// Area mean of p_h over the inlet faces [scenario pressure unit].
+    fn inlet_pressure(&self, sys: &TpmSystem<'_>, x: &[f64]) -> f64 {
+        let bs = sys.dofs.block;
+        let mut acc = 0.0;
+        for &k in &self.inlet_pieces {
+            let b = &sys.geometry.boundary_scvf[k];
+            let cell = sys.mesh.cells[b.cell];
+            let ph: f64 = (0..8).map(|a| b.shape[a] * x[cell[a] * bs + sys.dofs.p]).sum();
+            acc += b.area * ph;
+        }
+        acc / self.inlet_area
+    }
+
+    fn write_fields(&mut self, sys: &TpmSystem<'_>, x: &[f64], t: f64) -> Result<()> {
+        let Some(pvd) = self.pvd.as_mut() else { return Ok(()) };
+        let units = self.built.units;
+        let l = units.length_m();
+        let pa = units.pressure_pa();
+        let nv = sys.dofs.n_vertices;
+        let p: Vec<f64> = vertex_field(&sys.dofs, x, Field::Pressure).expect("pressure").iter().map(|v| v * pa).collect();
+        let s_c: Vec<f64> = match vertex_field(&sys.dofs, x, Field::Saturation) {
+            Some(s) => s.iter().map(|v| 1.0 - v).collect(),
+            None => vec![1.0; nv],
+        };
+        let u: Vec<[f64; 3]> = (0..nv)
+            .map(|v| match sys.dofs.u {
+                Some(o) => [x[v * sys.dofs.block + o] * l, x[v * sys.dofs.block + o + 1] * l, x[v * sys.dofs.block + o + 2] * l],
+                None => [0.0; 3],
+            })
+            .collect();
+        let cf = sys.cell_fluid_fields(x)?;
+        let scale_q = |q: &[[f64; 3]]| -> Vec<[f64; 3]> { q.iter().map(|v| [v[0] * l, v[1] * l, v[2] * l]).collect() };
+        let q_c = scale_q(&cf.q_first);
+        let q_m = scale_q(&cf.q_second);
+        let mut cell_data: Vec<(&str, FieldData)> =
+            vec![("cement_viscosity_pa_s", FieldData::Scalar(&cf.mu_first)), ("cement_darcy_velocity_m_per_s", FieldData::Vector(&q_c))];
+        if !cf.mu_second.is_empty() {
+            cell_data.push(("resident_viscosity_pa_s", FieldData::Scalar(&cf.mu_second)));
+            cell_data.push(("resident_darcy_velocity_m_per_s", FieldData::Vector(&q_m)));
+        }
+        let name = format!("fields_{:04}.vtu", self.field_count);
+        write_vtu(
+            &self.folder.path(&name),
+            sys.mesh,
+            &[
+                ("displacement_m", FieldData::Vector(&u)),
+                ("pressure_pa", FieldData::Scalar(&p)),
+                ("cement_saturation", FieldData::Scalar(&s_c)),
+            ],
+            &cell_data,
+        )?;
+        pvd.add(t, &name)?;
+        self.field_count += 1;
+        Ok(())
+    }
+
+    /// Record the initial state (fields at t = 0).
+    pub fn record_initial(&mut self, sys: &mut TpmSystem<'_>, x: &[f64]) -> Result<()> {
+        self.track_bounds(sys, x);
+        self.write_fields(sys, x, 0.0)?;
+        self.next_field_time = self.scenario.output.field_interval_s;
+        Ok(())
+    }
+
+    fn track_bounds(&mut self, sys: &TpmSystem<'_>, x: &[f64]) {
+        let bs = sys.dofs.block;
+        for v in 0..sys.dofs.n_vertices {
+            if let Some(so) = sys.dofs.s {
+                self.min_s = self.min_s.min(x[v * bs + so]);
+                self.max_s = self.max_s.max(x[v * bs + so]);
+            } else {
+                self.min_s = self.min_s.min(1.0);
+                self.max_s = self.max_s.max(1.0);
+            }
+            if let Some(o) = sys.dofs.u {
+                let n = (x[v * bs + o].powi(2) + x[v * bs + o + 1].powi(2) + x[v * bs + o + 2].powi(2)).sqrt();
+                self.max_u = self.max_u.max(n);
+            }
+        }
+    }
+
+    /// Record one accepted step.
+    pub fn record_step(&mut self, sys: &TpmSystem<'_>, x: &[f64], step: &StepInfo) -> Result<()> {
+        let r = sys.rates[0];
+        self.injected += step.dt_s * r.injection;
+        self.in_domain += step.dt_s * (r.storage + r.deformation);
+        self.outflow += step.dt_s * r.outflow;
+        let balance = if self.injected > 0.0 {
+            (self.injected - self.in_domain - self.outflow).abs() / self.injected
+        } else {
+            0.0
+        };
+        let units = self.built.units;
+        let (l3, pa, n) = (units.length_m().powi(3), units.pressure_pa(), units.force_n());
+        let p_in = self.inlet_pressure(sys, x);
+        let force = self.built.device.plunger_area * (p_in + self.device_pressure);
+        if !(p_in.is_finite() && force.is_finite()) {
+            return Err(Error::numerical("injection force", format!("not finite at t = {:.6e} s", step.time_s)));
+        }
+        self.max_balance = self.max_balance.max(balance);
+        self.max_inlet_pressure = self.max_inlet_pressure.max(p_in * pa);
+        self.max_force = self.max_force.max(force * n);
+        self.track_bounds(sys, x);
+        self.rows.push(HistoryRow {
+            t_s: step.time_s,
+            dt_s: step.dt_s,
+            newton_iterations: step.newton.iterations,
+            inlet_pressure_pa: p_in * pa,
+            device_pressure_pa: self.device_pressure * pa,
+            injection_force_n: force * n,
+            injected_volume_m3: self.injected * l3,
+            cement_volume_m3: self.in_domain * l3,
+            cement_outflow_m3: self.outflow * l3,
+            volume_balance_rel_error: balance,
+        });
+        let interval = self.scenario.output.field_interval_s;
+        if interval <= 0.0 || step.time_s >= self.next_field_time * (1.0 - 1e-12) || step.time_s >= self.built.t_end_s * (1.0 - 1e-12) {
+            self.write_fields(sys, x, step.time_s)?;
+            while interval > 0.0 && self.next_field_time <= step.time_s * (1.0 + 1e-12) {
+                self.next_field_time += interval;
+            }
+        }
+        match self.progress {
+            Progress::Quiet => {}
+            Progress::Lines => eprintln!(
+                "step {:4}  t = {:.4e} s  dt = {:.3e} s  newton = {:2}  force = {:.4e} N",
+                step.step, step.time_s, step.dt_s, step.newton.iterations, force * n
+            ),
+            Progress::Bar => {
+                let frac = (step.time_s / self.built.t_end_s).clamp(0.0, 1.0);
+                let w = 30;
+                let filled = (frac * w as f64).round() as usize;
+                eprint!(
+                    "\r[{}{}] t = {:.3} / {:.3} s  dt = {:.2e} s  newton = {:2}  F = {:.3e} N ",
+                    "#".repeat(filled),
+                    " ".repeat(w - filled),
+                    step.time_s,
+                    self.built.t_end_s,
+                    step.dt_s,
+                    step.newton.iterations,
+                    force * n
+                );
+                let _ = std::io::stderr().flush();
+            }
+        }
+        Ok(())
+    }
+
+    /// Write history and summary; return the summary.
+    pub fn finish(&mut self, sys: &mut TpmSystem<'_>, _x: &[f64], info: &TimeInfo, wall_seconds: f64) -> Result<Summary> {
+        if self.progress == Progress::Bar {
+            eprintln!();
+        }
+        let units = self.built.units;
+        let (l, l3, pa) = (units.length_m(), units.length_m().powi(3), units.pressure_pa());
+        let last = self.rows.last().copied().ok_or_else(|| Error::numerical("run", "no time step was taken"))?;
+        let fluid_name = |law: &crate::physics::flux_closure::FluidLaw| match &law.upscaling {
+            Some(u) if !law.is_newtonian() => format!("carreau/{}", u.name()),
+            _ => "newtonian".to_string(),
+        };
+        let (cement_model, resident_model) = match &sys.problem.physics.phases {
+            Phases::Single { fluid } => (fluid_name(fluid), "none".to_string()),
+            Phases::Two { cement, marrow, .. } => (fluid_name(cement), fluid_name(marrow)),
+        };
+        let summary = Summary {
+            scenario: self.scenario.name.clone(),
+            status: "ok".into(),
+            units_of_scenario: format!("{:?}", units).to_lowercase(),
+            cells: sys.mesh.cells.len(),
+            vertices: sys.mesh.vertices.len(),
+            dofs: sys.dofs.len(),
+            mechanics: match self.scenario.mechanics {
+                MechanicsChoice::Coupled => "coupled",
+                MechanicsChoice::Rigid => "rigid",
+            }
+            .into(),
+            phases: match self.scenario.phases {
+                PhasesChoice::TwoPhase => "two-phase",
+                PhasesChoice::SinglePhase => "single-phase",
+            }
+            .into(),
+            cement_model,
+            resident_model,
+            time_steps: info.steps,
+            rejected_steps: info.rejected_steps,
+            newton_iterations: info.newton_iterations,
+            closure_evaluations: sys.closure_calls,
+            lu_factorizations: 0,
+            wall_seconds,
+            t_end_s: last.t_s,
+            injected_volume_m3: last.injected_volume_m3,
+            cement_volume_in_domain_m3: last.cement_volume_m3,
+            cement_outflow_m3: last.cement_outflow_m3,
+            volume_balance_rel_error: self.max_balance,
+            final_inlet_pressure_pa: last.inlet_pressure_pa,
+            max_inlet_pressure_pa: self.max_inlet_pressure,
+            device_pressure_pa: self.device_pressure * pa,
+            final_injection_force_n: last.injection_force_n,
+            max_injection_force_n: self.max_force,
+            max_displacement_m: self.max_u * l,
+            min_saturation: self.min_s,
+            max_saturation: self.max_s,
+            plunger_area_m2: self.built.device.plunger_area * l * l,
+            cannula_inner_radius_m: self.built.device.cannula.radius_m * l,
+            cannula_length_m: self.built.device.cannula.length_m * l,
+        };
+        let _ = l3;
+        write_file(&self.folder.path("history.csv"), history_csv(&self.rows).as_bytes())?;
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::numerical("summary", e.to_string()))?;
+        write_file(&self.folder.path("summary.json"), json.as_bytes())?;
+        Ok(summary)
+    }
+}

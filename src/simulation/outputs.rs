@@ -1,0 +1,140 @@
+//! Result files of a run: `summary.json`, `history.csv`, `fields.pvd` + VTU files.
+//!
+//! Everything is written into a temporary sibling folder that replaces the output folder only
+//! when the run has finished, so an interrupted or failed run never leaves a half-written
+//! result folder behind.
+
+use crate::error::{Error, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The temporary folder a run writes into, and its final name.
+#[derive(Debug)]
+pub struct OutputFolder {
+    /// Final location.
+    pub target: PathBuf,
+    /// Where files are written during the run.
+    pub staging: PathBuf,
+}
+
+impl OutputFolder {
+    /// Create a fresh staging folder next to `target`.
+    pub fn create(target: &Path) -> Result<Self> {
+        let name = target.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "results".into());
+        let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent).map_err(|e| Error::Io { path: parent.to_path_buf(), source: e })?;
+        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).map_err(|e| Error::Io { path: staging.clone(), source: e })?;
+        }
+        std::fs::create_dir_all(&staging).map_err(|e| Error::Io { path: staging.clone(), source: e })?;
+        Ok(OutputFolder { target: target.to_path_buf(), staging })
+    }
+
+    /// Path of `file` inside the staging folder.
+    pub fn path(&self, file: &str) -> PathBuf {
+        self.staging.join(file)
+    }
+
+    /// Replace the target folder with the staging folder.
+    pub fn commit(&self) -> Result<()> {
+        if self.target.exists() {
+            std::fs::remove_dir_all(&self.target).map_err(|e| Error::Io { path: self.target.clone(), source: e })?;
+        }
+        std::fs::rename(&self.staging, &self.target).map_err(|e| Error::Io { path: self.target.clone(), source: e })
+    }
+}
+
+impl Drop for OutputFolder {
+    fn drop(&mut self) {
+        // A run that failed leaves no staging folder behind.
+        if self.staging.exists() {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+/// One accepted step, in SI units (`history.csv`).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct HistoryRow {
+    pub t_s: f64,
+    pub dt_s: f64,
+    pub newton_iterations: u32,
+    pub inlet_pressure_pa: f64,
+    pub device_pressure_pa: f64,
+    pub injection_force_n: f64,
+    pub injected_volume_m3: f64,
+    pub cement_volume_m3: f64,
+    pub cement_outflow_m3: f64,
+    pub volume_balance_rel_error: f64,
+}
+
+/// Header of `history.csv` (the contract other tools read).
+pub const HISTORY_HEADER: &str = "t_s,dt_s,newton_iterations,inlet_pressure_pa,device_pressure_pa,injection_force_n,injected_volume_m3,cement_volume_m3,cement_outflow_m3,volume_balance_rel_error";
+
+/// CSV text of the history.
+pub fn history_csv(rows: &[HistoryRow]) -> String {
+    let mut s = String::from(HISTORY_HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&format!(
+            "{:.9e},{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}\n",
+            r.t_s,
+            r.dt_s,
+            r.newton_iterations,
+            r.inlet_pressure_pa,
+            r.device_pressure_pa,
+            r.injection_force_n,
+            r.injected_volume_m3,
+            r.cement_volume_m3,
+            r.cement_outflow_m3,
+            r.volume_balance_rel_error
+        ));
+    }
+    s
+}
+
+/// `summary.json` of a run (SI units).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub status: String,
+    pub units_of_scenario: String,
+    pub cells: usize,
+    pub vertices: usize,
+    pub dofs: usize,
+    pub mechanics: String,
+    pub phases: String,
+    pub cement_model: String,
+    pub resident_model: String,
+    pub time_steps: usize,
+    pub rejected_steps: usize,
+    pub newton_iterations: u64,
+    pub closure_evaluations: u64,
+    pub lu_factorizations: usize,
+    pub wall_seconds: f64,
+    pub t_end_s: f64,
+    pub injected_volume_m3: f64,
+    pub cement_volume_in_domain_m3: f64,
+    pub cement_outflow_m3: f64,
+    /// Max over steps of |injected − in domain − outflow| / injected.
+    pub volume_balance_rel_error: f64,
+    pub final_inlet_pressure_pa: f64,
+    pub max_inlet_pressure_pa: f64,
+    pub device_pressure_pa: f64,
+    pub final_injection_force_n: f64,
+    pub max_injection_force_n: f64,
+    pub max_displacement_m: f64,
+    /// Min over vertices and steps of the saturation unknown s = s^M (1 − cement saturation).
+    pub min_saturation: f64,
+    /// Max over vertices and steps of s = s^M.
+    pub max_saturation: f64,
+    pub plunger_area_m2: f64,
+    pub cannula_inner_radius_m: f64,
+    pub cannula_length_m: f64,
+}
+
+/// Write `bytes` to `path` through a temporary file and a rename.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    crate::io::atomic::write_atomic(path, bytes)
+}

@@ -1,0 +1,164 @@
+//! Adaptive implicit Euler: each step is one monolithic Newton solve; the step grows after
+//! easy steps, shrinks and is retried after a failed one, with a bounded number of retries and
+//! a clear error below the minimum step.
+
+use crate::assembly::tpm_system::TpmSystem;
+use crate::error::{Error, Result};
+use crate::solver::newton::{Newton, NewtonInfo};
+
+/// Step-size control parameters [s].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeStepParams {
+    /// First step [s].
+    pub dt_initial_s: f64,
+    /// Smallest step before giving up [s].
+    pub dt_min_s: f64,
+    /// Largest step [s].
+    pub dt_max_s: f64,
+    /// Growth factor after an easy step (Newton iterations ≤ `easy_iterations`).
+    pub growth: f64,
+    /// Shrink factor after a failed step.
+    pub shrink: f64,
+    /// Newton iterations at or below which a step counts as easy.
+    pub easy_iterations: u32,
+    /// Consecutive failed attempts of one step before giving up.
+    pub max_retries: u32,
+}
+
+impl Default for TimeStepParams {
+    fn default() -> Self {
+        TimeStepParams {
+            dt_initial_s: 0.01,
+            dt_min_s: 1e-9,
+            dt_max_s: 0.1,
+            growth: 1.5,
+            shrink: 0.5,
+            easy_iterations: 6,
+            max_retries: 12,
+        }
+    }
+}
+
+impl TimeStepParams {
+    /// Check the parameters; errors name the scenario key.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(format!("time.{name}"), v, "a finite time > 0 s"))
+            }
+        };
+        pos("dt_initial_s", self.dt_initial_s)?;
+        pos("dt_min_s", self.dt_min_s)?;
+        pos("dt_max_s", self.dt_max_s)?;
+        if self.dt_min_s > self.dt_max_s {
+            return Err(Error::invalid("time.dt_min_s", self.dt_min_s, "a value <= time.dt_max_s"));
+        }
+        if !(self.growth >= 1.0 && self.growth.is_finite()) {
+            return Err(Error::invalid("time.growth", self.growth, "a factor >= 1"));
+        }
+        if !(self.shrink > 0.0 && self.shrink < 1.0) {
+            return Err(Error::invalid("time.shrink", self.shrink, "a factor in (0, 1)"));
+        }
+        Ok(())
+    }
+}
+
+/// One accepted step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// Index of the accepted step (1-based).
+    pub step: usize,
+    /// Time at the end of the step [s].
+    pub time_s: f64,
+    /// Step length [s].
+    pub dt_s: f64,
+    /// Newton's report.
+    pub newton: NewtonInfo,
+    /// Failed attempts before this step was accepted.
+    pub retries: u32,
+}
+
+/// Totals of a time integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TimeInfo {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected (retried) attempts.
+    pub rejected_steps: usize,
+    /// Newton iterations over all attempts, accepted or not.
+    pub newton_iterations: u64,
+}
+
+/// Integrate from `t_start` to `t_end`, calling `on_step` after every accepted step with the
+/// system (holding the step's rates) and the new state. `stops` are times the integration must
+/// hit exactly (output times); `t_end` is always hit.
+pub fn integrate(
+    system: &mut TpmSystem<'_>,
+    newton: &mut Newton,
+    x: &mut Vec<f64>,
+    t_start: f64,
+    t_end: f64,
+    params: &TimeStepParams,
+    stops: &[f64],
+    mut on_step: impl FnMut(&TpmSystem<'_>, &[f64], &StepInfo) -> Result<()>,
+) -> Result<TimeInfo> {
+    params.validate()?;
+    let mut info = TimeInfo::default();
+    let mut t = t_start;
+    let mut dt = params.dt_initial_s.min(params.dt_max_s);
+    let mut trial = x.clone();
+    let eps = 1e-12 * (t_end - t_start).abs().max(f64::MIN_POSITIVE);
+    while t < t_end - eps {
+        let next_stop = stops.iter().copied().filter(|&s| s > t + eps).fold(t_end, f64::min);
+        let mut retries = 0;
+        loop {
+            let mut h = dt.min(next_stop - t);
+            // Avoid a sliver step right before a stop.
+            if next_stop - (t + h) < 0.05 * h {
+                h = next_stop - t;
+            }
+            system.x_old.copy_from_slice(x);
+            system.time_s = t + h;
+            system.dt_s = h;
+            trial.copy_from_slice(x);
+            system.impose_dirichlet(&mut trial, t + h);
+            match newton.solve(system, &mut trial) {
+                Ok(ni) => {
+                    info.newton_iterations += u64::from(ni.iterations);
+                    info.steps += 1;
+                    t = if (next_stop - (t + h)).abs() <= eps { next_stop } else { t + h };
+                    std::mem::swap(x, &mut trial);
+                    let step = StepInfo { step: info.steps, time_s: t, dt_s: h, newton: ni, retries };
+                    on_step(system, x, &step)?;
+                    if ni.iterations <= params.easy_iterations && h >= 0.999 * dt {
+                        dt = (dt * params.growth).min(params.dt_max_s);
+                    }
+                    break;
+                }
+                Err(e) => {
+                    if let crate::solver::newton::NewtonError::NoConvergence { iterations, .. } = &e {
+                        info.newton_iterations += u64::from(*iterations);
+                    }
+                    info.rejected_steps += 1;
+                    retries += 1;
+                    dt = h * params.shrink;
+                    if retries > params.max_retries || dt < params.dt_min_s {
+                        return Err(Error::numerical(
+                            "time stepping",
+                            format!(
+                                "step {} from t = {t:.6e} s could not be completed: {} retries, dt = {dt:.3e} s (minimum {:.3e} s); last Newton failure: {e}",
+                                info.steps + 1,
+                                retries,
+                                params.dt_min_s
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(info)
+}

@@ -1,0 +1,3 @@
+//! Time integration: adaptive implicit Euler.
+
+pub mod adaptive_euler;
