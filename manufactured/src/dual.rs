@@ -59,10 +59,7 @@ pub fn jet<T: Scalar, const M: usize>(
 impl<T: Scalar> Add for Dual<T> {
     type Output = Self;
     fn add(self, o: Self) -> Self {
-        let mut g = self.g;
-        for k in 0..DIRS {
-            g[k] = g[k] + o.g[k];
-        }
+        let g = std::array::from_fn(|k| self.g[k] + o.g[k]);
         Dual { v: self.v + o.v, g }
     }
 }
@@ -70,33 +67,27 @@ impl<T: Scalar> Add for Dual<T> {
 impl<T: Scalar> Sub for Dual<T> {
     type Output = Self;
     fn sub(self, o: Self) -> Self {
-        let mut g = self.g;
-        for k in 0..DIRS {
-            g[k] = g[k] - o.g[k];
-        }
+        let g = std::array::from_fn(|k| self.g[k] - o.g[k]);
         Dual { v: self.v - o.v, g }
     }
 }
 
+// Product and quotient rules combine +, −, × by design.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<T: Scalar> Mul for Dual<T> {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
-        let mut g = self.g;
-        for k in 0..DIRS {
-            g[k] = self.g[k] * o.v + self.v * o.g[k];
-        }
+        let g = std::array::from_fn(|k| self.g[k] * o.v + self.v * o.g[k]);
         Dual { v: self.v * o.v, g }
     }
 }
 
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<T: Scalar> Div for Dual<T> {
     type Output = Self;
     fn div(self, o: Self) -> Self {
         let q = self.v / o.v;
-        let mut g = self.g;
-        for k in 0..DIRS {
-            g[k] = (self.g[k] - q * o.g[k]) / o.v;
-        }
+        let g = std::array::from_fn(|k| (self.g[k] - q * o.g[k]) / o.v);
         Dual { v: q, g }
     }
 }

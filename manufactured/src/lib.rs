@@ -23,8 +23,10 @@ pub mod roots;
 pub mod scalar;
 pub mod terzaghi;
 
+pub use buckley_leverett::{BuckleyLeverett, BuckleyLeverettParams, Wave};
 pub use cases::{Biot, Dimension, Elasticity, Exact, TimeLaw, TwoPhase};
 pub use dual::{jet, Dual};
 pub use error::{Error, Result};
 pub use laws::rheology::{Rheology, Upscaling};
 pub use scalar::Scalar;
+pub use terzaghi::{Terzaghi, TerzaghiParams};

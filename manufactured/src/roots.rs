@@ -173,7 +173,7 @@ pub fn brent(context: &str, f: impl Fn(f64) -> f64, a: f64, b: f64, tol: f64) ->
 /// `Dual::constant(θ)`. Each Newton step `z ← z − r/r_z` doubles the number of correct Taylor
 /// orders (implicit function theorem), so `T::DEPTH + 1` steps from the exact value give all
 /// derivatives carried by `T` exactly; the `f64` value itself is not changed beyond round-off.
-pub fn polish<T: Scalar>(z0: f64, r: impl Fn(Dual<T>) -> Dual<T>) -> T {
+pub fn polish<T: Scalar>(z0: f64, mut r: impl FnMut(Dual<T>) -> Dual<T>) -> T {
     let mut z = T::cst(z0);
     for _ in 0..=T::DEPTH {
         let rz = r(Dual::variable(z, 0));
