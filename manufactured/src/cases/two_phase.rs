@@ -147,8 +147,9 @@ impl TwoPhase {
         })
     }
 
-    /// Manufactured sources. Errors only if a flux closure fails to converge.
+    /// Manufactured sources. Errors on invalid parameters or if a flux closure fails.
     pub fn source(&self, x: [f64; 3], t: f64) -> Result<TwoPhaseSource> {
+        self.validate()?;
         let y = point(x, t);
         let failure: RefCell<Option<Error>> = RefCell::new(None);
         let q = jet(
