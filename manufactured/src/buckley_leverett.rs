@@ -77,6 +77,32 @@ pub struct BuckleyLeverett {
 }
 
 impl BuckleyLeverettParams {
+    /// Newtonian phases, pure cement injected into pure marrow (`s_L = 1`, `s_R = 0`), 2e4
+    /// hull samples; K only matters for rate-dependent phases and is set to 1e-9 m².
+    pub fn newtonian(
+        lambda_bc: f64,
+        mu_cement_pa_s: f64,
+        mu_marrow_pa_s: f64,
+        porosity: f64,
+        total_velocity_m_per_s: f64,
+    ) -> Self {
+        BuckleyLeverettParams {
+            lambda_bc,
+            cement: Rheology::Newtonian {
+                mu_pa_s: mu_cement_pa_s,
+            },
+            marrow: Rheology::Newtonian {
+                mu_pa_s: mu_marrow_pa_s,
+            },
+            porosity,
+            permeability_m2: 1e-9,
+            total_velocity_m_per_s,
+            s_left: 1.0,
+            s_right: 0.0,
+            samples: 20_000,
+        }
+    }
+
     /// Checks the parameters.
     pub fn validate(&self) -> Result<()> {
         positive("lambda_bc", self.lambda_bc)?;
