@@ -25,17 +25,17 @@ use std::f64::consts::PI;
 /// Parameters of the Buckley–Leverett problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BuckleyLeverettParams {
-    /// Brooks–Corey λ_bc [-].
+    /// Brooks–Corey λ_bc \[-\].
     pub lambda_bc: f64,
     /// Cement rheology (Newtonian or Carreau with any upscaling).
     pub cement: Rheology,
     /// Marrow rheology.
     pub marrow: Rheology,
-    /// Porosity φ [-].
+    /// Porosity φ \[-\].
     pub porosity: f64,
-    /// Intrinsic permeability K [m²] (used by the capillary-bundle upscaling only).
+    /// Intrinsic permeability K \[m²\] (used by the capillary-bundle upscaling only).
     pub permeability_m2: f64,
-    /// Total Darcy velocity v_t = q_C + q_M [m/s], > 0 (flow towards +x).
+    /// Total Darcy velocity v_t = q_C + q_M \[m/s\], > 0 (flow towards +x).
     pub total_velocity_m_per_s: f64,
     /// Injected cement saturation s_L at x = 0 (usually 1).
     pub s_left: f64,
@@ -55,7 +55,7 @@ pub enum Wave {
         lower: f64,
         /// Upstream state.
         upper: f64,
-        /// Shock speed [m/s].
+        /// Shock speed \[m/s\].
         speed_m_per_s: f64,
     },
     /// Rarefaction fan over `[lower, upper]` where `f̂ = f`.
@@ -127,7 +127,7 @@ impl BuckleyLeverettParams {
         Ok(())
     }
 
-    /// `v_t/φ` [m/s].
+    /// `v_t/φ` \[m/s\].
     fn c(&self) -> f64 {
         self.total_velocity_m_per_s / self.porosity
     }
@@ -293,7 +293,7 @@ impl BuckleyLeverett {
         Ok(BuckleyLeverett { params, waves })
     }
 
-    /// Speed of the leading wave edge [m/s] (the leading shock, for the usual s_R = 0).
+    /// Speed of the leading wave edge \[m/s\] (the leading shock, for the usual s_R = 0).
     pub fn front_speed(&self) -> f64 {
         match self.waves[0] {
             Wave::Shock { speed_m_per_s, .. } => speed_m_per_s,
@@ -311,7 +311,7 @@ impl BuckleyLeverett {
         }
     }
 
-    /// Self-similar profile `S(ξ)`, `ξ = x/t` [m/s]; `ξ ≤ 0` gives `s_L`.
+    /// Self-similar profile `S(ξ)`, `ξ = x/t` \[m/s\]; `ξ ≤ 0` gives `s_L`.
     pub fn profile(&self, xi: f64) -> Result<f64> {
         let c = self.params.c();
         if xi <= 0.0 {
@@ -353,7 +353,7 @@ impl BuckleyLeverett {
         Ok(self.params.s_right)
     }
 
-    /// Cement saturation at `x_m ≥ 0` [m] and `t_s ≥ 0` [s].
+    /// Cement saturation at `x_m ≥ 0` \[m\] and `t_s ≥ 0` \[s\].
     pub fn saturation(&self, x_m: f64, t_s: f64) -> Result<f64> {
         check_xt(x_m, t_s)?;
         if t_s == 0.0 {
@@ -412,7 +412,7 @@ fn lower_of(w: &Wave) -> f64 {
     }
 }
 
-/// Largest gap between a hull chord and `f` still treated as round-off (f ∈ [0, 1]).
+/// Largest gap between a hull chord and `f` still treated as round-off (f ∈ \[0, 1\]).
 const GAP_TOL: f64 = 1e-12;
 
 /// Polishes the ends of the hull chord between samples `a < b` (math-reference §4.3 step 3):

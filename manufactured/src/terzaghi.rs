@@ -24,17 +24,17 @@ use std::f64::consts::PI;
 /// Parameters of the Terzaghi column.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TerzaghiParams {
-    /// Column height H [m].
+    /// Column height H \[m\].
     pub height_m: f64,
-    /// Load magnitude q_0 [Pa] (compressive traction at the top).
+    /// Load magnitude q_0 \[Pa\] (compressive traction at the top).
     pub load_pa: f64,
-    /// Lamé shear modulus μ_L [Pa].
+    /// Lamé shear modulus μ_L \[Pa\].
     pub mu_l_pa: f64,
-    /// Lamé first parameter λ_L [Pa].
+    /// Lamé first parameter λ_L \[Pa\].
     pub lambda_l_pa: f64,
-    /// Intrinsic permeability K [m²].
+    /// Intrinsic permeability K \[m²\].
     pub permeability_m2: f64,
-    /// Fluid viscosity μ_f [Pa s].
+    /// Fluid viscosity μ_f \[Pa s\].
     pub mu_fluid_pa_s: f64,
 }
 
@@ -70,12 +70,12 @@ impl Terzaghi {
         Ok(Terzaghi { params })
     }
 
-    /// Constrained (oedometric) modulus `M = λ_L + 2μ_L` [Pa].
+    /// Constrained (oedometric) modulus `M = λ_L + 2μ_L` \[Pa\].
     pub fn oedometric_modulus_pa(&self) -> f64 {
         self.params.lambda_l_pa + 2.0 * self.params.mu_l_pa
     }
 
-    /// Consolidation coefficient `c_v = K M/μ_f` [m²/s].
+    /// Consolidation coefficient `c_v = K M/μ_f` \[m²/s\].
     pub fn consolidation_coefficient_m2_per_s(&self) -> f64 {
         self.params.permeability_m2 * self.oedometric_modulus_pa() / self.params.mu_fluid_pa_s
     }
@@ -109,7 +109,7 @@ impl Terzaghi {
         Ok(self.time_factor(t_s))
     }
 
-    /// Pore pressure `p(z, t)` [Pa]; `t = 0` gives the undrained value `q_0` (0 at the top).
+    /// Pore pressure `p(z, t)` \[Pa\]; `t = 0` gives the undrained value `q_0` (0 at the top).
     pub fn pressure(&self, z_m: f64, t_s: f64) -> Result<f64> {
         let tv = self.check(z_m, t_s)?;
         let (h, q0) = (self.params.height_m, self.params.load_pa);
@@ -125,7 +125,7 @@ impl Terzaghi {
         Ok(q0 * sum)
     }
 
-    /// Vertical displacement `u_z(z, t)` [m] (negative: downward).
+    /// Vertical displacement `u_z(z, t)` \[m\] (negative: downward).
     pub fn displacement(&self, z_m: f64, t_s: f64) -> Result<f64> {
         let tv = self.check(z_m, t_s)?;
         let (h, q0, m) = (
@@ -145,7 +145,7 @@ impl Terzaghi {
         Ok(-(q0 / m) * (z_m - sum))
     }
 
-    /// Settlement of the top `w(t) = −u_z(H, t)` [m], `w(∞) = q_0 H/M`.
+    /// Settlement of the top `w(t) = −u_z(H, t)` \[m\], `w(∞) = q_0 H/M`.
     pub fn settlement(&self, t_s: f64) -> Result<f64> {
         let tv = self.check(0.0, t_s)?;
         let (h, q0, m) = (
@@ -164,7 +164,7 @@ impl Terzaghi {
         Ok(q0 * h / m * (1.0 - sum))
     }
 
-    /// Degree of consolidation `U = w(t)/w(∞)` [-].
+    /// Degree of consolidation `U = w(t)/w(∞)` \[-\].
     pub fn degree_of_consolidation(&self, t_s: f64) -> Result<f64> {
         let w_inf = self.params.load_pa * self.params.height_m / self.oedometric_modulus_pa();
         Ok(self.settlement(t_s)? / w_inf)

@@ -16,17 +16,17 @@ use crate::scalar::Scalar;
 /// Parameters of the Biot case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Biot {
-    /// Lamé shear modulus μ_L [Pa].
+    /// Lamé shear modulus μ_L \[Pa\].
     pub mu_l_pa: f64,
-    /// Lamé first parameter λ_L [Pa].
+    /// Lamé first parameter λ_L \[Pa\].
     pub lambda_l_pa: f64,
-    /// Intrinsic permeability K [m²].
+    /// Intrinsic permeability K \[m²\].
     pub permeability_m2: f64,
-    /// Fluid viscosity μ [Pa s].
+    /// Fluid viscosity μ \[Pa s\].
     pub mu_fluid_pa_s: f64,
-    /// Displacement scale U [m/s] (multiplies τ(t), which is in s).
+    /// Displacement scale U \[m/s\] (multiplies τ(t), which is in s).
     pub u_scale_m_per_s: f64,
-    /// Pressure scale P [Pa]: `p = P (1 + τ(t)/(1 s) · wave)`.
+    /// Pressure scale P \[Pa\]: `p = P (1 + τ(t)/(1 s) · wave)`.
     pub p_scale_pa: f64,
     /// 3D or plane strain.
     pub dimension: Dimension,
@@ -37,9 +37,9 @@ pub struct Biot {
 /// Sources of the Biot case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BiotSource {
-    /// Momentum source [N/m³].
+    /// Momentum source \[N/m³\].
     pub f_u: [f64; 3],
-    /// Fluid (mixture volume) balance source [1/s].
+    /// Fluid (mixture volume) balance source \[1/s\].
     pub f_p: f64,
 }
 
@@ -75,7 +75,7 @@ impl Biot {
         exact_of(self, x, t)
     }
 
-    /// Darcy flux `q = −(K/μ) ∇p` [m/s] in `T`.
+    /// Darcy flux `q = −(K/μ) ∇p` \[m/s\] in `T`.
     pub fn flux<T: Scalar>(&self, x: [T; 4]) -> [T; 3] {
         let m = self.permeability_m2 / self.mu_fluid_pa_s;
         grad_p(self, x).map(|g| -(g * m))

@@ -10,18 +10,18 @@ use crate::scalar::Scalar;
 /// Parameters of the elasticity case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Elasticity {
-    /// Lamé shear modulus μ_L [Pa].
+    /// Lamé shear modulus μ_L \[Pa\].
     pub mu_l_pa: f64,
-    /// Lamé first parameter λ_L [Pa].
+    /// Lamé first parameter λ_L \[Pa\].
     pub lambda_l_pa: f64,
-    /// Amplitudes `(a_x, a_y, a_z)` [m]; e.g. `(0.01, 0.02, 0.03)`.
+    /// Amplitudes `(a_x, a_y, a_z)` \[m\]; e.g. `(0.01, 0.02, 0.03)`.
     pub amplitude_m: [f64; 3],
 }
 
 /// Source of the elasticity case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElasticitySource {
-    /// Body force `f_u = −div σ_E` [Pa/m = N/m³].
+    /// Body force `f_u = −div σ_E` \[Pa/m = N/m³\].
     pub f_u: [f64; 3],
 }
 

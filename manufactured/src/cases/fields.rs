@@ -23,13 +23,13 @@ pub enum TimeLaw {
     /// `τ = T (1 − e^(−t/T))`: nonlinear in time (for time-convergence studies); `τ ≈ t` for
     /// `t ≪ T` and `τ ≤ T`. With `T = 1 s` this is `1 − e^(−t)`.
     Saturating {
-        /// Time constant T [s], > 0.
+        /// Time constant T \[s\], > 0.
         time_constant_s: f64,
     },
 }
 
 impl TimeLaw {
-    /// τ(t) [s].
+    /// τ(t) \[s\].
     pub fn tau<T: Scalar>(&self, t: T) -> T {
         match *self {
             TimeLaw::Linear => t,
@@ -68,36 +68,36 @@ pub(crate) fn direction(dim: Dimension) -> [f64; 3] {
 
 /// Exact fields of a case, written once over [`Scalar`]; `x = [x, y, z, t]` (m, m, m, s).
 pub trait Fields {
-    /// Displacement **u** [m].
+    /// Displacement **u** \[m\].
     fn u<T: Scalar>(&self, x: [T; 4]) -> [T; 3];
-    /// Pore pressure p [Pa] (0 for pure elasticity).
+    /// Pore pressure p \[Pa\] (0 for pure elasticity).
     fn p<T: Scalar>(&self, x: [T; 4]) -> T;
-    /// Marrow saturation s = s^M [-] (1 for single-phase cases: pores full of one fluid).
+    /// Marrow saturation s = s^M \[-\] (1 for single-phase cases: pores full of one fluid).
     fn s<T: Scalar>(&self, x: [T; 4]) -> T;
 }
 
 /// Exact fields and derivatives at one point and time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Exact {
-    /// Displacement [m].
+    /// Displacement \[m\].
     pub u: [f64; 3],
-    /// `grad_u[i][j] = ∂u_i/∂x_j` [-].
+    /// `grad_u[i][j] = ∂u_i/∂x_j` \[-\].
     pub grad_u: [[f64; 3]; 3],
-    /// Pressure [Pa].
+    /// Pressure \[Pa\].
     pub p: f64,
-    /// `∂p/∂x_j` [Pa/m].
+    /// `∂p/∂x_j` \[Pa/m\].
     pub grad_p: [f64; 3],
-    /// Marrow saturation s^M [-] (cement saturation is `1 − s`).
+    /// Marrow saturation s^M \[-\] (cement saturation is `1 − s`).
     pub s: f64,
-    /// `∂s/∂x_j` [1/m].
+    /// `∂s/∂x_j` \[1/m\].
     pub grad_s: [f64; 3],
-    /// `∂u/∂t` [m/s].
+    /// `∂u/∂t` \[m/s\].
     pub du_dt: [f64; 3],
-    /// `∂p/∂t` [Pa/s].
+    /// `∂p/∂t` \[Pa/s\].
     pub dp_dt: f64,
-    /// `∂s/∂t` [1/s].
+    /// `∂s/∂t` \[1/s\].
     pub ds_dt: f64,
-    /// `div(∂u/∂t)` [1/s].
+    /// `div(∂u/∂t)` \[1/s\].
     pub div_du_dt: f64,
 }
 
@@ -130,7 +130,7 @@ pub fn divergence_rate<F: Fields>(f: &F, x: [f64; 4]) -> f64 {
     d.g[3]
 }
 
-/// Momentum source `f_u = −div(σ_E(u) − p I)`, `σ_E = 2 μ_L ε + λ_L tr ε I` [Pa/m].
+/// Momentum source `f_u = −div(σ_E(u) − p I)`, `σ_E = 2 μ_L ε + λ_L tr ε I` \[Pa/m\].
 pub fn momentum_source<F: Fields>(f: &F, mu_l_pa: f64, lambda_l_pa: f64, x: [f64; 4]) -> [f64; 3] {
     let sigma = jet(
         |y: [Dual<f64>; 4]| {

@@ -1,7 +1,7 @@
 //! Manufactured solutions on the unit cube `[0, 1]³` (x in m, t in s), for the equations
 //! vertebrox discretises (see README.md for the strong forms and sign conventions).
 //!
-//! Every case defines its exact fields once, generically over [`Scalar`] (the [`Fields`]
+//! Every case defines its exact fields once, generically over [`Scalar`](crate::Scalar) (the [`Fields`]
 //! trait); values, gradients, time derivatives and sources all come from evaluating these same
 //! functions in nested dual numbers ([`crate::jet`]).
 

@@ -25,23 +25,23 @@ use std::cell::RefCell;
 /// Parameters of the two-phase case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoPhase {
-    /// Lamé shear modulus μ_L [Pa].
+    /// Lamé shear modulus μ_L \[Pa\].
     pub mu_l_pa: f64,
-    /// Lamé first parameter λ_L [Pa].
+    /// Lamé first parameter λ_L \[Pa\].
     pub lambda_l_pa: f64,
-    /// Intrinsic permeability K [m²].
+    /// Intrinsic permeability K \[m²\].
     pub permeability_m2: f64,
-    /// Frozen porosity n^F_0 [-].
+    /// Frozen porosity n^F_0 \[-\].
     pub porosity: f64,
-    /// Brooks–Corey λ_bc [-].
+    /// Brooks–Corey λ_bc \[-\].
     pub lambda_bc: f64,
     /// Cement rheology.
     pub cement: Rheology,
     /// Marrow rheology.
     pub marrow: Rheology,
-    /// Displacement scale U [m/s] (multiplies τ(t)).
+    /// Displacement scale U \[m/s\] (multiplies τ(t)).
     pub u_scale_m_per_s: f64,
-    /// Pressure scale P [Pa]: `p = P (1 + τ(t)/(1 s) · S)`.
+    /// Pressure scale P \[Pa\]: `p = P (1 + τ(t)/(1 s) · S)`.
     pub p_scale_pa: f64,
     /// 3D or plane strain.
     pub dimension: Dimension,
@@ -52,16 +52,16 @@ pub struct TwoPhase {
 /// Sources of the two-phase case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoPhaseSource {
-    /// Momentum source [N/m³].
+    /// Momentum source \[N/m³\].
     pub f_u: [f64; 3],
-    /// Cement balance source f_C [1/s].
+    /// Cement balance source f_C \[1/s\].
     pub f_cement: f64,
-    /// Marrow balance source f_M [1/s].
+    /// Marrow balance source f_M \[1/s\].
     pub f_marrow: f64,
 }
 
 impl TwoPhaseSource {
-    /// Mixture balance source `f_C + f_M` (balance `div ∂u/∂t + div(q_C + q_M)`) [1/s].
+    /// Mixture balance source `f_C + f_M` (balance `div ∂u/∂t + div(q_C + q_M)`) \[1/s\].
     pub fn f_mixture(&self) -> f64 {
         self.f_cement + self.f_marrow
     }
@@ -70,13 +70,13 @@ impl TwoPhaseSource {
 /// Exact Darcy fluxes and effective viscosities.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoPhaseFluxes {
-    /// Cement Darcy flux q_C [m/s].
+    /// Cement Darcy flux q_C \[m/s\].
     pub q_cement: [f64; 3],
-    /// Marrow Darcy flux q_M [m/s].
+    /// Marrow Darcy flux q_M \[m/s\].
     pub q_marrow: [f64; 3],
-    /// Cement effective viscosity [Pa s].
+    /// Cement effective viscosity \[Pa s\].
     pub mu_cement_pa_s: f64,
-    /// Marrow effective viscosity [Pa s].
+    /// Marrow effective viscosity \[Pa s\].
     pub mu_marrow_pa_s: f64,
 }
 

@@ -6,7 +6,7 @@
 //! - `<μ> = (2/τ_w²) ∫_0^{g_w} τ(g) μ(g) τ'(g) dg`  (1.2)
 //!
 //! evaluated in closed form (1.3)/(1.4) for `λ g_w ≥ 0.1` and by 10-point Gauss–Legendre in `g`
-//! below (math-reference §1.3). `R` [m], `ū` [m/s], `g_w` [1/s], `<μ>` [Pa s].
+//! below (math-reference §1.3). `R` \[m\], `ū` \[m/s\], `g_w` \[1/s\], `<μ>` \[Pa s\].
 
 use crate::dual::Dual;
 use crate::error::Result;
@@ -14,7 +14,7 @@ use crate::laws::carreau::Carreau;
 use crate::roots::{polish, solve_increasing};
 use crate::scalar::Scalar;
 
-/// 10-point Gauss–Legendre nodes on [−1, 1] (positive half) and weights.
+/// 10-point Gauss–Legendre nodes on \[−1, 1\] (positive half) and weights.
 pub(crate) const GL10: [(f64, f64); 5] = [
     (0.148_874_338_981_631_2, 0.295_524_224_714_752_9),
     (0.433_395_394_129_247_2, 0.269_266_719_309_996_4),
@@ -90,7 +90,7 @@ pub fn integrals<T: Scalar>(c: &Carreau, g_w: T) -> (T, T) {
     }
 }
 
-/// Mean velocity `ū = R J(g_w)/τ_w³` [m/s] and `<μ>(g_w)` [Pa s], for `g_w > 0`.
+/// Mean velocity `ū = R J(g_w)/τ_w³` \[m/s\] and `<μ>(g_w)` \[Pa s\], for `g_w > 0`.
 pub fn velocity_and_viscosity<T: Scalar>(c: &Carreau, radius_m: f64, g_w: T) -> (T, T) {
     let (j, i_mu) = integrals(c, g_w);
     let tau = c.shear_stress(g_w);
@@ -100,7 +100,7 @@ pub fn velocity_and_viscosity<T: Scalar>(c: &Carreau, radius_m: f64, g_w: T) -> 
 /// Below this `λ g_w` the fluid is on its zero-shear plateau to round-off: `<μ> = μ_0`.
 const PLATEAU: f64 = 1e-8;
 
-/// `<μ>` [Pa s] at mean capillary velocity `u_mean_m_per_s ≥ 0` (solves (1.1) for `g_w`).
+/// `<μ>` \[Pa s\] at mean capillary velocity `u_mean_m_per_s ≥ 0` (solves (1.1) for `g_w`).
 pub fn viscosity_at_velocity<T: Scalar>(
     c: &Carreau,
     radius_m: f64,
@@ -127,7 +127,7 @@ pub fn viscosity_at_velocity<T: Scalar>(
 }
 
 /// Darcy-scale closure for the average-viscosity model: given `Ψ = k_r K |∇p| / n^β` [Pa m/s...,
-/// i.e. ū <μ>], solves `ū(g_w) <μ>(g_w) = Ψ` (math-reference §3.5) and returns `<μ>` [Pa s].
+/// i.e. ū <μ>], solves `ū(g_w) <μ>(g_w) = Ψ` (math-reference §3.5) and returns `<μ>` \[Pa s\].
 pub fn viscosity_at_psi<T: Scalar>(c: &Carreau, radius_m: f64, psi: T) -> Result<T> {
     let ps = psi.re();
     if c.is_newtonian() || c.lambda_s * 4.0 * ps / (c.mu_0_pa_s * radius_m) < PLATEAU {
@@ -262,6 +262,26 @@ mod tests {
             let mu = viscosity_at_velocity(&c, r, u).unwrap();
             let mu_psi = viscosity_at_psi(&c, r, u * mu).unwrap();
             assert!((mu_psi - mu).abs() < 1e-12 * mu);
+        }
+    }
+
+    #[test]
+    fn closure_is_monotone_for_table_1_cement() {
+        // math-reference §3.5 caveat: Ψ(g_w) = ū <μ> need not be monotone when μ_∞ > 0. For the
+        // model.md Table 1 cement it must be, or the Darcy closure is multivalued: check on a
+        // log grid λg_w = 1e-3 … 1e7 (R = 0.32 mm).
+        let cement = Carreau {
+            mu_0_pa_s: 1930.0,
+            mu_inf_pa_s: 1.93,
+            lambda_s: 1.38,
+            n: 0.30,
+        };
+        let mut prev = 0.0;
+        for k in 0..=200 {
+            let g = 10f64.powf(-3.0 + 10.0 * k as f64 / 200.0) / cement.lambda_s;
+            let (u, mu) = velocity_and_viscosity(&cement, 0.32e-3, g);
+            assert!(u * mu > prev, "not increasing at g = {g}");
+            prev = u * mu;
         }
     }
 }

@@ -3,13 +3,13 @@
 
 use crate::scalar::Scalar;
 
-/// Cement relative permeability `k_r^C(s^M)` [-].
+/// Cement relative permeability `k_r^C(s^M)` \[-\].
 pub fn kr_cement<T: Scalar>(s_marrow: T, lambda_bc: f64) -> T {
     let one_minus = -s_marrow + 1.0;
     one_minus.sq() * (-s_marrow.powf((2.0 + lambda_bc) / lambda_bc) + 1.0)
 }
 
-/// Marrow relative permeability `k_r^M(s^M)` [-].
+/// Marrow relative permeability `k_r^M(s^M)` \[-\].
 pub fn kr_marrow<T: Scalar>(s_marrow: T, lambda_bc: f64) -> T {
     s_marrow.powf((2.0 + 3.0 * lambda_bc) / lambda_bc)
 }

@@ -2,7 +2,7 @@
 //! `γ̇_eff = C B(n) 4 |w| sqrt(n^β / (8 k_r K))`, `B(n) = [(3n+1)/(4n)]^(n/(n−1))`,
 //! with `C = 6.0` (Cannella et al. 1988) or `C = 0.69` (Hirasaki & Pope 1974).
 //!
-//! `|w|` seepage velocity [m/s], `n^β` volume fraction [-], `k_r` [-], `K` [m²], `γ̇` [1/s].
+//! `|w|` seepage velocity \[m/s\], `n^β` volume fraction \[-\], `k_r` \[-\], `K` \[m²\], `γ̇` \[1/s\].
 
 use crate::scalar::Scalar;
 
@@ -21,7 +21,7 @@ pub fn bracket_factor(n: f64) -> f64 {
     }
 }
 
-/// `γ̇_eff` [1/s] for seepage velocity `w_m_per_s ≥ 0`, `n_beta > 0`, `kr > 0`, `k_m2 > 0`.
+/// `γ̇_eff` \[1/s\] for seepage velocity `w_m_per_s ≥ 0`, `n_beta > 0`, `kr > 0`, `k_m2 > 0`.
 pub fn shear_rate<T: Scalar>(c: f64, n: f64, w_m_per_s: T, n_beta: T, kr: T, k_m2: f64) -> T {
     w_m_per_s * (n_beta / (kr * (8.0 * k_m2))).sqrt() * (4.0 * c * bracket_factor(n))
 }

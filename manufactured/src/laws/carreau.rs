@@ -9,13 +9,13 @@ use crate::scalar::Scalar;
 /// Parameters of the Carreau law.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Carreau {
-    /// Zero-shear viscosity μ_0 [Pa s].
+    /// Zero-shear viscosity μ_0 \[Pa s\].
     pub mu_0_pa_s: f64,
-    /// Infinite-shear viscosity μ_∞ [Pa s], `0 ≤ μ_∞ ≤ μ_0`.
+    /// Infinite-shear viscosity μ_∞ \[Pa s\], `0 ≤ μ_∞ ≤ μ_0`.
     pub mu_inf_pa_s: f64,
-    /// Time constant λ [s].
+    /// Time constant λ \[s\].
     pub lambda_s: f64,
-    /// Flow index n [-], `> 0`.
+    /// Flow index n \[-\], `> 0`.
     pub n: f64,
 }
 
@@ -40,7 +40,7 @@ impl Carreau {
         self.mu_0_pa_s == self.mu_inf_pa_s || self.lambda_s == 0.0 || self.n == 1.0
     }
 
-    /// `μ(γ̇)` [Pa s] for `γ̇ ≥ 0` [1/s].
+    /// `μ(γ̇)` \[Pa s\] for `γ̇ ≥ 0` \[1/s\].
     pub fn viscosity<T: Scalar>(&self, g: T) -> T {
         let d = self.mu_0_pa_s - self.mu_inf_pa_s;
         let m = 0.5 * (self.n - 1.0);
@@ -48,12 +48,12 @@ impl Carreau {
         s.powf(m) * d + self.mu_inf_pa_s
     }
 
-    /// `τ(γ̇) = γ̇ μ(γ̇)` [Pa].
+    /// `τ(γ̇) = γ̇ μ(γ̇)` \[Pa\].
     pub fn shear_stress<T: Scalar>(&self, g: T) -> T {
         g * self.viscosity(g)
     }
 
-    /// Analytic `dμ/dγ̇ = (n−1) D λ² γ̇ s^(m−1)` [Pa s²], `s = 1 + λ²γ̇²`.
+    /// Analytic `dμ/dγ̇ = (n−1) D λ² γ̇ s^(m−1)` \[Pa s²\], `s = 1 + λ²γ̇²`.
     pub fn viscosity_derivative(&self, g: f64) -> f64 {
         let d = self.mu_0_pa_s - self.mu_inf_pa_s;
         let m = 0.5 * (self.n - 1.0);
@@ -61,7 +61,7 @@ impl Carreau {
         (self.n - 1.0) * d * l2 * g * (1.0 + l2 * g * g).powf(m - 1.0)
     }
 
-    /// Analytic `dτ/dγ̇ = μ_∞ + D s^(m−1) (1 + n λ² γ̇²)` [Pa s] (math-reference §0), `> 0`.
+    /// Analytic `dτ/dγ̇ = μ_∞ + D s^(m−1) (1 + n λ² γ̇²)` \[Pa s\] (math-reference §0), `> 0`.
     pub fn shear_stress_derivative(&self, g: f64) -> f64 {
         let d = self.mu_0_pa_s - self.mu_inf_pa_s;
         let m = 0.5 * (self.n - 1.0);

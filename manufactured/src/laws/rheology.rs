@@ -24,7 +24,7 @@ pub enum Upscaling {
     /// Area-averaged viscosity in a capillary of radius `char_radius_m` carrying the seepage
     /// velocity, variant A (math-reference §3.2, §3.4).
     AverageViscosity {
-        /// Characteristic pore radius R_char [m].
+        /// Characteristic pore radius R_char \[m\].
         char_radius_m: f64,
     },
 }
@@ -34,7 +34,7 @@ pub enum Upscaling {
 pub enum Rheology {
     /// Constant viscosity.
     Newtonian {
-        /// Viscosity μ [Pa s].
+        /// Viscosity μ \[Pa s\].
         mu_pa_s: f64,
     },
     /// Carreau fluid with an upscaling model.
@@ -64,7 +64,7 @@ impl Rheology {
         }
     }
 
-    /// Zero-rate viscosity [Pa s].
+    /// Zero-rate viscosity \[Pa s\].
     pub fn mu_zero_pa_s(&self) -> f64 {
         match self {
             Rheology::Newtonian { mu_pa_s } => *mu_pa_s,
@@ -72,7 +72,7 @@ impl Rheology {
         }
     }
 
-    /// `μ_eff` [Pa s] at seepage velocity `w ≥ 0` [m/s], volume fraction `n_beta`, relative
+    /// `μ_eff` \[Pa s\] at seepage velocity `w ≥ 0` \[m/s\], volume fraction `n_beta`, relative
     /// permeability `kr` and intrinsic permeability `k_m2` (the latter three are used by the
     /// capillary-bundle models only). Explicit in `w` (used by Buckley–Leverett).
     pub fn viscosity_at_seepage<T: Scalar>(&self, w: T, n_beta: T, kr: T, k_m2: f64) -> Result<T> {
@@ -99,7 +99,7 @@ impl Rheology {
         }
     }
 
-    /// Darcy flux `q = −(k_r K/μ_eff) ∇p` [m/s] with `μ_eff` from the implicit closure
+    /// Darcy flux `q = −(k_r K/μ_eff) ∇p` \[m/s\] with `μ_eff` from the implicit closure
     /// `|q| μ_eff(|q|/n^β) = k_r K |∇p|`; returns `(q, μ_eff)`.
     ///
     /// `kr ≤ 0` gives `q = 0`. On the zero-shear plateau (Newtonian estimate `λ γ̇ < 1e-8`,
