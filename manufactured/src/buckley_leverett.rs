@@ -74,6 +74,8 @@ pub struct BuckleyLeverett {
     pub params: BuckleyLeverettParams,
     /// Waves ordered from `s_R` (leading) to `s_L` (trailing).
     pub waves: Vec<Wave>,
+    /// Speed of the leading wave edge \[m/s\].
+    front_speed_m_per_s: f64,
 }
 
 impl BuckleyLeverettParams {
@@ -290,17 +292,20 @@ impl BuckleyLeverett {
                 };
             }
         }
-        Ok(BuckleyLeverett { params, waves })
+        let front_speed_m_per_s = match waves[0] {
+            Wave::Shock { speed_m_per_s, .. } => speed_m_per_s,
+            Wave::Fan { lower, .. } => c * params.fractional_flow_derivative(lower)?,
+        };
+        Ok(BuckleyLeverett {
+            params,
+            waves,
+            front_speed_m_per_s,
+        })
     }
 
     /// Speed of the leading wave edge \[m/s\] (the leading shock, for the usual s_R = 0).
     pub fn front_speed(&self) -> f64 {
-        match self.waves[0] {
-            Wave::Shock { speed_m_per_s, .. } => speed_m_per_s,
-            Wave::Fan { lower, .. } => {
-                self.params.c() * self.params.fractional_flow_derivative(lower).unwrap_or(0.0)
-            }
-        }
+        self.front_speed_m_per_s
     }
 
     /// Upstream state `s*` of the leading shock, if the leading wave is a shock.
