@@ -1,1 +1,170 @@
-//! (in progress)
+//! Brooks–Corey relative permeabilities of cement (C) and marrow (M), model.md §3,
+//! math-reference §4.1, with s = s^M the marrow saturation and λ_bc > 0 the uniformity
+//! parameter:
+//!
+//! $$k_r^C(s) = (1-s)^2\,[1 - s^{(2+\lambda)/\lambda}],\qquad
+//!   k_r^M(s) = s^{(2+3\lambda)/\lambda}.$$
+//!
+//! These equal DuMux `BrooksCorey` with marrow as the wetting phase and S_e = s^M
+//! (k_rw = S_e^{2/λ+3}, k_rn = (1−S_e)²(1−S_e^{2/λ+1})).
+//!
+//! Derivatives with respect to s (a = (2+λ)/λ, b = (2+3λ)/λ):
+//!
+//! dk_r^C/ds = −2(1−s)(1−s^a) − a (1−s)² s^(a−1),   dk_r^M/ds = b s^(b−1).
+//!
+//! **Extension outside [0, 1].** Newton iterates may step slightly outside the physical range
+//! by round-off. Every function here evaluates at the clamped saturation clamp(s, 0, 1) and
+//! the derivatives are zero for s < 0 and s > 1 (the constant continuation): values stay in
+//! [0, 1] and finite for every finite s (a NaN saturation propagates as NaN, it is a caller
+//! bug). The continuation is C¹ where the one-sided derivative at the clamp point is zero
+//! (k_r^C at s = 1, k_r^M at s = 0) and only C⁰ elsewhere (k_r^C at s = 0 has slope −2,
+//! k_r^M at s = 1 has slope b); the physical range itself is unaffected.
+
+use crate::error::{Error, Result};
+
+/// Brooks–Corey relative-permeability law. Construct with [`BrooksCorey::new`] (validated).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrooksCorey {
+    /// Pore-size distribution (uniformity) index λ_bc [-], > 0.
+    pub lambda_bc: f64,
+}
+
+impl BrooksCorey {
+    /// Validated constructor: λ_bc finite and > 0 (error names `lambda-bc`).
+    pub fn new(lambda_bc: f64) -> Result<Self> {
+        if !(lambda_bc.is_finite() && lambda_bc > 0.0) {
+            return Err(Error::invalid(
+                "lambda-bc",
+                lambda_bc,
+                "a finite uniformity index > 0",
+            ));
+        }
+        Ok(BrooksCorey { lambda_bc })
+    }
+
+    /// Exponent a = (2+λ)/λ of the cement law.
+    #[inline]
+    fn a(&self) -> f64 {
+        1.0 + 2.0 / self.lambda_bc
+    }
+
+    /// Exponent b = (2+3λ)/λ of the marrow law.
+    #[inline]
+    fn b(&self) -> f64 {
+        3.0 + 2.0 / self.lambda_bc
+    }
+
+    /// Cement relative permeability k_r^C(s) ∈ [0, 1], s = marrow saturation (clamped to [0, 1]).
+    #[inline]
+    pub fn kr_cement(&self, s_m: f64) -> f64 {
+        let s = s_m.clamp(0.0, 1.0);
+        let one_m = 1.0 - s;
+        one_m * one_m * (1.0 - s.powf(self.a()))
+    }
+
+    /// dk_r^C/ds [-]; zero outside [0, 1].
+    #[inline]
+    pub fn d_kr_cement(&self, s_m: f64) -> f64 {
+        if !(0.0..=1.0).contains(&s_m) {
+            return 0.0;
+        }
+        let s = s_m;
+        let a = self.a();
+        let one_m = 1.0 - s;
+        -2.0 * one_m * (1.0 - s.powf(a)) - a * one_m * one_m * s.powf(a - 1.0)
+    }
+
+    /// Marrow relative permeability k_r^M(s) ∈ [0, 1], s = marrow saturation (clamped to [0, 1]).
+    #[inline]
+    pub fn kr_marrow(&self, s_m: f64) -> f64 {
+        s_m.clamp(0.0, 1.0).powf(self.b())
+    }
+
+    /// dk_r^M/ds [-]; zero outside [0, 1].
+    #[inline]
+    pub fn d_kr_marrow(&self, s_m: f64) -> f64 {
+        if !(0.0..=1.0).contains(&s_m) {
+            return 0.0;
+        }
+        let b = self.b();
+        b * s_m.powf(b - 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn endpoints_and_lambda_two_closed_form() {
+        let bc = BrooksCorey::new(2.0).unwrap();
+        // Endpoints: cement fills the pores at s = 0, marrow at s = 1.
+        assert_eq!(bc.kr_cement(0.0), 1.0);
+        assert_eq!(bc.kr_cement(1.0), 0.0);
+        assert_eq!(bc.kr_marrow(0.0), 0.0);
+        assert_eq!(bc.kr_marrow(1.0), 1.0);
+        // λ = 2: a = 2, b = 4. At s = 1/2: k_r^C = (1/4)(1 − 1/4) = 3/16, k_r^M = 1/16.
+        assert!((bc.kr_cement(0.5) - 3.0 / 16.0).abs() <= 1e-15);
+        assert!((bc.kr_marrow(0.5) - 1.0 / 16.0).abs() <= 1e-15);
+        // Derivatives there: −2(1/2)(3/4) − 2(1/4)(1/2) = −1, and 4 (1/2)³ = 1/2.
+        assert!((bc.d_kr_cement(0.5) + 1.0).abs() <= 1e-15);
+        assert!((bc.d_kr_marrow(0.5) - 0.5).abs() <= 1e-15);
+    }
+
+    #[test]
+    fn extension_outside_unit_interval_is_constant_and_finite() {
+        let bc = BrooksCorey::new(0.7).unwrap();
+        for s in [-1e-14, -0.3, -1e300] {
+            assert_eq!(bc.kr_cement(s), 1.0);
+            assert_eq!(bc.kr_marrow(s), 0.0);
+            assert_eq!(bc.d_kr_cement(s), 0.0);
+            assert_eq!(bc.d_kr_marrow(s), 0.0);
+        }
+        for s in [1.0 + 1e-14, 1.5, 1e300] {
+            assert_eq!(bc.kr_cement(s), 0.0);
+            assert_eq!(bc.kr_marrow(s), 1.0);
+            assert_eq!(bc.d_kr_cement(s), 0.0);
+            assert_eq!(bc.d_kr_marrow(s), 0.0);
+        }
+    }
+
+    #[test]
+    fn rejects_nonpositive_lambda_by_name() {
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = BrooksCorey::new(bad).unwrap_err().to_string();
+            assert!(e.contains("lambda-bc"), "{e}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn bounded_and_monotone(lambda in 0.1f64..10.0, s1 in 0.0f64..1.0, s2 in 0.0f64..1.0) {
+            let bc = BrooksCorey::new(lambda).unwrap();
+            let (lo, hi) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
+            for s in [lo, hi] {
+                prop_assert!((0.0..=1.0).contains(&bc.kr_cement(s)));
+                prop_assert!((0.0..=1.0).contains(&bc.kr_marrow(s)));
+                prop_assert!(bc.d_kr_cement(s) <= 0.0);
+                prop_assert!(bc.d_kr_marrow(s) >= 0.0);
+            }
+            prop_assert!(bc.kr_cement(lo) >= bc.kr_cement(hi));
+            prop_assert!(bc.kr_marrow(lo) <= bc.kr_marrow(hi));
+        }
+
+        #[test]
+        fn derivatives_match_central_differences(lambda in 0.1f64..10.0, s in 0.01f64..0.99) {
+            let bc = BrooksCorey::new(lambda).unwrap();
+            let h = 1e-6;
+            let fd_c = (bc.kr_cement(s + h) - bc.kr_cement(s - h)) / (2.0 * h);
+            let fd_m = (bc.kr_marrow(s + h) - bc.kr_marrow(s - h)) / (2.0 * h);
+            // Central differences: truncation h² f'''/6 with f''' = O(b³ s^(b−3)) ≤ ~1e4 for
+            // λ ≥ 0.1 on [0.01, 0.99] (b ≤ 23) → ≤ 1e-8; round-off 1e-16/h = 1e-10.
+            let tol_c = 1e-7 * (1.0 + bc.d_kr_cement(s).abs());
+            let tol_m = 1e-7 * (1.0 + bc.d_kr_marrow(s).abs());
+            prop_assert!((fd_c - bc.d_kr_cement(s)).abs() <= tol_c, "{} vs {}", fd_c, bc.d_kr_cement(s));
+            prop_assert!((fd_m - bc.d_kr_marrow(s)).abs() <= tol_m, "{} vs {}", fd_m, bc.d_kr_marrow(s));
+        }
+    }
+}

@@ -53,3 +53,118 @@ pub trait Upscaling: Send + Sync + std::fmt::Debug {
     /// exactly the constant viscosity (derivatives zero) for a Newtonian `fluid`.
     fn effective_viscosity(&self, fluid: &Carreau, state: &PoreState) -> EffectiveViscosity;
 }
+
+/// Choice of upscaling model, as written in scenario files and selected on the command line.
+///
+/// TOML examples: `model = "cannella"`, `model = "hirasaki-pope"`,
+/// `model = "capillary-bundle"` with `c = 1.5`, `model = "average-viscosity"` with
+/// `r_char_m = 0.32e-3` and optionally `variant = "b"` (default `"a"`).
+///
+/// Unknown keys are rejected for the variants that carry fields; serde cannot do so for the
+/// unit variants (`cannella`, `hirasaki-pope`) of an internally tagged enum, where a stray key
+/// is ignored.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "model", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum UpscalingModel {
+    /// Capillary bundle with C = 6.0 (Cannella et al. 1988).
+    Cannella,
+    /// Capillary bundle with C = 0.69 (Hirasaki & Pope 1974).
+    HirasakiPope,
+    /// Capillary bundle with a user constant C > 0.
+    CapillaryBundle {
+        /// Model constant C [-].
+        c: f64,
+    },
+    /// Average viscosity of Eberhard et al. 2019 (math-reference §3).
+    AverageViscosity {
+        /// Characteristic pore radius R_char [m], > 0.
+        r_char_m: f64,
+        /// Kinematic variant (math-reference §3.2), default A.
+        #[serde(default)]
+        variant: crate::physics::average_viscosity::Variant,
+    },
+}
+
+impl UpscalingModel {
+    /// Validate the parameters and build the model.
+    pub fn build(&self) -> crate::Result<std::sync::Arc<dyn Upscaling>> {
+        use crate::physics::average_viscosity::AverageViscosity;
+        use crate::physics::capillary_bundle::CapillaryBundle;
+        Ok(match self {
+            UpscalingModel::Cannella => std::sync::Arc::new(CapillaryBundle::cannella()),
+            UpscalingModel::HirasakiPope => std::sync::Arc::new(CapillaryBundle::hirasaki_pope()),
+            UpscalingModel::CapillaryBundle { c } => std::sync::Arc::new(CapillaryBundle::new(*c)?),
+            UpscalingModel::AverageViscosity { r_char_m, variant } => {
+                std::sync::Arc::new(AverageViscosity::new(*r_char_m, *variant)?)
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_parses_from_toml_and_builds() {
+        let m: UpscalingModel = toml::from_str(r#"model = "cannella""#).unwrap();
+        assert_eq!(m, UpscalingModel::Cannella);
+        assert_eq!(m.build().unwrap().name(), "cannella");
+        let m: UpscalingModel = toml::from_str(r#"model = "hirasaki-pope""#).unwrap();
+        assert_eq!(m.build().unwrap().name(), "hirasaki-pope");
+        let m: UpscalingModel = toml::from_str("model = \"capillary-bundle\"\nc = 1.5").unwrap();
+        assert_eq!(m, UpscalingModel::CapillaryBundle { c: 1.5 });
+        assert_eq!(m.build().unwrap().name(), "capillary-bundle");
+        let m: UpscalingModel =
+            toml::from_str("model = \"average-viscosity\"\nr_char_m = 0.32e-3").unwrap();
+        assert_eq!(
+            m,
+            UpscalingModel::AverageViscosity {
+                r_char_m: 0.32e-3,
+                variant: crate::physics::average_viscosity::Variant::A
+            }
+        );
+        assert_eq!(m.build().unwrap().name(), "average-viscosity");
+        let m: UpscalingModel =
+            toml::from_str("model = \"average-viscosity\"\nr_char_m = 1e-3\nvariant = \"c\"")
+                .unwrap();
+        assert!(matches!(
+            m,
+            UpscalingModel::AverageViscosity {
+                variant: crate::physics::average_viscosity::Variant::C,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn config_rejects_unknown_keys_models_and_bad_values() {
+        // Unknown keys are rejected for the variants with fields. (serde cannot reject extra
+        // keys next to a unit variant of an internally tagged enum: `model = "cannella"` with
+        // a stray `c = 2.0` is accepted and the key ignored.)
+        assert!(
+            toml::from_str::<UpscalingModel>("model = \"capillary-bundle\"\nc = 2.0\nC = 3.0")
+                .is_err()
+        );
+        assert!(toml::from_str::<UpscalingModel>(
+            "model = \"average-viscosity\"\nr_char_m = 1e-3\nradius = 2.0"
+        )
+        .is_err());
+        assert!(toml::from_str::<UpscalingModel>("model = \"carreau-yasuda\"").is_err());
+        assert!(toml::from_str::<UpscalingModel>("model = \"capillary-bundle\"").is_err());
+        let e = UpscalingModel::CapillaryBundle { c: -1.0 }
+            .build()
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("c") && e.to_string().contains("-1"),
+            "{e}"
+        );
+        let e = UpscalingModel::AverageViscosity {
+            r_char_m: 0.0,
+            variant: Default::default(),
+        }
+        .build()
+        .unwrap_err();
+        assert!(e.to_string().contains("r-char"), "{e}");
+    }
+}
