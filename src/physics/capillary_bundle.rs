@@ -122,7 +122,7 @@ impl Upscaling for CapillaryBundle {
             d_mu_d_kr: 0.0,
             d_mu_d_grad_p: 0.0,
         };
-        if !(kk > 0.0) {
+        if kk.is_nan() || kk <= 0.0 {
             // No mobility: the phase does not flow, zero-velocity limit (see module docs).
             return constant(fluid.mu_0_pa_s, 0.0);
         }

@@ -239,7 +239,7 @@ mod tests {
             let eps = sym(v);
             let s = l.stress(&eps);
             // σ is symmetric for symmetric ε.
-            for i in 0..3 { for j in 0..3 { prop_assert_eq!(s[i][j], s[j][i]); } }
+            for (i, row) in s.iter().enumerate() { for (j, v) in row.iter().enumerate() { prop_assert_eq!(*v, s[j][i]); } }
             let ev = strain_to_voigt(&eps);
             let sv = stress_to_voigt(&s);
             let c = l.tangent_voigt();
