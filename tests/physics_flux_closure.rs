@@ -422,3 +422,33 @@ fn check_single_valued_rejects_bad_range() {
         assert!(e.to_string().contains("grad-p-range"), "{e}");
     }
 }
+
+#[test]
+fn guess_changes_iterations_not_result() {
+    let fl = law(cement(), CapillaryBundle::cannella());
+    let p = ClosureParams::default();
+    for g in [1e3, 1e6, 1e9] {
+        let inp = input(0.6, 0.5, 2.1e-9, g);
+        let cold = fl.closure(&inp, &p).unwrap();
+        // A guess 1 % off (a previous Newton iterate) and absurd guesses.
+        for guess in [1.01 * cold.darcy_flux_m_per_s, 1e-30, 1e30, -1.0, f64::NAN] {
+            let warm = fl.closure_with_guess(&inp, &p, guess).unwrap();
+            // Both solve to 1e-13 relative residual with log slope ≥ n = 0.3: ≤ 1e-12 apart.
+            let q = cold.darcy_flux_m_per_s;
+            assert!(
+                (warm.darcy_flux_m_per_s - q).abs() <= 1e-12 * q,
+                "guess {guess}"
+            );
+        }
+        let warm = fl
+            .closure_with_guess(&inp, &p, 1.01 * cold.darcy_flux_m_per_s)
+            .unwrap();
+        // From 1 % off, log-space Newton (quadratic, O(1) slope) evaluates at errors ≈ 1e-2,
+        // 1e-4, 1e-8 and ≈ 1e-16; the fourth evaluation confirms convergence: ≤ 4.
+        assert!(
+            warm.iterations <= 4,
+            "{} iterations from a 1 % guess",
+            warm.iterations
+        );
+    }
+}

@@ -41,15 +41,18 @@ pub const C_HIRASAKI_POPE: f64 = 0.69;
 
 /// The shift factor B(n) = [(3n+1)/(4n)]^(n/(n−1)) of the effective shear rate, for n > 0.
 ///
-/// Evaluated as exp( n/(n−1) · [ln_1p(3ε/4) − ln_1p(ε)] ), ε = n − 1, which keeps full precision
-/// near n = 1; for |ε| < 1e-6 the series ln B = −1/4 − ε/32 + 5ε²/192 + O(ε³) is used
+/// Evaluated as exp( n/(n−1) · [ln_1p(3ε/4) − ln_1p(ε)] ), ε = n − 1, for |ε| < 1/4 (full
+/// precision near n = 1), as the direct power otherwise; for |ε| < 1e-6 the series ln B = −1/4 − ε/32 + 5ε²/192 + O(ε³) is used
 /// (B(1) = e^(−1/4)).
 pub fn shift_factor(n: f64) -> f64 {
     let eps = n - 1.0;
     if eps.abs() < 1e-6 {
         (-0.25 - eps / 32.0 + 5.0 * eps * eps / 192.0).exp()
-    } else {
+    } else if eps.abs() < 0.25 {
         (n / eps * ((0.75 * eps).ln_1p() - eps.ln_1p())).exp()
+    } else {
+        // Far from n = 1 the direct power is as accurate and one transcendental cheaper.
+        ((3.0 * n + 1.0) / (4.0 * n)).powf(n / eps)
     }
 }
 
@@ -94,13 +97,6 @@ impl CapillaryBundle {
     }
 }
 
-/// μ'(γ̇)/γ̇ = D (n−1) λ² (1+λ²γ̇²)^((n−3)/2) [Pa s³], finite at γ̇ = 0.
-#[inline]
-fn d_viscosity_over_rate(f: &Carreau, g: f64) -> f64 {
-    let l2 = f.lambda_s * f.lambda_s;
-    (f.mu_0_pa_s - f.mu_inf_pa_s) * (f.n - 1.0) * l2 * (1.0 + l2 * g * g).powf(0.5 * (f.n - 3.0))
-}
-
 impl Upscaling for CapillaryBundle {
     fn name(&self) -> &'static str {
         if self.c == C_CANNELLA {
@@ -137,13 +133,20 @@ impl Upscaling for CapillaryBundle {
         if !g.is_finite() {
             return constant(fluid.mu_inf_pa_s, g);
         }
-        let mu = fluid.viscosity(g);
-        let mp = fluid.d_viscosity(g);
+        // One power for the law and both derivatives: p = s^((n−3)/2), s = 1 + λ²γ̇²;
+        // μ = μ∞ + D s p, μ'/γ̇ = D (n−1) λ² p, μ' = (μ'/γ̇) γ̇.
+        let l2 = fluid.lambda_s * fluid.lambda_s;
+        let d = fluid.mu_0_pa_s - fluid.mu_inf_pa_s;
+        let s = 1.0 + l2 * g * g;
+        let p = s.powf(0.5 * (fluid.n - 3.0));
+        let mu = fluid.mu_inf_pa_s + d * s * p;
+        let mp_over_g = d * (fluid.n - 1.0) * l2 * p;
+        let mp = mp_over_g * g;
         EffectiveViscosity {
             mu_pa_s: mu,
             shear_rate_per_s: g,
             d_mu_d_velocity: mp * rate,
-            d_mu_d_phase_fraction: 0.5 * d_viscosity_over_rate(fluid, g) * cb * cb * w * w / kk,
+            d_mu_d_phase_fraction: 0.5 * mp_over_g * cb * cb * w * w / kk,
             d_mu_d_kr: -mp * g / (2.0 * state.k_r),
             d_mu_d_grad_p: 0.0,
         }
@@ -183,6 +186,21 @@ mod tests {
             let direct = (1.0 + e) / e * ((0.75 * e).ln_1p() - e.ln_1p());
             assert!(
                 (shift_factor(1.0 + e).ln() - direct).abs() <= 1e-14,
+                "eps={e}"
+            );
+        }
+        // Continuity across the switch to the direct power at |n−1| = 1/4: both forms are
+        // accurate to a few ulps there.
+        for e in [0.2499f64, 0.2501, -0.2499, -0.2501] {
+            let n = 1.0 + e;
+            let via_log = (n / e * ((0.75 * e).ln_1p() - e.ln_1p())).exp();
+            let direct = ((3.0 * n + 1.0) / (4.0 * n)).powf(n / e);
+            assert!(
+                (shift_factor(n) - via_log).abs() <= 1e-14 * via_log,
+                "eps={e}"
+            );
+            assert!(
+                (shift_factor(n) - direct).abs() <= 1e-14 * direct,
                 "eps={e}"
             );
         }

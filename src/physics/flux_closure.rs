@@ -14,7 +14,7 @@
 //! power-law index of the fluid), started from the Newtonian flux k_r K G / μ_0. Every
 //! evaluation updates a bracket [lo, hi] (f < 0 below, f > 0 above); a Newton step that leaves
 //! the bracket is replaced by bisection once both ends are known, and unbracketed steps are
-//! limited to a factor e^4 in |q|. Converged when |R|/(k_r K G) ≤ `rel_tol`, or when the
+//! limited to a factor e^10 in |q|. Converged when |R|/(k_r K G) ≤ `rel_tol`, or when the
 //! bracket has shrunk to a few ulps of y (the equation is then solved to machine precision
 //! in |q| and model round-off dominates). No allocation.
 //!
@@ -107,7 +107,7 @@ impl Default for ClosureParams {
 }
 
 /// Largest change of y = ln|q| per step while the root is not yet bracketed.
-const MAX_UNBRACKETED_STEP: f64 = 4.0;
+const MAX_UNBRACKETED_STEP: f64 = 10.0;
 
 impl FluidLaw {
     /// A Newtonian fluid of viscosity `mu_pa_s` (> 0), no upscaling model.
@@ -181,6 +181,19 @@ impl FluidLaw {
     /// [`Error::Numerical`] when Newton does not converge or the root has R_q ≤ 0 (the
     /// flux–gradient map is not single-valued there).
     pub fn closure(&self, input: &ClosureInput, params: &ClosureParams) -> Result<ClosureOutput> {
+        self.closure_with_guess(input, params, f64::NAN)
+    }
+
+    /// [`closure`](Self::closure) started from `flux_guess_m_per_s` (e.g. the flux of the
+    /// previous Newton iterate at this face) instead of the Newtonian flux k_r K G / μ_0; a
+    /// guess that is not finite and > 0 falls back to the Newtonian start. Same result to the
+    /// tolerance, fewer iterations when the guess is close.
+    pub fn closure_with_guess(
+        &self,
+        input: &ClosureInput,
+        params: &ClosureParams,
+        flux_guess_m_per_s: f64,
+    ) -> Result<ClosureOutput> {
         validate(input)?;
         let mu0 = self.carreau.mu_0_pa_s;
         let target = input.k_r * input.permeability_m2 * input.grad_p_pa_per_m;
@@ -211,7 +224,11 @@ impl FluidLaw {
         let ln_target = target.ln();
         let mut lo = f64::NEG_INFINITY;
         let mut hi = f64::INFINITY;
-        let mut y = ln_target - mu0.ln();
+        let mut y = if flux_guess_m_per_s.is_finite() && flux_guess_m_per_s > 0.0 {
+            flux_guess_m_per_s.ln()
+        } else {
+            ln_target - mu0.ln()
+        };
         for it in 1..=params.max_iterations {
             let q = y.exp();
             let e = Self::eval(model, fluid, q, input);
