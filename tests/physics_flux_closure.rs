@@ -452,3 +452,29 @@ fn guess_changes_iterations_not_result() {
         );
     }
 }
+
+#[test]
+fn closure_on_non_monotone_model_returns_a_root_or_a_named_error() {
+    // §3.5 fluid with the quadrature average-viscosity model: across the gradients where
+    // |q| μ_eff is not monotone the closure must either find a root on an increasing branch
+    // (equation satisfied, finite derivatives) or fail with Error::Numerical — never NaN/panic.
+    let fl = law(extreme(), QuadratureAverageViscosity { r_m: 0.32e-3 });
+    let (mut roots, mut errors) = (0, 0);
+    for g in [1e6, 3e6, 1e7, 3e7, 1e8] {
+        let inp = input(1.0, 0.92, 2.1e-9, g);
+        match fl.closure(&inp, &ClosureParams::default()) {
+            Ok(o) => {
+                let target = 2.1e-9 * g;
+                assert!((o.darcy_flux_m_per_s * o.mu_pa_s - target).abs() <= 1e-12 * target);
+                assert!(o.d_mu_d_grad_p.is_finite() && o.d_mu_d_kr.is_finite());
+                roots += 1;
+            }
+            Err(e) => {
+                assert_eq!(e.exit_code(), 1, "{e}");
+                assert!(e.to_string().contains("flux closure"), "{e}");
+                errors += 1;
+            }
+        }
+    }
+    eprintln!("non-monotone example: {roots} roots, {errors} errors");
+}
