@@ -207,11 +207,15 @@ mod tests {
         // Plateau (λγ̇ ≪ 1), transition (λγ̇ ~ 1), power-law range (λγ̇ ≫ 1).
         let f = cement();
         for g in [1e-3, 0.7, 3e2] {
-            let h = 1e-6 * g;
+            let h = 1e-4 * g;
             let fd_mu = (f.viscosity(g + h) - f.viscosity(g - h)) / (2.0 * h);
             let fd_tau = (f.shear_stress(g + h) - f.shear_stress(g - h)) / (2.0 * h);
-            assert!((fd_mu - f.d_viscosity(g)).abs() <= 1e-6 * f.d_viscosity(g).abs().max(1e-12));
-            assert!((fd_tau - f.d_shear_stress(g)).abs() <= 1e-6 * f.d_shear_stress(g));
+            // Central differences: truncation O(h²) relative (≤ 1e-7 at h = 1e-4 γ̇) plus
+            // round-off ≈ 4 ε |f| / h, which dominates on the plateau where dμ/dγ̇ → 0.
+            let round_mu = 4.0 * f64::EPSILON * f.viscosity(g) / h;
+            let round_tau = 4.0 * f64::EPSILON * f.shear_stress(g) / h;
+            assert!((fd_mu - f.d_viscosity(g)).abs() <= 1e-6 * f.d_viscosity(g).abs() + round_mu, "g={g}");
+            assert!((fd_tau - f.d_shear_stress(g)).abs() <= 1e-6 * f.d_shear_stress(g) + round_tau, "g={g}");
         }
     }
 
