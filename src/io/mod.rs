@@ -1,1 +1,15 @@
-//! (in progress)
+//! Output: VTU meshes with fields, PVD time series, atomic file writes.
+//!
+//! | file | defines |
+//! |---|---|
+//! | `atomic` | [`write_atomic`]: temp file + rename, used by every writer |
+//! | `vtu` | [`write_vtu`], [`FieldData`]: ASCII VTK unstructured grid (hex8) |
+//! | `pvd` | [`PvdWriter`]: ParaView time-series collection |
+
+pub mod atomic;
+pub mod pvd;
+pub mod vtu;
+
+pub use atomic::write_atomic;
+pub use pvd::PvdWriter;
+pub use vtu::{write_vtu, FieldData};

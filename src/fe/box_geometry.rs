@@ -1,0 +1,302 @@
+//! Geometry of the box method (vertex-centred control volumes, math-reference §5.1–5.4).
+//!
+//! Each hexahedron splits into 8 **sub-control volumes** (scv k = image of the reference
+//! sub-cube between vertex k and the cell centre) separated by 12 interior **sub-control-volume
+//! faces** (scvf k = image of the reference quarter-plane on edge k's mid-plane, between the
+//! edge midpoint, the centres of the two faces containing the edge and the cell centre).
+//! Local numbering: [`crate::fe::q1`] (VTK vertex order, Dune edge and face order).
+//!
+//! Conventions, used by assembly and tests alike:
+//! - **area vector** of a (possibly non-planar) face piece with physical corners `P0..P3` in
+//!   cyclic order: `A = ½ (P2 − P0) × (P3 − P1)`. The trilinear map is linear along reference
+//!   coordinate lines, so the pieces' edges are straight and `A` is the exact vector area
+//!   `∫ n dA` of the curved piece; hence every scv is closed (Σ ±A = 0) to round-off.
+//!   `area = |A|`, unit normal `A/|A|` (for a non-planar piece this is the area of its planar
+//!   projection, as in DuMux).
+//! - **integration point** (`ip`): the piece's **reference-space centre** mapped to physical
+//!   space, e.g. scvf 6 (edge 0–1) at `ξ = (½, ¼, ¼)`; shape values and the full Q1 gradients of
+//!   all 8 cell vertices are evaluated there (math-reference §5.2–5.3). On affine cells this is
+//!   the centroid of the piece, and the midpoint rule is exact for linear fields.
+//! - **scv volume**: `∫ det J` over the reference sub-cube with 2×2×2 Gauss points (exact:
+//!   det J of a trilinear map has degree ≤ 2 in each reference coordinate).
+//! - **boundary scvfs**: every tagged boundary face is split into 4 quarters, one per face
+//!   corner (reference sub-square between the corner, the two edge midpoints and the face
+//!   centre), each attached to the scv of its corner; the normal points out of the cell.
+
+use super::q1;
+use crate::error::{Error, Result};
+use crate::mesh::HexMesh;
+
+/// Interior sub-control-volume face of a cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scvf {
+    /// Local vertices `(i, j)` whose scvs it separates (the edge's end points).
+    pub local: [u8; 2],
+    /// Unit normal × area [m²], pointing from `local[0]`'s scv to `local[1]`'s.
+    pub area_normal: [f64; 3],
+    /// Area `|area_normal|` [m²].
+    pub area: f64,
+    /// Integration point [m] (reference-space centre of the piece, mapped).
+    pub ip: [f64; 3],
+    /// Shape values of the 8 cell vertices at `ip`.
+    pub shape: [f64; 8],
+    /// Physical gradients of the 8 cell shape functions at `ip` [1/m].
+    pub grad: [[f64; 3]; 8],
+}
+
+/// One corner quarter of a tagged boundary face, attached to the scv of `local_vertex`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryScvf {
+    /// Cell the face belongs to.
+    pub cell: usize,
+    /// Local vertex (corner of the face) whose scv owns this piece.
+    pub local_vertex: u8,
+    /// Global id of that vertex.
+    pub vertex: usize,
+    /// Boundary tag id.
+    pub tag: u32,
+    /// Area [m²].
+    pub area: f64,
+    /// Outward unit normal.
+    pub unit_normal: [f64; 3],
+    /// Integration point [m].
+    pub ip: [f64; 3],
+    /// Shape values of the 8 cell vertices at `ip`.
+    pub shape: [f64; 8],
+    /// Physical gradients of the 8 cell shape functions at `ip` [1/m].
+    pub grad: [[f64; 3]; 8],
+}
+
+/// Box-method geometry of a whole mesh, precomputed once (solution independent).
+#[derive(Debug, Clone)]
+pub struct BoxGeometry {
+    /// Sub-control volume per cell and local vertex [m³].
+    pub scv_volume: Vec<[f64; 8]>,
+    /// Box (dual cell) volume per vertex `|B_i| = Σ_{e ∋ i} |scv_{e,i}|` (lumped mass) [m³].
+    pub box_volume: Vec<f64>,
+    /// The 12 interior scvfs of each cell, in Dune edge order.
+    pub scvf: Vec<[Scvf; 12]>,
+    /// Corner quarters of every tagged boundary face, in `mesh.boundary_faces` order (4 each).
+    pub boundary_scvf: Vec<BoundaryScvf>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Vector area of the image of the reference square with centre `c` and half-extents along
+/// axes `b` and `d` of 0.25 (oriented by `e_b × e_d`).
+fn quarter_vector_area(x: &[[f64; 3]; 8], c: [f64; 3], b: usize, d: usize) -> [f64; 3] {
+    let corner = |sb: f64, sd: f64| {
+        let mut p = c;
+        p[b] += 0.25 * sb;
+        p[d] += 0.25 * sd;
+        q1::map_point(x, p)
+    };
+    let p0 = corner(-1.0, -1.0);
+    let p1 = corner(1.0, -1.0);
+    let p2 = corner(1.0, 1.0);
+    let p3 = corner(-1.0, 1.0);
+    let a = cross(sub(p2, p0), sub(p3, p1));
+    [0.5 * a[0], 0.5 * a[1], 0.5 * a[2]]
+}
+
+fn bad_cell(cell: usize, what: &str) -> Error {
+    Error::Mesh {
+        message: format!("cell {cell}: det J ≤ 0 at {what} (inverted or degenerate cell)"),
+    }
+}
+
+/// The 12 interior scvfs of a cell with corners `x` (cell index `cell` only for error messages).
+pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
+    let mut out = [Scvf {
+        local: [0, 0],
+        area_normal: [0.0; 3],
+        area: 0.0,
+        ip: [0.0; 3],
+        shape: [0.0; 8],
+        grad: [[0.0; 3]; 8],
+    }; 12];
+    for (k, &[i, j]) in q1::EDGES.iter().enumerate() {
+        let a = q1::EDGE_AXIS[k];
+        let (b, d) = ((a + 1) % 3, (a + 2) % 3); // e_b × e_d = e_a: normal from i to j
+        let vi = q1::REF_VERTICES[i];
+        let mut c = [0.5; 3];
+        c[b] = 0.5 * (vi[b] + 0.5);
+        c[d] = 0.5 * (vi[d] + 0.5);
+        let area_normal = quarter_vector_area(x, c, b, d);
+        let (shape, grad, _) =
+            q1::shape_and_gradients(x, c).ok_or_else(|| bad_cell(cell, &format!("scvf {k}")))?;
+        out[k] = Scvf {
+            local: [i as u8, j as u8],
+            area_normal,
+            area: norm(area_normal),
+            ip: q1::map_point(x, c),
+            shape,
+            grad,
+        };
+    }
+    Ok(out)
+}
+
+/// Sub-control volumes [m³] of a cell with corners `x`, per local vertex (2×2×2 Gauss per
+/// sub-cube, exact for the trilinear map).
+pub fn scv_volumes(x: &[[f64; 3]; 8]) -> [f64; 8] {
+    let g = 0.5 / 3f64.sqrt(); // Gauss points of [0, ½]: ¼ ∓ (¼)/√3
+    let pts = [0.25 - 0.5 * g, 0.25 + 0.5 * g];
+    let mut v = [0.0; 8];
+    for (k, r) in q1::REF_VERTICES.iter().enumerate() {
+        let mut s = 0.0;
+        for &pz in &pts {
+            for &py in &pts {
+                for &px in &pts {
+                    let xi = [px + 0.5 * r[0], py + 0.5 * r[1], pz + 0.5 * r[2]];
+                    s += q1::det3(&q1::jacobian(x, xi));
+                }
+            }
+        }
+        v[k] = s / 64.0; // each sub-cube has volume ⅛, 8 points of weight 1/64 each
+    }
+    v
+}
+
+/// The 4 corner quarters of local face `local_face` of cell `cell`, outward normals, labelled
+/// with `tag`. Also usable on untagged (interior) faces, e.g. for closure checks.
+pub fn face_quarters(
+    mesh: &HexMesh,
+    cell: usize,
+    local_face: usize,
+    tag: u32,
+) -> Result<[BoundaryScvf; 4]> {
+    if cell >= mesh.cells.len() || local_face >= 6 {
+        return Err(Error::Mesh {
+            message: format!(
+                "face {local_face} of cell {cell} does not exist ({} cells, faces 0..5)",
+                mesh.cells.len()
+            ),
+        });
+    }
+    let x = mesh.cell_coords(cell);
+    let (a, val) = q1::FACE_AXIS[local_face];
+    let (b, d) = ((a + 1) % 3, (a + 2) % 3);
+    let sign = if val > 0.5 { 1.0 } else { -1.0 }; // outward = sign · e_a in reference space
+    let mut out = Vec::with_capacity(4);
+    for &lv in &q1::FACE_VERTICES[local_face] {
+        let r = q1::REF_VERTICES[lv];
+        let mut c = [0.0; 3];
+        c[a] = val;
+        c[b] = 0.5 * (r[b] + 0.5);
+        c[d] = 0.5 * (r[d] + 0.5);
+        let av = quarter_vector_area(&x, c, b, d);
+        let area = norm(av);
+        let (shape, grad, _) = q1::shape_and_gradients(&x, c)
+            .ok_or_else(|| bad_cell(cell, &format!("face {local_face}")))?;
+        if !(area > 0.0) {
+            return Err(Error::Mesh {
+                message: format!("cell {cell} face {local_face}: degenerate (zero area)"),
+            });
+        }
+        out.push(BoundaryScvf {
+            cell,
+            local_vertex: lv as u8,
+            vertex: mesh.cells[cell][lv],
+            tag,
+            area,
+            unit_normal: [
+                sign * av[0] / area,
+                sign * av[1] / area,
+                sign * av[2] / area,
+            ],
+            ip: q1::map_point(&x, c),
+            shape,
+            grad,
+        });
+    }
+    Ok([out[0], out[1], out[2], out[3]])
+}
+
+impl BoxGeometry {
+    /// Precompute scv volumes, box volumes, interior and boundary scvfs of `mesh`.
+    /// Errors: an inverted/degenerate cell (named), or a boundary face out of range.
+    pub fn new(mesh: &HexMesh) -> Result<Self> {
+        let nc = mesh.cells.len();
+        let mut scv_volume = Vec::with_capacity(nc);
+        let mut scvf = Vec::with_capacity(nc);
+        let mut box_volume = vec![0.0; mesh.vertices.len()];
+        for c in 0..nc {
+            let x = mesh.cell_coords(c);
+            let det = q1::min_corner_det_j(&x);
+            if !(det > 0.0) {
+                return Err(Error::Mesh {
+                    message: format!("cell {c} is inverted or degenerate (min det J = {det:e} m³)"),
+                });
+            }
+            let v = scv_volumes(&x);
+            for k in 0..8 {
+                box_volume[mesh.cells[c][k]] += v[k];
+            }
+            scv_volume.push(v);
+            scvf.push(cell_scvfs(&x, c)?);
+        }
+        let mut boundary_scvf = Vec::with_capacity(4 * mesh.boundary_faces.len());
+        for bf in &mesh.boundary_faces {
+            boundary_scvf.extend(face_quarters(
+                mesh,
+                bf.cell,
+                bf.local_face as usize,
+                bf.tag,
+            )?);
+        }
+        Ok(BoxGeometry {
+            scv_volume,
+            box_volume,
+            scvf,
+            boundary_scvf,
+        })
+    }
+
+    /// Total area [m²] of the boundary pieces carrying `tag` (0 for an unused tag).
+    pub fn tag_area(&self, tag: u32) -> f64 {
+        self.boundary_scvf
+            .iter()
+            .filter(|b| b.tag == tag)
+            .map(|b| b.area)
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_cube_tables() {
+        // math-reference §5.2: on the unit cube every scvf has area ¼ with normal along its
+        // edge, and every scv has volume ⅛.
+        let x = q1::REF_VERTICES;
+        let f = cell_scvfs(&x, 0).unwrap();
+        for (k, s) in f.iter().enumerate() {
+            let a = q1::EDGE_AXIS[k];
+            assert!((s.area - 0.25).abs() < 1e-15);
+            assert!((s.area_normal[a] - 0.25).abs() < 1e-15);
+        }
+        // Table centres: scvf 6 (edge 0–1) at (½, ¼, ¼), scvf 3 (Dune (3,7) = VTK (2,6)) at (¾, ¾, ½).
+        assert_eq!(f[6].ip, [0.5, 0.25, 0.25]);
+        assert_eq!(f[3].ip, [0.75, 0.75, 0.5]);
+        for v in scv_volumes(&x) {
+            assert!((v - 0.125).abs() < 1e-15);
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! Quadrature points of one hexahedral cell with physical weights, shape values and gradients.
+
+use super::q1;
+use super::quadrature::gauss_legendre_cube;
+use crate::error::{Error, Result};
+use crate::mesh::HexMesh;
+
+/// One quadrature point in a cell: `∫_cell f dx ≈ Σ_q weight_q f(x_q)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadPoint {
+    /// Gauss weight × det J [m³].
+    pub weight: f64,
+    /// Physical position [m].
+    pub x: [f64; 3],
+    /// Shape values `N_j(x)` of the 8 cell vertices (local order).
+    pub shape: [f64; 8],
+    /// Physical gradients `∇N_j = J^{−T} ∇_ξ N_j` [1/m].
+    pub grad: [[f64; 3]; 8],
+}
+
+/// Tensor Gauss–Legendre points (`points_per_direction`³, 1..=4 per direction) of cell `cell`.
+/// 2×2×2 (model.md §4) integrates the Q1 stiffness exactly on parallelepipeds.
+/// Errors: unknown cell, unsupported rule, or `det J ≤ 0` at a point (names the cell).
+pub fn cell_quadrature(
+    mesh: &HexMesh,
+    cell: usize,
+    points_per_direction: usize,
+) -> Result<Vec<QuadPoint>> {
+    if cell >= mesh.cells.len() {
+        return Err(Error::invalid(
+            "cell",
+            cell,
+            format!("a cell index below {}", mesh.cells.len()),
+        ));
+    }
+    let rule = gauss_legendre_cube(points_per_direction)?;
+    let x = mesh.cell_coords(cell);
+    rule.iter()
+        .map(|&(xi, w)| {
+            let (shape, grad, det) =
+                q1::shape_and_gradients(&x, xi).ok_or_else(|| Error::Mesh {
+                    message: format!(
+                        "cell {cell}: det J ≤ 0 at reference point {xi:?} (inverted or degenerate)"
+                    ),
+                })?;
+            Ok(QuadPoint {
+                weight: w * det,
+                x: q1::map_point(&x, xi),
+                shape,
+                grad,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,283 @@
+//! The trilinear (Q1) hexahedron: reference cell, local numbering, shape functions, Jacobian.
+//!
+//! Reference cell `[0, 1]³` with coordinates `ξ = (ξ, η, ζ)`. Local vertices follow the
+//! **VTK_HEXAHEDRON** order (also Gmsh's hexahedron order), which is the order of
+//! [`crate::mesh::HexMesh::cells`]:
+//!
+//! | local vertex | 0 | 1 | 2 | 3 | 4 | 5 | 6 | 7 |
+//! |---|---|---|---|---|---|---|---|---|
+//! | ξ | 0 | 1 | 1 | 0 | 0 | 1 | 1 | 0 |
+//! | η | 0 | 0 | 1 | 1 | 0 | 0 | 1 | 1 |
+//! | ζ | 0 | 0 | 0 | 0 | 1 | 1 | 1 | 1 |
+//!
+//! i.e. 0..3 the bottom face (ζ = 0) counter-clockwise seen from above, 4..7 the vertices above
+//! them. Dune numbering (`i = x + 2y + 4z`, math-reference §5.2) differs by swapping 2↔3 and
+//! 6↔7: [`DUNE_TO_VTK`].
+//!
+//! Local faces follow the Dune face order (math-reference §5.2), vertices given in VTK numbers:
+//! 0: ξ = 0, 1: ξ = 1, 2: η = 0, 3: η = 1, 4: ζ = 0, 5: ζ = 1 ([`FACE_VERTICES`]).
+//!
+//! Shape functions `N_k(ξ) = Π_d (ξ_d if ξ_{k,d} = 1 else 1 − ξ_d)`; the isoparametric map
+//! `x(ξ) = Σ_k N_k(ξ) x_k`, Jacobian `J_{ad} = ∂x_a/∂ξ_d`, physical gradients
+//! `∇N_k = J^{−T} ∇_ξ N_k`.
+
+/// Reference coordinates of the 8 local vertices (VTK order).
+pub const REF_VERTICES: [[f64; 3]; 8] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 0.0, 1.0],
+    [1.0, 1.0, 1.0],
+    [0.0, 1.0, 1.0],
+];
+
+/// Dune local vertex `d` (`d = x + 2y + 4z`) is VTK local vertex `DUNE_TO_VTK[d]`.
+pub const DUNE_TO_VTK: [usize; 8] = [0, 1, 3, 2, 4, 5, 7, 6];
+
+/// Vertices of local face `f` (Dune face order: ξ=0, ξ=1, η=0, η=1, ζ=0, ζ=1), VTK numbers,
+/// listed counter-clockwise when seen from outside the cell (outward normal by the right-hand rule).
+pub const FACE_VERTICES: [[usize; 4]; 6] = [
+    [0, 4, 7, 3],
+    [1, 2, 6, 5],
+    [0, 1, 5, 4],
+    [3, 7, 6, 2],
+    [0, 3, 2, 1],
+    [4, 5, 6, 7],
+];
+
+/// Reference axis normal to local face `f` and the value of that coordinate on the face.
+pub const FACE_AXIS: [(usize, f64); 6] =
+    [(0, 0.0), (0, 1.0), (1, 0.0), (1, 1.0), (2, 0.0), (2, 1.0)];
+
+/// The 12 edges in Dune edge order (math-reference §5.2 table), VTK vertex numbers `(i, j)`,
+/// always with `ξ_i < ξ_j` along the edge's axis ([`EDGE_AXIS`]). Edge k carries interior
+/// sub-control-volume face k, separating the scvs of `i` and `j`.
+pub const EDGES: [[usize; 2]; 12] = [
+    [0, 4],
+    [1, 5],
+    [3, 7],
+    [2, 6],
+    [0, 3],
+    [1, 2],
+    [0, 1],
+    [3, 2],
+    [4, 7],
+    [5, 6],
+    [4, 5],
+    [7, 6],
+];
+
+/// Reference axis along which edge k runs (0: ξ, 1: η, 2: ζ).
+pub const EDGE_AXIS: [usize; 12] = [2, 2, 2, 2, 1, 1, 0, 0, 1, 1, 0, 0];
+
+/// Shape function values `N_k(ξ)` at reference point `xi`.
+pub fn shape_values(xi: [f64; 3]) -> [f64; 8] {
+    let mut n = [0.0; 8];
+    for (k, v) in REF_VERTICES.iter().enumerate() {
+        let mut p = 1.0;
+        for d in 0..3 {
+            p *= if v[d] > 0.5 { xi[d] } else { 1.0 - xi[d] };
+        }
+        n[k] = p;
+    }
+    n
+}
+
+/// Reference gradients `∂N_k/∂ξ_d` at reference point `xi`.
+pub fn shape_ref_gradients(xi: [f64; 3]) -> [[f64; 3]; 8] {
+    let mut g = [[0.0; 3]; 8];
+    for (k, v) in REF_VERTICES.iter().enumerate() {
+        // 1D factors and their derivatives.
+        let mut f = [0.0; 3];
+        let mut df = [0.0; 3];
+        for d in 0..3 {
+            if v[d] > 0.5 {
+                f[d] = xi[d];
+                df[d] = 1.0;
+            } else {
+                f[d] = 1.0 - xi[d];
+                df[d] = -1.0;
+            }
+        }
+        g[k] = [
+            df[0] * f[1] * f[2],
+            f[0] * df[1] * f[2],
+            f[0] * f[1] * df[2],
+        ];
+    }
+    g
+}
+
+/// Physical position `x(ξ) = Σ N_k(ξ) x_k` of reference point `xi` in a cell with corners `x`.
+pub fn map_point(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [f64; 3] {
+    let n = shape_values(xi);
+    let mut p = [0.0; 3];
+    for k in 0..8 {
+        for a in 0..3 {
+            p[a] += n[k] * x[k][a];
+        }
+    }
+    p
+}
+
+/// Jacobian `J_{ad} = ∂x_a/∂ξ_d = Σ_k x_{k,a} ∂N_k/∂ξ_d` [m] at reference point `xi`.
+pub fn jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [[f64; 3]; 3] {
+    let g = shape_ref_gradients(xi);
+    let mut j = [[0.0; 3]; 3];
+    for k in 0..8 {
+        for a in 0..3 {
+            for d in 0..3 {
+                j[a][d] += x[k][a] * g[k][d];
+            }
+        }
+    }
+    j
+}
+
+/// Determinant of a 3×3 matrix.
+pub fn det3(m: &[[f64; 3]; 3]) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// `J^{−T}` and `det J` at reference point `xi`; `None` if `det J ≤ 0` (inverted or degenerate).
+pub fn inverse_transpose_jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> Option<([[f64; 3]; 3], f64)> {
+    let j = jacobian(x, xi);
+    let det = det3(&j);
+    if !(det > 0.0) || !det.is_finite() {
+        return None;
+    }
+    // inverse = adj / det; J^{-T}_{ab} = (J^{-1})_{ba} = cof(J)_{ab} / det.
+    let mut cof = [[0.0; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            let (a1, a2) = ((a + 1) % 3, (a + 2) % 3);
+            let (b1, b2) = ((b + 1) % 3, (b + 2) % 3);
+            cof[a][b] = j[a1][b1] * j[a2][b2] - j[a1][b2] * j[a2][b1];
+        }
+    }
+    let mut jit = [[0.0; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            jit[a][b] = cof[a][b] / det;
+        }
+    }
+    Some((jit, det))
+}
+
+/// Shape values, physical gradients `∇N_k = J^{−T} ∇_ξ N_k` [1/m] and `det J` [m³] at `xi`;
+/// `None` if `det J ≤ 0` there.
+pub fn shape_and_gradients(
+    x: &[[f64; 3]; 8],
+    xi: [f64; 3],
+) -> Option<([f64; 8], [[f64; 3]; 8], f64)> {
+    let (jit, det) = inverse_transpose_jacobian(x, xi)?;
+    let n = shape_values(xi);
+    let gr = shape_ref_gradients(xi);
+    let mut g = [[0.0; 3]; 8];
+    for k in 0..8 {
+        for a in 0..3 {
+            g[k][a] = jit[a][0] * gr[k][0] + jit[a][1] * gr[k][1] + jit[a][2] * gr[k][2];
+        }
+    }
+    Some((n, g, det))
+}
+
+/// `det J` at the 8 corners and the centre of the cell: the minimum, used as the validity
+/// check of a cell (positive at all corners and the centre).
+pub fn min_corner_det_j(x: &[[f64; 3]; 8]) -> f64 {
+    let mut m = det3(&jacobian(x, [0.5, 0.5, 0.5]));
+    for v in REF_VERTICES.iter() {
+        m = m.min(det3(&jacobian(x, *v)));
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partition_of_unity_and_kronecker() {
+        // N_k(ξ_j) = δ_kj by construction of the nodal basis; Σ N_k = 1, Σ ∇N_k = 0 everywhere.
+        for (j, v) in REF_VERTICES.iter().enumerate() {
+            let n = shape_values(*v);
+            for k in 0..8 {
+                assert_eq!(n[k], if k == j { 1.0 } else { 0.0 });
+            }
+        }
+        let xi = [0.3, 0.7, 0.1];
+        let n = shape_values(xi);
+        assert!((n.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        let g = shape_ref_gradients(xi);
+        for d in 0..3 {
+            assert!(g.iter().map(|r| r[d]).sum::<f64>().abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn ref_gradients_match_central_differences() {
+        // Central differences are exact up to round-off for functions quadratic in each
+        // direction; N_k is linear per direction, so the error is ~ eps / h.
+        let xi = [0.21, 0.63, 0.47];
+        let h = 1e-6;
+        let g = shape_ref_gradients(xi);
+        for d in 0..3 {
+            let mut p = xi;
+            let mut m = xi;
+            p[d] += h;
+            m[d] -= h;
+            let (np, nm) = (shape_values(p), shape_values(m));
+            for k in 0..8 {
+                let fd = (np[k] - nm[k]) / (2.0 * h);
+                assert!((fd - g[k][d]).abs() < 1e-9, "k={k} d={d}");
+            }
+        }
+    }
+
+    #[test]
+    fn faces_and_edges_consistent_with_reference_coordinates() {
+        for (f, verts) in FACE_VERTICES.iter().enumerate() {
+            let (axis, val) = FACE_AXIS[f];
+            for &v in verts {
+                assert_eq!(REF_VERTICES[v][axis], val, "face {f} vertex {v}");
+            }
+            // Right-hand rule on the reference face gives the outward normal.
+            let p: Vec<[f64; 3]> = verts.iter().map(|&v| REF_VERTICES[v]).collect();
+            let d1 = sub(p[2], p[0]);
+            let d2 = sub(p[3], p[1]);
+            let n = cross(d1, d2);
+            let outward = if val > 0.5 { 1.0 } else { -1.0 };
+            assert!(n[axis] * outward > 0.0, "face {f} orientation");
+        }
+        for (e, &[i, j]) in EDGES.iter().enumerate() {
+            let a = EDGE_AXIS[e];
+            assert_eq!(REF_VERTICES[i][a], 0.0);
+            assert_eq!(REF_VERTICES[j][a], 1.0);
+            for d in 0..3 {
+                if d != a {
+                    assert_eq!(REF_VERTICES[i][d], REF_VERTICES[j][d]);
+                }
+            }
+        }
+        // Dune numbering: d = x + 2y + 4z.
+        for (d, &v) in DUNE_TO_VTK.iter().enumerate() {
+            let r = REF_VERTICES[v];
+            assert_eq!(r[0] as usize + 2 * r[1] as usize + 4 * r[2] as usize, d);
+        }
+    }
+
+    fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+    }
+    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    }
+}
