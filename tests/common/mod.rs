@@ -1,0 +1,143 @@
+//! Shared helpers of the integration tests.
+//!
+//! [`python_reference`] provides a Python interpreter in a virtual environment at
+//! `target/python-reference`, built from the pinned `verification/reference/requirements.txt`.
+//! It is created on first use, re-created when the requirements file changes (a copy is kept in
+//! the venv as `requirements.installed.txt`), and guarded against concurrent test binaries by a
+//! lock directory (`target/python-reference.lock`, created atomically with `mkdir`). Any failure
+//! to create it panics with the command's output: a test that needs the reference never skips.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// Path of the reference environment's Python interpreter (creating the venv if needed).
+pub fn python_reference() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let req_path = root.join("verification/reference/requirements.txt");
+    let req = std::fs::read_to_string(&req_path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", req_path.display()));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    std::fs::create_dir_all(&target).unwrap();
+    let venv = target.join("python-reference");
+    let python = venv.join("bin/python");
+    let stamp = venv.join("requirements.installed.txt");
+    let up_to_date =
+        || python.exists() && std::fs::read_to_string(&stamp).ok().as_deref() == Some(req.as_str());
+    if up_to_date() {
+        return python;
+    }
+    let _lock = Lock::acquire(&target.join("python-reference.lock"));
+    if up_to_date() {
+        return python; // another test binary built it while we waited
+    }
+    if venv.exists() {
+        std::fs::remove_dir_all(&venv)
+            .unwrap_or_else(|e| panic!("cannot remove stale {}: {e}", venv.display()));
+    }
+    run(
+        Command::new("python3").arg("-m").arg("venv").arg(&venv),
+        "python3 -m venv",
+    );
+    run(
+        Command::new(&python)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--disable-pip-version-check",
+                "--no-input",
+                "-r",
+            ])
+            .arg(&req_path),
+        "pip install -r verification/reference/requirements.txt",
+    );
+    std::fs::write(&stamp, &req).unwrap();
+    python
+}
+
+fn run(cmd: &mut Command, what: &str) {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: could not start: {e}"));
+    if !out.status.success() {
+        panic!(
+            "{what} failed ({}):\n--- stdout ---\n{}\n--- stderr ---\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+/// Inter-process lock: a directory created atomically; removed on drop. A lock older than
+/// 30 minutes is taken to be left over from a killed run and broken.
+struct Lock(PathBuf);
+
+impl Lock {
+    fn acquire(path: &Path) -> Lock {
+        let start = Instant::now();
+        loop {
+            match std::fs::create_dir(path) {
+                Ok(()) => return Lock(path.to_path_buf()),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let stale = std::fs::metadata(path)
+                        .and_then(|m| m.modified())
+                        .ok()
+                        .and_then(|t| t.elapsed().ok())
+                        .is_some_and(|age| age > Duration::from_secs(1800));
+                    if stale {
+                        let _ = std::fs::remove_dir(path);
+                        continue;
+                    }
+                    if start.elapsed() > Duration::from_secs(1800) {
+                        panic!("timed out waiting for lock {}", path.display());
+                    }
+                    std::thread::sleep(Duration::from_millis(200));
+                }
+                Err(e) => panic!("cannot create lock {}: {e}", path.display()),
+            }
+        }
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir(&self.0);
+    }
+}
+
+/// Run a Python script with the reference interpreter; returns stdout, panics with the
+/// script's stderr on failure.
+pub fn run_python(script: &str, args: &[&str]) -> String {
+    let py = python_reference();
+    let out = Command::new(py)
+        .arg("-c")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("cannot start the reference python");
+    if !out.status.success() {
+        panic!(
+            "python script failed ({}):\n{}\n--- stderr ---\n{}",
+            out.status,
+            script,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// A fresh empty scratch directory under `target/test-scratch/<name>`.
+pub fn scratch_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target/test-scratch")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
