@@ -1,6 +1,8 @@
 //! Box-method geometry (math-reference §5): volumes, closure of every sub-control volume, the
 //! discrete divergence theorem, and tag areas, on uniform, perturbed and affine meshes.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 use vertebrox::fe::box_geometry::face_quarters;
 use vertebrox::fe::{cell_quadrature, BoxGeometry};
 use vertebrox::mesh::{perturb_interior, structured_box, HexMesh};

@@ -1,6 +1,8 @@
 //! Q1 element: exact reproduction of linear fields on distorted cells and of trilinear fields
 //! on rectilinear cells, with gradients, at cell quadrature points and box integration points.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 use vertebrox::fe::{cell_quadrature, BoxGeometry};
 use vertebrox::mesh::{perturb_interior, structured_box, HexMesh};
 

@@ -1,6 +1,8 @@
 //! VTU output read back by an independent reader (Python meshio 5.3.5): points, hex
 //! connectivity, point and cell fields must round-trip exactly; PVD and atomic writes.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 mod common;
 
 use vertebrox::io::{write_vtu, FieldData, PvdWriter};

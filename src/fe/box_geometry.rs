@@ -23,6 +23,8 @@
 //!   corner (reference sub-square between the corner, the two edge midpoints and the face
 //!   centre), each attached to the scv of its corner; the normal points out of the cell.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 use super::q1;
 use crate::error::{Error, Result};
 use crate::mesh::HexMesh;
@@ -203,7 +205,7 @@ pub fn face_quarters(
         let area = norm(av);
         let (shape, grad, _) = q1::shape_and_gradients(&x, c)
             .ok_or_else(|| bad_cell(cell, &format!("face {local_face}")))?;
-        if !(area > 0.0) {
+        if area.is_nan() || area <= 0.0 {
             return Err(Error::Mesh {
                 message: format!("cell {cell} face {local_face}: degenerate (zero area)"),
             });
@@ -238,7 +240,7 @@ impl BoxGeometry {
         for c in 0..nc {
             let x = mesh.cell_coords(c);
             let det = q1::min_corner_det_j(&x);
-            if !(det > 0.0) {
+            if det.is_nan() || det <= 0.0 {
                 return Err(Error::Mesh {
                     message: format!("cell {c} is inverted or degenerate (min det J = {det:e} m³)"),
                 });

@@ -1,5 +1,7 @@
 //! Quadrature points of one hexahedral cell with physical weights, shape values and gradients.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 use super::q1;
 use super::quadrature::gauss_legendre_cube;
 use crate::error::{Error, Result};

@@ -21,6 +21,8 @@
 //! `x(ξ) = Σ_k N_k(ξ) x_k`, Jacobian `J_{ad} = ∂x_a/∂ξ_d`, physical gradients
 //! `∇N_k = J^{−T} ∇_ξ N_k`.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 /// Reference coordinates of the 8 local vertices (VTK order).
 pub const REF_VERTICES: [[f64; 3]; 8] = [
     [0.0, 0.0, 0.0],
@@ -147,7 +149,7 @@ pub fn det3(m: &[[f64; 3]; 3]) -> f64 {
 pub fn inverse_transpose_jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> Option<([[f64; 3]; 3], f64)> {
     let j = jacobian(x, xi);
     let det = det3(&j);
-    if !(det > 0.0) || !det.is_finite() {
+    if det.is_nan() || det <= 0.0 || !det.is_finite() {
         return None;
     }
     // inverse = adj / det; J^{-T}_{ab} = (J^{-1})_{ba} = cof(J)_{ab} / det.

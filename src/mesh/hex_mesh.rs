@@ -9,6 +9,8 @@
 //!   3: η = 1 {3,7,6,2}, 4: ζ = 0 {0,3,2,1}, 5: ζ = 1 {4,5,6,7}
 //!   ([`crate::fe::q1::FACE_VERTICES`], listed counter-clockwise seen from outside).
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 use crate::error::{Error, Result};
 use crate::fe::q1;
 
@@ -105,7 +107,7 @@ impl HexMesh {
                 used[v] = true;
             }
             let det = q1::min_corner_det_j(&self.cell_coords(c));
-            if !(det > 0.0) {
+            if det.is_nan() || det <= 0.0 {
                 return Err(Error::Mesh {
                     message: format!(
                         "cell {c} is inverted or degenerate (min det J = {det:e} m³ at its \

@@ -1,5 +1,7 @@
 //! Structured box meshes `[0, L_x] × [0, L_y] × [0, L_z]` and their seeded interior distortion.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
+
 use super::hex_mesh::{BoundaryFace, HexMesh};
 use crate::error::{Error, Result};
 
