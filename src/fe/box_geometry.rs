@@ -98,14 +98,47 @@ fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// Images of the 27 reference points `{0, ½, 1}³` (corners, edge midpoints, face centres,
+/// centre): the corners of every scv, scvf and face quarter.
+struct Lattice([[[[f64; 3]; 3]; 3]; 3]);
+
+impl Lattice {
+    fn new(x: &[[f64; 3]; 8]) -> Self {
+        const W: [[f64; 2]; 3] = [[1.0, 0.0], [0.5, 0.5], [0.0, 1.0]];
+        let mut l = [[[[0.0; 3]; 3]; 3]; 3];
+        for (i, wi) in W.iter().enumerate() {
+            for (j, wj) in W.iter().enumerate() {
+                for (k, wk) in W.iter().enumerate() {
+                    let mut p = [0.0; 3];
+                    for (v, r) in q1::REF_VERTICES.iter().enumerate() {
+                        let w = wi[r[0] as usize] * wj[r[1] as usize] * wk[r[2] as usize];
+                        if w != 0.0 {
+                            for a in 0..3 {
+                                p[a] += w * x[v][a];
+                            }
+                        }
+                    }
+                    l[i][j][k] = p;
+                }
+            }
+        }
+        Lattice(l)
+    }
+    /// Image of reference point `p` with coordinates in {0, ½, 1}.
+    fn at(&self, p: [f64; 3]) -> [f64; 3] {
+        let i = |c: f64| (2.0 * c).round() as usize;
+        self.0[i(p[0])][i(p[1])][i(p[2])]
+    }
+}
+
 /// Vector area of the image of the reference square with centre `c` and half-extents along
 /// axes `b` and `d` of 0.25 (oriented by `e_b × e_d`).
-fn quarter_vector_area(x: &[[f64; 3]; 8], c: [f64; 3], b: usize, d: usize) -> [f64; 3] {
+fn quarter_vector_area(l: &Lattice, c: [f64; 3], b: usize, d: usize) -> [f64; 3] {
     let corner = |sb: f64, sd: f64| {
         let mut p = c;
         p[b] += 0.25 * sb;
         p[d] += 0.25 * sd;
-        q1::map_point(x, p)
+        l.at(p)
     };
     let p0 = corner(-1.0, -1.0);
     let p1 = corner(1.0, -1.0);
@@ -131,6 +164,7 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
         shape: [0.0; 8],
         grad: [[0.0; 3]; 8],
     }; 12];
+    let lattice = Lattice::new(x);
     for (k, &[i, j]) in q1::EDGES.iter().enumerate() {
         let a = q1::EDGE_AXIS[k];
         let (b, d) = ((a + 1) % 3, (a + 2) % 3); // e_b × e_d = e_a: normal from i to j
@@ -138,7 +172,7 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
         let mut c = [0.5; 3];
         c[b] = 0.5 * (vi[b] + 0.5);
         c[d] = 0.5 * (vi[d] + 0.5);
-        let area_normal = quarter_vector_area(x, c, b, d);
+        let area_normal = quarter_vector_area(&lattice, c, b, d);
         let (shape, grad, _) =
             q1::shape_and_gradients(x, c).ok_or_else(|| bad_cell(cell, &format!("scvf {k}")))?;
         out[k] = Scvf {
@@ -194,6 +228,7 @@ pub fn face_quarters(
     let (a, val) = q1::FACE_AXIS[local_face];
     let (b, d) = ((a + 1) % 3, (a + 2) % 3);
     let sign = if val > 0.5 { 1.0 } else { -1.0 }; // outward = sign · e_a in reference space
+    let lattice = Lattice::new(&x);
     let mut out = Vec::with_capacity(4);
     for &lv in &q1::FACE_VERTICES[local_face] {
         let r = q1::REF_VERTICES[lv];
@@ -201,7 +236,7 @@ pub fn face_quarters(
         c[a] = val;
         c[b] = 0.5 * (r[b] + 0.5);
         c[d] = 0.5 * (r[d] + 0.5);
-        let av = quarter_vector_area(&x, c, b, d);
+        let av = quarter_vector_area(&lattice, c, b, d);
         let area = norm(av);
         let (shape, grad, _) = q1::shape_and_gradients(&x, c)
             .ok_or_else(|| bad_cell(cell, &format!("face {local_face}")))?;

@@ -124,14 +124,27 @@ pub fn map_point(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [f64; 3] {
     p
 }
 
-/// Jacobian `J_{ad} = ∂x_a/∂ξ_d = Σ_k x_{k,a} ∂N_k/∂ξ_d` [m] at reference point `xi`.
+/// Jacobian `J_{ad} = ∂x_a/∂ξ_d = Σ_k x_{k,a} ∂N_k/∂ξ_d` [m] at reference point `xi`,
+/// evaluated edge-wise: column d is the bilinear blend of the 4 edge vectors along axis d,
+/// e.g. `∂x/∂ξ = (1−η)(1−ζ)(x1−x0) + η(1−ζ)(x2−x3) + (1−η)ζ(x5−x4) + ηζ(x6−x7)`.
 pub fn jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [[f64; 3]; 3] {
-    let g = shape_ref_gradients(xi);
+    let [s, t, u] = xi;
+    let (s0, t0, u0) = (1.0 - s, 1.0 - t, 1.0 - u);
+    let w = [
+        [t0 * u0, t * u0, t0 * u, t * u], // ξ-edges (0,1) (3,2) (4,5) (7,6)
+        [s0 * u0, s * u0, s0 * u, s * u], // η-edges (0,3) (1,2) (4,7) (5,6)
+        [s0 * t0, s * t0, s0 * t, s * t], // ζ-edges (0,4) (1,5) (3,7) (2,6)
+    ];
+    const E: [[[usize; 2]; 4]; 3] = [
+        [[0, 1], [3, 2], [4, 5], [7, 6]],
+        [[0, 3], [1, 2], [4, 7], [5, 6]],
+        [[0, 4], [1, 5], [3, 7], [2, 6]],
+    ];
     let mut j = [[0.0; 3]; 3];
-    for k in 0..8 {
-        for a in 0..3 {
-            for d in 0..3 {
-                j[a][d] += x[k][a] * g[k][d];
+    for d in 0..3 {
+        for (e, &[p, q]) in E[d].iter().enumerate() {
+            for a in 0..3 {
+                j[a][d] += w[d][e] * (x[q][a] - x[p][a]);
             }
         }
     }
@@ -269,6 +282,27 @@ mod tests {
         for (d, &v) in DUNE_TO_VTK.iter().enumerate() {
             let r = REF_VERTICES[v];
             assert_eq!(r[0] as usize + 2 * r[1] as usize + 4 * r[2] as usize, d);
+        }
+    }
+
+    #[test]
+    fn jacobian_equals_sum_of_vertex_gradients() {
+        // J = Σ_k x_k ⊗ ∇_ξ N_k (definition) on a distorted cell at an arbitrary point.
+        let mut x = REF_VERTICES;
+        let shift = [0.1, -0.07, 0.05, 0.12, -0.03, 0.08, -0.11, 0.04];
+        for k in 0..8 {
+            for a in 0..3 {
+                x[k][a] = 2.0 * x[k][a] + shift[(k + 3 * a) % 8];
+            }
+        }
+        let xi = [0.27, 0.81, 0.42];
+        let g = shape_ref_gradients(xi);
+        let j = jacobian(&x, xi);
+        for a in 0..3 {
+            for d in 0..3 {
+                let r: f64 = (0..8).map(|k| x[k][a] * g[k][d]).sum();
+                assert!((j[a][d] - r).abs() < 1e-14, "J[{a}][{d}]");
+            }
         }
     }
 
