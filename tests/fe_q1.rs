@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
 
-use vertebrox::fe::{cell_quadrature, BoxGeometry};
+use vertebrox::fe::{cell_quadrature, BoxGeometry, CellQuadratureCache};
 use vertebrox::mesh::{perturb_interior, structured_box, HexMesh};
 
 fn interp(
@@ -113,4 +113,15 @@ fn quadrature_integrates_trilinear_jacobian_terms() {
         total += v2;
     }
     assert!((total - 1.0).abs() < 1e-14); // boundary fixed: volume of the unit cube
+}
+
+#[test]
+fn quadrature_cache_matches_per_cell_rule() {
+    let mut m = structured_box([2, 3, 2], [1.0; 3]).unwrap();
+    perturb_interior(&mut m, 0.2, 8);
+    let cache = CellQuadratureCache::new(&m, 2).unwrap();
+    assert_eq!(cache.points_per_cell, 8);
+    for c in 0..m.cells.len() {
+        assert_eq!(cache.cell(c), cell_quadrature(&m, c, 2).unwrap().as_slice());
+    }
 }

@@ -54,3 +54,34 @@ pub fn cell_quadrature(
         })
         .collect()
 }
+
+/// Quadrature points of every cell, precomputed once per mesh (solution independent):
+/// `points_per_direction`³ [`QuadPoint`]s per cell, stored contiguously.
+/// Memory: 296 B per point, e.g. 2.4 GB for 10⁶ cells with 2×2×2 points.
+#[derive(Debug, Clone)]
+pub struct CellQuadratureCache {
+    /// Points per cell (`points_per_direction`³).
+    pub points_per_cell: usize,
+    /// All points, cell by cell.
+    pub points: Vec<QuadPoint>,
+}
+
+impl CellQuadratureCache {
+    /// Precompute [`cell_quadrature`] for all cells of `mesh`; errors as there.
+    pub fn new(mesh: &HexMesh, points_per_direction: usize) -> Result<Self> {
+        let per = gauss_legendre_cube(points_per_direction)?.len();
+        let mut points = Vec::with_capacity(per * mesh.cells.len());
+        for c in 0..mesh.cells.len() {
+            points.extend(cell_quadrature(mesh, c, points_per_direction)?);
+        }
+        Ok(CellQuadratureCache {
+            points_per_cell: per,
+            points,
+        })
+    }
+
+    /// The quadrature points of cell `c`.
+    pub fn cell(&self, c: usize) -> &[QuadPoint] {
+        &self.points[c * self.points_per_cell..(c + 1) * self.points_per_cell]
+    }
+}

@@ -13,4 +13,4 @@ pub mod q1;
 pub mod quadrature;
 
 pub use box_geometry::{BoundaryScvf, BoxGeometry, Scvf};
-pub use cell_quadrature::{cell_quadrature, QuadPoint};
+pub use cell_quadrature::{cell_quadrature, CellQuadratureCache, QuadPoint};
