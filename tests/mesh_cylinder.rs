@@ -189,3 +189,27 @@ fn tip_depth_and_cannula_diameter_are_honoured() {
     // Level-0 polygon (N = 16) error ≈ (2π/16)²/6 = 2.6 %: same order here.
     assert!(rel < 0.03, "relative volume error {rel}");
 }
+
+#[test]
+fn extreme_parameters_still_give_valid_cells() {
+    // Widest allowed cannula (D/4), tips just below the top and just above the bottom.
+    for (dc, depth) in [(0.01, 0.001), (0.01, 0.029), (0.5e-3, 0.015)] {
+        let spec = CylinderSpec {
+            cannula_diameter_m: dc,
+            tip_depth_m: depth,
+            level: 1,
+            ..Default::default()
+        };
+        let m = benchmark_cylinder(&spec).unwrap();
+        let q = min_scaled_jacobian(&m);
+        println!("d_c = {dc}, depth = {depth}: min scaled Jacobian {q:.3}");
+        assert!(
+            q > 0.3,
+            "d_c = {dc}, depth = {depth}: min scaled Jacobian {q}"
+        );
+        let v = volume(&m);
+        let rel = (v - spec.exact_volume_m3()).abs() / spec.exact_volume_m3();
+        // Level 1: N = 32-gon, relative area error ≈ (2π/32)²/6 = 0.64 %.
+        assert!(rel < 0.0065, "relative volume error {rel}");
+    }
+}
