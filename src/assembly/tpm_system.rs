@@ -42,6 +42,37 @@ pub struct PhaseRates {
     pub injection: f64,
 }
 
+/// A quadrature point inside one sub-control volume (for volume sources): position [m] and
+/// weight × det J [m³].
+#[derive(Debug, Clone, Copy, Default)]
+struct ScvPoint {
+    x: [f64; 3],
+    w: f64,
+}
+
+/// 2×2×2 Gauss points in each of the 8 sub-control volumes of cell `c` (each scv is an octant
+/// of the reference cube; math-reference §6.2 asks for at least 2×2 Gauss points per scv).
+fn scv_quadrature(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
+    let x = mesh.cell_coords(c);
+    let g = crate::fe::quadrature::gauss_legendre_01(2)?;
+    let mut out = [[ScvPoint::default(); 8]; 8];
+    for (a, corner) in crate::fe::q1::REF_VERTICES.iter().enumerate() {
+        let mut k = 0;
+        for &(gx, wx) in &g {
+            for &(gy, wy) in &g {
+                for &(gz, wz) in &g {
+                    let xi = [0.5 * (corner[0] + gx), 0.5 * (corner[1] + gy), 0.5 * (corner[2] + gz)];
+                    let (_, _, det) = crate::fe::q1::shape_and_gradients(&x, xi)
+                        .ok_or_else(|| Error::Mesh { message: format!("cell {c} is inverted or degenerate") })?;
+                    out[a][k] = ScvPoint { x: crate::fe::q1::map_point(&x, xi), w: wx * wy * wz * 0.125 * det };
+                    k += 1;
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// A Dirichlet-constrained unknown.
 #[derive(Debug, Clone)]
 struct FixedDof {
@@ -81,6 +112,7 @@ pub struct TpmSystem<'a> {
     pub options: AssemblyOptions,
     pattern: BlockPattern,
     quadrature: Vec<Vec<QuadPoint>>,
+    scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
     is_fixed: Vec<bool>,
     injection: Vec<(usize, f64)>,
@@ -127,6 +159,11 @@ impl<'a> TpmSystem<'a> {
         let needs_quadrature = dofs.u.is_some();
         let quadrature = if needs_quadrature {
             (0..mesh.cells.len()).map(|c| cell_quadrature(mesh, c, 2)).collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        let scv_quadrature = if problem.sources.is_some() {
+            (0..mesh.cells.len()).map(|c| scv_quadrature(mesh, c)).collect::<Result<Vec<_>>>()?
         } else {
             Vec::new()
         };
@@ -179,6 +216,7 @@ impl<'a> TpmSystem<'a> {
             options,
             pattern,
             quadrature,
+            scv_quadrature,
             fixed,
             is_fixed,
             injection,
@@ -315,7 +353,7 @@ impl<'a> TpmSystem<'a> {
                 } else {
                     &[(po, 1.0, 0.0)]
                 };
-                for &(row, sb, dsb) in phases {
+                for &(row, sb, _) in phases {
                     for a in 0..8 {
                         let d = w * sb * rate * q.shape[a];
                         rl[a * bs + row] += d;
@@ -371,6 +409,18 @@ impl<'a> TpmSystem<'a> {
                 }
                 jadd!(a * bs + po, a * bs + so, -v);
                 jadd!(a * bs + so, a * bs + so, v);
+            }
+        }
+
+        // --- Volume sources of the balances (manufactured solutions), per scv ---
+        if let Some(src) = &self.problem.sources {
+            for a in 0..8 {
+                for q in &self.scv_quadrature[c][a] {
+                    rl[a * bs + po] -= q.w * src.first_fluid(q.x, t);
+                    if let Some(so) = so {
+                        rl[a * bs + so] -= q.w * src.second_fluid(q.x, t);
+                    }
+                }
             }
         }
 

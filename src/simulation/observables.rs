@@ -46,7 +46,7 @@ impl<'a> Observer<'a> {
             built.geometry.boundary_scvf.iter().enumerate().filter(|(_, b)| b.tag == tag).map(|(k, _)| k).collect();
         let inlet_area = built.geometry.tag_area(tag);
         let device_pressure = built.device.cannula.pressure_drop(&built.cement, built.rate)?;
-        let pvd = if scenario.output.fields { Some(PvdWriter::new(&folder.path("fields.pvd"))?) } else { None };
+        let pvd = if scenario.output.fields { Some(PvdWriter::new(&folder.path("fields.pvd"))) } else { None };
         Ok(Observer {
             scenario,
             built,
