@@ -136,7 +136,8 @@ fn table_2_4_rows_against_independent_oracle_to_1e10() {
 
 #[test]
 fn kernel_matches_oracle_across_both_branches() {
-    // λg_w from 1e-4 (quadrature branch) through the switch at 0.1 to 1e5 (closed form):
+    // λg_w from 1e-7 (plateau series) through the switch at 1e-3 (quadrature branch) and at
+    // 0.1 to 1e5 (closed form):
     // J-based mean velocity and ⟨μ⟩ against the independent oracle at 1e-10.
     let fluids = [
         cement(),
@@ -148,7 +149,7 @@ fn kernel_matches_oracle_across_both_branches() {
     let r = 1e-3;
     for f in fluids {
         let of = oracle_fluid(&f);
-        for lg in [1e-4, 0.05, 0.0999, 0.1, 0.1001, 0.7, 3.0, 1e2, 1e5] {
+        for lg in [1e-7, 1e-4, 9.99e-4, 1e-3, 0.05, 0.0999, 0.1, 0.1001, 0.7, 3.0, 1e2, 1e5] {
             let g = lg / f.lambda_s;
             let u = mean_velocity_from_wall_shear_rate(&f, r, g);
             let mu = area_mean_viscosity(&f, g);

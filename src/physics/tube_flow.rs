@@ -75,7 +75,7 @@ fn e_int(a: f64, l: f64) -> f64 {
 /// The pipe integrals of a Carreau fluid at one wall shear rate (math-reference §1).
 ///
 /// Everything the pipe relations, the average-viscosity model and their derivatives need,
-/// from one evaluation of the closed forms (or of the quadrature).
+/// from one evaluation of the closed forms (or of the quadrature / plateau series).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TubeKernel {
     /// Wall shear rate g_w [1/s].
@@ -86,110 +86,94 @@ pub struct TubeKernel {
     pub d_wall_shear_stress_pa_s: f64,
     /// Local viscosity at the wall μ(g_w) [Pa s].
     pub wall_viscosity_pa_s: f64,
-    /// J(g_w) = ∫₀^{g_w} τ² g τ' dg [Pa³/s] (1.1).
-    pub j_pa3_per_s: f64,
+    /// ū/R = J(g_w)/τ_w³ [1/s] (1.1), computed without forming J (no underflow at tiny g_w).
+    pub mean_velocity_per_radius_per_s: f64,
     /// Area-averaged viscosity ⟨μ⟩(g_w) [Pa s] (1.2)/(1.4).
     pub area_mean_viscosity_pa_s: f64,
+    /// μ(g_w) − ⟨μ⟩ [Pa s], computed without cancellation on the plateau (≤ 0).
+    wall_minus_mean_pa_s: f64,
 }
 
-impl TubeKernel {
-    /// Evaluate the kernel of `fluid` at wall shear rate `g_w` ≥ 0 [1/s].
-    pub fn new(fluid: &Carreau, g_w: f64) -> Self {
-        let mu_0 = fluid.mu_0_pa_s;
-        if fluid.is_newtonian() || g_w <= 0.0 {
-            let g = g_w.max(0.0);
-            return TubeKernel {
-                wall_shear_rate_per_s: g,
-                wall_shear_stress_pa: mu_0 * g,
-                d_wall_shear_stress_pa_s: if fluid.is_newtonian() {
-                    mu_0
-                } else {
-                    fluid.d_shear_stress(0.0)
-                },
-                wall_viscosity_pa_s: mu_0,
-                j_pa3_per_s: 0.25 * mu_0.powi(3) * g.powi(4),
-                area_mean_viscosity_pa_s: mu_0,
-            };
-        }
-        let (j_hat, i_hat, mu_w_hat, dtau_w_hat) = scaled_integrals(fluid, g_w, true);
-        // Dimensionless (divided by μ_0) wall stress.
-        let tau_w_hat = mu_w_hat * g_w;
-        TubeKernel {
-            wall_shear_rate_per_s: g_w,
-            wall_shear_stress_pa: mu_0 * tau_w_hat,
-            d_wall_shear_stress_pa_s: mu_0 * dtau_w_hat,
-            wall_viscosity_pa_s: mu_0 * mu_w_hat,
-            j_pa3_per_s: mu_0.powi(3) * j_hat,
-            area_mean_viscosity_pa_s: mu_0 * (2.0 * i_hat / (tau_w_hat * tau_w_hat)),
-        }
-    }
+/// Below this λg_w the plateau series of [`integrals`] is used (truncation O((λg_w)⁶) ≲ 1e-18).
+const SERIES_MAX_LAMBDA_G: f64 = 1e-3;
+/// From this λg_w on the closed forms (1.3)/(1.4) are used (math-reference §1.3).
+const CLOSED_FORM_MIN_LAMBDA_G: f64 = 0.1;
 
-    /// Cross-section mean velocity ū = R J/τ_w³ [m/s] in a pipe of radius `radius_m` (1.1).
-    pub fn mean_velocity_m_per_s(&self, radius_m: f64) -> f64 {
-        if self.wall_shear_rate_per_s <= 0.0 {
-            return 0.0;
-        }
-        let t = self.wall_shear_stress_pa;
-        radius_m * self.j_pa3_per_s / (t * t * t)
-    }
-
-    /// d ln ū / d ln g_w = g_w τ'_w (g_w τ_w²/J − 3/τ_w) (math-reference §1.2; = 1 Newtonian).
-    pub fn d_ln_mean_velocity_d_ln_wall_shear_rate(&self) -> f64 {
-        let g = self.wall_shear_rate_per_s;
-        if g <= 0.0 || self.j_pa3_per_s <= 0.0 {
-            return 1.0;
-        }
-        let t = self.wall_shear_stress_pa;
-        g * self.d_wall_shear_stress_pa_s * (g * t * t / self.j_pa3_per_s - 3.0 / t)
-    }
-
-    /// d⟨μ⟩/dg_w = (2τ'_w/τ_w)(μ(g_w) − ⟨μ⟩) [Pa s²] (math-reference §1.2; ≤ 0 shear thinning).
-    pub fn d_area_mean_viscosity(&self) -> f64 {
-        if self.wall_shear_rate_per_s <= 0.0 {
-            return 0.0;
-        }
-        2.0 * self.d_wall_shear_stress_pa_s / self.wall_shear_stress_pa
-            * (self.wall_viscosity_pa_s - self.area_mean_viscosity_pa_s)
-    }
+/// Dimensionless pipe integrals (viscosities divided by μ_0): φ = J/τ_w³ [1/s], ⟨μ̂⟩,
+/// μ̂_w − ⟨μ̂⟩, μ̂_w, τ̂'_w.
+struct Integrals {
+    phi: f64,
+    mean: f64,
+    wall_minus_mean: f64,
+    mu_w: f64,
+    dtau_w: f64,
 }
 
-/// The pipe integrals of `fluid` scaled by μ_0 (viscosities μ̂ = μ/μ_0, stresses τ̂ = τ/μ_0):
-/// returns (Ĵ = J/μ_0³, Î = ∫ τ̂ μ̂ τ̂' dg, μ̂(g_w), τ̂'(g_w)). `want_j = false` skips J where
-/// only ⟨μ⟩ is needed (Ĵ returned as NaN then). Requires a non-Newtonian law and g_w > 0.
-fn scaled_integrals(fluid: &Carreau, g_w: f64, want_j: bool) -> (f64, f64, f64, f64) {
+/// The pipe integrals of a non-Newtonian `fluid` at g_w > 0, three branches by λg_w:
+///
+/// - λg_w < 1e-3, plateau series in X = (λg_w)², with μ̂ = 1 + a₁x + a₂x² + O(x³),
+///   a₁ = D̂m, a₂ = D̂m(m−1)/2 (D̂ = 1 − μ_∞/μ_0, m = (n−1)/2), from (1.1)/(1.2) term by term:
+///   ⟨μ̂⟩ = 1 + a₁X/2 + (a₁² + a₂)X²/3, φ = g_w [1/4 + a₁X/12 + (a₂ − a₁²)X²/8];
+///   here round-off in μ̂_w − ⟨μ̂⟩ would otherwise swamp the O(X) difference.
+/// - 1e-3 ≤ λg_w < 0.1, 10-point Gauss–Legendre in t = g/g_w on [0, 1] (math-reference §1.3).
+/// - λg_w ≥ 0.1, closed forms (1.3)/(1.4) with the stable E(a) (§1.1, §1.3).
+///
+/// `want_phi = false` skips the K2 sum where only ⟨μ⟩ is needed (φ is NaN then).
+fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
     let mu_inf = fluid.mu_inf_pa_s / fluid.mu_0_pa_s;
     let d = 1.0 - mu_inf;
     let n = fluid.n;
     let m = 0.5 * (n - 1.0);
     let l2 = fluid.lambda_s * fluid.lambda_s;
-    let x_w = l2 * g_w * g_w;
-    // Wall values: μ̂(g_w), τ̂'(g_w).
-    let s_w = 1.0 + x_w;
-    let sm_w = s_w.powf(m);
+    let lg = fluid.lambda_s * g_w;
+    let x_w = lg * lg;
+    // Wall values μ̂(g_w) = μ̂_∞ + D̂ s^m and τ̂'(g_w).
+    let l = x_w.ln_1p();
+    let sm_w = (m * l).exp();
     let mu_w = mu_inf + d * sm_w;
-    let dtau_w = mu_inf + d * sm_w / s_w * (1.0 + n * x_w);
+    let dtau_w = mu_inf + d * sm_w / (1.0 + x_w) * (1.0 + n * x_w);
 
-    if fluid.lambda_s * g_w < 0.1 {
-        // Gauss–Legendre in g on [0, g_w] (math-reference §1.3, small-λg branch).
-        let (mut j, mut i) = (0.0, 0.0);
-        let c = 0.5 * g_w;
+    if lg < SERIES_MAX_LAMBDA_G {
+        // μ̂_w − 1 = D̂ (s^m − 1) without cancellation.
+        let mu_w_m1 = d * (m * l).exp_m1();
+        let a1 = d * m;
+        let a2 = 0.5 * d * m * (m - 1.0);
+        let mean_m1 = x_w * (0.5 * a1 + x_w * (a1 * a1 + a2) / 3.0);
+        return Integrals {
+            phi: g_w * (0.25 + x_w * (a1 / 12.0 + x_w * (a2 - a1 * a1) / 8.0)),
+            mean: 1.0 + mean_m1,
+            wall_minus_mean: mu_w_m1 - mean_m1,
+            mu_w,
+            dtau_w,
+        };
+    }
+
+    if lg < CLOSED_FORM_MIN_LAMBDA_G {
+        // g = g_w t: φ = g_w ∫₀¹ t³ μ̂² τ̂' dt / μ̂_w³, ⟨μ̂⟩ = 2 ∫₀¹ t μ̂² τ̂' dt / μ̂_w².
+        let (mut jt, mut it) = (0.0, 0.0);
         for k in 0..5 {
-            for g in [c * (1.0 - GL10_X[k]), c * (1.0 + GL10_X[k])] {
-                let x = l2 * g * g;
+            for t in [0.5 * (1.0 - GL10_X[k]), 0.5 * (1.0 + GL10_X[k])] {
+                let x = x_w * t * t;
                 let s = 1.0 + x;
                 let sm = s.powf(m);
                 let mu = mu_inf + d * sm;
                 let dtau = mu_inf + d * sm / s * (1.0 + n * x);
-                let tau = mu * g;
-                i += GL10_W[k] * tau * mu * dtau;
-                j += GL10_W[k] * tau * tau * g * dtau;
+                let w = GL10_W[k] * mu * mu * dtau * t;
+                it += w;
+                jt += w * t * t;
             }
         }
-        return (j * c, i * c, mu_w, dtau_w);
+        let mean = it / (mu_w * mu_w);
+        return Integrals {
+            phi: 0.5 * g_w * jt / (mu_w * mu_w * mu_w),
+            mean,
+            wall_minus_mean: mu_w - mean,
+            mu_w,
+            dtau_w,
+        };
     }
 
     // Closed forms (1.3)/(1.4) with the stable E(a) = (s^a − 1)/a (math-reference §1.1, §1.3).
-    let l = x_w.ln_1p();
     // E(1) = s − 1 and E(2) = (s² − 1)/2 exactly.
     let e1 = x_w;
     let e2 = 0.5 * x_w * (2.0 + x_w);
@@ -209,7 +193,7 @@ fn scaled_integrals(fluid: &Carreau, g_w: f64, want_j: bool) -> (f64, f64, f64, 
         let c5 = -2.0 * (n - 1.0) * mu_inf * d * d;
         // K1 = Σ c_k P_{p_k} = Σ c_k E(p_k + 1); K2 = Σ c_k E(p_k + 2).
         k1 += c1 * e1 + c2 * em1 + c3 * em + c4 * e2m1 + c5 * e2m;
-        if want_j {
+        if want_phi {
             let em2 = e_int(m + 2.0, l);
             let e2m2 = e_int(2.0 * m + 2.0, l);
             k2 += c1 * e2 + c2 * em2 + c3 * em1 + c4 * e2m2 + c5 * e2m1;
@@ -220,20 +204,88 @@ fn scaled_integrals(fluid: &Carreau, g_w: f64, want_j: bool) -> (f64, f64, f64, 
     let e3m = e_int(3.0 * m, l);
     let e3m1 = e_int(3.0 * m + 1.0, l);
     k1 += c6 * e3m1 + c7 * e3m;
-    let j = if want_j {
+    let tau_w = mu_w * g_w;
+    let phi = if want_phi {
         let e3m2 = e_int(3.0 * m + 2.0, l);
         k2 += c6 * e3m2 + c7 * e3m1;
-        (k2 - k1) / (2.0 * l2 * l2)
+        // φ = J/τ_w³, J = (K2 − K1)/(2λ⁴) (1.3).
+        (k2 - k1) / (2.0 * l2 * l2) / (tau_w * tau_w * tau_w)
     } else {
         f64::NAN
     };
-    // Î = K1/(2λ²) so that ⟨μ⟩ = 2Î/τ_w² = K1/(λ² τ_w²) (1.4).
-    (j, k1 / (2.0 * l2), mu_w, dtau_w)
+    // ⟨μ⟩ = K1/(λ² τ_w²) (1.4).
+    let mean = k1 / (l2 * tau_w * tau_w);
+    Integrals {
+        phi,
+        mean,
+        wall_minus_mean: mu_w - mean,
+        mu_w,
+        dtau_w,
+    }
+}
+
+impl TubeKernel {
+    /// Evaluate the kernel of `fluid` at wall shear rate `g_w` ≥ 0 [1/s].
+    pub fn new(fluid: &Carreau, g_w: f64) -> Self {
+        let mu_0 = fluid.mu_0_pa_s;
+        if fluid.is_newtonian() || g_w <= 0.0 {
+            let g = g_w.max(0.0);
+            return TubeKernel {
+                wall_shear_rate_per_s: g,
+                wall_shear_stress_pa: mu_0 * g,
+                // τ'(0) = μ_∞ + D = μ_0 for every Carreau law.
+                d_wall_shear_stress_pa_s: mu_0,
+                wall_viscosity_pa_s: mu_0,
+                mean_velocity_per_radius_per_s: 0.25 * g,
+                area_mean_viscosity_pa_s: mu_0,
+                wall_minus_mean_pa_s: 0.0,
+            };
+        }
+        let r = integrals(fluid, g_w, true);
+        TubeKernel {
+            wall_shear_rate_per_s: g_w,
+            wall_shear_stress_pa: mu_0 * r.mu_w * g_w,
+            d_wall_shear_stress_pa_s: mu_0 * r.dtau_w,
+            wall_viscosity_pa_s: mu_0 * r.mu_w,
+            mean_velocity_per_radius_per_s: r.phi,
+            area_mean_viscosity_pa_s: mu_0 * r.mean,
+            wall_minus_mean_pa_s: mu_0 * r.wall_minus_mean,
+        }
+    }
+
+    /// J(g_w) = ∫₀^{g_w} τ² g τ' dg = τ_w³ · ū/R [Pa³/s] (1.1) (underflows for tiny g_w).
+    pub fn j_pa3_per_s(&self) -> f64 {
+        self.wall_shear_stress_pa.powi(3) * self.mean_velocity_per_radius_per_s
+    }
+
+    /// Cross-section mean velocity ū = R J/τ_w³ [m/s] in a pipe of radius `radius_m` (1.1).
+    pub fn mean_velocity_m_per_s(&self, radius_m: f64) -> f64 {
+        radius_m * self.mean_velocity_per_radius_per_s
+    }
+
+    /// d ln ū / d ln g_w = g_w τ'_w (g_w τ_w²/J − 3/τ_w) = (g_w τ'_w/τ_w)(g_w/φ − 3), φ = ū/R
+    /// (math-reference §1.2; = 1 Newtonian).
+    pub fn d_ln_mean_velocity_d_ln_wall_shear_rate(&self) -> f64 {
+        let g = self.wall_shear_rate_per_s;
+        if g <= 0.0 {
+            return 1.0;
+        }
+        g * self.d_wall_shear_stress_pa_s / self.wall_shear_stress_pa
+            * (g / self.mean_velocity_per_radius_per_s - 3.0)
+    }
+
+    /// d⟨μ⟩/dg_w = (2τ'_w/τ_w)(μ(g_w) − ⟨μ⟩) [Pa s²] (math-reference §1.2; ≤ 0 shear thinning).
+    pub fn d_area_mean_viscosity(&self) -> f64 {
+        if self.wall_shear_rate_per_s <= 0.0 {
+            return 0.0;
+        }
+        2.0 * self.d_wall_shear_stress_pa_s / self.wall_shear_stress_pa * self.wall_minus_mean_pa_s
+    }
 }
 
 /// J(g_w) = ∫₀^{g_w} τ² g τ' dg [Pa³/s] of `fluid` (math-reference (1.1), (1.3)).
 pub fn wall_integral_j(fluid: &Carreau, g_w: f64) -> f64 {
-    TubeKernel::new(fluid, g_w).j_pa3_per_s
+    TubeKernel::new(fluid, g_w).j_pa3_per_s()
 }
 
 /// Area-averaged viscosity ⟨μ⟩(g_w) = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg [Pa s] across a pipe whose
@@ -244,9 +296,7 @@ pub fn area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
     if fluid.is_newtonian() || g_w <= 0.0 {
         return fluid.mu_0_pa_s;
     }
-    let (_, i_hat, mu_w_hat, _) = scaled_integrals(fluid, g_w, false);
-    let tau_w_hat = mu_w_hat * g_w;
-    fluid.mu_0_pa_s * 2.0 * i_hat / (tau_w_hat * tau_w_hat)
+    fluid.mu_0_pa_s * integrals(fluid, g_w, false).mean
 }
 
 /// d⟨μ⟩/dg_w [Pa s²] (math-reference §1.2).
