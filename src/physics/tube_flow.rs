@@ -315,14 +315,18 @@ pub fn d_ln_mean_velocity_d_ln_wall_shear_rate(fluid: &Carreau, g_w: f64) -> f64
     TubeKernel::new(fluid, g_w).d_ln_mean_velocity_d_ln_wall_shear_rate()
 }
 
-/// Safeguarded Newton in y = ln g_w for an increasing function of g_w, starting from the lower
-/// bound `y_lo` (where the residual is ≤ 0). `eval(g)` returns (kernel, residual ln f − ln f*,
+/// Safeguarded Newton in y = ln g_w for an increasing function of g_w, with the lower bound
+/// `y_lo` (where the residual is ≤ 0) and the start `y_start` ≥ `y_lo`. `eval(g)` returns (kernel, residual ln f − ln f*,
 /// d residual/dy). Returns the kernel at the root (|Δy| ≲ 1e-16 after the last step).
 #[inline]
-fn log_newton(y_lo: f64, mut eval: impl FnMut(f64) -> (TubeKernel, f64, f64)) -> (TubeKernel, u32) {
+fn log_newton(
+    y_lo: f64,
+    y_start: f64,
+    mut eval: impl FnMut(f64) -> (TubeKernel, f64, f64),
+) -> (TubeKernel, u32) {
     let mut lo = y_lo;
     let mut hi = f64::INFINITY;
-    let mut y = y_lo;
+    let mut y = y_start.max(y_lo);
     let mut last_small = false;
     for it in 1..=100u32 {
         let (k, r, slope) = eval(y.exp());
@@ -391,7 +395,12 @@ pub fn kernel_from_mean_velocity(
         return TubeKernel::new(fluid, g_newton.max(0.0));
     }
     let ln_u = mean_velocity_m_per_s.ln();
-    log_newton(g_newton.ln(), |g| {
+    // Start: the power-law Rabinowitsch wall rate (3n'+1)/(4n')·4ū/R with the local index
+    // n' = d ln τ/d ln g at 4ū/R (saves about one Newton iteration over starting at 4ū/R).
+    let n_loc =
+        (g_newton * fluid.d_shear_stress(g_newton) / fluid.shear_stress(g_newton)).clamp(0.05, 1.0);
+    let start = g_newton * (3.0 * n_loc + 1.0) / (4.0 * n_loc);
+    log_newton(g_newton.ln(), start.ln(), |g| {
         let k = TubeKernel::new(fluid, g);
         let r = k.mean_velocity_m_per_s(radius_m).ln() - ln_u;
         (k, r, k.d_ln_mean_velocity_d_ln_wall_shear_rate())
@@ -420,7 +429,7 @@ pub fn kernel_poiseuille_consistent(
         g * k.d_wall_shear_stress_pa_s / k.wall_shear_stress_pa
             - g * k.d_area_mean_viscosity() / k.area_mean_viscosity_pa_s
     };
-    let (k, _) = log_newton(g_newton.ln(), |g| {
+    let (k, _) = log_newton(g_newton.ln(), g_newton.ln(), |g| {
         let k = TubeKernel::new(fluid, g);
         // ln(τ/⟨μ⟩) − ln(4ū/R)
         let r = (k.wall_shear_stress_pa / k.area_mean_viscosity_pa_s).ln() - ln_target;
