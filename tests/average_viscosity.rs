@@ -43,13 +43,90 @@ fn oracle_fluid(f: &Carreau) -> oracle::Fluid {
 /// math-reference §3.6, R = 0.32 mm: (mu0, mu_inf, lam, n, ū, g_w, tau_w, <mu>, mu_app, <mu>_B);
 /// NaN where the table has "–".
 const TABLE_3_6: [[f64; 10]; 7] = [
-    [100.0, 0.0, 1.0, 0.5, 1e-5, 1.251620e-01, 1.246765e+01, 9.980595e+01, 9.974122e+01, f64::NAN],
-    [100.0, 0.0, 1.0, 0.5, 1e-4, 1.357023e+00, 1.045201e+02, 8.775985e+01, 8.361609e+01, 8.69075e+01],
-    [100.0, 0.0, 1.0, 0.5, 1e-3, 1.553925e+01, 3.937915e+02, 4.222522e+01, 3.150332e+01, 3.70140e+01],
-    [100.0, 0.0, 1.0, 0.5, 1e-2, 1.562386e+02, 1.249941e+03, 1.514745e+01, 9.999532e+00, 1.23735e+01],
-    [200.0, 5.0, 0.5, 0.4, 1e-4, 1.293315e+00, 2.335685e+02, 1.901995e+02, 1.868548e+02, 1.89886e+02],
-    [200.0, 5.0, 0.5, 0.4, 1e-3, 1.606491e+01, 9.736301e+02, 1.037722e+02, 7.789041e+01, 9.08751e+01],
-    [200.0, 5.0, 0.5, 0.4, 1e-2, 1.526487e+02, 2.971795e+03, 3.658501e+01, 2.377436e+01, 2.97664e+01],
+    [
+        100.0,
+        0.0,
+        1.0,
+        0.5,
+        1e-5,
+        1.251620e-01,
+        1.246765e+01,
+        9.980595e+01,
+        9.974122e+01,
+        f64::NAN,
+    ],
+    [
+        100.0,
+        0.0,
+        1.0,
+        0.5,
+        1e-4,
+        1.357023e+00,
+        1.045201e+02,
+        8.775985e+01,
+        8.361609e+01,
+        8.69075e+01,
+    ],
+    [
+        100.0,
+        0.0,
+        1.0,
+        0.5,
+        1e-3,
+        1.553925e+01,
+        3.937915e+02,
+        4.222522e+01,
+        3.150332e+01,
+        3.70140e+01,
+    ],
+    [
+        100.0,
+        0.0,
+        1.0,
+        0.5,
+        1e-2,
+        1.562386e+02,
+        1.249941e+03,
+        1.514745e+01,
+        9.999532e+00,
+        1.23735e+01,
+    ],
+    [
+        200.0,
+        5.0,
+        0.5,
+        0.4,
+        1e-4,
+        1.293315e+00,
+        2.335685e+02,
+        1.901995e+02,
+        1.868548e+02,
+        1.89886e+02,
+    ],
+    [
+        200.0,
+        5.0,
+        0.5,
+        0.4,
+        1e-3,
+        1.606491e+01,
+        9.736301e+02,
+        1.037722e+02,
+        7.789041e+01,
+        9.08751e+01,
+    ],
+    [
+        200.0,
+        5.0,
+        0.5,
+        0.4,
+        1e-2,
+        1.526487e+02,
+        2.971795e+03,
+        3.658501e+01,
+        2.377436e+01,
+        2.97664e+01,
+    ],
 ];
 
 #[test]
@@ -62,7 +139,11 @@ fn reproduces_table_3_6() {
         let [mu0, mu_inf, lam, n, u, g_w, tau_w, mu_a, mu_app, mu_b] = row;
         let f = Carreau::new(mu0, mu_inf, lam, n).unwrap();
         let a = model(Variant::A).effective_viscosity(&f, &state(u, 0.0));
-        assert!(rel(a.shear_rate_per_s, g_w) < 1e-6, "{row:?}: g_w {}", a.shear_rate_per_s);
+        assert!(
+            rel(a.shear_rate_per_s, g_w) < 1e-6,
+            "{row:?}: g_w {}",
+            a.shear_rate_per_s
+        );
         let tau = f.shear_stress(a.shear_rate_per_s);
         assert!(rel(tau, tau_w) < 1e-6, "{row:?}: tau_w {tau}");
         assert!(rel(a.mu_pa_s, mu_a) < 1e-6, "{row:?}: <mu> {}", a.mu_pa_s);
@@ -88,11 +169,17 @@ fn table_3_6_rows_against_independent_oracle_to_1e10() {
         let g_a = oracle::wall_rate_variant_a(&of, r, u);
         let a = model(Variant::A).effective_viscosity(&f, &state(u, 0.0));
         assert!(rel(a.shear_rate_per_s, g_a) < 1e-10, "{row:?}");
-        assert!(rel(a.mu_pa_s, oracle::area_mean_viscosity(&of, g_a)) < 1e-10, "{row:?}");
+        assert!(
+            rel(a.mu_pa_s, oracle::area_mean_viscosity(&of, g_a)) < 1e-10,
+            "{row:?}"
+        );
         let g_b = oracle::wall_rate_variant_b(&of, r, u);
         let b = model(Variant::B).effective_viscosity(&f, &state(u, 0.0));
         assert!(rel(b.shear_rate_per_s, g_b) < 1e-10, "{row:?}");
-        assert!(rel(b.mu_pa_s, oracle::area_mean_viscosity(&of, g_b)) < 1e-10, "{row:?}");
+        assert!(
+            rel(b.mu_pa_s, oracle::area_mean_viscosity(&of, g_b)) < 1e-10,
+            "{row:?}"
+        );
         // Variant C at the gradient whose wall stress is the oracle's A wall stress:
         // τ_w = R|∇p|/2 ⇒ the same g_w and ⟨μ⟩ as variant A.
         let grad = 2.0 * of.tau(g_a) / r;
@@ -111,7 +198,11 @@ fn cement_at_seepage_velocity_3e_2() {
     let of = oracle_fluid(&f);
     let g = oracle::wall_rate_variant_a(&of, 0.32e-3, 3e-2);
     assert!(rel(a.mu_pa_s, oracle::area_mean_viscosity(&of, g)) < 1e-10);
-    assert!(rel(a.mu_pa_s, 115.0) < 0.01, "variant A: {} Pa s", a.mu_pa_s);
+    assert!(
+        rel(a.mu_pa_s, 115.0) < 0.01,
+        "variant A: {} Pa s",
+        a.mu_pa_s
+    );
     let b = model(Variant::B).effective_viscosity(&f, &state(3e-2, 0.0));
     println!(
         "cement, R = 0.32 mm, |w| = 3e-2 m/s: A <mu> = {:.6} Pa s (g_w = {:.6} 1/s), B <mu> = {:.6} Pa s",
@@ -132,7 +223,12 @@ fn newtonian_fluid_is_exact_with_zero_derivatives() {
                 let e = model(v).effective_viscosity(&f, &state(u, gp));
                 assert_eq!(e.mu_pa_s, f.mu_0_pa_s);
                 assert_eq!(
-                    (e.d_mu_d_velocity, e.d_mu_d_grad_p, e.d_mu_d_kr, e.d_mu_d_phase_fraction),
+                    (
+                        e.d_mu_d_velocity,
+                        e.d_mu_d_grad_p,
+                        e.d_mu_d_kr,
+                        e.d_mu_d_phase_fraction
+                    ),
                     (0.0, 0.0, 0.0, 0.0)
                 );
             }
@@ -145,13 +241,31 @@ fn degenerate_states_stay_finite() {
     // |w| = 0, |∇p| = 0, tiny and huge values, and a NaN input: finite viscosity in [μ_∞, μ_0].
     let f = cement();
     for v in [Variant::A, Variant::B, Variant::C] {
-        for (u, gp) in [(0.0, 0.0), (1e-300, 1e-300), (1e-16, 1e-10), (1e6, 1e15), (f64::NAN, f64::NAN), (f64::INFINITY, f64::INFINITY)] {
+        for (u, gp) in [
+            (0.0, 0.0),
+            (1e-300, 1e-300),
+            (1e-16, 1e-10),
+            (1e6, 1e15),
+            (f64::NAN, f64::NAN),
+            (f64::INFINITY, f64::INFINITY),
+        ] {
             let e = model(v).effective_viscosity(&f, &state(u, gp));
-            assert!(e.mu_pa_s.is_finite() && e.d_mu_d_velocity.is_finite() && e.d_mu_d_grad_p.is_finite(), "{v:?} {u} {gp}: {e:?}");
-            assert!(e.mu_pa_s >= f.mu_inf_pa_s && e.mu_pa_s <= f.mu_0_pa_s, "{v:?} {u}: {e:?}");
+            assert!(
+                e.mu_pa_s.is_finite()
+                    && e.d_mu_d_velocity.is_finite()
+                    && e.d_mu_d_grad_p.is_finite(),
+                "{v:?} {u} {gp}: {e:?}"
+            );
+            assert!(
+                e.mu_pa_s >= f.mu_inf_pa_s && e.mu_pa_s <= f.mu_0_pa_s,
+                "{v:?} {u}: {e:?}"
+            );
         }
         // At zero velocity / gradient the plateau value.
-        assert_eq!(model(v).effective_viscosity(&f, &state(0.0, 0.0)).mu_pa_s, f.mu_0_pa_s);
+        assert_eq!(
+            model(v).effective_viscosity(&f, &state(0.0, 0.0)).mu_pa_s,
+            f.mu_0_pa_s
+        );
     }
 }
 
@@ -169,7 +283,11 @@ fn derivatives_match_central_differences() {
                     - m.effective_viscosity(&f, &state(u - h, 0.0)).mu_pa_s)
                     / (2.0 * h);
                 let e = m.effective_viscosity(&f, &state(u, 0.0));
-                assert!((fd - e.d_mu_d_velocity).abs() < 1e-7 * e.mu_pa_s / u, "{v:?} u={u}: {fd} vs {}", e.d_mu_d_velocity);
+                assert!(
+                    (fd - e.d_mu_d_velocity).abs() < 1e-7 * e.mu_pa_s / u,
+                    "{v:?} u={u}: {fd} vs {}",
+                    e.d_mu_d_velocity
+                );
                 assert!(e.d_mu_d_velocity <= 0.0);
                 assert_eq!(e.d_mu_d_grad_p, 0.0);
             }
@@ -181,7 +299,11 @@ fn derivatives_match_central_differences() {
                 - m.effective_viscosity(&f, &state(0.0, gp - h)).mu_pa_s)
                 / (2.0 * h);
             let e = m.effective_viscosity(&f, &state(0.0, gp));
-            assert!((fd - e.d_mu_d_grad_p).abs() < 1e-7 * e.mu_pa_s / gp, "C gp={gp}: {fd} vs {}", e.d_mu_d_grad_p);
+            assert!(
+                (fd - e.d_mu_d_grad_p).abs() < 1e-7 * e.mu_pa_s / gp,
+                "C gp={gp}: {fd} vs {}",
+                e.d_mu_d_grad_p
+            );
             assert_eq!(e.d_mu_d_velocity, 0.0);
         }
     }
@@ -191,7 +313,9 @@ fn derivatives_match_central_differences() {
 fn name_and_validation() {
     assert_eq!(model(Variant::A).name(), "average-viscosity");
     for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
-        let e = AverageViscosity::new(bad, Variant::A).unwrap_err().to_string();
+        let e = AverageViscosity::new(bad, Variant::A)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("r-char"), "{e}");
     }
     assert_eq!(Variant::default(), Variant::A);
@@ -209,7 +333,10 @@ fn area_average_exceeds_apparent_viscosity_and_b_lies_between() {
         let a = model(Variant::A).effective_viscosity(&f, &state(u, 0.0));
         let b = model(Variant::B).effective_viscosity(&f, &state(u, 0.0));
         let mu_app = f.shear_stress(a.shear_rate_per_s) * r / (4.0 * u);
-        assert!(a.mu_pa_s > mu_app && b.mu_pa_s < a.mu_pa_s && b.mu_pa_s > mu_app, "u={u}");
+        assert!(
+            a.mu_pa_s > mu_app && b.mu_pa_s < a.mu_pa_s && b.mu_pa_s > mu_app,
+            "u={u}"
+        );
     }
 }
 

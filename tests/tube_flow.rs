@@ -149,7 +149,9 @@ fn kernel_matches_oracle_across_both_branches() {
     let r = 1e-3;
     for f in fluids {
         let of = oracle_fluid(&f);
-        for lg in [1e-7, 1e-4, 9.99e-4, 1e-3, 0.05, 0.0999, 0.1, 0.1001, 0.7, 3.0, 1e2, 1e5] {
+        for lg in [
+            1e-7, 1e-4, 9.99e-4, 1e-3, 0.05, 0.0999, 0.1, 0.1001, 0.7, 3.0, 1e2, 1e5,
+        ] {
             let g = lg / f.lambda_s;
             let u = mean_velocity_from_wall_shear_rate(&f, r, g);
             let mu = area_mean_viscosity(&f, g);

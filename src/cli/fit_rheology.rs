@@ -15,16 +15,16 @@ use crate::physics::tube_flow::Pipe;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Inner tube radius R [m], > 0.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub radius: f64,
     /// Tube length L [m], > 0.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub length: f64,
     /// Zero-shear viscosity μ_0 [Pa s], > 0 (held fixed).
-    #[arg(long, value_name = "PA_S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "PA_S", allow_hyphen_values = true)]
     pub mu0: f64,
     /// Infinite-shear viscosity μ_∞ [Pa s], 0 ≤ μ_∞ < μ_0 (held fixed).
-    #[arg(long, value_name = "PA_S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "PA_S", allow_hyphen_values = true)]
     pub mu_inf: f64,
     /// A measured point Q:DP, flow rate Q [m^3/s] and pressure drop DP [Pa], both > 0; give
     /// exactly two with different flow rates.

@@ -16,29 +16,29 @@ use crate::physics::tube_flow::{Pipe, PipeFlow};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Inner tube radius R [m], > 0.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub radius: f64,
     /// Tube length L [m], > 0.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub length: f64,
     /// Volume flow rate Q [m^3/s], > 0: prints the pressure drop (1 ml/s = 1e-6 m^3/s).
     #[arg(
         long,
         value_name = "M3_PER_S",
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         required_unless_present = "pressure_drop",
         conflicts_with = "pressure_drop"
     )]
     pub flow_rate: Option<f64>,
     /// Pressure drop Δp over the tube [Pa], > 0: prints the flow rate instead.
-    #[arg(long, value_name = "PA", allow_negative_numbers = true)]
+    #[arg(long, value_name = "PA", allow_hyphen_values = true)]
     pub pressure_drop: Option<f64>,
     /// Zero-shear viscosity μ_0 [Pa s], > 0.
     #[arg(
         long,
         value_name = "PA_S",
         default_value_t = 1930.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub mu0: f64,
     /// Infinite-shear viscosity μ_∞ [Pa s], 0 ≤ μ_∞ ≤ μ_0.
@@ -46,7 +46,7 @@ pub struct Args {
         long,
         value_name = "PA_S",
         default_value_t = 1.93,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub mu_inf: f64,
     /// Carreau time constant λ_rh [s], ≥ 0.
@@ -54,7 +54,7 @@ pub struct Args {
         long,
         value_name = "S",
         default_value_t = 1.38,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub lambda: f64,
     /// Carreau power-law index n_rh [-], in (0, 1].
@@ -62,7 +62,7 @@ pub struct Args {
         long,
         value_name = "N",
         default_value_t = 0.30,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub n: f64,
     /// Print one JSON object instead of a human-readable line.

@@ -110,7 +110,7 @@ impl Upscaling for AverageViscosity {
                     return constant(fluid.mu_inf_pa_s, f64::INFINITY);
                 }
                 // Step 1 of §3.4: below this the viscosity is μ_0 to round-off.
-                if !(u > 1e-14 * r / fluid.lambda_s) {
+                if u.is_nan() || u <= 1e-14 * r / fluid.lambda_s {
                     return constant(fluid.mu_0_pa_s, 0.0);
                 }
                 let (k, slope): (TubeKernel, f64) = match self.variant {
@@ -138,7 +138,7 @@ impl Upscaling for AverageViscosity {
                 if grad_p.is_infinite() {
                     return constant(fluid.mu_inf_pa_s, f64::INFINITY);
                 }
-                if !(grad_p > 0.0) {
+                if grad_p.is_nan() || grad_p <= 0.0 {
                     return constant(fluid.mu_0_pa_s, 0.0);
                 }
                 let tau_w = 0.5 * r * grad_p;

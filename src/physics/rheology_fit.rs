@@ -228,7 +228,7 @@ pub fn fit_rheology(
         }
         let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
         let scale = (jac[0][0].abs() + jac[0][1].abs()) * (jac[1][0].abs() + jac[1][1].abs());
-        if !(det.abs() > 1e-14 * scale) {
+        if det.is_nan() || det.abs() <= 1e-14 * scale {
             return Err(failure(
                 it,
                 r,

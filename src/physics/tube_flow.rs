@@ -26,7 +26,9 @@ use super::carreau::Carreau;
 use crate::error::{Error, Result};
 use std::f64::consts::PI;
 
-/// Positive nodes of the 10-point Gauss–Legendre rule on [−1, 1] (the rule is symmetric).
+/// Positive nodes of the 10-point Gauss–Legendre rule on [−1, 1] (the rule is symmetric;
+/// digits as tabulated, rounded to f64 by the compiler).
+#[allow(clippy::excessive_precision)]
 const GL10_X: [f64; 5] = [
     0.148_874_338_981_631_210_9,
     0.433_395_394_129_247_190_8,
@@ -35,6 +37,7 @@ const GL10_X: [f64; 5] = [
     0.973_906_528_517_171_720_1,
 ];
 /// Weights belonging to [`GL10_X`].
+#[allow(clippy::excessive_precision)]
 const GL10_W: [f64; 5] = [
     0.295_524_224_714_752_870_2,
     0.269_266_719_309_996_355_1,
@@ -391,7 +394,7 @@ pub fn kernel_from_mean_velocity(
     mean_velocity_m_per_s: f64,
 ) -> TubeKernel {
     let g_newton = 4.0 * mean_velocity_m_per_s / radius_m;
-    if fluid.is_newtonian() || !(g_newton > 0.0) {
+    if fluid.is_newtonian() || g_newton.is_nan() || g_newton <= 0.0 {
         return TubeKernel::new(fluid, g_newton.max(0.0));
     }
     let ln_u = mean_velocity_m_per_s.ln();
@@ -420,7 +423,7 @@ pub fn kernel_poiseuille_consistent(
     mean_velocity_m_per_s: f64,
 ) -> (TubeKernel, f64) {
     let g_newton = 4.0 * mean_velocity_m_per_s / radius_m;
-    if fluid.is_newtonian() || !(g_newton > 0.0) {
+    if fluid.is_newtonian() || g_newton.is_nan() || g_newton <= 0.0 {
         return (TubeKernel::new(fluid, g_newton.max(0.0)), 1.0);
     }
     let ln_target = (4.0 * mean_velocity_m_per_s / radius_m).ln();
@@ -725,7 +728,7 @@ mod tests {
     #[test]
     fn exprel_series_and_direct_agree_at_the_switch() {
         // Both branches approximate (e^x−1)/x; at |x| = 1e-5 the series error is x³/24 ≈ 4e-17.
-        for x in [1e-5, -1e-5] {
+        for x in [1e-5f64, -1e-5] {
             let series = 1.0 + x * (0.5 + x / 6.0);
             assert!((series - x.exp_m1() / x).abs() <= 1e-15);
         }
