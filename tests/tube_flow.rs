@@ -284,6 +284,44 @@ fn pipe_derivatives_match_central_differences() {
 }
 
 #[test]
+fn slit_derivative_matches_central_differences() {
+    // Plateau, transition and power-law range of the cement in a 0.5 mm half-gap slit; relative
+    // step 1e-5 (truncation ~1e-10, rounding ~1e-11), bound 1e-7 relative.
+    let f = cement();
+    let slit = Slit::new(0.5e-3, 0.1).unwrap();
+    for dp in [1e-2, 1e2, 1e4, 1e6, 1e8] {
+        let fd = central(|x| slit.flow_rate_per_width(&f, x).unwrap(), dp, 1e-5);
+        let an = slit.d_flow_rate_per_width_d_pressure_drop(&f, dp).unwrap();
+        assert!(rel(fd, an) < 1e-7, "dp={dp}: {fd} vs {an}");
+    }
+}
+
+#[test]
+fn poiseuille_consistent_kernel_solves_its_relation() {
+    // Variant-B kernel: τ(g_w) = 4⟨μ⟩(g_w)ū/R to round-off (1e-13), a complete kernel (its
+    // mean velocity equals the direct evaluation at the same g_w) and the slope d ln(τ/⟨μ⟩)/d ln g
+    // against central differences (step 1e-5, bound 1e-7).
+    let f = cement();
+    let r = 0.32e-3;
+    for u in [1e-6, 1e-3, 3e-2, 1.0] {
+        let (k, slope) = kernel_poiseuille_consistent(&f, r, u);
+        let g = k.wall_shear_rate_per_s;
+        let rhs = 4.0 * area_mean_viscosity(&f, g) * u / r;
+        assert!(rel(f.shear_stress(g), rhs) < 1e-13, "u={u}");
+        assert!(
+            rel(
+                k.mean_velocity_m_per_s(r),
+                mean_velocity_from_wall_shear_rate(&f, r, g)
+            ) < 1e-15
+        );
+        let h = |x: f64| (f.shear_stress(x) / area_mean_viscosity(&f, x)).ln();
+        let fd = (h(g * (1.0 + 1e-5)) - h(g * (1.0 - 1e-5)))
+            / ((1.0 + 1e-5f64).ln() - (1.0 - 1e-5f64).ln());
+        assert!((fd - slope).abs() < 1e-7, "u={u}: {fd} vs {slope}");
+    }
+}
+
+#[test]
 fn inverse_round_trip_over_many_decades() {
     let f = cement();
     let pipe = Pipe::new(1.35e-3, 0.12).unwrap();

@@ -230,6 +230,12 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
 impl TubeKernel {
     /// Evaluate the kernel of `fluid` at wall shear rate `g_w` ≥ 0 [1/s].
     pub fn new(fluid: &Carreau, g_w: f64) -> Self {
+        Self::evaluate(fluid, g_w, true)
+    }
+
+    /// As [`TubeKernel::new`]; with `want_phi = false` the mean-velocity integral is skipped on
+    /// the closed-form branch (φ left NaN there).
+    fn evaluate(fluid: &Carreau, g_w: f64, want_phi: bool) -> Self {
         let mu_0 = fluid.mu_0_pa_s;
         if fluid.is_newtonian() || g_w <= 0.0 {
             let g = g_w.max(0.0);
@@ -244,7 +250,7 @@ impl TubeKernel {
                 wall_minus_mean_pa_s: 0.0,
             };
         }
-        let r = integrals(fluid, g_w, true);
+        let r = integrals(fluid, g_w, want_phi);
         TubeKernel {
             wall_shear_rate_per_s: g_w,
             wall_shear_stress_pa: mu_0 * r.mu_w * g_w,
@@ -325,14 +331,14 @@ pub fn d_ln_mean_velocity_d_ln_wall_shear_rate(fluid: &Carreau, g_w: f64) -> f64
 fn log_newton(
     y_lo: f64,
     y_start: f64,
-    mut eval: impl FnMut(f64) -> (TubeKernel, f64, f64),
+    mut eval: impl FnMut(f64, bool) -> (TubeKernel, f64, f64),
 ) -> (TubeKernel, u32) {
     let mut lo = y_lo;
     let mut hi = f64::INFINITY;
     let mut y = y_start.max(y_lo);
     let mut last_small = false;
     for it in 1..=100u32 {
-        let (k, r, slope) = eval(y.exp());
+        let (k, r, slope) = eval(y.exp(), last_small);
         if last_small || r == 0.0 {
             return (k, it);
         }
@@ -368,7 +374,7 @@ fn log_newton(
         }
         y = y_new;
     }
-    (eval(y.exp()).0, 100)
+    (eval(y.exp(), true).0, 100)
 }
 
 /// Wall shear rate g_w [1/s] of `fluid` in a pipe of radius `radius_m` [m] carrying the
@@ -403,7 +409,7 @@ pub fn kernel_from_mean_velocity(
     let n_loc =
         (g_newton * fluid.d_shear_stress(g_newton) / fluid.shear_stress(g_newton)).clamp(0.05, 1.0);
     let start = g_newton * (3.0 * n_loc + 1.0) / (4.0 * n_loc);
-    log_newton(g_newton.ln(), start.ln(), |g| {
+    log_newton(g_newton.ln(), start.ln(), |g, _| {
         let k = TubeKernel::new(fluid, g);
         let r = k.mean_velocity_m_per_s(radius_m).ln() - ln_u;
         (k, r, k.d_ln_mean_velocity_d_ln_wall_shear_rate())
@@ -432,12 +438,16 @@ pub fn kernel_poiseuille_consistent(
         g * k.d_wall_shear_stress_pa_s / k.wall_shear_stress_pa
             - g * k.d_area_mean_viscosity() / k.area_mean_viscosity_pa_s
     };
-    let (k, _) = log_newton(g_newton.ln(), g_newton.ln(), |g| {
-        let k = TubeKernel::new(fluid, g);
+    // Iterations need only ⟨μ⟩ (K1); the J sum (K2) is evaluated at the final iterate only.
+    let (mut k, _) = log_newton(g_newton.ln(), g_newton.ln(), |g, last| {
+        let k = TubeKernel::evaluate(fluid, g, last);
         // ln(τ/⟨μ⟩) − ln(4ū/R)
         let r = (k.wall_shear_stress_pa / k.area_mean_viscosity_pa_s).ln() - ln_target;
         (k, r, slope_of(&k))
     });
+    if k.mean_velocity_per_radius_per_s.is_nan() {
+        k = TubeKernel::new(fluid, k.wall_shear_rate_per_s);
+    }
     let slope = slope_of(&k);
     (k, slope)
 }
@@ -700,6 +710,26 @@ impl Slit {
             }
         }
         Ok(2.0 * b * b * sum / (tau_w * tau_w))
+    }
+
+    /// dq/dΔp [m²/(s Pa)] of [`Slit::flow_rate_per_width`]: with S(g_w) = ∫₀^{g_w} g² μ τ' dg,
+    /// q = 2B²S/τ_w² and dS/dτ_w = g_w² μ(g_w) (since dg_w/dτ_w = 1/τ'(g_w)), so
+    /// dq/dτ_w = (2B²/τ_w²) g_w² μ(g_w) − 2q/τ_w and dτ_w/dΔp = B/L. Newtonian: 2B³/(3μ_0L).
+    pub fn d_flow_rate_per_width_d_pressure_drop(
+        &self,
+        fluid: &Carreau,
+        pressure_drop_pa: f64,
+    ) -> Result<f64> {
+        let q = self.flow_rate_per_width(fluid, pressure_drop_pa)?;
+        let b = self.half_gap_m;
+        let tau_w = b * pressure_drop_pa / self.length_m;
+        if fluid.is_newtonian() || tau_w == 0.0 {
+            return Ok(2.0 * b * b * b / (3.0 * fluid.mu_0_pa_s * self.length_m));
+        }
+        let g_w = fluid.shear_rate_from_stress(tau_w);
+        let dq_dtau =
+            2.0 * b * b / (tau_w * tau_w) * g_w * g_w * fluid.viscosity(g_w) - 2.0 * q / tau_w;
+        Ok(dq_dtau * b / self.length_m)
     }
 }
 
