@@ -138,7 +138,9 @@ fn table_2_4_rows_against_independent_oracle_to_1e10() {
 fn kernel_matches_oracle_across_both_branches() {
     // λg_w from 1e-7 (plateau series) through the switch at 1e-3 (quadrature branch) and at
     // 0.1 to 1e5 (closed form):
-    // J-based mean velocity and ⟨μ⟩ against the independent oracle at 1e-10.
+    // J-based mean velocity and ⟨μ⟩ against the independent oracle at 1e-12 (the brief asks
+    // 1e-10; observed ≤ 1e-13: the oracle is good to ~1e-14, the closed form loses
+    // ≈ 1e-16/(λg_w)² ≤ 1e-14 at the switch λg_w = 0.1).
     let fluids = [
         cement(),
         Carreau::new(100.0, 0.0, 1.0, 0.5).unwrap(),
@@ -157,8 +159,8 @@ fn kernel_matches_oracle_across_both_branches() {
             let mu = area_mean_viscosity(&f, g);
             let u_o = oracle::mean_velocity(&of, r, g);
             let mu_o = oracle::area_mean_viscosity(&of, g);
-            assert!(rel(u, u_o) < 1e-10, "{f:?} λg={lg}: ū {u} vs {u_o}");
-            assert!(rel(mu, mu_o) < 1e-10, "{f:?} λg={lg}: <mu> {mu} vs {mu_o}");
+            assert!(rel(u, u_o) < 1e-12, "{f:?} λg={lg}: ū {u} vs {u_o}");
+            assert!(rel(mu, mu_o) < 1e-12, "{f:?} λg={lg}: <mu> {mu} vs {mu_o}");
             let k = TubeKernel::new(&f, g);
             assert!(rel(k.area_mean_viscosity_pa_s, mu) < 1e-14);
         }

@@ -177,6 +177,24 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
     }
 
     // Closed forms (1.3)/(1.4) with the stable E(a) = (s^a − 1)/a (math-reference §1.1, §1.3).
+    // All nine powers s^(jm+k), j = 1..3, k = 0..2, come from the one exponential s^m = sm_w by
+    // products; E(a) = (s^a − 1)/a is formed from them where |aL| ≥ 1/2 (then |s^a − 1| ≥ 0.39,
+    // so a few ulp), and from exprel where |aL| < 1/2 (math-reference §1.3: no loss near a = 0,
+    // e.g. 3m + 1 = 0 at n = 1/3). For L > 300 (λg_w > 1e65) the products could overflow, so
+    // every E(a) is taken from exprel there.
+    let s_w = 1.0 + x_w;
+    let direct = l <= 300.0;
+    let e_pow = |a: f64, s_pow_a: f64| {
+        if direct && (a * l).abs() >= 0.5 {
+            (s_pow_a - 1.0) / a
+        } else {
+            e_int(a, l)
+        }
+    };
+    let p1 = sm_w;
+    let p2 = p1 * p1;
+    let p3 = p2 * p1;
+    let s2 = s_w * s_w;
     // E(1) = s − 1 and E(2) = (s² − 1)/2 exactly.
     let e1 = x_w;
     let e2 = 0.5 * x_w * (2.0 + x_w);
@@ -185,10 +203,10 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
     let mut k1 = 0.0;
     let mut k2 = 0.0;
     if mu_inf > 0.0 {
-        let em = e_int(m, l);
-        let em1 = e_int(m + 1.0, l);
-        let e2m = e_int(2.0 * m, l);
-        let e2m1 = e_int(2.0 * m + 1.0, l);
+        let em = e_pow(m, p1);
+        let em1 = e_pow(m + 1.0, s_w * p1);
+        let e2m = e_pow(2.0 * m, p2);
+        let e2m1 = e_pow(2.0 * m + 1.0, s_w * p2);
         let c1 = mu_inf * mu_inf * mu_inf;
         let c2 = (n + 2.0) * mu_inf * mu_inf * d;
         let c3 = -(n - 1.0) * mu_inf * mu_inf * d;
@@ -197,19 +215,19 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
         // K1 = Σ c_k P_{p_k} = Σ c_k E(p_k + 1); K2 = Σ c_k E(p_k + 2).
         k1 += c1 * e1 + c2 * em1 + c3 * em + c4 * e2m1 + c5 * e2m;
         if want_phi {
-            let em2 = e_int(m + 2.0, l);
-            let e2m2 = e_int(2.0 * m + 2.0, l);
+            let em2 = e_pow(m + 2.0, s2 * p1);
+            let e2m2 = e_pow(2.0 * m + 2.0, s2 * p2);
             k2 += c1 * e2 + c2 * em2 + c3 * em1 + c4 * e2m2 + c5 * e2m1;
         }
     }
     let c6 = n * d * d * d;
     let c7 = -(n - 1.0) * d * d * d;
-    let e3m = e_int(3.0 * m, l);
-    let e3m1 = e_int(3.0 * m + 1.0, l);
+    let e3m = e_pow(3.0 * m, p3);
+    let e3m1 = e_pow(3.0 * m + 1.0, s_w * p3);
     k1 += c6 * e3m1 + c7 * e3m;
     let tau_w = mu_w * g_w;
     let phi = if want_phi {
-        let e3m2 = e_int(3.0 * m + 2.0, l);
+        let e3m2 = e_pow(3.0 * m + 2.0, s2 * p3);
         k2 += c6 * e3m2 + c7 * e3m1;
         // φ = J/τ_w³, J = (K2 − K1)/(2λ⁴) (1.3).
         (k2 - k1) / (2.0 * l2 * l2) / (tau_w * tau_w * tau_w)
