@@ -340,6 +340,45 @@ fn area_average_exceeds_apparent_viscosity_and_b_lies_between() {
     }
 }
 
+#[test]
+fn flux_closure_map_is_monotone_for_the_cement() {
+    // math-reference §3.5: the closure solves Ψ = ū·⟨μ⟩(ū) = k_r K|∇p|/n^β, which has a unique
+    // solution only if Ψ increases with ū. Sampled on 20 points per decade over ū = 1e-8 … 10 m/s
+    // for the cement (R = 0.32 mm), variants A and B: strictly increasing.
+    let f = cement();
+    for v in [Variant::A, Variant::B] {
+        let m = model(v);
+        let mut prev = 0.0;
+        for k in 0..=180 {
+            let u = 10f64.powf(-8.0 + k as f64 / 20.0);
+            let psi = u * m.effective_viscosity(&f, &state(u, 0.0)).mu_pa_s;
+            assert!(psi > prev, "{v:?}: Psi not increasing at u = {u}");
+            prev = psi;
+        }
+    }
+}
+
+#[test]
+fn flux_closure_map_is_not_monotone_for_extreme_thinning() {
+    // math-reference §3.5 caveat: μ0 = 1000, μ∞ = 1, λ = 10, n = 0.05 makes Ψ fall between
+    // g_w ≈ 300 and 2000 (variant A). Reproduced: Ψ at g_w = 2000 is below Ψ at g_w = 300.
+    let f = Carreau::new(1000.0, 1.0, 10.0, 0.05).unwrap();
+    let r = 0.32e-3;
+    let psi = |g: f64| {
+        let u = vertebrox::physics::tube_flow::mean_velocity_from_wall_shear_rate(&f, r, g);
+        u * vertebrox::physics::tube_flow::area_mean_viscosity(&f, g)
+    };
+    assert!(
+        psi(2000.0) < psi(300.0),
+        "{} vs {}",
+        psi(2000.0),
+        psi(300.0)
+    );
+    // …while ū itself stays increasing in g_w (F strictly increasing, §3.4).
+    let u = |g: f64| vertebrox::physics::tube_flow::mean_velocity_from_wall_shear_rate(&f, r, g);
+    assert!(u(2000.0) > u(300.0));
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(96))]
 
