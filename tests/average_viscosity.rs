@@ -4,7 +4,7 @@ mod tube_flow_oracle;
 
 use proptest::prelude::*;
 use tube_flow_oracle as oracle;
-use vertebrox::physics::average_viscosity::{AverageViscosity, Variant};
+use vertebrox::physics::average_viscosity::{AverageViscosity, AverageViscosityTable, Variant};
 use vertebrox::physics::carreau::Carreau;
 use vertebrox::physics::upscaling::{PoreState, Upscaling};
 
@@ -379,6 +379,123 @@ fn flux_closure_map_is_not_monotone_for_extreme_thinning() {
     assert!(u(2000.0) > u(300.0));
 }
 
+fn table_fluids() -> [Carreau; 3] {
+    [
+        cement(),
+        Carreau::new(100.0, 0.0, 1.0, 0.5).unwrap(),
+        Carreau::new(200.0, 5.0, 0.5, 0.4).unwrap(),
+    ]
+}
+
+#[test]
+fn table_error_is_bounded_by_its_midpoint_estimate() {
+    // Cubic Hermite remainder ∝ s²(1−s)² peaks at the interval midpoint, so a dense check
+    // (9 interior points per interval over the whole table) must stay within the measured
+    // midpoint maximum (factor 1.5 for the variation of f⁗ across an interval), and that
+    // maximum must be small: h = ln10/64, h⁴/384 ≈ 7e-8 times |f⁗| of ln μ(ln x) ≲ 0.1 here,
+    // so 1e-8 is the bound asserted. The wall shear rate is interpolated the same way.
+    for f in table_fluids() {
+        for v in [Variant::A, Variant::B, Variant::C] {
+            let m = model(v);
+            let t = AverageViscosityTable::new(m, &f).unwrap();
+            let mid = t.max_midpoint_relative_error();
+            println!(
+                "{v:?} {f:?}: {} nodes, max midpoint error {mid:.2e}",
+                t.len()
+            );
+            assert!(mid < 1e-8, "{v:?} {f:?}: {mid}");
+            let r = 0.32e-3;
+            let lam = f.lambda_s;
+            let (lo, hi) = match v {
+                Variant::C => (
+                    2.0 * f.shear_stress(1e-4 / lam) / r,
+                    2.0 * f.shear_stress(1e6 / lam) / r,
+                ),
+                _ => (1e-4 * r / (4.0 * lam), 1e6 * r / (4.0 * lam)),
+            };
+            let (mut worst, mut worst_g) = (0.0f64, 0.0f64);
+            let steps = (t.len() - 1) * 10;
+            for k in 1..steps {
+                let x = lo * (hi / lo).powf(k as f64 / steps as f64);
+                let st = state(x, x);
+                let a = t.effective_viscosity(&f, &st);
+                let b = m.effective_viscosity(&f, &st);
+                worst = worst.max(rel(a.mu_pa_s, b.mu_pa_s));
+                worst_g = worst_g.max(rel(a.shear_rate_per_s, b.shear_rate_per_s));
+            }
+            assert!(
+                worst <= 1.5 * mid + 1e-14,
+                "{v:?}: dense {worst} vs midpoint {mid}"
+            );
+            assert!(worst_g < 1e-7, "{v:?}: shear rate {worst_g}");
+        }
+    }
+}
+
+#[test]
+fn table_derivative_is_that_of_the_interpolant() {
+    // The returned derivative is the interpolant's own, so a central difference of the table
+    // (step 1e-6 relative, inside one interval) agrees to ~1e-8 of μ/x; it also agrees with
+    // the exact model's derivative to the interpolation accuracy of the slope (~1e-5 of μ/x).
+    for f in table_fluids() {
+        for v in [Variant::A, Variant::B, Variant::C] {
+            let m = model(v);
+            let t = AverageViscosityTable::new(m, &f).unwrap();
+            for x in [3e-6, 1e-4, 3e-2, 1.0, 1e3, 1e6] {
+                let x = if v == Variant::C { x * 1e5 } else { x };
+                let e = t.effective_viscosity(&f, &state(x, x));
+                let (d, d_exact) = match v {
+                    Variant::C => (
+                        e.d_mu_d_grad_p,
+                        m.effective_viscosity(&f, &state(x, x)).d_mu_d_grad_p,
+                    ),
+                    _ => (
+                        e.d_mu_d_velocity,
+                        m.effective_viscosity(&f, &state(x, x)).d_mu_d_velocity,
+                    ),
+                };
+                let h = 1e-6 * x;
+                let fd = (t.effective_viscosity(&f, &state(x + h, x + h)).mu_pa_s
+                    - t.effective_viscosity(&f, &state(x - h, x - h)).mu_pa_s)
+                    / (2.0 * h);
+                let scale = e.mu_pa_s / x;
+                assert!((fd - d).abs() < 1e-8 * scale, "{v:?} x={x}: {fd} vs {d}");
+                assert!(
+                    (d - d_exact).abs() < 1e-5 * scale,
+                    "{v:?} x={x}: {d} vs exact {d_exact}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn table_falls_back_to_the_exact_model() {
+    // Outside the tabulated range, for another fluid and for a Newtonian fluid the table
+    // returns exactly what the model returns.
+    let f = cement();
+    let m = model(Variant::A);
+    let t = AverageViscosityTable::new(m, &f).unwrap();
+    let other = Carreau::new(1930.0, 1.93, 1.38, 0.31).unwrap();
+    for u in [0.0, 1e-12, 1e3, f64::NAN] {
+        let st = state(u, 0.0);
+        assert_eq!(
+            format!("{:?}", t.effective_viscosity(&f, &st)),
+            format!("{:?}", m.effective_viscosity(&f, &st))
+        );
+    }
+    let st = state(1e-2, 0.0);
+    assert_eq!(
+        t.effective_viscosity(&other, &st),
+        m.effective_viscosity(&other, &st)
+    );
+    let newt = Carreau::newtonian(1.8e-5).unwrap();
+    let tn = AverageViscosityTable::new(m, &newt).unwrap();
+    assert!(tn.is_empty());
+    assert_eq!(tn.effective_viscosity(&newt, &st).mu_pa_s, 1.8e-5);
+    assert_eq!(t.name(), "average-viscosity");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(96))]
 
@@ -467,5 +584,16 @@ fn timing_ns_per_call() {
         }
         let ns = t.elapsed().as_nanos() as f64 / n as f64;
         println!("variant {v:?}: {ns:.0} ns/call (checksum {acc:.6e})");
+        let t = std::time::Instant::now();
+        let table = AverageViscosityTable::new(m, &f).unwrap();
+        let build = t.elapsed().as_secs_f64() * 1e3;
+        let t = std::time::Instant::now();
+        let mut acc = 0.0;
+        for i in 0..n {
+            let x = 10f64.powf(-6.0 + 5.0 * (i % 1000) as f64 / 1000.0);
+            acc += table.effective_viscosity(&f, &state(x, x * 1e8)).mu_pa_s;
+        }
+        let ns = t.elapsed().as_nanos() as f64 / n as f64;
+        println!("  table: {ns:.0} ns/call, built in {build:.2} ms (checksum {acc:.6e})");
     }
 }
