@@ -7,6 +7,9 @@
 //!     --point 1e-7:1.046e6 --point 4e-7:1.636e6 --json
 //! ```
 
+// The flag docs are clap help text, where units are written in brackets (`[m]`, `[Pa]`);
+// rustdoc would read those as intra-doc links.
+#![allow(rustdoc::broken_intra_doc_links)]
 use crate::error::{Error, Result};
 use crate::physics::rheology_fit::{fit_rheology, FitParams, TubeFlowPoint};
 use crate::physics::tube_flow::Pipe;

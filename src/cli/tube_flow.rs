@@ -7,6 +7,9 @@
 //! vertebrox tube-flow --radius 1.35e-3 --length 0.12 --pressure-drop 1e6 --json
 //! ```
 
+// The flag docs are clap help text, where units are written in brackets (`[m]`, `[Pa]`);
+// rustdoc would read those as intra-doc links.
+#![allow(rustdoc::broken_intra_doc_links)]
 use crate::error::{Error, Result};
 use crate::physics::carreau::Carreau;
 use crate::physics::tube_flow::{Pipe, PipeFlow};

@@ -1,7 +1,7 @@
 //! Average-viscosity upscaling of Eberhard et al. 2019 (Front. Phys. 7:71), as implemented in
 //! math-reference §3.
 //!
-//! A pore is a straight capillary of characteristic radius R_char [m]. The local Carreau
+//! A pore is a straight capillary of characteristic radius R_char \[m\]. The local Carreau
 //! viscosity μ(g(r)) is resolved across its cross-section and the Darcy-scale viscosity is its
 //! area average (math-reference (1.2)):
 //!
@@ -49,10 +49,10 @@ pub enum Variant {
     C,
 }
 
-/// The Eberhard average-viscosity model with characteristic pore radius `r_char_m` [m].
+/// The Eberhard average-viscosity model with characteristic pore radius `r_char_m` \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AverageViscosity {
-    /// Characteristic capillary (pore) radius R_char [m], > 0 (0.32 mm in the source paper).
+    /// Characteristic capillary (pore) radius R_char \[m\], > 0 (0.32 mm in the source paper).
     pub r_char_m: f64,
     /// Link between wall shear rate and Darcy-scale state.
     pub variant: Variant,

@@ -2,7 +2,7 @@
 //! (model.md §6: the cement's λ_rh, n_rh were obtained by fitting the Carreau tube-flow solution
 //! to the pressures measured without foam at 0.1 and 0.4 ml/s, μ_0 and μ_∞ fixed).
 //!
-//! Given a pipe (radius R, length L), μ_0, μ_∞ and two points (Q_i [m³/s], Δp_i [Pa]), solve
+//! Given a pipe (radius R, length L), μ_0, μ_∞ and two points (Q_i [m³/s], Δp_i \[Pa\]), solve
 //!
 //! r_i(λ, n) = ln Δp_model(Q_i; μ_0, μ_∞, λ, n) − ln Δp_i = 0,  i = 1, 2,
 //!
@@ -26,7 +26,7 @@ use std::f64::consts::PI;
 pub struct TubeFlowPoint {
     /// Volume flow rate Q [m³/s], > 0.
     pub flow_rate_m3_per_s: f64,
-    /// Pressure drop Δp over the pipe [Pa], > 0.
+    /// Pressure drop Δp over the pipe \[Pa\], > 0.
     pub pressure_drop_pa: f64,
 }
 

@@ -83,7 +83,7 @@ fn e_int(a: f64, l: f64) -> f64 {
 pub struct TubeKernel {
     /// Wall shear rate g_w [1/s].
     pub wall_shear_rate_per_s: f64,
-    /// Wall shear stress τ_w = τ(g_w) [Pa].
+    /// Wall shear stress τ_w = τ(g_w) \[Pa\].
     pub wall_shear_stress_pa: f64,
     /// τ'(g_w) = dτ/dg at the wall [Pa s].
     pub d_wall_shear_stress_pa_s: f64,
@@ -331,7 +331,7 @@ pub fn d_area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).d_area_mean_viscosity()
 }
 
-/// Cross-section mean velocity ū = R J(g_w)/τ_w³ [m/s] in a pipe of radius `radius_m` [m] at
+/// Cross-section mean velocity ū = R J(g_w)/τ_w³ [m/s] in a pipe of radius `radius_m` \[m\] at
 /// wall shear rate `g_w` [1/s] (math-reference (1.1)).
 pub fn mean_velocity_from_wall_shear_rate(fluid: &Carreau, radius_m: f64, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).mean_velocity_m_per_s(radius_m)
@@ -395,7 +395,7 @@ fn log_newton(
     (eval(y.exp(), true).0, 100)
 }
 
-/// Wall shear rate g_w [1/s] of `fluid` in a pipe of radius `radius_m` [m] carrying the
+/// Wall shear rate g_w [1/s] of `fluid` in a pipe of radius `radius_m` \[m\] carrying the
 /// cross-section mean velocity `mean_velocity_m_per_s` [m/s]: the root of R J(g_w)/τ(g_w)³ = ū
 /// (math-reference §3.4 step 2). 0 for ū ≤ 0.
 pub fn wall_shear_rate_from_mean_velocity(
@@ -406,7 +406,7 @@ pub fn wall_shear_rate_from_mean_velocity(
     kernel_from_mean_velocity(fluid, radius_m, mean_velocity_m_per_s).wall_shear_rate_per_s
 }
 
-/// The [`TubeKernel`] at the wall shear rate for which a pipe of radius `radius_m` [m] carries
+/// The [`TubeKernel`] at the wall shear rate for which a pipe of radius `radius_m` \[m\] carries
 /// the mean velocity `mean_velocity_m_per_s` [m/s] (math-reference §3.4 step 2).
 ///
 /// Newtonian: exact, g_w = 4ū/R. Otherwise safeguarded Newton in y = ln g_w starting from the
@@ -473,16 +473,16 @@ pub fn kernel_poiseuille_consistent(
 /// A straight circular pipe (cannula), the geometry of math-reference §2.1.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pipe {
-    /// Inner radius R [m], > 0.
+    /// Inner radius R \[m\], > 0.
     pub radius_m: f64,
-    /// Length L [m], > 0.
+    /// Length L \[m\], > 0.
     pub length_m: f64,
 }
 
 /// The full flow state of a pipe (all SI).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PipeFlow {
-    /// Pressure drop Δp over the pipe length [Pa].
+    /// Pressure drop Δp over the pipe length \[Pa\].
     pub pressure_drop_pa: f64,
     /// Volume flow rate Q [m³/s].
     pub flow_rate_m3_per_s: f64,
@@ -490,7 +490,7 @@ pub struct PipeFlow {
     pub mean_velocity_m_per_s: f64,
     /// Wall shear rate g_w [1/s].
     pub wall_shear_rate_per_s: f64,
-    /// Wall shear stress τ_w = RΔp/(2L) [Pa].
+    /// Wall shear stress τ_w = RΔp/(2L) \[Pa\].
     pub wall_shear_stress_pa: f64,
     /// Area-averaged viscosity ⟨μ⟩ [Pa s].
     pub area_mean_viscosity_pa_s: f64,
@@ -556,7 +556,7 @@ impl Pipe {
         }
     }
 
-    /// Flow state for a given pressure drop Δp ≥ 0 [Pa] (math-reference §2.1): τ_w = RΔp/(2L),
+    /// Flow state for a given pressure drop Δp ≥ 0 \[Pa\] (math-reference §2.1): τ_w = RΔp/(2L),
     /// g_w = τ⁻¹(τ_w), Q = πR³J(g_w)/τ_w³.
     pub fn flow_from_pressure_drop(
         &self,
@@ -593,7 +593,7 @@ impl Pipe {
         Ok(flow)
     }
 
-    /// Flow rate Q [m³/s] driven by the pressure drop `pressure_drop_pa` ≥ 0 [Pa].
+    /// Flow rate Q [m³/s] driven by the pressure drop `pressure_drop_pa` ≥ 0 \[Pa\].
     pub fn flow_rate(&self, fluid: &Carreau, pressure_drop_pa: f64) -> Result<f64> {
         Ok(self
             .flow_from_pressure_drop(fluid, pressure_drop_pa)?
@@ -614,7 +614,7 @@ impl Pipe {
         Ok(f.flow_rate_m3_per_s / pressure_drop_pa * f.d_ln_flow_rate_d_ln_pressure_drop)
     }
 
-    /// Pressure drop Δp [Pa] needed to push the flow rate `flow_rate_m3_per_s` ≥ 0 [m³/s]
+    /// Pressure drop Δp \[Pa\] needed to push the flow rate `flow_rate_m3_per_s` ≥ 0 [m³/s]
     /// (the device loss Δp_device of the injection-force model, model.md §6).
     pub fn pressure_drop(&self, fluid: &Carreau, flow_rate_m3_per_s: f64) -> Result<f64> {
         Ok(self
@@ -677,9 +677,9 @@ impl Pipe {
 /// A thin slit of half-gap B between parallel plates, flow per unit width (math-reference §2.3).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Slit {
-    /// Half-gap B [m], > 0.
+    /// Half-gap B \[m\], > 0.
     pub half_gap_m: f64,
-    /// Length L [m], > 0.
+    /// Length L \[m\], > 0.
     pub length_m: f64,
 }
 
@@ -694,7 +694,7 @@ impl Slit {
         })
     }
 
-    /// Flow rate per unit width q [m²/s] driven by the pressure drop Δp ≥ 0 [Pa]:
+    /// Flow rate per unit width q [m²/s] driven by the pressure drop Δp ≥ 0 \[Pa\]:
     /// τ_w = BΔp/L, q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg (math-reference §2.3).
     ///
     /// Quadrature ("log-split" Gauss–Legendre): 10-point GL in g on [0, ½g_c] and [½g_c, g_c],
