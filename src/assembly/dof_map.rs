@@ -25,7 +25,13 @@ impl DofMap {
         let p = if u.is_some() { 3 } else { 0 };
         let s = matches!(physics.phases, Phases::Two { .. }).then_some(p + 1);
         let block = p + 1 + usize::from(s.is_some());
-        DofMap { n_vertices, block, u, p, s }
+        DofMap {
+            n_vertices,
+            block,
+            u,
+            p,
+            s,
+        }
     }
 
     /// Total number of unknowns.

@@ -41,7 +41,10 @@ impl BlockPattern {
                 for a in 0..8 {
                     for b in 0..8 {
                         let col = &adjacency[cell[b]];
-                        t[a][b] = col.binary_search(&(cell[a] as u32)).expect("neighbour in adjacency") as u32;
+                        t[a][b] = col
+                            .binary_search(&(cell[a] as u32))
+                            .expect("neighbour in adjacency")
+                            as u32;
                     }
                 }
                 t
@@ -62,8 +65,18 @@ impl BlockPattern {
                 col_ptr.push(row_idx.len());
             }
         }
-        let matrix = CscMatrix { n, col_ptr, row_idx, values: vec![0.0; nnz] };
-        BlockPattern { block, adjacency, cell_slot, matrix }
+        let matrix = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values: vec![0.0; nnz],
+        };
+        BlockPattern {
+            block,
+            adjacency,
+            cell_slot,
+            matrix,
+        }
     }
 
     /// Position in `values` of the entry (row = vertex `cells[c][a]` component `ci`,
@@ -77,7 +90,9 @@ impl BlockPattern {
     pub fn row_positions(&self, vertex: usize, ci: usize) -> Vec<usize> {
         let mut out = Vec::new();
         for &j in &self.adjacency[vertex] {
-            let slot = self.adjacency[j as usize].binary_search(&(vertex as u32)).expect("symmetric adjacency") as u32;
+            let slot = self.adjacency[j as usize]
+                .binary_search(&(vertex as u32))
+                .expect("symmetric adjacency") as u32;
             for cj in 0..self.block {
                 out.push(self.position(j as usize, slot, ci, cj));
             }

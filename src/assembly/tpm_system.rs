@@ -61,10 +61,19 @@ fn scv_quadrature(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
         for &(gx, wx) in &g {
             for &(gy, wy) in &g {
                 for &(gz, wz) in &g {
-                    let xi = [0.5 * (corner[0] + gx), 0.5 * (corner[1] + gy), 0.5 * (corner[2] + gz)];
-                    let (_, _, det) = crate::fe::q1::shape_and_gradients(&x, xi)
-                        .ok_or_else(|| Error::Mesh { message: format!("cell {c} is inverted or degenerate") })?;
-                    out[a][k] = ScvPoint { x: crate::fe::q1::map_point(&x, xi), w: wx * wy * wz * 0.125 * det };
+                    let xi = [
+                        0.5 * (corner[0] + gx),
+                        0.5 * (corner[1] + gy),
+                        0.5 * (corner[2] + gz),
+                    ];
+                    let (_, _, det) =
+                        crate::fe::q1::shape_and_gradients(&x, xi).ok_or_else(|| Error::Mesh {
+                            message: format!("cell {c} is inverted or degenerate"),
+                        })?;
+                    out[a][k] = ScvPoint {
+                        x: crate::fe::q1::map_point(&x, xi),
+                        w: wx * wy * wz * 0.125 * det,
+                    };
                     k += 1;
                 }
             }
@@ -94,7 +103,10 @@ pub struct AssemblyOptions {
 
 impl Default for AssemblyOptions {
     fn default() -> Self {
-        AssemblyOptions { closure: ClosureParams::default(), max_saturation_change: 0.2 }
+        AssemblyOptions {
+            closure: ClosureParams::default(),
+            max_saturation_change: 0.2,
+        }
     }
 }
 
@@ -142,7 +154,12 @@ fn tag_vertices(geometry: &BoxGeometry, tag: u32, n_vertices: usize) -> Vec<usiz
 
 impl<'a> TpmSystem<'a> {
     /// Set up the system: unknown layout, pattern, quadrature, boundary data.
-    pub fn new(mesh: &'a HexMesh, geometry: &'a BoxGeometry, problem: &'a Problem, options: AssemblyOptions) -> Result<Self> {
+    pub fn new(
+        mesh: &'a HexMesh,
+        geometry: &'a BoxGeometry,
+        problem: &'a Problem,
+        options: AssemblyOptions,
+    ) -> Result<Self> {
         let nv = mesh.vertices.len();
         let dofs = DofMap::new(&problem.physics, nv);
         for (c, &m) in mesh.material.iter().enumerate() {
@@ -158,12 +175,16 @@ impl<'a> TpmSystem<'a> {
         let pattern = BlockPattern::new(mesh, dofs.block);
         let needs_quadrature = dofs.u.is_some();
         let quadrature = if needs_quadrature {
-            (0..mesh.cells.len()).map(|c| cell_quadrature(mesh, c, 2)).collect::<Result<Vec<_>>>()?
+            (0..mesh.cells.len())
+                .map(|c| cell_quadrature(mesh, c, 2))
+                .collect::<Result<Vec<_>>>()?
         } else {
             Vec::new()
         };
         let scv_quadrature = if problem.sources.is_some() {
-            (0..mesh.cells.len()).map(|c| scv_quadrature(mesh, c)).collect::<Result<Vec<_>>>()?
+            (0..mesh.cells.len())
+                .map(|c| scv_quadrature(mesh, c))
+                .collect::<Result<Vec<_>>>()?
         } else {
             Vec::new()
         };
@@ -176,21 +197,34 @@ impl<'a> TpmSystem<'a> {
             match bc {
                 BoundaryCondition::Dirichlet { field, value, .. } => {
                     for v in tag_vertices(geometry, tag, nv) {
-                        let Some(dof) = dofs.index(v, *field) else { continue };
+                        let Some(dof) = dofs.index(v, *field) else {
+                            continue;
+                        };
                         if is_fixed[dof] {
                             continue;
                         }
                         is_fixed[dof] = true;
                         let comp = dof % dofs.block;
                         let row_positions = pattern.row_positions(v, comp);
-                        let diagonal = pattern.matrix.position(dof, dof).expect("diagonal in pattern");
-                        fixed.push(FixedDof { dof, vertex: v, value: value.clone(), row_positions, diagonal });
+                        let diagonal = pattern
+                            .matrix
+                            .position(dof, dof)
+                            .expect("diagonal in pattern");
+                        fixed.push(FixedDof {
+                            dof,
+                            vertex: v,
+                            value: value.clone(),
+                            row_positions,
+                            diagonal,
+                        });
                     }
                 }
                 BoundaryCondition::Injection { rate_m3_per_s, .. } => {
                     let area = geometry.tag_area(tag);
                     if area <= 0.0 {
-                        return Err(Error::Mesh { message: format!("injection tag '{}' has zero area", bc.tag()) });
+                        return Err(Error::Mesh {
+                            message: format!("injection tag '{}' has zero area", bc.tag()),
+                        });
                     }
                     for b in geometry.boundary_scvf.iter().filter(|b| b.tag == tag) {
                         injection.push((b.vertex, rate_m3_per_s * b.area / area));
@@ -266,12 +300,22 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)².
-    fn cell_terms(&mut self, c: usize, x: &[f64], rl: &mut [f64], mut jl: Option<&mut [f64]>) -> Result<()> {
+    fn cell_terms(
+        &mut self,
+        c: usize,
+        x: &[f64],
+        rl: &mut [f64],
+        mut jl: Option<&mut [f64]>,
+    ) -> Result<()> {
         let bs = self.dofs.block;
         let nl = 8 * bs;
         let cell = self.mesh.cells[c];
         let mat = self.problem.materials[self.mesh.material[c] as usize];
-        let inv_dt = if self.dt_s.is_finite() { 1.0 / self.dt_s } else { 0.0 };
+        let inv_dt = if self.dt_s.is_finite() {
+            1.0 / self.dt_s
+        } else {
+            0.0
+        };
         let po = self.dofs.p;
         let so = self.dofs.s;
         let mut p = [0.0; 8];
@@ -381,10 +425,18 @@ impl<'a> TpmSystem<'a> {
                             }
                             for &(row, sb, dsb) in phases {
                                 for m in 0..3 {
-                                    jadd!(a * bs + row, b * bs + uo + m, w * sb * gb[m] * inv_dt * q.shape[a]);
+                                    jadd!(
+                                        a * bs + row,
+                                        b * bs + uo + m,
+                                        w * sb * gb[m] * inv_dt * q.shape[a]
+                                    );
                                 }
                                 if let Some(so) = so {
-                                    jadd!(a * bs + row, b * bs + so, w * dsb * q.shape[b] * rate * q.shape[a]);
+                                    jadd!(
+                                        a * bs + row,
+                                        b * bs + so,
+                                        w * dsb * q.shape[b] * rate * q.shape[a]
+                                    );
                                 }
                             }
                         }
@@ -437,7 +489,8 @@ impl<'a> TpmSystem<'a> {
                 }
             }
             let gnorm = (gp[0] * gp[0] + gp[1] * gp[1] + gp[2] * gp[2]).sqrt();
-            let ft = -k_perm * (gp[0] * f.area_normal[0] + gp[1] * f.area_normal[1] + gp[2] * f.area_normal[2]);
+            let ft = -k_perm
+                * (gp[0] * f.area_normal[0] + gp[1] * f.area_normal[1] + gp[2] * f.area_normal[2]);
             let up = if ft >= 0.0 { i } else { j };
             let n_phases = if two_phase { 2 } else { 1 };
             for ph in 0..n_phases {
@@ -448,9 +501,17 @@ impl<'a> TpmSystem<'a> {
                 };
                 let (kr, dkr, sb, dsb) = match &self.problem.physics.phases {
                     Phases::Single { .. } => (1.0, 0.0, 1.0, 0.0),
-                    Phases::Two { relative_permeability: bc, .. } => {
+                    Phases::Two {
+                        relative_permeability: bc,
+                        ..
+                    } => {
                         if ph == 0 {
-                            (bc.kr_cement(s[up]), bc.d_kr_cement(s[up]), 1.0 - s[up], -1.0)
+                            (
+                                bc.kr_cement(s[up]),
+                                bc.d_kr_cement(s[up]),
+                                1.0 - s[up],
+                                -1.0,
+                            )
                         } else {
                             (bc.kr_marrow(s[up]), bc.d_kr_marrow(s[up]), s[up], 1.0)
                         }
@@ -469,7 +530,12 @@ impl<'a> TpmSystem<'a> {
                     let out = law.closure(&input, &closure_params).map_err(|e| {
                         Error::numerical("flux closure", format!("cell {c}, face {i}-{j}: {e}"))
                     })?;
-                    (out.mu_pa_s, out.d_mu_d_kr, out.d_mu_d_phase_fraction, out.d_mu_d_grad_p)
+                    (
+                        out.mu_pa_s,
+                        out.d_mu_d_kr,
+                        out.d_mu_d_phase_fraction,
+                        out.d_mu_d_grad_p,
+                    )
                 };
                 let lam_b = kr / mu;
                 let flux = lam_b * ft;
@@ -485,16 +551,21 @@ impl<'a> TpmSystem<'a> {
                     let dlam_dg = -kr / (mu * mu) * dmu_dg;
                     for k in 0..8 {
                         let gk = f.grad[k];
-                        let dft = -k_perm * (gk[0] * f.area_normal[0] + gk[1] * f.area_normal[1] + gk[2] * f.area_normal[2]);
+                        let dft = -k_perm
+                            * (gk[0] * f.area_normal[0]
+                                + gk[1] * f.area_normal[1]
+                                + gk[2] * f.area_normal[2]);
                         let mut d = lam_b * dft;
                         if gnorm > 0.0 && dlam_dg != 0.0 {
-                            d += ft * dlam_dg * (gp[0] * gk[0] + gp[1] * gk[1] + gp[2] * gk[2]) / gnorm;
+                            d += ft * dlam_dg * (gp[0] * gk[0] + gp[1] * gk[1] + gp[2] * gk[2])
+                                / gnorm;
                         }
                         jadd!(i * bs + row, k * bs + po, d);
                         jadd!(j * bs + row, k * bs + po, -d);
                     }
                     if let Some(so) = so {
-                        let dlam_ds = (dkr * mu - kr * (dmu_dkr * dkr + dmu_dn * n0 * dsb)) / (mu * mu);
+                        let dlam_ds =
+                            (dkr * mu - kr * (dmu_dkr * dkr + dmu_dn * n0 * dsb)) / (mu * mu);
                         let d = ft * dlam_ds;
                         jadd!(i * bs + row, up * bs + so, d);
                         jadd!(j * bs + row, up * bs + so, -d);
@@ -507,7 +578,12 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Full assembly of residual and (optionally) Jacobian at state `x`.
-    pub fn assemble(&mut self, x: &[f64], r: &mut [f64], mut jac: Option<&mut CscMatrix>) -> Result<()> {
+    pub fn assemble(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        mut jac: Option<&mut CscMatrix>,
+    ) -> Result<()> {
         let bs = self.dofs.block;
         let nl = 8 * bs;
         r.iter_mut().for_each(|v| *v = 0.0);
@@ -625,15 +701,27 @@ impl TpmSystem<'_> {
                     gbar[d] += gp[d] / 12.0;
                 }
                 let gnorm = (gp[0] * gp[0] + gp[1] * gp[1] + gp[2] * gp[2]).sqrt();
-                let ft = -(gp[0] * f.area_normal[0] + gp[1] * f.area_normal[1] + gp[2] * f.area_normal[2]);
-                let up = if ft >= 0.0 { f.local[0] as usize } else { f.local[1] as usize };
+                let ft = -(gp[0] * f.area_normal[0]
+                    + gp[1] * f.area_normal[1]
+                    + gp[2] * f.area_normal[2]);
+                let up = if ft >= 0.0 {
+                    f.local[0] as usize
+                } else {
+                    f.local[1] as usize
+                };
                 for ph in 0..(1 + usize::from(two)) {
                     let (law, kr, sb) = match &self.problem.physics.phases {
                         Phases::Single { fluid } => (fluid, 1.0, 1.0),
-                        Phases::Two { cement, relative_permeability: bc, .. } if ph == 0 => {
-                            (cement, bc.kr_cement(s[up]), 1.0 - s[up])
-                        }
-                        Phases::Two { marrow, relative_permeability: bc, .. } => (marrow, bc.kr_marrow(s[up]), s[up]),
+                        Phases::Two {
+                            cement,
+                            relative_permeability: bc,
+                            ..
+                        } if ph == 0 => (cement, bc.kr_cement(s[up]), 1.0 - s[up]),
+                        Phases::Two {
+                            marrow,
+                            relative_permeability: bc,
+                            ..
+                        } => (marrow, bc.kr_marrow(s[up]), s[up]),
                     };
                     let mu = if law.is_newtonian() {
                         law.carreau.mu_0_pa_s
@@ -650,7 +738,13 @@ impl TpmSystem<'_> {
                     lam_sum[ph] += kr / mu / 12.0;
                 }
             }
-            let q = |l: f64| [-l * mat.permeability_m2 * gbar[0], -l * mat.permeability_m2 * gbar[1], -l * mat.permeability_m2 * gbar[2]];
+            let q = |l: f64| {
+                [
+                    -l * mat.permeability_m2 * gbar[0],
+                    -l * mat.permeability_m2 * gbar[1],
+                    -l * mat.permeability_m2 * gbar[2],
+                ]
+            };
             out.mu_first.push(mu_sum[0]);
             out.q_first.push(q(lam_sum[0]));
             if two {
@@ -667,7 +761,12 @@ impl NonlinearSystem for TpmSystem<'_> {
         self.dofs.len()
     }
 
-    fn evaluate(&mut self, x: &[f64], r: &mut [f64], jacobian: Option<&mut CscMatrix>) -> Result<()> {
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: Option<&mut CscMatrix>,
+    ) -> Result<()> {
         self.assemble(x, r, jacobian)
     }
 
@@ -707,6 +806,9 @@ impl NonlinearSystem for TpmSystem<'_> {
 /// The field of unknown `field` as a vector over vertices.
 pub fn vertex_field(dofs: &DofMap, x: &[f64], field: Field) -> Option<Vec<f64>> {
     dofs.index(0, field)?;
-    Some((0..dofs.n_vertices).map(|v| x[dofs.index(v, field).expect("field present")]).collect())
+    Some(
+        (0..dofs.n_vertices)
+            .map(|v| x[dofs.index(v, field).expect("field present")])
+            .collect(),
+    )
 }
-

@@ -38,7 +38,10 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     let loaded = load::load(&args.scenario, &args.set)?;
     let sc = &loaded.scenario;
-    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     let progress = if args.quiet {
         Progress::Quiet
     } else if std::io::stderr().is_terminal() {
@@ -55,8 +58,18 @@ pub fn run(args: &Args) -> Result<()> {
         sc.mesh,
         out_dir.display()
     );
-    let base = loaded.path.as_ref().and_then(|p| p.parent().map(|d| d.to_path_buf()));
-    let summary = simulation::run(sc, base.as_deref(), &RunOptions { out_dir: out_dir.clone(), progress })?;
+    let base = loaded
+        .path
+        .as_ref()
+        .and_then(|p| p.parent().map(|d| d.to_path_buf()));
+    let summary = simulation::run(
+        sc,
+        base.as_deref(),
+        &RunOptions {
+            out_dir: out_dir.clone(),
+            progress,
+        },
+    )?;
     println!(
         "status {}: {} cells, {} dofs, {} steps ({} rejected), {} Newton iterations, {:.2} s wall",
         summary.status,

@@ -23,7 +23,11 @@ pub fn run(args: &Args) -> Result<()> {
     }
     for (name, _) in builtin::BUILTIN {
         let sc = load::load(name, &[])?.scenario;
-        let default = if *name == builtin::DEFAULT { " (default)" } else { "" };
+        let default = if *name == builtin::DEFAULT {
+            " (default)"
+        } else {
+            ""
+        };
         println!("{name:30} {}{default}", sc.description);
     }
     Ok(())

@@ -214,8 +214,14 @@ mod tests {
             // round-off ≈ 4 ε |f| / h, which dominates on the plateau where dμ/dγ̇ → 0.
             let round_mu = 4.0 * f64::EPSILON * f.viscosity(g) / h;
             let round_tau = 4.0 * f64::EPSILON * f.shear_stress(g) / h;
-            assert!((fd_mu - f.d_viscosity(g)).abs() <= 1e-6 * f.d_viscosity(g).abs() + round_mu, "g={g}");
-            assert!((fd_tau - f.d_shear_stress(g)).abs() <= 1e-6 * f.d_shear_stress(g) + round_tau, "g={g}");
+            assert!(
+                (fd_mu - f.d_viscosity(g)).abs() <= 1e-6 * f.d_viscosity(g).abs() + round_mu,
+                "g={g}"
+            );
+            assert!(
+                (fd_tau - f.d_shear_stress(g)).abs() <= 1e-6 * f.d_shear_stress(g) + round_tau,
+                "g={g}"
+            );
         }
     }
 

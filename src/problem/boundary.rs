@@ -48,7 +48,11 @@ pub enum Field {
 #[derive(Debug, Clone)]
 pub enum BoundaryCondition {
     /// Prescribed value of one unknown at every vertex of the tagged faces.
-    Dirichlet { tag: String, field: Field, value: FieldValue },
+    Dirichlet {
+        tag: String,
+        field: Field,
+        value: FieldValue,
+    },
     /// Volumetric injection rate [m³/s] of the first fluid (cement) through the tagged faces,
     /// distributed by area (flux Q/A).
     Injection { tag: String, rate_m3_per_s: f64 },

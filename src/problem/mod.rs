@@ -37,7 +37,11 @@ impl Default for InitialState {
         InitialState {
             pressure: FieldValue::Constant(0.0),
             saturation: FieldValue::Constant(1.0),
-            displacement: [FieldValue::Constant(0.0), FieldValue::Constant(0.0), FieldValue::Constant(0.0)],
+            displacement: [
+                FieldValue::Constant(0.0),
+                FieldValue::Constant(0.0),
+                FieldValue::Constant(0.0),
+            ],
         }
     }
 }

@@ -28,7 +28,11 @@ pub enum Phases {
     /// One fluid filling the pores (saturation 1, no saturation unknown).
     Single { fluid: FluidLaw },
     /// Cement (tested with δp) displacing the resident fluid/marrow (tested with δs).
-    Two { cement: FluidLaw, marrow: FluidLaw, relative_permeability: BrooksCorey },
+    Two {
+        cement: FluidLaw,
+        marrow: FluidLaw,
+        relative_permeability: BrooksCorey,
+    },
 }
 
 /// The physics choice of a run.

@@ -11,7 +11,10 @@ use crate::physics::carreau::Carreau;
 use crate::physics::flux_closure::FluidLaw;
 use crate::physics::hooke::LameParameters;
 use crate::physics::tube_flow::Pipe;
-use crate::problem::{BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics, Problem};
+use crate::problem::{
+    BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
+    Problem,
+};
 use std::path::Path;
 
 /// The syringe and cannula through which the cement is pushed (model.md §6).
@@ -53,7 +56,11 @@ fn positive(key: &str, v: f64, what: &str) -> Result<f64> {
 
 /// Build the fluid law of `spec` (scenario table `key`).
 pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
-    positive(&format!("{key}.mu0_pa_s"), spec.mu0_pa_s, "viscosity [Pa s]")?;
+    positive(
+        &format!("{key}.mu0_pa_s"),
+        spec.mu0_pa_s,
+        "viscosity [Pa s]",
+    )?;
     let mu_inf = spec.mu_inf_pa_s.unwrap_or(spec.mu0_pa_s);
     if !(mu_inf.is_finite() && mu_inf >= 0.0 && mu_inf <= spec.mu0_pa_s) {
         return Err(Error::invalid(
@@ -63,10 +70,18 @@ pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
         ));
     }
     if !(spec.lambda_s.is_finite() && spec.lambda_s >= 0.0) {
-        return Err(Error::invalid(format!("{key}.lambda_s"), spec.lambda_s, "a time constant >= 0 s"));
+        return Err(Error::invalid(
+            format!("{key}.lambda_s"),
+            spec.lambda_s,
+            "a time constant >= 0 s",
+        ));
     }
     if !(spec.n.is_finite() && spec.n > 0.0 && spec.n <= 1.0) {
-        return Err(Error::invalid(format!("{key}.n"), spec.n, "a Carreau index in (0, 1]"));
+        return Err(Error::invalid(
+            format!("{key}.n"),
+            spec.n,
+            "a Carreau index in (0, 1]",
+        ));
     }
     let carreau = Carreau::new(spec.mu0_pa_s, mu_inf, spec.lambda_s, spec.n)?;
     let upscaling = if carreau.is_newtonian() {
@@ -87,7 +102,13 @@ pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
 /// Generate or read the mesh of `spec`; `base` is the folder relative file paths refer to.
 pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
     match spec {
-        MeshSpec::Cylinder { level, diameter_m, height_m, cannula_diameter_m, tip_depth_m } => {
+        MeshSpec::Cylinder {
+            level,
+            diameter_m,
+            height_m,
+            cannula_diameter_m,
+            tip_depth_m,
+        } => {
             let spec = crate::mesh::CylinderSpec {
                 level: *level,
                 diameter_m: *diameter_m,
@@ -114,11 +135,23 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
     let sk = &sc.skeleton;
     positive("skeleton.lame_mu_pa", sk.lame_mu_pa, "shear modulus")?;
     if !(sk.lame_lambda_pa.is_finite() && sk.lame_lambda_pa > -2.0 / 3.0 * sk.lame_mu_pa) {
-        return Err(Error::invalid("skeleton.lame_lambda_pa", sk.lame_lambda_pa, "a Lamé constant > -2/3 lame_mu_pa"));
+        return Err(Error::invalid(
+            "skeleton.lame_lambda_pa",
+            sk.lame_lambda_pa,
+            "a Lamé constant > -2/3 lame_mu_pa",
+        ));
     }
-    positive("skeleton.permeability_m2", sk.permeability_m2, "permeability")?;
+    positive(
+        "skeleton.permeability_m2",
+        sk.permeability_m2,
+        "permeability",
+    )?;
     if !(sk.porosity > 0.0 && sk.porosity < 1.0) {
-        return Err(Error::invalid("skeleton.porosity", sk.porosity, "a porosity in (0, 1)"));
+        return Err(Error::invalid(
+            "skeleton.porosity",
+            sk.porosity,
+            "a porosity in (0, 1)",
+        ));
     }
     let cement_law = fluid_law("cement", &sc.cement)?;
     let mechanics = match sc.mechanics {
@@ -126,7 +159,9 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
         MechanicsChoice::Rigid => Mechanics::Rigid,
     };
     let phases = match sc.phases {
-        PhasesChoice::SinglePhase => Phases::Single { fluid: cement_law.clone() },
+        PhasesChoice::SinglePhase => Phases::Single {
+            fluid: cement_law.clone(),
+        },
         PhasesChoice::TwoPhase => Phases::Two {
             cement: cement_law.clone(),
             marrow: fluid_law("resident", &sc.resident)?,
@@ -136,12 +171,18 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
     let material = Material {
         permeability_m2: sk.permeability_m2,
         porosity: sk.porosity,
-        lame: LameParameters { mu_pa: sk.lame_mu_pa, lambda_pa: sk.lame_lambda_pa },
+        lame: LameParameters {
+            mu_pa: sk.lame_mu_pa,
+            lambda_pa: sk.lame_lambda_pa,
+        },
     };
     let inj = &sc.injection;
     let rate = positive("injection.rate_m3_per_s", inj.rate_m3_per_s, "flow rate")?;
     let volume = positive("injection.volume_m3", inj.volume_m3, "volume")?;
-    let mut boundary = vec![BoundaryCondition::Injection { tag: inj.tag.clone(), rate_m3_per_s: rate }];
+    let mut boundary = vec![BoundaryCondition::Injection {
+        tag: inj.tag.clone(),
+        rate_m3_per_s: rate,
+    }];
     for tag in &sc.boundary.outlet_tags {
         boundary.push(BoundaryCondition::Dirichlet {
             tag: tag.clone(),
@@ -169,20 +210,34 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
         mesh.tag_id(bc.tag())?;
     }
     let dev = &sc.device;
-    positive("device.plunger_diameter_m", dev.plunger_diameter_m, "diameter")?;
+    positive(
+        "device.plunger_diameter_m",
+        dev.plunger_diameter_m,
+        "diameter",
+    )?;
     let cannula = Pipe::new(0.5 * dev.cannula_inner_diameter_m, dev.cannula_length_m)?;
-    let device = InjectionDevice { plunger_area: std::f64::consts::PI * 0.25 * dev.plunger_diameter_m.powi(2), cannula };
+    let device = InjectionDevice {
+        plunger_area: std::f64::consts::PI * 0.25 * dev.plunger_diameter_m.powi(2),
+        cannula,
+    };
     // Pressure scale for the unknowns: radial Darcy flow from the inlet, p ~ μ v L / K with
     // v = Q/A_inlet, L = √A_inlet and μ the cement viscosity at the Darcy shear rate v/√K.
     // Dimensionally consistent, so the scaled system is the same in every unit system.
     let geometry = BoxGeometry::new(&mesh)?;
     let inlet_area = geometry.tag_area(mesh.tag_id(&inj.tag)?);
     if inlet_area <= 0.0 {
-        return Err(Error::invalid("injection.tag", &inj.tag, "a tag with boundary faces of positive area"));
+        return Err(Error::invalid(
+            "injection.tag",
+            &inj.tag,
+            "a tag with boundary faces of positive area",
+        ));
     }
     let v_in = rate / inlet_area;
-    let mu_ref = cement_law.carreau.viscosity(v_in / sk.permeability_m2.sqrt());
-    let pressure_scale = (mu_ref * v_in * inlet_area.sqrt() / sk.permeability_m2).max(f64::MIN_POSITIVE);
+    let mu_ref = cement_law
+        .carreau
+        .viscosity(v_in / sk.permeability_m2.sqrt());
+    let pressure_scale =
+        (mu_ref * v_in * inlet_area.sqrt() / sk.permeability_m2).max(f64::MIN_POSITIVE);
     let problem = Problem {
         physics: Physics { mechanics, phases },
         materials: vec![material],

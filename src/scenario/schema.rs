@@ -238,7 +238,11 @@ pub struct DeviceSpec {
 
 impl Default for DeviceSpec {
     fn default() -> Self {
-        DeviceSpec { plunger_diameter_m: 9.0e-3, cannula_inner_diameter_m: 2.39e-3, cannula_length_m: 0.12 }
+        DeviceSpec {
+            plunger_diameter_m: 9.0e-3,
+            cannula_inner_diameter_m: 2.39e-3,
+            cannula_length_m: 0.12,
+        }
     }
 }
 
@@ -276,6 +280,9 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { field_interval_s: 0.5, fields: true }
+        OutputSpec {
+            field_interval_s: 0.5,
+            fields: true,
+        }
     }
 }

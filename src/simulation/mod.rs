@@ -48,15 +48,27 @@ pub fn run(scenario: &Scenario, base: Option<&Path>, options: &RunOptions) -> Re
     let built = build(scenario, base)?;
     check_closures(&built)?;
     let folder = OutputFolder::create(&options.out_dir)?;
-    let mut system = TpmSystem::new(&built.mesh, &built.geometry, &built.problem, AssemblyOptions::default())?;
+    let mut system = TpmSystem::new(
+        &built.mesh,
+        &built.geometry,
+        &built.problem,
+        AssemblyOptions::default(),
+    )?;
     let mut newton = Newton::new(&system, scenario.newton);
     let mut x = system.initial_state();
     let mut observer = Observer::new(scenario, &built, &folder, options.progress)?;
     observer.record_initial(&mut system, &x)?;
     let stops = observer.output_times();
-    let info = integrate(&mut system, &mut newton, &mut x, 0.0, built.t_end_s, &scenario.time, &stops, |sys, x, step| {
-        observer.record_step(sys, x, step)
-    })?;
+    let info = integrate(
+        &mut system,
+        &mut newton,
+        &mut x,
+        0.0,
+        built.t_end_s,
+        &scenario.time,
+        &stops,
+        |sys, x, step| observer.record_step(sys, x, step),
+    )?;
     let summary = observer.finish(&mut system, &x, &info, wall.elapsed().as_secs_f64())?;
     folder.commit()?;
     Ok(summary)
@@ -67,7 +79,11 @@ pub fn run(scenario: &Scenario, base: Option<&Path>, options: &RunOptions) -> Re
 fn check_closures(b: &BuiltScenario) -> Result<()> {
     let mat = b.problem.materials[0];
     let inlet_area = b.geometry.tag_area(b.mesh.tag_id("inlet").unwrap_or(0));
-    let v_in = if inlet_area > 0.0 { b.rate / inlet_area } else { 1.0 };
+    let v_in = if inlet_area > 0.0 {
+        b.rate / inlet_area
+    } else {
+        1.0
+    };
     // |∇p| range: from far-field creeping flow up to 1e3 × the inlet Darcy gradient estimate.
     let mu0 = b.cement.mu_0_pa_s;
     let g_hi = 1e3 * mu0 * v_in / mat.permeability_m2;

@@ -40,13 +40,31 @@ pub struct Observer<'a> {
 
 impl<'a> Observer<'a> {
     /// Set up the recorder: inlet faces, device pressure loss (constant rate ⇒ constant loss).
-    pub fn new(scenario: &'a Scenario, built: &'a BuiltScenario, folder: &'a OutputFolder, progress: Progress) -> Result<Self> {
+    pub fn new(
+        scenario: &'a Scenario,
+        built: &'a BuiltScenario,
+        folder: &'a OutputFolder,
+        progress: Progress,
+    ) -> Result<Self> {
         let tag = built.mesh.tag_id(&scenario.injection.tag)?;
-        let inlet_pieces: Vec<usize> =
-            built.geometry.boundary_scvf.iter().enumerate().filter(|(_, b)| b.tag == tag).map(|(k, _)| k).collect();
+        let inlet_pieces: Vec<usize> = built
+            .geometry
+            .boundary_scvf
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.tag == tag)
+            .map(|(k, _)| k)
+            .collect();
         let inlet_area = built.geometry.tag_area(tag);
-        let device_pressure = built.device.cannula.pressure_drop(&built.cement, built.rate)?;
-        let pvd = if scenario.output.fields { Some(PvdWriter::new(&folder.path("fields.pvd"))) } else { None };
+        let device_pressure = built
+            .device
+            .cannula
+            .pressure_drop(&built.cement, built.rate)?;
+        let pvd = if scenario.output.fields {
+            Some(PvdWriter::new(&folder.path("fields.pvd")))
+        } else {
+            None
+        };
         Ok(Observer {
             scenario,
             built,
@@ -88,35 +106,51 @@ impl<'a> Observer<'a> {
         for &k in &self.inlet_pieces {
             let b = &sys.geometry.boundary_scvf[k];
             let cell = sys.mesh.cells[b.cell];
-            let ph: f64 = (0..8).map(|a| b.shape[a] * x[cell[a] * bs + sys.dofs.p]).sum();
+            let ph: f64 = (0..8)
+                .map(|a| b.shape[a] * x[cell[a] * bs + sys.dofs.p])
+                .sum();
             acc += b.area * ph;
         }
         acc / self.inlet_area
     }
 
     fn write_fields(&mut self, sys: &TpmSystem<'_>, x: &[f64], t: f64) -> Result<()> {
-        let Some(pvd) = self.pvd.as_mut() else { return Ok(()) };
+        let Some(pvd) = self.pvd.as_mut() else {
+            return Ok(());
+        };
         let units = self.built.units;
         let l = units.length_m();
         let pa = units.pressure_pa();
         let nv = sys.dofs.n_vertices;
-        let p: Vec<f64> = vertex_field(&sys.dofs, x, Field::Pressure).expect("pressure").iter().map(|v| v * pa).collect();
+        let p: Vec<f64> = vertex_field(&sys.dofs, x, Field::Pressure)
+            .expect("pressure")
+            .iter()
+            .map(|v| v * pa)
+            .collect();
         let s_c: Vec<f64> = match vertex_field(&sys.dofs, x, Field::Saturation) {
             Some(s) => s.iter().map(|v| 1.0 - v).collect(),
             None => vec![1.0; nv],
         };
         let u: Vec<[f64; 3]> = (0..nv)
             .map(|v| match sys.dofs.u {
-                Some(o) => [x[v * sys.dofs.block + o] * l, x[v * sys.dofs.block + o + 1] * l, x[v * sys.dofs.block + o + 2] * l],
+                Some(o) => [
+                    x[v * sys.dofs.block + o] * l,
+                    x[v * sys.dofs.block + o + 1] * l,
+                    x[v * sys.dofs.block + o + 2] * l,
+                ],
                 None => [0.0; 3],
             })
             .collect();
         let cf = sys.cell_fluid_fields(x)?;
-        let scale_q = |q: &[[f64; 3]]| -> Vec<[f64; 3]> { q.iter().map(|v| [v[0] * l, v[1] * l, v[2] * l]).collect() };
+        let scale_q = |q: &[[f64; 3]]| -> Vec<[f64; 3]> {
+            q.iter().map(|v| [v[0] * l, v[1] * l, v[2] * l]).collect()
+        };
         let q_c = scale_q(&cf.q_first);
         let q_m = scale_q(&cf.q_second);
-        let mut cell_data: Vec<(&str, FieldData)> =
-            vec![("cement_viscosity_pa_s", FieldData::Scalar(&cf.mu_first)), ("cement_darcy_velocity_m_per_s", FieldData::Vector(&q_c))];
+        let mut cell_data: Vec<(&str, FieldData)> = vec![
+            ("cement_viscosity_pa_s", FieldData::Scalar(&cf.mu_first)),
+            ("cement_darcy_velocity_m_per_s", FieldData::Vector(&q_c)),
+        ];
         if !cf.mu_second.is_empty() {
             cell_data.push(("resident_viscosity_pa_s", FieldData::Scalar(&cf.mu_second)));
             cell_data.push(("resident_darcy_velocity_m_per_s", FieldData::Vector(&q_m)));
@@ -156,7 +190,9 @@ impl<'a> Observer<'a> {
                 self.max_s = self.max_s.max(1.0);
             }
             if let Some(o) = sys.dofs.u {
-                let n = (x[v * bs + o].powi(2) + x[v * bs + o + 1].powi(2) + x[v * bs + o + 2].powi(2)).sqrt();
+                let n =
+                    (x[v * bs + o].powi(2) + x[v * bs + o + 1].powi(2) + x[v * bs + o + 2].powi(2))
+                        .sqrt();
                 self.max_u = self.max_u.max(n);
             }
         }
@@ -174,11 +210,18 @@ impl<'a> Observer<'a> {
             0.0
         };
         let units = self.built.units;
-        let (l3, pa, n) = (units.length_m().powi(3), units.pressure_pa(), units.force_n());
+        let (l3, pa, n) = (
+            units.length_m().powi(3),
+            units.pressure_pa(),
+            units.force_n(),
+        );
         let p_in = self.inlet_pressure(sys, x);
         let force = self.built.device.plunger_area * (p_in + self.device_pressure);
         if !(p_in.is_finite() && force.is_finite()) {
-            return Err(Error::numerical("injection force", format!("not finite at t = {:.6e} s", step.time_s)));
+            return Err(Error::numerical(
+                "injection force",
+                format!("not finite at t = {:.6e} s", step.time_s),
+            ));
         }
         self.max_balance = self.max_balance.max(balance);
         self.max_inlet_pressure = self.max_inlet_pressure.max(p_in * pa);
@@ -197,7 +240,10 @@ impl<'a> Observer<'a> {
             volume_balance_rel_error: balance,
         });
         let interval = self.scenario.output.field_interval_s;
-        if interval <= 0.0 || step.time_s >= self.next_field_time * (1.0 - 1e-12) || step.time_s >= self.built.t_end_s * (1.0 - 1e-12) {
+        if interval <= 0.0
+            || step.time_s >= self.next_field_time * (1.0 - 1e-12)
+            || step.time_s >= self.built.t_end_s * (1.0 - 1e-12)
+        {
             self.write_fields(sys, x, step.time_s)?;
             while interval > 0.0 && self.next_field_time <= step.time_s * (1.0 + 1e-12) {
                 self.next_field_time += interval;
@@ -207,7 +253,11 @@ impl<'a> Observer<'a> {
             Progress::Quiet => {}
             Progress::Lines => eprintln!(
                 "step {:4}  t = {:.4e} s  dt = {:.3e} s  newton = {:2}  force = {:.4e} N",
-                step.step, step.time_s, step.dt_s, step.newton.iterations, force * n
+                step.step,
+                step.time_s,
+                step.dt_s,
+                step.newton.iterations,
+                force * n
             ),
             Progress::Bar => {
                 let frac = (step.time_s / self.built.t_end_s).clamp(0.0, 1.0);
@@ -230,13 +280,27 @@ impl<'a> Observer<'a> {
     }
 
     /// Write history and summary; return the summary.
-    pub fn finish(&mut self, sys: &mut TpmSystem<'_>, _x: &[f64], info: &TimeInfo, wall_seconds: f64) -> Result<Summary> {
+    pub fn finish(
+        &mut self,
+        sys: &mut TpmSystem<'_>,
+        _x: &[f64],
+        info: &TimeInfo,
+        wall_seconds: f64,
+    ) -> Result<Summary> {
         if self.progress == Progress::Bar {
             eprintln!();
         }
         let units = self.built.units;
-        let (l, l3, pa) = (units.length_m(), units.length_m().powi(3), units.pressure_pa());
-        let last = self.rows.last().copied().ok_or_else(|| Error::numerical("run", "no time step was taken"))?;
+        let (l, l3, pa) = (
+            units.length_m(),
+            units.length_m().powi(3),
+            units.pressure_pa(),
+        );
+        let last = self
+            .rows
+            .last()
+            .copied()
+            .ok_or_else(|| Error::numerical("run", "no time step was taken"))?;
         let fluid_name = |law: &crate::physics::flux_closure::FluidLaw| match &law.upscaling {
             Some(u) if !law.is_newtonian() => format!("carreau/{}", u.name()),
             _ => "newtonian".to_string(),
@@ -288,8 +352,12 @@ impl<'a> Observer<'a> {
             cannula_length_m: self.built.device.cannula.length_m * l,
         };
         let _ = l3;
-        write_file(&self.folder.path("history.csv"), history_csv(&self.rows).as_bytes())?;
-        let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::numerical("summary", e.to_string()))?;
+        write_file(
+            &self.folder.path("history.csv"),
+            history_csv(&self.rows).as_bytes(),
+        )?;
+        let json = serde_json::to_string_pretty(&summary)
+            .map_err(|e| Error::numerical("summary", e.to_string()))?;
         write_file(&self.folder.path("summary.json"), json.as_bytes())?;
         Ok(summary)
     }

@@ -20,15 +20,33 @@ pub struct OutputFolder {
 impl OutputFolder {
     /// Create a fresh staging folder next to `target`.
     pub fn create(target: &Path) -> Result<Self> {
-        let name = target.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "results".into());
-        let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent).map_err(|e| Error::Io { path: parent.to_path_buf(), source: e })?;
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_else(|| "results".into());
+        let parent = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent).map_err(|e| Error::Io {
+            path: parent.to_path_buf(),
+            source: e,
+        })?;
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if staging.exists() {
-            std::fs::remove_dir_all(&staging).map_err(|e| Error::Io { path: staging.clone(), source: e })?;
+            std::fs::remove_dir_all(&staging).map_err(|e| Error::Io {
+                path: staging.clone(),
+                source: e,
+            })?;
         }
-        std::fs::create_dir_all(&staging).map_err(|e| Error::Io { path: staging.clone(), source: e })?;
-        Ok(OutputFolder { target: target.to_path_buf(), staging })
+        std::fs::create_dir_all(&staging).map_err(|e| Error::Io {
+            path: staging.clone(),
+            source: e,
+        })?;
+        Ok(OutputFolder {
+            target: target.to_path_buf(),
+            staging,
+        })
     }
 
     /// Path of `file` inside the staging folder.
@@ -39,9 +57,15 @@ impl OutputFolder {
     /// Replace the target folder with the staging folder.
     pub fn commit(&self) -> Result<()> {
         if self.target.exists() {
-            std::fs::remove_dir_all(&self.target).map_err(|e| Error::Io { path: self.target.clone(), source: e })?;
+            std::fs::remove_dir_all(&self.target).map_err(|e| Error::Io {
+                path: self.target.clone(),
+                source: e,
+            })?;
         }
-        std::fs::rename(&self.staging, &self.target).map_err(|e| Error::Io { path: self.target.clone(), source: e })
+        std::fs::rename(&self.staging, &self.target).map_err(|e| Error::Io {
+            path: self.target.clone(),
+            source: e,
+        })
     }
 }
 

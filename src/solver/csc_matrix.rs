@@ -24,7 +24,10 @@ impl CscMatrix {
     /// Position of entry (row, col) in `values`, if it is part of the pattern.
     pub fn position(&self, row: usize, col: usize) -> Option<usize> {
         let range = self.col_ptr[col]..self.col_ptr[col + 1];
-        self.row_idx[range.clone()].binary_search(&row).ok().map(|k| range.start + k)
+        self.row_idx[range.clone()]
+            .binary_search(&row)
+            .ok()
+            .map(|k| range.start + k)
     }
 
     /// y = A x.

@@ -26,7 +26,12 @@ pub trait NonlinearSystem {
         self.len() == 0
     }
     /// Evaluate the residual `r(x)` and, when `jacobian` is given, its values (physical units).
-    fn evaluate(&mut self, x: &[f64], r: &mut [f64], jacobian: Option<&mut CscMatrix>) -> Result<()>;
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: Option<&mut CscMatrix>,
+    ) -> Result<()>;
     /// A matrix with the Jacobian's pattern (values are overwritten by `evaluate`).
     fn jacobian_pattern(&self) -> CscMatrix;
     /// Reference magnitude of each unknown (`D_x`, > 0).
@@ -54,7 +59,12 @@ pub struct NewtonParams {
 
 impl Default for NewtonParams {
     fn default() -> Self {
-        NewtonParams { residual_tol: 1e-10, update_tol: 1e-8, max_iterations: 20, max_backtracks: 10 }
+        NewtonParams {
+            residual_tol: 1e-10,
+            update_tol: 1e-8,
+            max_iterations: 20,
+            max_backtracks: 10,
+        }
     }
 }
 
@@ -77,7 +87,11 @@ pub struct NewtonInfo {
 #[derive(Debug)]
 pub enum NewtonError {
     /// Iteration limit reached.
-    NoConvergence { iterations: u32, residual_norm: f64, update_norm: f64 },
+    NoConvergence {
+        iterations: u32,
+        residual_norm: f64,
+        update_norm: f64,
+    },
     /// The line search could not reduce the residual.
     LineSearch { iteration: u32, residual_norm: f64 },
     /// The linear solver or the residual evaluation failed.
@@ -122,7 +136,11 @@ fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
 }
 
 fn norm2_scaled(v: &[f64], s: &[f64]) -> f64 {
-    v.iter().zip(s).map(|(a, b)| (a * b) * (a * b)).sum::<f64>().sqrt()
+    v.iter()
+        .zip(s)
+        .map(|(a, b)| (a * b) * (a * b))
+        .sum::<f64>()
+        .sqrt()
 }
 
 impl Newton {
@@ -152,31 +170,50 @@ impl Newton {
             }
         }
         for (rs, s) in self.row_scale.iter_mut().zip(sum) {
-            *rs = if s > 0.0 && s.is_finite() { 1.0 / s } else { 1.0 };
+            *rs = if s > 0.0 && s.is_finite() {
+                1.0 / s
+            } else {
+                1.0
+            };
         }
     }
 
     /// Solve `system` from the initial guess `x` (overwritten with the solution).
-    pub fn solve(&mut self, system: &mut impl NonlinearSystem, x: &mut [f64]) -> std::result::Result<NewtonInfo, NewtonError> {
+    pub fn solve(
+        &mut self,
+        system: &mut impl NonlinearSystem,
+        x: &mut [f64],
+    ) -> std::result::Result<NewtonInfo, NewtonError> {
         let n = system.len();
         let mut r = vec![0.0; n];
         let mut info = NewtonInfo::default();
         let fail = |iteration, source| NewtonError::Failed { iteration, source };
-        system.evaluate(x, &mut r, Some(&mut self.jac)).map_err(|e| fail(0, e))?;
+        system
+            .evaluate(x, &mut r, Some(&mut self.jac))
+            .map_err(|e| fail(0, e))?;
         self.update_row_scale();
         let mut res_inf = norm_inf_scaled(&r, &self.row_scale);
         let mut res_2 = norm2_scaled(&r, &self.row_scale);
         if !res_2.is_finite() {
-            return Err(fail(0, Error::numerical("residual", "not finite at the initial guess")));
+            return Err(fail(
+                0,
+                Error::numerical("residual", "not finite at the initial guess"),
+            ));
         }
         let mut dx = vec![0.0; n];
         let mut x_trial = vec![0.0; n];
         let mut r_trial = vec![0.0; n];
         let mut update_inf = f64::INFINITY;
         loop {
-            if res_inf <= self.params.residual_tol && (info.iterations == 0 || update_inf <= self.params.update_tol) {
+            if res_inf <= self.params.residual_tol
+                && (info.iterations == 0 || update_inf <= self.params.update_tol)
+            {
                 info.residual_norm = res_inf;
-                info.update_norm = if info.iterations == 0 { 0.0 } else { update_inf };
+                info.update_norm = if info.iterations == 0 {
+                    0.0
+                } else {
+                    update_inf
+                };
                 return Ok(info);
             }
             if info.iterations >= self.params.max_iterations {
@@ -198,7 +235,10 @@ impl Newton {
             for i in 0..n {
                 dx[i] *= self.var_scale[i];
             }
-            let dx_scaled_inf = dx.iter().zip(&self.var_scale).fold(0.0f64, |m, (d, s)| m.max((d / s).abs()));
+            let dx_scaled_inf = dx
+                .iter()
+                .zip(&self.var_scale)
+                .fold(0.0f64, |m, (d, s)| m.max((d / s).abs()));
             let alpha_max = system.max_step(x, &dx).clamp(1e-12, 1.0);
             if alpha_max < 1.0 {
                 info.limited_steps += 1;
@@ -209,7 +249,9 @@ impl Newton {
                 for i in 0..n {
                     x_trial[i] = x[i] + alpha * dx[i];
                 }
-                system.evaluate(&x_trial, &mut r_trial, Some(&mut self.jac)).map_err(|e| fail(it, e))?;
+                system
+                    .evaluate(&x_trial, &mut r_trial, Some(&mut self.jac))
+                    .map_err(|e| fail(it, e))?;
                 let trial_2 = norm2_scaled(&r_trial, &self.row_scale);
                 if trial_2.is_finite() && trial_2 <= (1.0 - 1e-4 * alpha) * res_2 {
                     accepted = true;
@@ -225,7 +267,10 @@ impl Newton {
                 info.backtracks += 1;
             }
             if !accepted {
-                return Err(NewtonError::LineSearch { iteration: it, residual_norm: res_inf });
+                return Err(NewtonError::LineSearch {
+                    iteration: it,
+                    residual_norm: res_inf,
+                });
             }
             update_inf = alpha * dx_scaled_inf;
             x.copy_from_slice(&x_trial);
@@ -249,7 +294,12 @@ mod tests {
         fn len(&self) -> usize {
             self.b.len()
         }
-        fn evaluate(&mut self, x: &[f64], r: &mut [f64], jac: Option<&mut CscMatrix>) -> Result<()> {
+        fn evaluate(
+            &mut self,
+            x: &[f64],
+            r: &mut [f64],
+            jac: Option<&mut CscMatrix>,
+        ) -> Result<()> {
             for i in 0..x.len() {
                 r[i] = x[i].powi(3) + x[i] - self.b[i];
             }
@@ -262,7 +312,12 @@ mod tests {
         }
         fn jacobian_pattern(&self) -> CscMatrix {
             let n = self.b.len();
-            CscMatrix { n, col_ptr: (0..=n).collect(), row_idx: (0..n).collect(), values: vec![0.0; n] }
+            CscMatrix {
+                n,
+                col_ptr: (0..=n).collect(),
+                row_idx: (0..n).collect(),
+                values: vec![0.0; n],
+            }
         }
         fn variable_scale(&self) -> Vec<f64> {
             vec![1.0; self.b.len()]
@@ -273,7 +328,9 @@ mod tests {
     fn converges_to_the_roots_of_cubics() {
         // Roots chosen first, b computed from them: x³ + x is monotone so the root is unique.
         let roots = [0.5, -2.0, 10.0];
-        let mut sys = Cubic { b: roots.iter().map(|x: &f64| x.powi(3) + x).collect() };
+        let mut sys = Cubic {
+            b: roots.iter().map(|x: &f64| x.powi(3) + x).collect(),
+        };
         let mut newton = Newton::new(&sys, NewtonParams::default());
         let mut x = vec![0.0; 3];
         let info = newton.solve(&mut sys, &mut x).unwrap();
@@ -285,10 +342,18 @@ mod tests {
 
     #[test]
     fn reports_no_convergence_with_too_few_iterations() {
-        let mut sys = Cubic { b: vec![1000.0 + 10.0] };
-        let params = NewtonParams { max_iterations: 2, ..Default::default() };
+        let mut sys = Cubic {
+            b: vec![1000.0 + 10.0],
+        };
+        let params = NewtonParams {
+            max_iterations: 2,
+            ..Default::default()
+        };
         let mut newton = Newton::new(&sys, params);
         let mut x = vec![0.0];
-        assert!(matches!(newton.solve(&mut sys, &mut x), Err(NewtonError::NoConvergence { .. })));
+        assert!(matches!(
+            newton.solve(&mut sys, &mut x),
+            Err(NewtonError::NoConvergence { .. })
+        ));
     }
 }

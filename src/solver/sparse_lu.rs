@@ -37,16 +37,25 @@ impl SparseLu {
     /// pattern must not change).
     pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
         if a.values.iter().any(|v| !v.is_finite()) {
-            return Err(Error::numerical("sparse LU", "matrix has non-finite entries"));
+            return Err(Error::numerical(
+                "sparse LU",
+                "matrix has non-finite entries",
+            ));
         }
         let sym = SymbolicSparseColMatRef::new_checked(a.n, a.n, &a.col_ptr, None, &a.row_idx);
         if self.symbolic.is_none() {
-            let s = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| SymbolicLu::try_new(sym)))
-                .map_err(|_| Error::numerical("sparse LU", "symbolic analysis panicked"))?
-                .map_err(|e| Error::numerical("sparse LU", format!("symbolic analysis: {e:?}")))?;
+            let s =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| SymbolicLu::try_new(sym)))
+                    .map_err(|_| Error::numerical("sparse LU", "symbolic analysis panicked"))?
+                    .map_err(|e| {
+                        Error::numerical("sparse LU", format!("symbolic analysis: {e:?}"))
+                    })?;
             self.symbolic = Some(s);
         }
-        let symbolic = self.symbolic.clone().expect("symbolic factorization present");
+        let symbolic = self
+            .symbolic
+            .clone()
+            .expect("symbolic factorization present");
         let mat = SparseColMatRef::new(sym, &a.values);
         let lu = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             Lu::try_new_with_symbolic(symbolic, mat)
@@ -71,7 +80,10 @@ impl SparseLu {
         }))
         .map_err(|_| Error::numerical("sparse LU", "triangular solve panicked"))?;
         if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(Error::numerical("sparse LU", "solution is not finite (singular matrix)"));
+            return Err(Error::numerical(
+                "sparse LU",
+                "solution is not finite (singular matrix)",
+            ));
         }
         Ok(())
     }
@@ -93,7 +105,12 @@ mod tests {
             }
             col_ptr.push(row_idx.len());
         }
-        CscMatrix { n, col_ptr, row_idx, values }
+        CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        }
     }
 
     #[test]

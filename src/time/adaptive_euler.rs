@@ -47,20 +47,32 @@ impl TimeStepParams {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(Error::invalid(format!("time.{name}"), v, "a finite time > 0 s"))
+                Err(Error::invalid(
+                    format!("time.{name}"),
+                    v,
+                    "a finite time > 0 s",
+                ))
             }
         };
         pos("dt_initial_s", self.dt_initial_s)?;
         pos("dt_min_s", self.dt_min_s)?;
         pos("dt_max_s", self.dt_max_s)?;
         if self.dt_min_s > self.dt_max_s {
-            return Err(Error::invalid("time.dt_min_s", self.dt_min_s, "a value <= time.dt_max_s"));
+            return Err(Error::invalid(
+                "time.dt_min_s",
+                self.dt_min_s,
+                "a value <= time.dt_max_s",
+            ));
         }
         if !(self.growth >= 1.0 && self.growth.is_finite()) {
             return Err(Error::invalid("time.growth", self.growth, "a factor >= 1"));
         }
         if !(self.shrink > 0.0 && self.shrink < 1.0) {
-            return Err(Error::invalid("time.shrink", self.shrink, "a factor in (0, 1)"));
+            return Err(Error::invalid(
+                "time.shrink",
+                self.shrink,
+                "a factor in (0, 1)",
+            ));
         }
         Ok(())
     }
@@ -112,7 +124,11 @@ pub fn integrate(
     let mut trial = x.clone();
     let eps = 1e-12 * (t_end - t_start).abs().max(f64::MIN_POSITIVE);
     while t < t_end - eps {
-        let next_stop = stops.iter().copied().filter(|&s| s > t + eps).fold(t_end, f64::min);
+        let next_stop = stops
+            .iter()
+            .copied()
+            .filter(|&s| s > t + eps)
+            .fold(t_end, f64::min);
         let mut retries = 0;
         loop {
             let mut h = dt.min(next_stop - t);
@@ -129,9 +145,19 @@ pub fn integrate(
                 Ok(ni) => {
                     info.newton_iterations += u64::from(ni.iterations);
                     info.steps += 1;
-                    t = if (next_stop - (t + h)).abs() <= eps { next_stop } else { t + h };
+                    t = if (next_stop - (t + h)).abs() <= eps {
+                        next_stop
+                    } else {
+                        t + h
+                    };
                     std::mem::swap(x, &mut trial);
-                    let step = StepInfo { step: info.steps, time_s: t, dt_s: h, newton: ni, retries };
+                    let step = StepInfo {
+                        step: info.steps,
+                        time_s: t,
+                        dt_s: h,
+                        newton: ni,
+                        retries,
+                    };
                     on_step(system, x, &step)?;
                     if ni.iterations <= params.easy_iterations && h >= 0.999 * dt {
                         dt = (dt * params.growth).min(params.dt_max_s);
@@ -139,7 +165,10 @@ pub fn integrate(
                     break;
                 }
                 Err(e) => {
-                    if let crate::solver::newton::NewtonError::NoConvergence { iterations, .. } = &e {
+                    if let crate::solver::newton::NewtonError::NoConvergence {
+                        iterations, ..
+                    } = &e
+                    {
                         info.newton_iterations += u64::from(*iterations);
                     }
                     info.rejected_steps += 1;

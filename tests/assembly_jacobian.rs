@@ -1,0 +1,205 @@
+//! The analytic Jacobian of the monolithic system against central finite differences of the
+//! residual, at random admissible states, for every physics option (style rule 4: the element
+//! Jacobian is tested against a numerical one). Compared in the scaled form Newton uses
+//! (rows normalised by their ℓ1 norm times the variable scales), so 1e-6 is a relative error.
+
+use std::sync::Arc;
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
+use vertebrox::fe::BoxGeometry;
+use vertebrox::mesh::{perturb_interior, structured_box, SplitMix64};
+use vertebrox::physics::average_viscosity::{AverageViscosity, Variant};
+use vertebrox::physics::brooks_corey::BrooksCorey;
+use vertebrox::physics::capillary_bundle::CapillaryBundle;
+use vertebrox::physics::carreau::Carreau;
+use vertebrox::physics::flux_closure::FluidLaw;
+use vertebrox::physics::hooke::LameParameters;
+use vertebrox::physics::upscaling::Upscaling;
+use vertebrox::problem::{
+    BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
+    Problem,
+};
+use vertebrox::solver::newton::NonlinearSystem;
+
+fn cement(upscaling: Option<Arc<dyn Upscaling>>) -> FluidLaw {
+    match upscaling {
+        None => FluidLaw::newtonian(50.0).unwrap(),
+        Some(u) => FluidLaw::new(Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap(), Some(u)).unwrap(),
+    }
+}
+
+fn problem(
+    mechanics: Mechanics,
+    two_phase: bool,
+    upscaling: Option<Arc<dyn Upscaling>>,
+) -> Problem {
+    let c = cement(upscaling.clone());
+    let phases = if two_phase {
+        let marrow = match upscaling {
+            None => FluidLaw::newtonian(2.0).unwrap(),
+            Some(u) => FluidLaw::new(Carreau::new(10.0, 1.0, 10.0, 0.5).unwrap(), Some(u)).unwrap(),
+        };
+        Phases::Two {
+            cement: c,
+            marrow,
+            relative_permeability: BrooksCorey::new(2.0).unwrap(),
+        }
+    } else {
+        Phases::Single { fluid: c }
+    };
+    let mut boundary = vec![
+        BoundaryCondition::Dirichlet {
+            tag: "x_min".into(),
+            field: Field::Pressure,
+            value: FieldValue::Constant(0.0),
+        },
+        BoundaryCondition::Dirichlet {
+            tag: "x_min".into(),
+            field: Field::Saturation,
+            value: FieldValue::Constant(1.0),
+        },
+        BoundaryCondition::Injection {
+            tag: "x_max".into(),
+            rate_m3_per_s: 1e-7,
+        },
+        BoundaryCondition::Traction {
+            tag: "z_max".into(),
+            traction_pa: [10.0, -20.0, 30.0],
+        },
+    ];
+    for k in 0..3 {
+        boundary.push(BoundaryCondition::Dirichlet {
+            tag: "z_min".into(),
+            field: Field::Displacement(k),
+            value: FieldValue::Constant(0.0),
+        });
+    }
+    Problem {
+        physics: Physics { mechanics, phases },
+        materials: vec![Material {
+            permeability_m2: 2.1e-9,
+            porosity: 0.8,
+            lame: LameParameters::new(3.85e6, 5.77e6).unwrap(),
+        }],
+        boundary,
+        sources: None,
+        initial: InitialState::default(),
+        pressure_scale_pa: 5e6,
+    }
+}
+
+fn check(mechanics: Mechanics, two_phase: bool, upscaling: Option<Arc<dyn Upscaling>>, seed: u64) {
+    let label = format!(
+        "{mechanics:?} two_phase={two_phase} {:?}",
+        upscaling.as_ref().map(|u| u.name())
+    );
+    let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
+    perturb_interior(&mut mesh, 0.2, seed);
+    let geom = BoxGeometry::new(&mesh).unwrap();
+    let prob = problem(mechanics, two_phase, upscaling);
+    let mut sys = TpmSystem::new(&mesh, &geom, &prob, AssemblyOptions::default()).unwrap();
+    let n = sys.len();
+    let bs = sys.dofs.block;
+    let mut rng = SplitMix64::new(seed);
+    let mut x = vec![0.0; n];
+    let mut x_old = vec![0.0; n];
+    for v in 0..sys.dofs.n_vertices {
+        // Pressures of a few MPa over millimetres, as near the benchmark's inlet: Darcy shear
+        // rates ~10–100 1/s, deep in the cement's shear-thinning range (λ_rh = 1.38 s), so the
+        // closure's derivatives matter; saturations inside (0.05, 0.95); micrometre displacements.
+        x[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+        if let Some(s) = sys.dofs.s {
+            x[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
+            x_old[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
+        }
+        if let Some(u) = sys.dofs.u {
+            for k in 0..3 {
+                x[v * bs + u + k] = 1e-6 * rng.next_symmetric();
+                x_old[v * bs + u + k] = 1e-6 * rng.next_symmetric();
+            }
+        }
+    }
+    sys.x_old = x_old;
+    sys.dt_s = 0.1;
+    sys.time_s = 1.0;
+    let mut jac = sys.jacobian_pattern();
+    let mut r0 = vec![0.0; n];
+    sys.evaluate(&x, &mut r0, Some(&mut jac)).unwrap();
+    let scale = sys.variable_scale();
+    // Row scale as Newton computes it.
+    let mut row_sum = vec![0.0; n];
+    for j in 0..n {
+        for k in jac.col_ptr[j]..jac.col_ptr[j + 1] {
+            row_sum[jac.row_idx[k]] += jac.values[k].abs() * scale[j];
+        }
+    }
+    let mut rp = vec![0.0; n];
+    let mut rm = vec![0.0; n];
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        let h = 1e-6 * scale[j];
+        let mut xp = x.clone();
+        xp[j] += h;
+        let mut xm = x.clone();
+        xm[j] -= h;
+        sys.evaluate(&xp, &mut rp, None).unwrap();
+        sys.evaluate(&xm, &mut rm, None).unwrap();
+        for i in 0..n {
+            let fd = (rp[i] - rm[i]) / (2.0 * h);
+            let an = jac.position(i, j).map(|k| jac.values[k]).unwrap_or(0.0);
+            let err = (fd - an).abs() * scale[j] / row_sum[i].max(f64::MIN_POSITIVE);
+            if err > worst {
+                worst = err;
+            }
+            assert!(
+                err <= 1e-6,
+                "{label}: J[{i}][{j}] analytic {an:.6e} vs FD {fd:.6e} (scaled error {err:.2e})"
+            );
+        }
+    }
+    eprintln!("{label}: worst scaled error {worst:.2e}");
+}
+
+fn models() -> Vec<Option<Arc<dyn Upscaling>>> {
+    vec![
+        None,
+        Some(Arc::new(CapillaryBundle::cannella())),
+        Some(Arc::new(CapillaryBundle::hirasaki_pope())),
+        Some(Arc::new(
+            AverageViscosity::new(0.32e-3, Variant::A).unwrap(),
+        )),
+        Some(Arc::new(
+            AverageViscosity::new(0.32e-3, Variant::B).unwrap(),
+        )),
+        Some(Arc::new(
+            AverageViscosity::new(0.32e-3, Variant::C).unwrap(),
+        )),
+    ]
+}
+
+#[test]
+fn jacobian_rigid_single_phase() {
+    for (k, m) in models().into_iter().enumerate() {
+        check(Mechanics::Rigid, false, m, 11 + k as u64);
+    }
+}
+
+#[test]
+fn jacobian_rigid_two_phase() {
+    for (k, m) in models().into_iter().enumerate() {
+        check(Mechanics::Rigid, true, m, 21 + k as u64);
+    }
+}
+
+#[test]
+fn jacobian_coupled_single_phase() {
+    for (k, m) in models().into_iter().enumerate() {
+        check(Mechanics::Coupled, false, m, 31 + k as u64);
+    }
+}
+
+#[test]
+fn jacobian_coupled_two_phase() {
+    for (k, m) in models().into_iter().enumerate() {
+        check(Mechanics::Coupled, true, m, 41 + k as u64);
+    }
+}
