@@ -18,6 +18,7 @@
 //! | adaptive implicit Euler | [`time`] |
 //! | the run driver: force, volume balance, outputs | [`simulation`] |
 //! | file output (VTU, PVD, atomic writes) | [`io`] |
+//! | verification cases (MMS, Buckley–Leverett, Terzaghi, cross-checks) | [`verification`] |
 //! | command line | [`cli`] |
 
 pub mod assembly;
@@ -32,5 +33,6 @@ pub mod scenario;
 pub mod simulation;
 pub mod solver;
 pub mod time;
+pub mod verification;
 
 pub use error::{Error, Result};

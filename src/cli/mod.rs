@@ -11,6 +11,7 @@ pub mod rheology;
 pub mod run;
 pub mod scenarios;
 pub mod tube_flow;
+pub mod verify;
 
 /// vertebrox: Theory-of-Porous-Media simulation of bone-cement injection (vertebroplasty).
 ///
@@ -36,6 +37,8 @@ enum Command {
     Run(run::Args),
     /// List the built-in scenarios, or print one as TOML.
     Scenarios(scenarios::Args),
+    /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
+    Verify(verify::Args),
 }
 
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
@@ -48,6 +51,7 @@ pub fn main() -> ExitCode {
         Command::Mesh(a) => mesh::run(a),
         Command::Run(a) => run::run(a),
         Command::Scenarios(a) => scenarios::run(a),
+        Command::Verify(a) => verify::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

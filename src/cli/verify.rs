@@ -1,0 +1,68 @@
+//! `vertebrox verify`: run verification cases and write their JSON reports.
+
+use crate::error::{Error, Result};
+use crate::verification;
+use std::path::PathBuf;
+
+/// Run verification cases (the real solver against known answers) and write DIR/<case>.json.
+///
+/// The exit code is non-zero if any case fails its gate.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Case name, or `all`.
+    pub case: String,
+    /// Coarse levels only (what the test suite runs).
+    #[arg(long)]
+    pub quick: bool,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "results/verify")]
+    pub out: PathBuf,
+}
+
+/// Run the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    let cases: Vec<&str> = if args.case == "all" {
+        verification::CASES.to_vec()
+    } else {
+        vec![args.case.as_str()]
+    };
+    let mut failed = Vec::new();
+    for case in cases {
+        let report = verification::run_case(case, args.quick, &args.out)?;
+        report.write(&args.out)?;
+        let orders: Vec<String> = report
+            .observed_order
+            .iter()
+            .map(|(k, v)| {
+                format!(
+                    "{k} {v:.3} (required {})",
+                    report
+                        .required_order
+                        .get(k)
+                        .map(|r| format!("{r}"))
+                        .unwrap_or("-".into())
+                )
+            })
+            .collect();
+        println!(
+            "{:40} {}  {}",
+            case,
+            if report.pass { "pass" } else { "FAIL" },
+            orders.join(", ")
+        );
+        for f in &report.failures {
+            println!("    {f}");
+        }
+        if !report.pass {
+            failed.push(case.to_string());
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::numerical(
+            "verification",
+            format!("cases failed their gates: {}", failed.join(", ")),
+        ))
+    }
+}
