@@ -5,6 +5,7 @@
 //! `{"case", "pass", "levels": [{"h", "dt", "dofs", "errors": {…}, "wall_seconds"}],
 //!   "observed_order": {…}, "required_order": {…}}` plus case-specific fields.
 
+pub mod crosscheck;
 pub mod report;
 
 pub use report::{CaseReport, LevelReport};
