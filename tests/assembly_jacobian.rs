@@ -3,6 +3,8 @@
 //! Jacobian is tested against a numerical one). Compared in the scaled form Newton uses
 //! (rows normalised by their ℓ1 norm times the variable scales), so 1e-6 is a relative error.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
 use std::sync::Arc;
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::fe::BoxGeometry;

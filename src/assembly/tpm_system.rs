@@ -18,6 +18,8 @@
 //! interior side like any other and summed as the outflow of each phase, so every interior box
 //! conserves exactly and the volume balance closes (model.md §5).
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
 use super::dof_map::DofMap;
 use super::sparsity::BlockPattern;
 use crate::error::{Error, Result};

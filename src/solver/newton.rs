@@ -13,7 +13,10 @@
 //! is much more viscous than the resident one (math-reference §4.4); the line search below is
 //! what prevents that.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
 use super::csc_matrix::CscMatrix;
+use super::gmres::{gmres, GmresParams};
 use super::sparse_lu::SparseLu;
 use crate::error::{Error, Result};
 
@@ -55,6 +58,24 @@ pub struct NewtonParams {
     pub max_iterations: u32,
     /// Maximum step halvings in the line search.
     pub max_backtracks: u32,
+    /// Linear solves: `lagged-lu` (GMRES preconditioned by the last LU factorization, which is
+    /// refreshed only when GMRES needs more than `refactor_krylov_iterations`) or `direct`
+    /// (a new LU every iteration).
+    pub linear_solver: LinearSolverChoice,
+    /// GMRES iterations above which the next iteration refactorizes (lagged-lu).
+    pub refactor_krylov_iterations: usize,
+    /// GMRES relative tolerance (lagged-lu): the inexact-Newton forcing term.
+    pub krylov_rel_tol: f64,
+}
+
+/// How Newton solves its linear systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolverChoice {
+    /// Sparse LU of every Jacobian.
+    Direct,
+    /// GMRES with the last sparse LU as preconditioner; refactorized when it degrades.
+    LaggedLu,
 }
 
 impl Default for NewtonParams {
@@ -64,6 +85,9 @@ impl Default for NewtonParams {
             update_tol: 1e-8,
             max_iterations: 20,
             max_backtracks: 10,
+            linear_solver: LinearSolverChoice::LaggedLu,
+            refactor_krylov_iterations: 8,
+            krylov_rel_tol: 1e-7,
         }
     }
 }
@@ -81,6 +105,16 @@ pub struct NewtonInfo {
     pub backtracks: u32,
     /// Iterations whose step was shortened by the problem's step limit.
     pub limited_steps: u32,
+    /// Residual/Jacobian evaluations (including line-search trials).
+    pub evaluations: u32,
+    /// Wall time in residual/Jacobian evaluation [s].
+    pub assembly_seconds: f64,
+    /// Wall time in LU factorization and solves [s].
+    pub linear_solver_seconds: f64,
+    /// LU factorizations in this solve.
+    pub factorizations: u32,
+    /// GMRES iterations in this solve (lagged-lu strategy).
+    pub krylov_iterations: u32,
 }
 
 /// Newton failure, with how far it got.
@@ -129,6 +163,12 @@ pub struct Newton {
     lu: SparseLu,
     var_scale: Vec<f64>,
     row_scale: Vec<f64>,
+    /// Print every iteration to stderr (set by the environment variable VERTEBROX_TRACE_NEWTON).
+    pub trace: bool,
+    /// Row scale at the last factorization (empty before the first).
+    lu_row_scale: Vec<f64>,
+    /// Refactorize at the next linear solve (the lagged preconditioner degraded).
+    refactor_next: bool,
 }
 
 fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
@@ -153,6 +193,9 @@ impl Newton {
             lu: SparseLu::new(),
             row_scale: vec![1.0; var_scale.len()],
             var_scale,
+            trace: std::env::var_os("VERTEBROX_TRACE_NEWTON").is_some(),
+            lu_row_scale: Vec::new(),
+            refactor_next: false,
         }
     }
 
@@ -178,6 +221,63 @@ impl Newton {
         }
     }
 
+    /// Solve the scaled system `self.jac` dy = `rhs` into `dy` with the chosen strategy.
+    fn linear_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
+        let n = rhs.len();
+        let direct = |this: &mut Self, dy: &mut [f64], info: &mut NewtonInfo| -> Result<()> {
+            this.lu.factor(&this.jac)?;
+            this.lu_row_scale.clone_from(&this.row_scale);
+            this.refactor_next = false;
+            info.factorizations += 1;
+            dy.copy_from_slice(rhs);
+            this.lu.solve_in_place(dy)
+        };
+        if self.params.linear_solver == LinearSolverChoice::Direct
+            || self.lu_row_scale.is_empty()
+            || self.refactor_next
+        {
+            return direct(self, dy, info);
+        }
+        // GMRES on D_r J D_x, preconditioned by the last factorization of D_r' J' D_x:
+        // M⁻¹ v = LU'⁻¹ (D_r' / D_r ∘ v).
+        let params = GmresParams {
+            rel_tol: self.params.krylov_rel_tol,
+            restart: 3 * self.params.refactor_krylov_iterations.max(1),
+            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
+        };
+        let jac = &self.jac;
+        let lu = &self.lu;
+        let ratio: Vec<f64> = self
+            .lu_row_scale
+            .iter()
+            .zip(&self.row_scale)
+            .map(|(a, b)| a / b)
+            .collect();
+        let result = gmres(
+            n,
+            rhs,
+            dy,
+            &params,
+            |v, out| jac.mul_vec(v, out),
+            |v, out| {
+                for i in 0..n {
+                    out[i] = v[i] * ratio[i];
+                }
+                lu.solve_in_place(out)
+            },
+        );
+        match result {
+            Ok(g) => {
+                info.krylov_iterations += g.iterations as u32;
+                if g.iterations > self.params.refactor_krylov_iterations {
+                    self.refactor_next = true;
+                }
+                Ok(())
+            }
+            Err(_) => direct(self, dy, info),
+        }
+    }
+
     /// Solve `system` from the initial guess `x` (overwritten with the solution).
     pub fn solve(
         &mut self,
@@ -188,9 +288,12 @@ impl Newton {
         let mut r = vec![0.0; n];
         let mut info = NewtonInfo::default();
         let fail = |iteration, source| NewtonError::Failed { iteration, source };
+        let clock = std::time::Instant::now();
         system
             .evaluate(x, &mut r, Some(&mut self.jac))
             .map_err(|e| fail(0, e))?;
+        info.assembly_seconds += clock.elapsed().as_secs_f64();
+        info.evaluations += 1;
         self.update_row_scale();
         let mut res_inf = norm_inf_scaled(&r, &self.row_scale);
         let mut res_2 = norm2_scaled(&r, &self.row_scale);
@@ -201,6 +304,7 @@ impl Newton {
             ));
         }
         let mut dx = vec![0.0; n];
+        let mut rhs = vec![0.0; n];
         let mut x_trial = vec![0.0; n];
         let mut r_trial = vec![0.0; n];
         let mut update_inf = f64::INFINITY;
@@ -226,12 +330,14 @@ impl Newton {
             info.iterations += 1;
             let it = info.iterations;
             // Scaled linear system: (D_r J D_x) dy = −D_r r,  dx = D_x dy.
+            let clock = std::time::Instant::now();
             self.jac.scale(&self.row_scale, &self.var_scale);
-            self.lu.factor(&self.jac).map_err(|e| fail(it, e))?;
             for i in 0..n {
-                dx[i] = -r[i] * self.row_scale[i];
+                rhs[i] = -r[i] * self.row_scale[i];
             }
-            self.lu.solve_in_place(&mut dx).map_err(|e| fail(it, e))?;
+            self.linear_solve(&rhs, &mut dx, &mut info)
+                .map_err(|e| fail(it, e))?;
+            info.linear_solver_seconds += clock.elapsed().as_secs_f64();
             for i in 0..n {
                 dx[i] *= self.var_scale[i];
             }
@@ -249,9 +355,12 @@ impl Newton {
                 for i in 0..n {
                     x_trial[i] = x[i] + alpha * dx[i];
                 }
+                let clock = std::time::Instant::now();
                 system
                     .evaluate(&x_trial, &mut r_trial, Some(&mut self.jac))
                     .map_err(|e| fail(it, e))?;
+                info.assembly_seconds += clock.elapsed().as_secs_f64();
+                info.evaluations += 1;
                 let trial_2 = norm2_scaled(&r_trial, &self.row_scale);
                 if trial_2.is_finite() && trial_2 <= (1.0 - 1e-4 * alpha) * res_2 {
                     accepted = true;
@@ -277,6 +386,12 @@ impl Newton {
             std::mem::swap(&mut r, &mut r_trial);
             res_inf = norm_inf_scaled(&r, &self.row_scale);
             res_2 = norm2_scaled(&r, &self.row_scale);
+            if self.trace {
+                eprintln!(
+                    "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), LU {} GMRES {}",
+                    info.factorizations, info.krylov_iterations
+                );
+            }
         }
     }
 }

@@ -107,6 +107,7 @@ pub struct TimeInfo {
 /// Integrate from `t_start` to `t_end`, calling `on_step` after every accepted step with the
 /// system (holding the step's rates) and the new state. `stops` are times the integration must
 /// hit exactly (output times); `t_end` is always hit.
+#[allow(clippy::too_many_arguments)]
 pub fn integrate(
     system: &mut TpmSystem<'_>,
     newton: &mut Newton,

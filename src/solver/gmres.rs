@@ -1,0 +1,256 @@
+//! Restarted, right-preconditioned GMRES (Saad & Schultz 1986) with modified Gram–Schmidt and
+//! Givens rotations. Right preconditioning keeps the true residual norm ‖b − A x‖ as the
+//! quantity being minimised and tested.
+
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
+use crate::error::{Error, Result};
+
+/// GMRES parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GmresParams {
+    /// Stop when ‖b − A x‖ ≤ `rel_tol` ‖b‖.
+    pub rel_tol: f64,
+    /// Krylov dimension before a restart.
+    pub restart: usize,
+    /// Maximum total iterations.
+    pub max_iterations: usize,
+}
+
+impl Default for GmresParams {
+    fn default() -> Self {
+        GmresParams {
+            rel_tol: 1e-8,
+            restart: 40,
+            max_iterations: 40,
+        }
+    }
+}
+
+/// What a GMRES solve did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GmresInfo {
+    /// Iterations (applications of A and of the preconditioner).
+    pub iterations: usize,
+    /// Final ‖b − A x‖ / ‖b‖.
+    pub rel_residual: f64,
+}
+
+/// Solve A x = b with GMRES from x = 0. `apply_a(v, out)` computes out = A v,
+/// `apply_m(v, out)` computes out ≈ A⁻¹ v (the preconditioner). On failure the error reports
+/// how far the iteration got.
+pub fn gmres(
+    n: usize,
+    b: &[f64],
+    x: &mut [f64],
+    params: &GmresParams,
+    mut apply_a: impl FnMut(&[f64], &mut [f64]),
+    mut apply_m: impl FnMut(&[f64], &mut [f64]) -> Result<()>,
+) -> Result<GmresInfo> {
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let norm = |a: &[f64]| dot(a, a).sqrt();
+    x.iter_mut().for_each(|v| *v = 0.0);
+    let b_norm = norm(b);
+    if b_norm == 0.0 {
+        return Ok(GmresInfo {
+            iterations: 0,
+            rel_residual: 0.0,
+        });
+    }
+    let m = params.restart.max(1);
+    let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
+    let mut z = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    let mut h = vec![vec![0.0; m]; m + 1];
+    let mut cs = vec![0.0; m];
+    let mut sn = vec![0.0; m];
+    let mut g = vec![0.0; m + 1];
+    let mut total = 0;
+    let mut r = b.to_vec();
+    let mut rel;
+    loop {
+        // r = b − A x
+        if total > 0 {
+            apply_a(x, &mut w);
+            for i in 0..n {
+                r[i] = b[i] - w[i];
+            }
+        }
+        let beta = norm(&r);
+        rel = beta / b_norm;
+        if rel <= params.rel_tol {
+            return Ok(GmresInfo {
+                iterations: total,
+                rel_residual: rel,
+            });
+        }
+        if total >= params.max_iterations {
+            break;
+        }
+        for i in 0..n {
+            v[0][i] = r[i] / beta;
+        }
+        g.iter_mut().for_each(|e| *e = 0.0);
+        g[0] = beta;
+        let mut k_used = 0;
+        for k in 0..m {
+            apply_m(&v[k], &mut z)?;
+            apply_a(&z, &mut w);
+            total += 1;
+            for j in 0..=k {
+                h[j][k] = dot(&w, &v[j]);
+                for i in 0..n {
+                    w[i] -= h[j][k] * v[j][i];
+                }
+            }
+            h[k + 1][k] = norm(&w);
+            if h[k + 1][k] > 0.0 {
+                for i in 0..n {
+                    v[k + 1][i] = w[i] / h[k + 1][k];
+                }
+            }
+            for j in 0..k {
+                let t = cs[j] * h[j][k] + sn[j] * h[j + 1][k];
+                h[j + 1][k] = -sn[j] * h[j][k] + cs[j] * h[j + 1][k];
+                h[j][k] = t;
+            }
+            let d = (h[k][k] * h[k][k] + h[k + 1][k] * h[k + 1][k]).sqrt();
+            if d == 0.0 {
+                return Err(Error::numerical(
+                    "GMRES",
+                    format!("breakdown at iteration {total}"),
+                ));
+            }
+            cs[k] = h[k][k] / d;
+            sn[k] = h[k + 1][k] / d;
+            h[k][k] = d;
+            h[k + 1][k] = 0.0;
+            g[k + 1] = -sn[k] * g[k];
+            g[k] *= cs[k];
+            k_used = k + 1;
+            rel = g[k + 1].abs() / b_norm;
+            if rel <= params.rel_tol || total >= params.max_iterations {
+                break;
+            }
+        }
+        // Solve the small triangular system and update x += M⁻¹ V y.
+        let mut y = vec![0.0; k_used];
+        for i in (0..k_used).rev() {
+            let mut s = g[i];
+            for j in (i + 1)..k_used {
+                s -= h[i][j] * y[j];
+            }
+            y[i] = s / h[i][i];
+        }
+        w.iter_mut().for_each(|e| *e = 0.0);
+        for (j, yj) in y.iter().enumerate() {
+            for i in 0..n {
+                w[i] += yj * v[j][i];
+            }
+        }
+        apply_m(&w, &mut z)?;
+        for i in 0..n {
+            x[i] += z[i];
+        }
+        if total >= params.max_iterations && rel > params.rel_tol {
+            // Recompute the true residual once before giving up.
+            apply_a(x, &mut w);
+            let true_rel = b
+                .iter()
+                .zip(&w)
+                .map(|(bi, wi)| (bi - wi).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / b_norm;
+            if true_rel <= params.rel_tol {
+                return Ok(GmresInfo {
+                    iterations: total,
+                    rel_residual: true_rel,
+                });
+            }
+            rel = true_rel;
+            break;
+        }
+    }
+    Err(Error::numerical(
+        "GMRES",
+        format!(
+            "no convergence in {total} iterations (relative residual {rel:.3e}, tolerance {:.1e})",
+            params.rel_tol
+        ),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Non-symmetric tridiagonal (convection–diffusion-like) system with known solution.
+    #[test]
+    fn solves_nonsymmetric_tridiagonal_without_and_with_preconditioner() {
+        let n = 60;
+        let apply = |v: &[f64], out: &mut [f64]| {
+            for i in 0..n {
+                let mut s = 3.0 * v[i];
+                if i > 0 {
+                    s -= 1.5 * v[i - 1];
+                }
+                if i + 1 < n {
+                    s -= 0.5 * v[i + 1];
+                }
+                out[i] = s;
+            }
+        };
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        let mut b = vec![0.0; n];
+        apply(&x_true, &mut b);
+        let mut x = vec![0.0; n];
+        let params = GmresParams {
+            rel_tol: 1e-12,
+            restart: 60,
+            max_iterations: 200,
+        };
+        let info = gmres(n, &b, &mut x, &params, apply, |v, o| {
+            o.copy_from_slice(v);
+            Ok(())
+        })
+        .unwrap();
+        assert!(info.rel_residual <= 1e-12);
+        // Condition number ~ 10, so the error is within a few digits of the residual.
+        for (a, e) in x.iter().zip(&x_true) {
+            assert!((a - e).abs() < 1e-10);
+        }
+        // Jacobi preconditioner (diagonal 3) must not increase the iteration count.
+        let mut x2 = vec![0.0; n];
+        let info2 = gmres(n, &b, &mut x2, &params, apply, |v, o| {
+            for i in 0..n {
+                o[i] = v[i] / 3.0;
+            }
+            Ok(())
+        })
+        .unwrap();
+        assert!(info2.iterations <= info.iterations);
+    }
+
+    #[test]
+    fn reports_no_convergence() {
+        let n = 50;
+        let apply = |v: &[f64], out: &mut [f64]| {
+            for i in 0..n {
+                out[i] = (i as f64 + 1.0) * v[i];
+            }
+        };
+        let b = vec![1.0; n];
+        let mut x = vec![0.0; n];
+        let params = GmresParams {
+            rel_tol: 1e-12,
+            restart: 5,
+            max_iterations: 5,
+        };
+        assert!(gmres(n, &b, &mut x, &params, apply, |v, o| {
+            o.copy_from_slice(v);
+            Ok(())
+        })
+        .is_err());
+    }
+}
