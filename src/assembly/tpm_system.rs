@@ -107,7 +107,7 @@ impl Default for AssemblyOptions {
     fn default() -> Self {
         AssemblyOptions {
             closure: ClosureParams::default(),
-            max_saturation_change: 0.2,
+            max_saturation_change: 0.5,
         }
     }
 }
@@ -791,6 +791,11 @@ impl NonlinearSystem for TpmSystem<'_> {
             }
         }
         v
+    }
+
+    fn block_split(&self) -> Option<Vec<bool>> {
+        let u = self.dofs.u?;
+        Some((0..self.dofs.len()).map(|i| (u..u + 3).contains(&(i % self.dofs.block))).collect())
     }
 
     fn max_step(&self, _x: &[f64], dx: &[f64]) -> f64 {

@@ -16,6 +16,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use super::csc_matrix::CscMatrix;
+use super::block_preconditioner::BlockPreconditioner;
 use super::gmres::{gmres, GmresParams};
 use super::sparse_lu::SparseLu;
 use crate::error::{Error, Result};
@@ -43,6 +44,11 @@ pub trait NonlinearSystem {
     /// saturation changes per iteration). Default: 1.
     fn max_step(&self, _x: &[f64], _dx: &[f64]) -> f64 {
         1.0
+    }
+    /// Optional split of the unknowns into two groups (true = group 1, e.g. mechanics) for the
+    /// block preconditioner of the lagged strategy. Default: no split.
+    fn block_split(&self) -> Option<Vec<bool>> {
+        None
     }
 }
 
@@ -169,6 +175,8 @@ pub struct Newton {
     lu_row_scale: Vec<f64>,
     /// Refactorize at the next linear solve (the lagged preconditioner degraded).
     refactor_next: bool,
+    /// Block preconditioner (coupled systems), if the system offers a split.
+    block: Option<BlockPreconditioner>,
 }
 
 fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
@@ -187,6 +195,7 @@ impl Newton {
     /// A solver for `system` (takes its pattern and variable scale).
     pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
         let var_scale = system.variable_scale();
+        let params = params;
         Newton {
             params,
             jac: system.jacobian_pattern(),
@@ -196,6 +205,10 @@ impl Newton {
             trace: std::env::var_os("VERTEBROX_TRACE_NEWTON").is_some(),
             lu_row_scale: Vec::new(),
             refactor_next: false,
+            block: system
+                .block_split()
+                .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
+                .map(|g| BlockPreconditioner::new(&system.jacobian_pattern(), g)),
         }
     }
 
@@ -232,6 +245,9 @@ impl Newton {
             dy.copy_from_slice(rhs);
             this.lu.solve_in_place(dy)
         };
+        if self.params.linear_solver == LinearSolverChoice::LaggedLu && self.block.is_some() {
+            return self.block_solve(rhs, dy, info);
+        }
         if self.params.linear_solver == LinearSolverChoice::Direct
             || self.lu_row_scale.is_empty()
             || self.refactor_next
@@ -276,6 +292,42 @@ impl Newton {
             }
             Err(_) => direct(self, dy, info),
         }
+    }
+
+    /// GMRES with the block preconditioner (mechanics / flow); refactorizes the flow block when
+    /// GMRES degrades, both blocks if it fails, and falls back to the monolithic LU last.
+    fn block_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
+        let n = rhs.len();
+        let params = GmresParams {
+            rel_tol: self.params.krylov_rel_tol,
+            restart: 3 * self.params.refactor_krylov_iterations.max(1),
+            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
+        };
+        for attempt in 0..3 {
+            let block = self.block.as_mut().expect("block preconditioner");
+            if block.is_empty() || self.refactor_next || attempt > 0 {
+                block.refactor(&self.jac, &self.row_scale, attempt > 1)?;
+                info.factorizations += 1;
+                self.refactor_next = false;
+            }
+            block.update_coupling(&self.jac);
+            let block = self.block.as_ref().expect("block preconditioner");
+            let jac = &self.jac;
+            let row_scale = &self.row_scale;
+            let result = gmres(n, rhs, dy, &params, |v, out| jac.mul_vec(v, out), |v, out| block.apply(v, out, row_scale));
+            if let Ok(g) = result {
+                info.krylov_iterations += g.iterations as u32;
+                if g.iterations > self.params.refactor_krylov_iterations {
+                    self.refactor_next = true;
+                }
+                return Ok(());
+            }
+        }
+        // Last resort: the monolithic factorization.
+        self.lu.factor(&self.jac)?;
+        info.factorizations += 1;
+        dy.copy_from_slice(rhs);
+        self.lu.solve_in_place(dy)
     }
 
     /// Solve `system` from the initial guess `x` (overwritten with the solution).

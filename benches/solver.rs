@@ -1,0 +1,80 @@
+//! Criterion benchmarks of the coupled solver on the lab-benchmark system (cylinder level 0,
+//! 2560 cells): global assembly (residual only, and residual + Jacobian) per physics option,
+//! sparse LU factorization and solve, and one Newton iteration. Set-up stays outside timing.
+//!
+//! Run with `cargo bench --bench solver`.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
+use vertebrox::scenario::{build::build, load::load};
+use vertebrox::solver::newton::NonlinearSystem;
+use vertebrox::solver::sparse_lu::SparseLu;
+
+/// A benchmark state: pressure of a radial injection profile, a cement cloud near the inlet.
+fn state(sys: &TpmSystem<'_>) -> Vec<f64> {
+    let mut x = sys.initial_state();
+    let bs = sys.dofs.block;
+    for (v, xv) in sys.mesh.vertices.iter().enumerate() {
+        let r = (xv[0].powi(2) + xv[1].powi(2) + (xv[2] - 0.015).powi(2)).sqrt();
+        x[v * bs + sys.dofs.p] = 1e6 * (-r / 0.005).exp();
+        if let Some(s) = sys.dofs.s {
+            x[v * bs + s] = 1.0 - (-r / 0.004).exp();
+        }
+    }
+    x
+}
+
+fn bench_assembly(c: &mut Criterion) {
+    for (label, overrides) in [
+        ("coupled_two_phase_average_viscosity", vec![]),
+        ("rigid_two_phase_average_viscosity", vec!["mechanics=rigid".to_string()]),
+        ("rigid_two_phase_cannella", vec!["mechanics=rigid".to_string(), "cement.upscaling={ model = \"cannella\" }".to_string()]),
+        ("rigid_single_phase_average_viscosity", vec!["mechanics=rigid".to_string(), "phases=single-phase".to_string()]),
+    ] {
+        let sc = load("foam-benchmark", &overrides).unwrap().scenario;
+        let b = build(&sc, None).unwrap();
+        let mut sys = TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+        let x = state(&sys);
+        sys.x_old = sys.initial_state();
+        sys.dt_s = 0.01;
+        let mut r = vec![0.0; sys.len()];
+        let mut jac = sys.jacobian_pattern();
+        let cells = b.mesh.cells.len();
+        c.bench_function(&format!("assembly_residual_{label}_{cells}_cells"), |bch| {
+            bch.iter(|| sys.evaluate(black_box(&x), &mut r, None).unwrap())
+        });
+        c.bench_function(&format!("assembly_residual_jacobian_{label}_{cells}_cells"), |bch| {
+            bch.iter(|| sys.evaluate(black_box(&x), &mut r, Some(&mut jac)).unwrap())
+        });
+    }
+}
+
+fn bench_lu(c: &mut Criterion) {
+    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()]).unwrap().scenario;
+    let b = build(&sc, None).unwrap();
+    let mut sys = TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+    let x = state(&sys);
+    sys.x_old = sys.initial_state();
+    sys.dt_s = 0.01;
+    let mut r = vec![0.0; sys.len()];
+    let mut jac = sys.jacobian_pattern();
+    sys.evaluate(&x, &mut r, Some(&mut jac)).unwrap();
+    let n = jac.n;
+    let mut lu = SparseLu::new();
+    lu.factor(&jac).unwrap();
+    c.bench_function(&format!("lu_factor_rigid_two_phase_{n}_dofs"), |bch| bch.iter(|| lu.factor(black_box(&jac)).unwrap()));
+    let mut rhs = r.clone();
+    c.bench_function(&format!("lu_solve_rigid_two_phase_{n}_dofs"), |bch| {
+        bch.iter(|| {
+            rhs.copy_from_slice(&r);
+            lu.solve_in_place(black_box(&mut rhs)).unwrap()
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10);
+    targets = bench_assembly, bench_lu
+}
+criterion_main!(benches);

@@ -1,0 +1,155 @@
+//! Block upper-triangular preconditioner for the coupled system, treating mechanics (group 1,
+//! the displacement unknowns) and flow (group 2, pressure and saturation) separately:
+//!
+//! ```text
+//!     P = [ A₁₁  A₁₂ ]      P⁻¹ v:  y₂ = A₂₂⁻¹ v₂,   y₁ = A₁₁⁻¹ (v₁ − A₁₂ y₂)
+//!         [  0   A₂₂ ]
+//! ```
+//!
+//! A₁₁ (linear elasticity) is constant in a run and factorized once; A₂₂ (the flow block) is
+//! refactorized only when GMRES degrades. The neglected block A₂₁ is the deformation term
+//! s div(u̇) of the fluid balances, weak for a stiff skeleton, so GMRES needs few iterations.
+//! Both factorizations are of diagonal blocks, much smaller than the monolithic LU.
+
+use super::csc_matrix::CscMatrix;
+use super::sparse_lu::SparseLu;
+use crate::error::Result;
+
+/// A sub-matrix of the global CSC matrix with a fixed map from its entries to global entries.
+#[derive(Debug, Clone)]
+struct SubMatrix {
+    m: CscMatrix,
+    source: Vec<usize>,
+}
+
+impl SubMatrix {
+    fn fill(&mut self, global: &CscMatrix) {
+        for (k, &s) in self.source.iter().enumerate() {
+            self.m.values[k] = global.values[s];
+        }
+    }
+}
+
+/// The block preconditioner with its (lagged) factorizations.
+#[derive(Debug)]
+pub struct BlockPreconditioner {
+    group: Vec<bool>,
+    local: Vec<usize>,
+    g1: Vec<usize>,
+    g2: Vec<usize>,
+    a11: SubMatrix,
+    a22: SubMatrix,
+    a12: SubMatrix,
+    lu11: SparseLu,
+    lu22: SparseLu,
+    scale11: Vec<f64>,
+    scale22: Vec<f64>,
+    /// Factorizations of the two blocks so far.
+    pub factorizations: [usize; 2],
+}
+
+fn extract(global: &CscMatrix, rows_in: impl Fn(usize) -> bool, cols: &[usize], local: &[usize], n_rows: usize) -> SubMatrix {
+    let mut col_ptr = vec![0];
+    let mut row_idx = Vec::new();
+    let mut source = Vec::new();
+    for &j in cols {
+        for k in global.col_ptr[j]..global.col_ptr[j + 1] {
+            let i = global.row_idx[k];
+            if rows_in(i) {
+                row_idx.push(local[i]);
+                source.push(k);
+            }
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let nnz = row_idx.len();
+    let _ = n_rows;
+    SubMatrix { m: CscMatrix { n: cols.len(), col_ptr, row_idx, values: vec![0.0; nnz] }, source }
+}
+
+impl BlockPreconditioner {
+    /// Split the pattern of `global` by `group` (true = group 1).
+    pub fn new(global: &CscMatrix, group: Vec<bool>) -> Self {
+        let mut local = vec![0; group.len()];
+        let (mut g1, mut g2) = (Vec::new(), Vec::new());
+        for (i, &g) in group.iter().enumerate() {
+            if g {
+                local[i] = g1.len();
+                g1.push(i);
+            } else {
+                local[i] = g2.len();
+                g2.push(i);
+            }
+        }
+        let a11 = extract(global, |i| group[i], &g1, &local, g1.len());
+        let a22 = extract(global, |i| !group[i], &g2, &local, g2.len());
+        // A₁₂: rows of group 1, columns of group 2 (not square: n = number of columns).
+        let a12 = extract(global, |i| group[i], &g2, &local, g1.len());
+        BlockPreconditioner {
+            group,
+            local,
+            g1,
+            g2,
+            a11,
+            a22,
+            a12,
+            lu11: SparseLu::new(),
+            lu22: SparseLu::new(),
+            scale11: Vec::new(),
+            scale22: Vec::new(),
+            factorizations: [0, 0],
+        }
+    }
+
+    /// True before the first factorization.
+    pub fn is_empty(&self) -> bool {
+        self.scale11.is_empty() || self.scale22.is_empty()
+    }
+
+    /// Refactorize the flow block (and the mechanics block if `both` or never done) from the
+    /// current scaled matrix `jac` whose row scale is `row_scale`.
+    pub fn refactor(&mut self, jac: &CscMatrix, row_scale: &[f64], both: bool) -> Result<()> {
+        if both || self.scale11.is_empty() {
+            self.a11.fill(jac);
+            self.lu11.factor(&self.a11.m)?;
+            self.scale11 = self.g1.iter().map(|&i| row_scale[i]).collect();
+            self.factorizations[0] += 1;
+        }
+        self.a22.fill(jac);
+        self.lu22.factor(&self.a22.m)?;
+        self.scale22 = self.g2.iter().map(|&i| row_scale[i]).collect();
+        self.factorizations[1] += 1;
+        Ok(())
+    }
+
+    /// Load the current coupling block A₁₂ from the scaled matrix (before applying).
+    pub fn update_coupling(&mut self, jac: &CscMatrix) {
+        self.a12.fill(jac);
+    }
+
+    /// out = P⁻¹ v for the system scaled with `row_scale` (the lagged factors were computed
+    /// with their own row scales: each block is rescaled by the ratio).
+    pub fn apply(&self, v: &[f64], out: &mut [f64], row_scale: &[f64]) -> Result<()> {
+        let mut y2: Vec<f64> = self.g2.iter().enumerate().map(|(k, &i)| v[i] * self.scale22[k] / row_scale[i]).collect();
+        self.lu22.solve_in_place(&mut y2)?;
+        let mut t1: Vec<f64> = self.g1.iter().map(|&i| v[i]).collect();
+        // t1 −= A₁₂ y₂
+        for (jl, &yj) in y2.iter().enumerate() {
+            for k in self.a12.m.col_ptr[jl]..self.a12.m.col_ptr[jl + 1] {
+                t1[self.a12.m.row_idx[k]] -= self.a12.m.values[k] * yj;
+            }
+        }
+        for (k, &i) in self.g1.iter().enumerate() {
+            t1[k] *= self.scale11[k] / row_scale[i];
+        }
+        self.lu11.solve_in_place(&mut t1)?;
+        for (k, &i) in self.g1.iter().enumerate() {
+            out[i] = t1[k];
+        }
+        for (k, &i) in self.g2.iter().enumerate() {
+            out[i] = y2[k];
+        }
+        let _ = (&self.group, &self.local);
+        Ok(())
+    }
+}
