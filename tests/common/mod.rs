@@ -141,3 +141,24 @@ pub fn scratch_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Run a Python script file with the reference interpreter (its folder first on `sys.path`);
+/// returns stdout, panics with the script's stderr on failure.
+pub fn run_python_file(script: &Path, args: &[&Path]) -> String {
+    let py = python_reference();
+    let out = Command::new(py)
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("cannot start the reference python");
+    if !out.status.success() {
+        panic!(
+            "python {} failed ({}):\n--- stdout ---\n{}\n--- stderr ---\n{}",
+            script.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    String::from_utf8(out.stdout).unwrap()
+}
