@@ -41,3 +41,13 @@ fn darcy_box_minus_galerkin_shrinks_at_second_order() {
     let order = r.observed_order["p_l2_rel_difference"];
     assert!(order >= darcy::REQUIRED_ORDER, "order {order}");
 }
+
+/// Terzaghi column: same linear systems in both codes (see the module docs of
+/// `verification::crosscheck::biot`), so u and p agree to round-off at every output time;
+/// both are within the loose gates of the Terzaghi series.
+#[test]
+fn biot_agrees_with_ngsolve_to_round_off() {
+    let r = run(biot::CASE);
+    assert!(r.pass, "{:?}", r.failures);
+    assert!(r.extra["max_rel_difference"].as_f64().unwrap() <= biot::TOLERANCE);
+}

@@ -35,7 +35,7 @@ pub fn run_case(name: &str, quick: bool, out_dir: &Path) -> Option<Result<CaseRe
     Some(match name {
         elasticity::CASE => elasticity::run(&dir),
         darcy::CASE => darcy::run(&dir),
-        biot::CASE => biot::run(&dir, quick),
+        biot::CASE => biot::run(&dir),
         buckley_leverett::CASE => buckley_leverett::run(&dir, quick),
         _ => return None,
     })
