@@ -90,7 +90,7 @@ fn regenerated_references_equal_the_committed_ones() {
     let record = std::env::var("VERTEBROX_RECORD_REFERENCE").is_ok_and(|v| v == "1");
     let ref_dir = reference_dir();
     let mut failures = Vec::new();
-    for run in reference_runs().into_iter().filter(|r| r.script != "x") {
+    for run in reference_runs() {
         let out = dir.join(run.output);
         let inputs: Vec<std::path::PathBuf> = run.inputs.iter().map(|f| dir.join(f)).collect();
         let mut args: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();

@@ -1,20 +1,393 @@
-//! WIP
-use super::ReferenceRun;
+//! Cross-check 4: 1D Buckley–Leverett, vertebrox (box method on a hexahedral column) vs FiPy
+//! (cell-centred upwind finite volumes, Newton-linearised sweeps), both against the exact entropy
+//! solution (`manufactured::BuckleyLeverett`).
+//!
+//! Brooks–Corey ℓ = 2, μ_C = μ_M = 0.01 Pa s, φ = 0.3, K = 1e-9 m², v_t = 1e-4 m/s, L = 1 m;
+//! pure cement injected at x = 0 into pure marrow; t_end puts the front at x = 0.6 m.
+//! Levels N = 50, 100, 200 cells, implicit Euler with dt = CFL · h / front speed (CFL 1) in
+//! both codes. vertebrox: rigid, two-phase, Newtonian; `column(N, L, 0.01)`, injection
+//! Q = v_t A on `x_min` with marrow saturation 0 there (Dirichlet inflow node), p = 0 and
+//! s = 1 on `x_max` (fully upwind, so the outflow values do not act upstream before
+//! breakthrough).
+//!
+//! Errors: L1 against exact averages over each code's control volumes (vertebrox: dual cells
+//! around the vertices, halved at the ends; FiPy: its cells). Monotone first-order schemes
+//! converge at L1 order 1/2 … 1 for a shock (math-reference §4.4; measured 0.76–0.82 for this
+//! case on h = 1/50…1/800); gate for each code: fitted order ≥ 0.6 on these coarser grids and
+//! finest L1 error ≤ 0.02. Code-to-code: the L1 distance of the two piecewise-constant
+//! profiles, which must shrink with h as well (fitted order ≥ 0.5; the schemes differ at
+//! O(h), the control volumes are staggered by h/2).
+
+use super::{get_f64, get_rows, write_json, ReferenceRun};
+use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
-use crate::verification::CaseReport;
+use crate::fe::BoxGeometry;
+use crate::mesh::column;
+use crate::physics::brooks_corey::BrooksCorey;
+use crate::physics::flux_closure::FluidLaw;
+use crate::physics::hooke::LameParameters;
+use crate::problem::{
+    BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
+    Problem,
+};
+use crate::solver::newton::{Newton, NewtonParams};
+use crate::time::adaptive_euler::{integrate, TimeStepParams};
+use crate::verification::report::observed_order;
+use crate::verification::{CaseReport, LevelReport};
+use manufactured::{BuckleyLeverett, BuckleyLeverettParams};
+use std::collections::BTreeMap;
 use std::path::Path;
-pub const CASE: &str = "crosscheck-buckley_leverett";
+use std::time::Instant;
+
+/// Case name.
+pub const CASE: &str = "crosscheck-fipy-buckley-leverett";
+/// Reference output file.
+pub const OUTPUT: &str = "fipy_buckley_leverett.json";
+/// Cells of the levels.
+pub const LEVELS: [usize; 3] = [50, 100, 200];
+/// Required L1 order of each code against the exact solution.
+pub const REQUIRED_ORDER: f64 = 0.6;
+/// Required order of the code-to-code L1 distance.
+pub const REQUIRED_DIFFERENCE_ORDER: f64 = 0.5;
+/// Largest admitted L1 error on the finest level (both codes) [m·(saturation)].
+pub const FINEST_L1_TOL: f64 = 0.02;
+
+const LAMBDA_BC: f64 = 2.0;
+const MU_PA_S: f64 = 0.01;
+const POROSITY: f64 = 0.3;
+const K_M2: f64 = 1e-9;
+const V_T_M_PER_S: f64 = 1e-4;
+const LENGTH_M: f64 = 1.0;
+const WIDTH_M: f64 = 0.01;
+const FRONT_AT_M: f64 = 0.6;
+const CFL: f64 = 1.0;
+
+/// The exact solution.
+pub fn exact() -> Result<BuckleyLeverett> {
+    BuckleyLeverett::new(BuckleyLeverettParams::newtonian(
+        LAMBDA_BC,
+        MU_PA_S,
+        MU_PA_S,
+        POROSITY,
+        V_T_M_PER_S,
+    ))
+    .map_err(|e| Error::numerical("Buckley-Leverett solution", e.to_string()))
+}
+
+fn bl_err(e: manufactured::Error) -> Error {
+    Error::numerical("Buckley-Leverett solution", e.to_string())
+}
+
+/// End time [s] (front at [`FRONT_AT_M`]) and the time step of `n` cells [s].
+pub fn times(bl: &BuckleyLeverett, n: usize) -> (f64, f64) {
+    let speed = bl.front_speed();
+    let t_end = FRONT_AT_M / speed;
+    let h = LENGTH_M / n as f64;
+    let steps = (t_end / (CFL * h / speed) - 1e-9).ceil();
+    (t_end, t_end / steps)
+}
+
+/// The reference run.
 pub fn reference_run() -> ReferenceRun {
     ReferenceRun {
         case: CASE,
-        script: "x",
-        inputs: vec![],
-        output: "x",
+        script: "fipy_buckley_leverett.py",
+        inputs: vec!["buckley_leverett.params.json".into()],
+        output: OUTPUT,
     }
 }
-pub fn write_inputs(_dir: &Path) -> Result<()> {
-    Ok(())
+
+/// Write the parameters (FiPy builds its own 1D grid of N cells on [0, L]).
+pub fn write_inputs(dir: &Path) -> Result<()> {
+    let bl = exact()?;
+    let (t_end, _) = times(&bl, LEVELS[0]);
+    write_json(
+        dir,
+        "buckley_leverett.params.json",
+        &serde_json::json!({
+            "lambda_bc": LAMBDA_BC,
+            "mu_cement_pa_s": MU_PA_S,
+            "mu_marrow_pa_s": MU_PA_S,
+            "porosity": POROSITY,
+            "total_velocity_m_per_s": V_T_M_PER_S,
+            "length_m": LENGTH_M,
+            "front_speed_m_per_s": bl.front_speed(),
+            "t_end_s": t_end,
+            "cfl": CFL,
+            "levels": LEVELS,
+            "sweep_tol": 1e-8,
+            "max_sweeps": 100,
+        }),
+    )
 }
-pub fn run(_dir: &Path, _q: bool) -> Result<CaseReport> {
-    Err(Error::numerical("wip", "wip"))
+
+/// vertebrox's cement saturation at the N + 1 column stations at t_end, wall time [s],
+/// unknowns, (time steps, Newton iterations).
+pub fn solve(n: usize) -> Result<(Vec<f64>, f64, usize, (usize, u64))> {
+    let bl = exact()?;
+    let (t_end, dt) = times(&bl, n);
+    let m = column(n, LENGTH_M, WIDTH_M)?;
+    let t0 = Instant::now();
+    let geom = BoxGeometry::new(&m)?;
+    let fluid = FluidLaw::newtonian(MU_PA_S)?;
+    let problem = Problem {
+        physics: Physics {
+            mechanics: Mechanics::Rigid,
+            phases: Phases::Two {
+                cement: fluid.clone(),
+                marrow: fluid,
+                relative_permeability: BrooksCorey::new(LAMBDA_BC)?,
+            },
+        },
+        materials: vec![Material {
+            permeability_m2: K_M2,
+            porosity: POROSITY,
+            lame: LameParameters::new(1.0, 1.0)?, // unused: rigid skeleton
+        }],
+        boundary: vec![
+            BoundaryCondition::Injection {
+                tag: "x_min".into(),
+                rate_m3_per_s: V_T_M_PER_S * WIDTH_M * WIDTH_M,
+            },
+            BoundaryCondition::Dirichlet {
+                tag: "x_min".into(),
+                field: Field::Saturation,
+                value: FieldValue::Constant(0.0),
+            },
+            BoundaryCondition::Dirichlet {
+                tag: "x_max".into(),
+                field: Field::Pressure,
+                value: FieldValue::Constant(0.0),
+            },
+            BoundaryCondition::Dirichlet {
+                tag: "x_max".into(),
+                field: Field::Saturation,
+                value: FieldValue::Constant(1.0),
+            },
+        ],
+        sources: None,
+        initial: InitialState::default(),
+        // Δp ≈ v_t μ L / K (unit total mobility).
+        pressure_scale_pa: V_T_M_PER_S * MU_PA_S * LENGTH_M / K_M2,
+    };
+    let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
+    let mut newton = Newton::new(&sys, NewtonParams::default());
+    let mut x = sys.initial_state();
+    let params = TimeStepParams {
+        dt_initial_s: dt,
+        dt_max_s: dt,
+        growth: 1.0,
+        ..TimeStepParams::default()
+    };
+    let info = integrate(
+        &mut sys,
+        &mut newton,
+        &mut x,
+        0.0,
+        t_end,
+        &params,
+        &[],
+        |_, _, _| Ok(()),
+    )?;
+    let wall = t0.elapsed().as_secs_f64();
+    // Stations: the vertices with y = z = 0 (structured_box numbering i + (n+1)(j + 2k)).
+    let s_c = (0..=n)
+        .map(|i| 1.0 - x[sys.dofs.index(i, Field::Saturation).expect("two-phase")])
+        .collect();
+    Ok((
+        s_c,
+        wall,
+        sys.dofs.len(),
+        (info.steps, info.newton_iterations),
+    ))
+}
+
+/// L1 error of a piecewise-constant profile with values `vals` on the control volumes
+/// `[edges[k], edges[k+1]]` against the exact averages.
+fn l1_error(bl: &BuckleyLeverett, t: f64, edges: &[f64], vals: &[f64]) -> Result<f64> {
+    let mut e = 0.0;
+    for (k, v) in vals.iter().enumerate() {
+        let (a, b) = (edges[k], edges[k + 1]);
+        e += (v - bl.average_over(a, b, t).map_err(bl_err)?).abs() * (b - a);
+    }
+    Ok(e)
+}
+
+/// Control-volume edges of the vertex-centred (dual) cells of `n` cells on [0, L].
+fn dual_edges(n: usize) -> Vec<f64> {
+    let h = LENGTH_M / n as f64;
+    let mut e = vec![0.0];
+    e.extend((0..n).map(|i| (i as f64 + 0.5) * h));
+    e.push(LENGTH_M);
+    e
+}
+
+/// L1 distance of vertebrox's dual-cell profile and FiPy's cell profile (exact: both are
+/// constant on the half-cells).
+fn l1_distance(vx: &[f64], fipy: &[f64], n: usize) -> f64 {
+    let h = LENGTH_M / n as f64;
+    (0..2 * n)
+        .map(|k| {
+            let node = k.div_ceil(2); // half-cell k lies in the dual cell of vertex ⌈k/2⌉
+            let cell = k / 2;
+            (vx[node] - fipy[cell]).abs() * h / 2.0
+        })
+        .sum()
+}
+
+/// Compare vertebrox and the committed FiPy output with the exact solution and each other.
+pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
+    let _ = quick; // the three levels are cheap; quick and full runs are the same
+    let reference = super::read_reference(dir, OUTPUT)?;
+    let ref_levels = reference
+        .get("levels")
+        .and_then(|v| v.as_array())
+        .ok_or_else(|| Error::invalid(format!("{OUTPUT}: levels"), "missing", "an array"))?;
+    if ref_levels.len() != LEVELS.len() {
+        return Err(Error::invalid(
+            format!("{OUTPUT}: levels"),
+            ref_levels.len(),
+            format!("{} levels (regenerate the reference)", LEVELS.len()),
+        ));
+    }
+    let bl = exact()?;
+    let mut levels = Vec::new();
+    let mut failures = Vec::new();
+    let (mut pts_vx, mut pts_fp, mut pts_d) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ref_wall_total, mut vx_wall_total) = (0.0, 0.0);
+    for (&n, rl) in LEVELS.iter().zip(ref_levels) {
+        let (t_end, dt) = times(&bl, n);
+        let s_fp: Vec<f64> = get_rows(rl, OUTPUT, "saturation", 1)?
+            .into_iter()
+            .map(|r| r[0])
+            .collect();
+        if s_fp.len() != n {
+            return Err(Error::invalid(
+                format!("{OUTPUT}: level {n} saturation"),
+                s_fp.len(),
+                format!("{n} cells (regenerate the reference)"),
+            ));
+        }
+        let fp_dt = get_f64(rl, OUTPUT, "dt_s")?;
+        if (fp_dt - dt).abs() > 1e-9 * dt {
+            failures.push(format!("level {n}: FiPy dt {fp_dt} != vertebrox dt {dt}"));
+        }
+        let ref_wall = get_f64(rl, OUTPUT, "wall_seconds")?;
+        let (s_vx, wall, dofs, (steps, newton_its)) = solve(n)?;
+        let h = LENGTH_M / n as f64;
+        let cell_edges: Vec<f64> = (0..=n).map(|i| i as f64 * h).collect();
+        let e_vx = l1_error(&bl, t_end, &dual_edges(n), &s_vx)?;
+        let e_fp = l1_error(&bl, t_end, &cell_edges, &s_fp)?;
+        let d = l1_distance(&s_vx, &s_fp, n);
+        // FiPy's cement volume balance (no outflow before breakthrough).
+        let vol = get_f64(rl, OUTPUT, "cement_volume_per_area_m")?;
+        let inj = get_f64(rl, OUTPUT, "injected_volume_per_area_m")?;
+        if (vol - inj).abs() > 1e-8 * inj {
+            failures.push(format!(
+                "level {n}: FiPy cement volume {vol:e} != injected {inj:e}"
+            ));
+        }
+        pts_vx.push((h, e_vx));
+        pts_fp.push((h, e_fp));
+        pts_d.push((h, d));
+        ref_wall_total += ref_wall;
+        vx_wall_total += wall;
+        let mut errors = BTreeMap::new();
+        errors.insert("vertebrox_s_l1".to_string(), e_vx);
+        errors.insert("fipy_s_l1".to_string(), e_fp);
+        errors.insert("vertebrox_fipy_s_l1_distance".to_string(), d);
+        let mut extra = BTreeMap::new();
+        extra.insert("reference_wall_seconds".into(), serde_json::json!(ref_wall));
+        extra.insert("steps".into(), serde_json::json!(steps));
+        extra.insert("newton_iterations".into(), serde_json::json!(newton_its));
+        extra.insert(
+            "fipy_sweeps_total".into(),
+            rl.get("sweeps_total").cloned().unwrap_or_default(),
+        );
+        levels.push(LevelReport {
+            h,
+            dt,
+            dofs,
+            errors,
+            wall_seconds: wall,
+            extra,
+        });
+    }
+    let o_vx = observed_order(&pts_vx);
+    let o_fp = observed_order(&pts_fp);
+    let o_d = observed_order(&pts_d);
+    for (name, o, req) in [
+        ("vertebrox", o_vx, REQUIRED_ORDER),
+        ("FiPy", o_fp, REQUIRED_ORDER),
+        ("vertebrox − FiPy distance", o_d, REQUIRED_DIFFERENCE_ORDER),
+    ] {
+        if !(o >= req) {
+            failures.push(format!("{name}: observed L1 order {o:.3} < {req}"));
+        }
+    }
+    let (fin_vx, fin_fp, fin_d) = (pts_vx[2].1, pts_fp[2].1, pts_d[2].1);
+    for (name, e) in [("vertebrox", fin_vx), ("FiPy", fin_fp)] {
+        if !(e <= FINEST_L1_TOL) {
+            failures.push(format!("{name}: finest L1 error {e:.3e} > {FINEST_L1_TOL}"));
+        }
+    }
+    let mut observed = BTreeMap::new();
+    observed.insert("vertebrox_s_l1".to_string(), o_vx);
+    observed.insert("fipy_s_l1".to_string(), o_fp);
+    observed.insert("vertebrox_fipy_s_l1_distance".to_string(), o_d);
+    let mut required = BTreeMap::new();
+    required.insert("vertebrox_s_l1".to_string(), REQUIRED_ORDER);
+    required.insert("fipy_s_l1".to_string(), REQUIRED_ORDER);
+    required.insert(
+        "vertebrox_fipy_s_l1_distance".to_string(),
+        REQUIRED_DIFFERENCE_ORDER,
+    );
+    let mut extra = BTreeMap::new();
+    // Relative to the L1 norm of the exact profile, ∫ s dx = v_t t / φ.
+    let (t_end, _) = times(&bl, LEVELS[2]);
+    let norm = V_T_M_PER_S * t_end / POROSITY;
+    extra.insert("max_rel_difference".into(), serde_json::json!(fin_d / norm));
+    extra.insert(
+        "vertebrox_fipy_s_l1_distance".into(),
+        serde_json::json!(fin_d),
+    );
+    extra.insert("vertebrox_s_l1".into(), serde_json::json!(fin_vx));
+    extra.insert("fipy_s_l1".into(), serde_json::json!(fin_fp));
+    extra.insert(
+        "quantity".into(),
+        serde_json::json!("cement saturation at t_end, L1 (finest level, N = 200)"),
+    );
+    extra.insert(
+        "tolerance".into(),
+        serde_json::json!(format!(
+            "orders ≥ {REQUIRED_ORDER} (codes), ≥ {REQUIRED_DIFFERENCE_ORDER} (distance); L1 ≤ {FINEST_L1_TOL}"
+        )),
+    );
+    extra.insert(
+        "reference_wall_seconds".into(),
+        serde_json::json!(ref_wall_total),
+    );
+    extra.insert(
+        "vertebrox_wall_seconds".into(),
+        serde_json::json!(vx_wall_total),
+    );
+    extra.insert(
+        "reference".into(),
+        serde_json::json!(format!(
+            "FiPy {} (cell-centred upwind FV, Newton sweeps, LinearLUSolver)",
+            reference
+                .get("fipy_version")
+                .and_then(|v| v.as_str())
+                .unwrap_or("?")
+        )),
+    );
+    Ok(CaseReport {
+        case: CASE.into(),
+        pass: failures.is_empty(),
+        levels,
+        observed_order: observed,
+        required_order: required,
+        extra,
+        failures,
+    })
 }

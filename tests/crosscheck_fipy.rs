@@ -1,0 +1,22 @@
+//! vertebrox and FiPy (committed reference output, verification/reference/) against the exact
+//! Buckley–Leverett solution and against each other. No Python needed here.
+
+use vertebrox::verification::crosscheck::{buckley_leverett, run_case};
+
+/// Gates in `verification::crosscheck::buckley_leverett`: both codes converge in L1 at order
+/// ≥ 0.6 with finest error ≤ 0.02, their distance shrinks at order ≥ 0.5, FiPy conserves
+/// the injected cement volume, and both used the same time step.
+#[test]
+fn buckley_leverett_vertebrox_and_fipy_converge_to_the_exact_solution() {
+    let r = run_case(buckley_leverett::CASE, true, &std::env::temp_dir())
+        .expect("a cross-check case")
+        .unwrap();
+    for l in &r.levels {
+        eprintln!(
+            "h = {:.4}  dt = {:.3} s  {:?}  vertebrox {:.3} s  FiPy {} s",
+            l.h, l.dt, l.errors, l.wall_seconds, l.extra["reference_wall_seconds"]
+        );
+    }
+    eprintln!("orders {:?}", r.observed_order);
+    assert!(r.pass, "{:?}", r.failures);
+}
