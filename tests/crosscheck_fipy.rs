@@ -4,8 +4,9 @@
 use vertebrox::verification::crosscheck::{buckley_leverett, run_case};
 
 /// Gates in `verification::crosscheck::buckley_leverett`: both codes converge in L1 at order
-/// ≥ 0.6 with finest error ≤ 0.02, their distance shrinks at order ≥ 0.5, FiPy conserves
-/// the injected cement volume, and both used the same time step.
+/// ≥ 0.6 with finest error ≤ 0.02; the box scheme equals FiPy's cell-centred upwind scheme on
+/// cells shifted by h/2, so matched saturations agree to ≤ 1e-6 (solver tolerances); FiPy
+/// conserves the injected cement volume; both took the same time steps.
 #[test]
 fn buckley_leverett_vertebrox_and_fipy_converge_to_the_exact_solution() {
     let r = run_case(buckley_leverett::CASE, true, &std::env::temp_dir())
@@ -13,10 +14,12 @@ fn buckley_leverett_vertebrox_and_fipy_converge_to_the_exact_solution() {
         .unwrap();
     for l in &r.levels {
         eprintln!(
-            "h = {:.4}  dt = {:.3} s  {:?}  vertebrox {:.3} s  FiPy {} s",
-            l.h, l.dt, l.errors, l.wall_seconds, l.extra["reference_wall_seconds"]
+            "h = {:.4}  dt = {:.3} s  {:?}  vertebrox {:.3} s  {:?}",
+            l.h, l.dt, l.errors, l.wall_seconds, l.extra
         );
     }
     eprintln!("orders {:?}", r.observed_order);
     assert!(r.pass, "{:?}", r.failures);
+    let matched = r.extra["matched_max_difference"].as_f64().unwrap();
+    assert!(matched <= buckley_leverett::MATCHED_TOL, "{matched:e}");
 }

@@ -14,7 +14,10 @@ explicit divergence of a face flux. Sweeps repeat until max |ΔS| < sweep_tol. I
 the left face. Outflow at x = L: FiPy convection terms are no-flux on exterior faces, so the
 outflow face's share is added explicitly: an ImplicitSourceTerm with coefficient
 div(mask_right · velocity) (FiPy's documented outflow recipe) and the right face's part of the
-explicit flux. Linear solver: FiPy's scipy LinearLUSolver. PARAMS: lambda_bc, mu_cement_pa_s, mu_marrow_pa_s, porosity,
+explicit flux. Linear solver: FiPy's scipy LinearLUSolver with tolerance 1e-14 relative to the initial residual
+(criterion "initial"): with FiPy's default criterion (1e-5 relative to the right-hand side) the
+solver returns without a solve once the sweep is nearly converged, so the sweeps "converge" at
+a level of ~1e-5 in S. PARAMS: lambda_bc, mu_cement_pa_s, mu_marrow_pa_s, porosity,
 total_velocity_m_per_s, length_m, t_end_s, cfl, levels (cell counts), sweep_tol, max_sweeps.
 dt = cfl · h / front_speed (front_speed given in PARAMS). Writes cell saturations at t_end,
 sweep counts, cement-mass balance and wall times per level.
@@ -58,7 +61,7 @@ def solve(n, prm):
     vel = FaceVariable(mesh=mesh, rank=1, value=0.0)  # v_t f'(S*_up), all faces
     right = FaceVariable(mesh=mesh, rank=1, value=0.0)  # the same on the outflow face only
     rest = FaceVariable(mesh=mesh, rank=1, value=0.0)  # v_t (f − f' S*)(S*_up), all faces
-    solver = LinearLUSolver()
+    solver = LinearLUSolver(tolerance=1e-14, criterion="initial", iterations=10)
     dt = prm["cfl"] * h / prm["front_speed_m_per_s"]
     t_end = prm["t_end_s"]
     steps = int(np.ceil(t_end / dt - 1e-9))

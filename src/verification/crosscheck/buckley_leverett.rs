@@ -13,10 +13,14 @@
 //! Errors: L1 against exact averages over each code's control volumes (vertebrox: dual cells
 //! around the vertices, halved at the ends; FiPy: its cells). Monotone first-order schemes
 //! converge at L1 order 1/2 … 1 for a shock (math-reference §4.4; measured 0.76–0.82 for this
-//! case on h = 1/50…1/800); gate for each code: fitted order ≥ 0.6 on these coarser grids and
-//! finest L1 error ≤ 0.02. Code-to-code: the L1 distance of the two piecewise-constant
-//! profiles, which must shrink with h as well (fitted order ≥ 0.5; the schemes differ at
-//! O(h), the control volumes are staggered by h/2).
+//! case on h = 1/50…1/800); gate for each code: fitted order ≥ 0.6 and finest L1 error ≤ 0.02.
+//!
+//! Code-to-code: in 1D the box scheme with a Dirichlet inflow node *is* the cell-centred
+//! upwind scheme on cells shifted by h/2 (see [`matched_difference`]), so with the same dt the
+//! matched saturations must agree to the nonlinear-solver tolerances: gate ≤ [`MATCHED_TOL`].
+//! The L1 distance of the two profiles on [0, L] (staggered by h/2) is reported as well; it is
+//! h/2 × (total variation 1) when the matched values agree, so its gate (order ≥ 0.5) only
+//! guards against a different shift.
 
 use super::{get_f64, get_rows, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
@@ -37,6 +41,7 @@ use crate::verification::{CaseReport, LevelReport};
 use manufactured::{BuckleyLeverett, BuckleyLeverettParams};
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Case name.
@@ -49,6 +54,11 @@ pub const LEVELS: [usize; 3] = [50, 100, 200];
 pub const REQUIRED_ORDER: f64 = 0.6;
 /// Required order of the code-to-code L1 distance.
 pub const REQUIRED_DIFFERENCE_ORDER: f64 = 0.5;
+/// Gate on the matched saturations (see [`matched_difference`]): Newton (scaled update ≤ 1e-11)
+/// and FiPy's Newton sweeps (max |ΔS| < 1e-11) both stop at ~1e-11 per step (after quadratic
+/// convergence, so the true error is smaller still); over ≤ 120 steps of a contractive
+/// (monotone, implicit) scheme the difference stays far below 1e-6.
+pub const MATCHED_TOL: f64 = 1e-6;
 /// Largest admitted L1 error on the finest level (both codes) [m·(saturation)].
 pub const FINEST_L1_TOL: f64 = 0.02;
 
@@ -115,7 +125,7 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
             "t_end_s": t_end,
             "cfl": CFL,
             "levels": LEVELS,
-            "sweep_tol": 1e-8,
+            "sweep_tol": 1e-11,
             "max_sweeps": 100,
         }),
     )
@@ -166,12 +176,30 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, f64, usize, (usize, u64))> {
             },
         ],
         sources: None,
-        initial: InitialState::default(),
+        // Marrow-filled column with the flow already established: the steady marrow pressure
+        // p = v_t μ_M (L − x)/K (k_r^M(1) = 1) as initial state and first Newton guess.
+        initial: InitialState {
+            pressure: FieldValue::Function(Arc::new(|x: [f64; 3], _t: f64| {
+                V_T_M_PER_S * MU_PA_S * (LENGTH_M - x[0]) / K_M2
+            })),
+            ..InitialState::default()
+        },
         // Δp ≈ v_t μ L / K (unit total mobility).
         pressure_scale_pa: V_T_M_PER_S * MU_PA_S * LENGTH_M / K_M2,
     };
     let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
-    let mut newton = Newton::new(&sys, NewtonParams::default());
+    // The saturation update limit (0.2 per iteration) needs more than the default 20 iterations
+    // where the front enters a fresh cell at CFL 1; a failed step would shrink dt for good
+    // (growth 1), and the codes are compared at the same dt.
+    let mut newton = Newton::new(
+        &sys,
+        NewtonParams {
+            max_iterations: 150,
+            residual_tol: 1e-12,
+            update_tol: 1e-11,
+            ..NewtonParams::default()
+        },
+    );
     let mut x = sys.initial_state();
     let params = TimeStepParams {
         dt_initial_s: dt,
@@ -235,6 +263,17 @@ fn l1_distance(vx: &[f64], fipy: &[f64], n: usize) -> f64 {
         .sum()
 }
 
+/// `max_i |s_vx[i+1] − s_fipy[i]|`: in 1D the box scheme with a Dirichlet inflow node is the
+/// cell-centred upwind scheme on the cells `[(i+½)h, (i+3/2)h]` (the dual cells of vertices
+/// 1…N), i.e. FiPy's cells shifted by h/2: vertex 1's box receives the inflow flux
+/// v_t f(1) from vertex 0 exactly as FiPy's cell 0 does from the inflow face. With the same dt
+/// and both nonlinear solves converged, the matched values agree to the solver tolerances.
+fn matched_difference(vx: &[f64], fipy: &[f64]) -> f64 {
+    fipy.iter()
+        .zip(&vx[1..])
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+}
+
 /// Compare vertebrox and the committed FiPy output with the exact solution and each other.
 pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
     let _ = quick; // the three levels are cheap; quick and full runs are the same
@@ -255,6 +294,7 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
     let mut failures = Vec::new();
     let (mut pts_vx, mut pts_fp, mut pts_d) = (Vec::new(), Vec::new(), Vec::new());
     let (mut ref_wall_total, mut vx_wall_total) = (0.0, 0.0);
+    let mut same_scheme_max = 0.0f64;
     for (&n, rl) in LEVELS.iter().zip(ref_levels) {
         let (t_end, dt) = times(&bl, n);
         let s_fp: Vec<f64> = get_rows(rl, OUTPUT, "saturation", 1)?
@@ -274,11 +314,19 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
         }
         let ref_wall = get_f64(rl, OUTPUT, "wall_seconds")?;
         let (s_vx, wall, dofs, (steps, newton_its)) = solve(n)?;
+        let fp_steps = rl.get("steps").and_then(|v| v.as_u64()).unwrap_or(0);
+        if steps as u64 != fp_steps {
+            failures.push(format!(
+                "level {n}: vertebrox took {steps} steps, FiPy {fp_steps} (same dt required)"
+            ));
+        }
         let h = LENGTH_M / n as f64;
         let cell_edges: Vec<f64> = (0..=n).map(|i| i as f64 * h).collect();
         let e_vx = l1_error(&bl, t_end, &dual_edges(n), &s_vx)?;
         let e_fp = l1_error(&bl, t_end, &cell_edges, &s_fp)?;
         let d = l1_distance(&s_vx, &s_fp, n);
+        let same = matched_difference(&s_vx, &s_fp);
+        same_scheme_max = same_scheme_max.max(same);
         // FiPy's cement volume balance (no outflow before breakthrough).
         let vol = get_f64(rl, OUTPUT, "cement_volume_per_area_m")?;
         let inj = get_f64(rl, OUTPUT, "injected_volume_per_area_m")?;
@@ -296,6 +344,7 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
         errors.insert("vertebrox_s_l1".to_string(), e_vx);
         errors.insert("fipy_s_l1".to_string(), e_fp);
         errors.insert("vertebrox_fipy_s_l1_distance".to_string(), d);
+        errors.insert("vertebrox_fipy_matched_max_difference".to_string(), same);
         let mut extra = BTreeMap::new();
         extra.insert("reference_wall_seconds".into(), serde_json::json!(ref_wall));
         extra.insert("steps".into(), serde_json::json!(steps));
@@ -331,6 +380,11 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
             failures.push(format!("{name}: finest L1 error {e:.3e} > {FINEST_L1_TOL}"));
         }
     }
+    if !(same_scheme_max <= MATCHED_TOL) {
+        failures.push(format!(
+            "matched vertebrox/FiPy saturations differ by {same_scheme_max:.3e} > {MATCHED_TOL:e}"
+        ));
+    }
     let mut observed = BTreeMap::new();
     observed.insert("vertebrox_s_l1".to_string(), o_vx);
     observed.insert("fipy_s_l1".to_string(), o_fp);
@@ -343,10 +397,14 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
         REQUIRED_DIFFERENCE_ORDER,
     );
     let mut extra = BTreeMap::new();
-    // Relative to the L1 norm of the exact profile, ∫ s dx = v_t t / φ.
-    let (t_end, _) = times(&bl, LEVELS[2]);
-    let norm = V_T_M_PER_S * t_end / POROSITY;
-    extra.insert("max_rel_difference".into(), serde_json::json!(fin_d / norm));
+    extra.insert(
+        "max_rel_difference".into(),
+        serde_json::json!(same_scheme_max),
+    );
+    extra.insert(
+        "matched_max_difference".into(),
+        serde_json::json!(same_scheme_max),
+    );
     extra.insert(
         "vertebrox_fipy_s_l1_distance".into(),
         serde_json::json!(fin_d),
@@ -355,12 +413,14 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
     extra.insert("fipy_s_l1".into(), serde_json::json!(fin_fp));
     extra.insert(
         "quantity".into(),
-        serde_json::json!("cement saturation at t_end, L1 (finest level, N = 200)"),
+        serde_json::json!(
+            "cement saturation at t_end: vertebrox vertex i+1 vs FiPy cell i (same scheme, all levels)"
+        ),
     );
     extra.insert(
         "tolerance".into(),
         serde_json::json!(format!(
-            "orders ≥ {REQUIRED_ORDER} (codes), ≥ {REQUIRED_DIFFERENCE_ORDER} (distance); L1 ≤ {FINEST_L1_TOL}"
+            "matched ≤ {MATCHED_TOL:e}; L1 orders ≥ {REQUIRED_ORDER}, finest L1 ≤ {FINEST_L1_TOL}"
         )),
     );
     extra.insert(
