@@ -23,3 +23,21 @@ fn buckley_leverett_vertebrox_and_fipy_converge_to_the_exact_solution() {
     let matched = r.extra["matched_max_difference"].as_f64().unwrap();
     assert!(matched <= buckley_leverett::MATCHED_TOL, "{matched:e}");
 }
+
+/// Steady 1D Darcy with variable K: vertebrox, FiPy and their difference all converge at
+/// second order (gate 1.8) against the closed-form pressure.
+#[test]
+fn darcy_1d_vertebrox_and_fipy_converge_at_second_order() {
+    use vertebrox::verification::crosscheck::fipy_darcy;
+    let r = run_case(fipy_darcy::CASE, true, &std::env::temp_dir())
+        .expect("a cross-check case")
+        .unwrap();
+    for l in &r.levels {
+        eprintln!(
+            "h = {:.4}  {:?}  vertebrox {:.4} s  {:?}",
+            l.h, l.errors, l.wall_seconds, l.extra
+        );
+    }
+    eprintln!("orders {:?}", r.observed_order);
+    assert!(r.pass, "{:?}", r.failures);
+}

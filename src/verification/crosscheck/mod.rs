@@ -7,12 +7,14 @@
 //! | `crosscheck-ngsolve-elasticity` | NGSolve Q1 elasticity on the exported mesh | nodal u to 1e-8 relative (same discrete problem) |
 //! | `crosscheck-ngsolve-darcy` | NGSolve Q1 Galerkin Darcy, cell-wise K | box − Galerkin difference shrinks at order ≥ 1.8 |
 //! | `crosscheck-ngsolve-biot` | NGSolve Q1–Q1 implicit-Euler Biot, Terzaghi column | nodal u and p to 1e-8 relative (same discrete problem) |
-//! | `crosscheck-fipy-buckley-leverett` | FiPy 1D upwind FV with sweeps | both vs the exact solution; FiPy vs vertebrox |
+//! | `crosscheck-fipy-buckley-leverett` | FiPy 1D upwind FV with sweeps | both vs the exact solution (L1 order ≥ 0.6); matched saturations to 1e-6 |
+//! | `crosscheck-fipy-darcy` | FiPy 1D cell-centred FV, variable K | both vs the exact solution and each other at order ≥ 1.8 |
 
 pub mod biot;
 pub mod buckley_leverett;
 pub mod darcy;
 pub mod elasticity;
+pub mod fipy_darcy;
 pub mod readme;
 
 use super::CaseReport;
@@ -25,6 +27,7 @@ pub const CASES: &[&str] = &[
     darcy::CASE,
     biot::CASE,
     buckley_leverett::CASE,
+    fipy_darcy::CASE,
 ];
 
 /// Run cross-check `name` if it is one of [`CASES`], comparing with the committed reference in
@@ -37,6 +40,7 @@ pub fn run_case(name: &str, quick: bool, out_dir: &Path) -> Option<Result<CaseRe
         darcy::CASE => darcy::run(&dir),
         biot::CASE => biot::run(&dir),
         buckley_leverett::CASE => buckley_leverett::run(&dir, quick),
+        fipy_darcy::CASE => fipy_darcy::run(&dir),
         _ => return None,
     })
 }
@@ -62,6 +66,7 @@ pub fn reference_runs() -> Vec<ReferenceRun> {
         darcy::reference_run(),
         biot::reference_run(),
         buckley_leverett::reference_run(),
+        fipy_darcy::reference_run(),
     ]
 }
 
@@ -75,6 +80,7 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
     darcy::write_inputs(dir)?;
     biot::write_inputs(dir)?;
     buckley_leverett::write_inputs(dir)?;
+    fipy_darcy::write_inputs(dir)?;
     Ok(())
 }
 
