@@ -269,18 +269,18 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
         errors.insert(format!("ngsolve_u_exact_error_t{t_ref}"), eu_ng);
         last = (ep, eu, ep_ng, eu_ng);
     }
-    if !(du_max <= TOLERANCE) {
+    if !super::holds(du_max, TOLERANCE) {
         failures.push(format!(
             "max relative u difference {du_max:.3e} > {TOLERANCE:e}"
         ));
     }
-    if !(dp_max <= TOLERANCE) {
+    if !super::holds(dp_max, TOLERANCE) {
         failures.push(format!(
             "max relative p difference {dp_max:.3e} > {TOLERANCE:e}"
         ));
     }
     for (code, ep, eu) in [("vertebrox", last.0, last.1), ("NGSolve", last.2, last.3)] {
-        if !(ep <= P_EXACT_TOL && eu <= U_EXACT_TOL) {
+        if !(super::holds(ep, P_EXACT_TOL) && super::holds(eu, U_EXACT_TOL)) {
             failures.push(format!(
                 "{code} vs Terzaghi at t = 1 s: p error {ep:.3e} q0 (gate {P_EXACT_TOL}), u error {eu:.3e} w (gate {U_EXACT_TOL})"
             ));

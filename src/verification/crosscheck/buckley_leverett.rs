@@ -131,9 +131,23 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
     )
 }
 
-/// vertebrox's cement saturation at the N + 1 column stations at t_end, wall time [s],
-/// unknowns, (time steps, Newton iterations).
-pub fn solve(n: usize) -> Result<(Vec<f64>, f64, usize, (usize, u64))> {
+/// What a vertebrox column run returns.
+#[derive(Debug, Clone)]
+pub struct ColumnRun {
+    /// Cement saturation at the N + 1 stations at t_end.
+    pub cement_saturation: Vec<f64>,
+    /// Wall time [s].
+    pub wall_seconds: f64,
+    /// Unknowns.
+    pub dofs: usize,
+    /// Accepted time steps.
+    pub steps: usize,
+    /// Newton iterations over all steps.
+    pub newton_iterations: u64,
+}
+
+/// vertebrox's run on `n` cells.
+pub fn solve(n: usize) -> Result<ColumnRun> {
     let bl = exact()?;
     let (t_end, dt) = times(&bl, n);
     let m = column(n, LENGTH_M, WIDTH_M)?;
@@ -222,12 +236,13 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, f64, usize, (usize, u64))> {
     let s_c = (0..=n)
         .map(|i| 1.0 - x[sys.dofs.index(i, Field::Saturation).expect("two-phase")])
         .collect();
-    Ok((
-        s_c,
-        wall,
-        sys.dofs.len(),
-        (info.steps, info.newton_iterations),
-    ))
+    Ok(ColumnRun {
+        cement_saturation: s_c,
+        wall_seconds: wall,
+        dofs: sys.dofs.len(),
+        steps: info.steps,
+        newton_iterations: info.newton_iterations,
+    })
 }
 
 /// L1 error of a piecewise-constant profile with values `vals` on the control volumes
@@ -313,7 +328,13 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
             failures.push(format!("level {n}: FiPy dt {fp_dt} != vertebrox dt {dt}"));
         }
         let ref_wall = get_f64(rl, OUTPUT, "wall_seconds")?;
-        let (s_vx, wall, dofs, (steps, newton_its)) = solve(n)?;
+        let ColumnRun {
+            cement_saturation: s_vx,
+            wall_seconds: wall,
+            dofs,
+            steps,
+            newton_iterations: newton_its,
+        } = solve(n)?;
         let fp_steps = rl.get("steps").and_then(|v| v.as_u64()).unwrap_or(0);
         if steps as u64 != fp_steps {
             failures.push(format!(
@@ -370,17 +391,17 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
         ("FiPy", o_fp, REQUIRED_ORDER),
         ("vertebrox − FiPy distance", o_d, REQUIRED_DIFFERENCE_ORDER),
     ] {
-        if !(o >= req) {
+        if !super::holds(req, o) {
             failures.push(format!("{name}: observed L1 order {o:.3} < {req}"));
         }
     }
     let (fin_vx, fin_fp, fin_d) = (pts_vx[2].1, pts_fp[2].1, pts_d[2].1);
     for (name, e) in [("vertebrox", fin_vx), ("FiPy", fin_fp)] {
-        if !(e <= FINEST_L1_TOL) {
+        if !super::holds(e, FINEST_L1_TOL) {
             failures.push(format!("{name}: finest L1 error {e:.3e} > {FINEST_L1_TOL}"));
         }
     }
-    if !(same_scheme_max <= MATCHED_TOL) {
+    if !super::holds(same_scheme_max, MATCHED_TOL) {
         failures.push(format!(
             "matched vertebrox/FiPy saturations differ by {same_scheme_max:.3e} > {MATCHED_TOL:e}"
         ));

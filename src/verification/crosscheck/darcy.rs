@@ -221,7 +221,7 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
     }
     let order_l2 = observed_order(&l2_pts);
     let order_max = observed_order(&max_pts);
-    if !(order_l2 >= REQUIRED_ORDER) {
+    if !super::holds(REQUIRED_ORDER, order_l2) {
         failures.push(format!(
             "observed order of the box − Galerkin L2 difference {order_l2:.3} < {REQUIRED_ORDER}"
         ));

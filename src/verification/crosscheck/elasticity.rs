@@ -209,7 +209,7 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
     } else {
         f64::INFINITY
     };
-    if !(diff <= TOLERANCE) {
+    if !super::holds(diff, TOLERANCE) {
         failures.push(format!(
             "max relative nodal displacement difference {diff:.3e} > {TOLERANCE:e}"
         ));

@@ -215,7 +215,7 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
         ("vertebrox_fipy_p_max_difference", &pd),
     ] {
         let o = observed_order(pts);
-        if !(o >= REQUIRED_ORDER) {
+        if !super::holds(REQUIRED_ORDER, o) {
             failures.push(format!("{name}: observed order {o:.3} < {REQUIRED_ORDER}"));
         }
         observed.insert(name.to_string(), o);

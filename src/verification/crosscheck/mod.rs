@@ -152,3 +152,8 @@ pub fn max_rel_difference(a: &[f64], b: &[f64]) -> f64 {
         diff
     }
 }
+
+/// `value ≤ bound`, false for NaN (so a NaN result fails its gate).
+pub(crate) fn holds(value: f64, bound: f64) -> bool {
+    value <= bound
+}
