@@ -8,7 +8,7 @@
 //! boundary tag (so p ≡ 0 and the momentum balance is plain elasticity).
 //!
 //! Both codes use Q1 on the same affine cells, and every integrand is a polynomial of degree
-//! ≤ 3 per direction that 2×2×2 Gauss (vertebrox) and NGSolve's order-4 rule integrate
+//! ≤ 3 per direction that 2×2×2 Gauss (vertebrox) and NGSolve's rule (bonus_intorder = 3) integrate
 //! exactly; the traction is constant, which vertebrox's one-point-per-corner-piece rule also
 //! integrates exactly. Same discrete problem ⇒ nodal displacements agree to the round-off of
 //! two direct solvers: gate `max |u_vx − u_ng| / max |u_ng| ≤ 1e-8`.
