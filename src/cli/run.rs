@@ -2,26 +2,33 @@
 
 use crate::error::Result;
 use crate::scenario::{builtin, load};
+use crate::simulation::outputs::Summary;
 use crate::simulation::{self, Progress, RunOptions};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Run a scenario: a built-in name (see `vertebrox scenarios`) or a TOML file.
 ///
 /// Writes DIR/summary.json, DIR/history.csv (one row per accepted step) and DIR/fields.pvd
 /// (VTU snapshots: displacement, pressure, cement saturation, viscosities, Darcy velocities).
-/// Results are always in SI units. The folder is replaced only when the run has finished.
+/// Results are always in SI units. The folder is replaced only when the run has finished:
+/// until then the run writes into PARENT/.NAME.partial-PID next to DIR, which also holds a
+/// checkpoint every output.checkpoint_interval_s of simulated time (default 0.5 s).
+/// An interrupted run (killed, power loss) is continued with --resume DIR and gives the same
+/// results as an uninterrupted one. A run that fails (bad input: exit code 2; solver failure:
+/// exit code 1) leaves no folder behind.
 ///
 /// Examples:
 ///   vertebrox run
 ///   vertebrox run foam-benchmark-cannella --set mechanics=rigid
 ///   vertebrox run my-case.toml --out results/my-case --set injection.rate_m3_per_s=1e-7
+///   vertebrox run --resume results/my-case
 #[derive(Debug, clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
     /// Built-in scenario name or path to a scenario TOML file.
-    #[arg(default_value = builtin::DEFAULT)]
-    pub scenario: String,
+    /// [default: foam-benchmark]
+    pub scenario: Option<String>,
     /// Output folder [default: results/<scenario name>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -29,6 +36,10 @@ pub struct Args {
     /// --set mesh.level=1, --set cement.upscaling.model=cannella. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Continue the interrupted run whose output folder is DIR from its last checkpoint
+    /// (the scenario and overrides are the ones saved with it).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scenario", "set", "out"])]
+    pub resume: Option<PathBuf>,
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
@@ -36,12 +47,6 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    let loaded = load::load(&args.scenario, &args.set)?;
-    let sc = &loaded.scenario;
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     let progress = if args.quiet {
         Progress::Quiet
     } else if std::io::stderr().is_terminal() {
@@ -49,6 +54,19 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         Progress::Lines
     };
+    if let Some(dir) = &args.resume {
+        eprintln!("vertebrox run: resuming {}", dir.display());
+        let summary = simulation::resume(dir, progress)?;
+        print_summary(&summary, dir);
+        return Ok(());
+    }
+    let name = args.scenario.as_deref().unwrap_or(builtin::DEFAULT);
+    let loaded = load::load(name, &args.set)?;
+    let sc = &loaded.scenario;
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     eprintln!(
         "vertebrox run: {} ({}), mechanics {:?}, phases {:?}, mesh {:?}, output {}",
         sc.name,
@@ -69,7 +87,13 @@ pub fn run(args: &Args) -> Result<()> {
             out_dir: out_dir.clone(),
             progress,
         },
-    )?;
+    )
+    .map_err(|e| load::in_file(e, &loaded.origin))?;
+    print_summary(&summary, &out_dir);
+    Ok(())
+}
+
+fn print_summary(summary: &Summary, out_dir: &Path) {
     println!(
         "status {}: {} cells, {} dofs, {} steps ({} rejected), {} Newton iterations, {:.2} s wall",
         summary.status,
@@ -100,5 +124,4 @@ pub fn run(args: &Args) -> Result<()> {
         summary.max_saturation
     );
     println!("results in {}", out_dir.display());
-    Ok(())
 }

@@ -58,23 +58,106 @@ pub fn load(name_or_path: &str, overrides: &[String]) -> Result<LoadedScenario> 
     for o in overrides {
         apply_override(&mut table, o)?;
     }
-    let scenario: Scenario =
-        toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| Error::Input {
-                file: file.clone(),
-                location: if overrides.is_empty() {
-                    "scenario".into()
-                } else {
-                    "scenario (after --set overrides)".into()
-                },
-                message: e.message().to_string(),
-            })?;
+    // Deserialize from text (the original file, or the table after overrides written back
+    // as TOML) so that an error carries a position, from which the key is recovered.
+    let (doc, after) = if overrides.is_empty() {
+        (text.clone(), "")
+    } else {
+        let t = toml::to_string(&table).map_err(|e| Error::Input {
+            file: file.clone(),
+            location: "scenario (after --set overrides)".into(),
+            message: e.to_string(),
+        })?;
+        (t, " (after --set overrides)")
+    };
+    let scenario: Scenario = toml::from_str(&doc).map_err(|e: toml::de::Error| {
+        let location = match e.span() {
+            Some(span) => {
+                let line = line_of(&doc, span.start);
+                match key_at(&doc, span.start) {
+                    Some(k) if after.is_empty() => format!("line {line}, key {k}"),
+                    Some(k) => format!("key {k}{after}"),
+                    None if after.is_empty() => format!("line {line}"),
+                    None => format!("scenario{after}"),
+                }
+            }
+            None => format!("scenario{after}"),
+        };
+        Error::Input {
+            file: file.clone(),
+            location,
+            message: e.message().trim().to_string(),
+        }
+    })?;
     Ok(LoadedScenario {
         scenario,
         path,
         origin,
     })
+}
+
+/// Attach the scenario's origin (file path or built-in name) to an error about its values:
+/// an invalid parameter or mesh problem becomes an [`Error::Input`] naming the file and the
+/// key. Other errors are returned unchanged.
+pub fn in_file(e: Error, origin: &str) -> Error {
+    match e {
+        Error::InvalidParameter {
+            name,
+            value,
+            expected,
+        } => Error::Input {
+            file: PathBuf::from(origin),
+            location: format!("key {name}"),
+            message: format!("invalid value {value} (expected {expected})"),
+        },
+        Error::Mesh { message } => Error::Input {
+            file: PathBuf::from(origin),
+            location: "mesh".into(),
+            message,
+        },
+        other => other,
+    }
+}
+
+/// Dotted key of the `key = value` line holding byte `offset` of a TOML text: the nearest
+/// `key =` at or above the offset, prefixed with the enclosing `[table]` header.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let head = &text[..offset];
+    let line_start = head.rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let mut key = None;
+    let mut table = String::new();
+    // Walk lines from the offset's line upwards.
+    let lines: Vec<&str> = text[..line_end].lines().collect();
+    let _ = line_start;
+    for l in lines.iter().rev() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            table = t
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            break;
+        }
+        if key.is_none() {
+            if let Some((k, _)) = t.split_once('=') {
+                let k = k.trim();
+                if !k.is_empty() && !k.starts_with('#') && !k.contains(['"', '{', ',']) {
+                    key = Some(k.to_string());
+                }
+            }
+        }
+    }
+    match (key, table.is_empty()) {
+        (Some(k), true) => Some(k),
+        (Some(k), false) => Some(format!("{table}.{k}")),
+        (None, false) => Some(table),
+        (None, true) => None,
+    }
 }
 
 fn line_of(text: &str, offset: usize) -> usize {

@@ -276,6 +276,9 @@ pub struct OutputSpec {
     pub field_interval_s: f64,
     /// Write fields at all.
     pub fields: bool,
+    /// Save a checkpoint (state, observables, history) at these intervals of simulated time
+    /// [s], for `vertebrox run --resume DIR` (0: no checkpoints).
+    pub checkpoint_interval_s: f64,
 }
 
 impl Default for OutputSpec {
@@ -283,6 +286,7 @@ impl Default for OutputSpec {
         OutputSpec {
             field_interval_s: 0.5,
             fields: true,
+            checkpoint_interval_s: 0.5,
         }
     }
 }

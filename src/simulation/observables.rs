@@ -12,7 +12,51 @@ use crate::problem::{Field, Phases};
 use crate::scenario::build::BuiltScenario;
 use crate::scenario::schema::{MechanicsChoice, PhasesChoice, Scenario};
 use crate::time::adaptive_euler::{StepInfo, TimeInfo};
+use serde::{Deserialize, Serialize};
 use std::io::Write;
+
+/// What the recorder has accumulated, for checkpoints (see [`super::checkpoint`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverState {
+    /// Injected cement volume [scenario length³].
+    pub injected: f64,
+    /// Cement volume stored in the domain [scenario length³].
+    pub in_domain: f64,
+    /// Cement outflow [scenario length³].
+    pub outflow: f64,
+    /// Largest relative volume-balance error so far.
+    pub max_balance: f64,
+    /// Largest inlet pressure so far [Pa].
+    pub max_inlet_pressure_pa: f64,
+    /// Largest injection force so far [N].
+    pub max_force_n: f64,
+    /// Smallest saturation unknown so far.
+    pub min_s: f64,
+    /// Largest saturation unknown so far.
+    pub max_s: f64,
+    /// Largest displacement norm so far [scenario length].
+    pub max_u: f64,
+    /// Next field output time [s].
+    pub next_field_time_s: f64,
+    /// VTU files written so far.
+    pub field_count: usize,
+    /// Entries of fields.pvd (time [s], file).
+    pub pvd_entries: Vec<(f64, String)>,
+    /// History rows so far.
+    pub rows: Vec<HistoryRow>,
+}
+
+/// Counters of a run that survive a resume (the system and Newton are rebuilt).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunTotals {
+    /// Rheology-closure evaluations.
+    pub closure_evaluations: u64,
+    /// LU factorizations.
+    pub lu_factorizations: usize,
+    /// Wall time [s].
+    pub wall_seconds: f64,
+}
 
 /// Records a run.
 pub struct Observer<'a> {
@@ -87,6 +131,53 @@ impl<'a> Observer<'a> {
             next_field_time: 0.0,
             field_count: 0,
         })
+    }
+
+    /// The accumulated state (for a checkpoint).
+    pub fn state(&self) -> ObserverState {
+        ObserverState {
+            injected: self.injected,
+            in_domain: self.in_domain,
+            outflow: self.outflow,
+            max_balance: self.max_balance,
+            max_inlet_pressure_pa: self.max_inlet_pressure,
+            max_force_n: self.max_force,
+            min_s: self.min_s,
+            max_s: self.max_s,
+            max_u: self.max_u,
+            next_field_time_s: self.next_field_time,
+            field_count: self.field_count,
+            pvd_entries: self
+                .pvd
+                .as_ref()
+                .map(|p| p.entries().to_vec())
+                .unwrap_or_default(),
+            rows: self.rows.clone(),
+        }
+    }
+
+    /// Continue from a checkpointed state (rewrites fields.pvd with its saved entries).
+    pub fn restore(&mut self, st: &ObserverState) -> Result<()> {
+        self.injected = st.injected;
+        self.in_domain = st.in_domain;
+        self.outflow = st.outflow;
+        self.max_balance = st.max_balance;
+        self.max_inlet_pressure = st.max_inlet_pressure_pa;
+        self.max_force = st.max_force_n;
+        self.min_s = st.min_s;
+        self.max_s = st.max_s;
+        self.max_u = st.max_u;
+        self.next_field_time = st.next_field_time_s;
+        self.field_count = st.field_count;
+        self.rows = st.rows.clone();
+        if self.scenario.output.fields {
+            let mut pvd = PvdWriter::new(&self.folder.path("fields.pvd"));
+            for (t, f) in &st.pvd_entries {
+                pvd.add(*t, f)?;
+            }
+            self.pvd = Some(pvd);
+        }
+        Ok(())
     }
 
     /// Times the integrator must hit (field output times).
@@ -201,6 +292,27 @@ impl<'a> Observer<'a> {
     /// Record one accepted step.
     pub fn record_step(&mut self, sys: &TpmSystem<'_>, x: &[f64], step: &StepInfo) -> Result<()> {
         let r = sys.rates[0];
+        let where_ = || format!("step {} at t = {:.6e} s", step.step, step.time_s);
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::numerical(
+                "time stepping",
+                format!(
+                    "{}: unknown {i} (vertex {}) is {} after a converged Newton solve",
+                    where_(),
+                    i / sys.dofs.block,
+                    x[i]
+                ),
+            ));
+        }
+        if ![r.storage, r.deformation, r.outflow, r.injection]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::numerical(
+                "volume balance",
+                format!("{}: cement volume rates not finite ({r:?})", where_()),
+            ));
+        }
         self.injected += step.dt_s * r.injection;
         self.in_domain += step.dt_s * (r.storage + r.deformation);
         self.outflow += step.dt_s * r.outflow;
@@ -220,7 +332,7 @@ impl<'a> Observer<'a> {
         if !(p_in.is_finite() && force.is_finite()) {
             return Err(Error::numerical(
                 "injection force",
-                format!("not finite at t = {:.6e} s", step.time_s),
+                format!("{}: not finite (inlet pressure {p_in:e})", where_()),
             ));
         }
         self.max_balance = self.max_balance.max(balance);
@@ -285,8 +397,10 @@ impl<'a> Observer<'a> {
         sys: &mut TpmSystem<'_>,
         _x: &[f64],
         info: &TimeInfo,
-        wall_seconds: f64,
+        totals: &RunTotals,
     ) -> Result<Summary> {
+        let info_lu = totals.lu_factorizations;
+        let wall_seconds = totals.wall_seconds;
         if self.progress == Progress::Bar {
             eprintln!();
         }
@@ -331,8 +445,8 @@ impl<'a> Observer<'a> {
             time_steps: info.steps,
             rejected_steps: info.rejected_steps,
             newton_iterations: info.newton_iterations,
-            closure_evaluations: sys.closure_calls,
-            lu_factorizations: 0,
+            closure_evaluations: totals.closure_evaluations,
+            lu_factorizations: info_lu,
             wall_seconds,
             t_end_s: last.t_s,
             injected_volume_m3: last.injected_volume_m3,

@@ -5,7 +5,7 @@
 //! result folder behind.
 
 use crate::error::{Error, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The temporary folder a run writes into, and its final name.
@@ -15,24 +15,54 @@ pub struct OutputFolder {
     pub target: PathBuf,
     /// Where files are written during the run.
     pub staging: PathBuf,
+    /// Ancestor folders this run created (removed again, if empty, when the run fails).
+    created: Vec<PathBuf>,
+}
+
+/// Parent folder of `target` (`.` for a bare name) and its file name.
+fn split_target(target: &Path) -> (PathBuf, String) {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "results".into());
+    let parent = target
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    (parent.to_path_buf(), name)
+}
+
+/// Staging folder name of `target` for process `pid`: `PARENT/.NAME.partial-PID`.
+pub fn staging_path(target: &Path, pid: u32) -> PathBuf {
+    let (parent, name) = split_target(target);
+    parent.join(format!(".{name}.partial-{pid}"))
+}
+
+/// Create `dir` and its missing ancestors; return the ones created (outermost first).
+fn create_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut missing = Vec::new();
+    let mut cur = Some(dir);
+    while let Some(d) = cur {
+        if d.as_os_str().is_empty() || d.exists() {
+            break;
+        }
+        missing.push(d.to_path_buf());
+        cur = d.parent();
+    }
+    missing.reverse();
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    Ok(missing)
 }
 
 impl OutputFolder {
     /// Create a fresh staging folder next to `target`.
     pub fn create(target: &Path) -> Result<Self> {
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().to_string())
-            .unwrap_or_else(|| "results".into());
-        let parent = target
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent).map_err(|e| Error::Io {
-            path: parent.to_path_buf(),
-            source: e,
-        })?;
-        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        let (parent, _) = split_target(target);
+        let created = create_dirs(&parent)?;
+        let staging = staging_path(target, std::process::id());
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(|e| Error::Io {
                 path: staging.clone(),
@@ -46,6 +76,30 @@ impl OutputFolder {
         Ok(OutputFolder {
             target: target.to_path_buf(),
             staging,
+            created,
+        })
+    }
+
+    /// Take over the staging folder `existing` of an interrupted run (renamed to this
+    /// process's staging name), to continue writing into it.
+    pub fn adopt(target: &Path, existing: &Path) -> Result<Self> {
+        let staging = staging_path(target, std::process::id());
+        if staging != existing {
+            if staging.exists() {
+                std::fs::remove_dir_all(&staging).map_err(|e| Error::Io {
+                    path: staging.clone(),
+                    source: e,
+                })?;
+            }
+            std::fs::rename(existing, &staging).map_err(|e| Error::Io {
+                path: existing.to_path_buf(),
+                source: e,
+            })?;
+        }
+        Ok(OutputFolder {
+            target: target.to_path_buf(),
+            staging,
+            created: Vec::new(),
         })
     }
 
@@ -54,8 +108,16 @@ impl OutputFolder {
         self.staging.join(file)
     }
 
-    /// Replace the target folder with the staging folder.
+    /// Replace the target folder with the staging folder (its checkpoint subfolder, if any,
+    /// is removed first: a finished run keeps only its results).
     pub fn commit(&self) -> Result<()> {
+        let cp = self.staging.join(super::checkpoint::CHECKPOINT_DIR);
+        if cp.exists() {
+            std::fs::remove_dir_all(&cp).map_err(|e| Error::Io {
+                path: cp.clone(),
+                source: e,
+            })?;
+        }
         if self.target.exists() {
             std::fs::remove_dir_all(&self.target).map_err(|e| Error::Io {
                 path: self.target.clone(),
@@ -74,12 +136,16 @@ impl Drop for OutputFolder {
         // A run that failed leaves no staging folder behind.
         if self.staging.exists() {
             let _ = std::fs::remove_dir_all(&self.staging);
+            // ... nor the folders created for it (only if still empty).
+            for d in self.created.iter().rev() {
+                let _ = std::fs::remove_dir(d);
+            }
         }
     }
 }
 
 /// One accepted step, in SI units (`history.csv`).
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HistoryRow {
     pub t_s: f64,
     pub dt_s: f64,
