@@ -32,6 +32,7 @@ pub mod problem;
 pub mod scenario;
 pub mod simulation;
 pub mod solver;
+pub mod stress;
 pub mod time;
 pub mod verification;
 

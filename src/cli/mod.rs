@@ -10,6 +10,7 @@ pub mod mesh;
 pub mod rheology;
 pub mod run;
 pub mod scenarios;
+pub mod stress;
 pub mod tube_flow;
 pub mod verify;
 
@@ -37,6 +38,8 @@ enum Command {
     Run(run::Args),
     /// List the built-in scenarios, or print one as TOML.
     Scenarios(scenarios::Args),
+    /// Run the numerical stress matrix (extreme rheologies, meshes, steps) and report it.
+    Stress(stress::Args),
     /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
     Verify(verify::Args),
 }
@@ -51,6 +54,7 @@ pub fn main() -> ExitCode {
         Command::Mesh(a) => mesh::run(a),
         Command::Run(a) => run::run(a),
         Command::Scenarios(a) => scenarios::run(a),
+        Command::Stress(a) => stress::run(a),
         Command::Verify(a) => verify::run(a),
     };
     match result {

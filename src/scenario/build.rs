@@ -46,6 +46,33 @@ pub struct BuiltScenario {
     pub units: Units,
 }
 
+/// Largest mesh a scenario may ask for (cells): beyond this the direct sparse LU of the
+/// monolithic system cannot run on one machine, so refuse before allocating.
+pub const MAX_CELLS: usize = 1_000_000;
+
+/// Give a parameter error of a lower-level constructor the scenario key it came from.
+fn keyed(e: Error, key: &str) -> Error {
+    match e {
+        Error::InvalidParameter {
+            name,
+            value,
+            expected,
+        } => Error::InvalidParameter {
+            name: if name.is_empty() || key.ends_with(&name) {
+                key.to_string()
+            } else {
+                format!("{key} ({name})")
+            },
+            value,
+            expected,
+        },
+        Error::Mesh { message } => Error::Mesh {
+            message: format!("{key}: {message}"),
+        },
+        other => other,
+    }
+}
+
 fn positive(key: &str, v: f64, what: &str) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -83,7 +110,8 @@ pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
             "a Carreau index in (0, 1]",
         ));
     }
-    let carreau = Carreau::new(spec.mu0_pa_s, mu_inf, spec.lambda_s, spec.n)?;
+    let carreau =
+        Carreau::new(spec.mu0_pa_s, mu_inf, spec.lambda_s, spec.n).map_err(|e| keyed(e, key))?;
     let upscaling = if carreau.is_newtonian() {
         None
     } else {
@@ -94,7 +122,11 @@ pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
                 "an upscaling model for a non-Newtonian fluid, e.g. { model = \"cannella\" }",
             )
         })?;
-        Some(model.build()?)
+        Some(
+            model
+                .build()
+                .map_err(|e| keyed(e, &format!("{key}.upscaling")))?,
+        )
     };
     Ok(FluidLaw { carreau, upscaling })
 }
@@ -116,22 +148,88 @@ pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
                 cannula_diameter_m: *cannula_diameter_m,
                 tip_depth_m: tip_depth_m.unwrap_or(0.5 * height_m),
             };
-            crate::mesh::benchmark_cylinder(&spec)
+            crate::mesh::benchmark_cylinder(&spec).map_err(|e| keyed(e, "mesh"))
         }
-        MeshSpec::Box { cells, size_m } => crate::mesh::structured_box(*cells, *size_m),
+        MeshSpec::Box {
+            cells,
+            size_m,
+            distortion,
+            seed,
+        } => {
+            let n = cells
+                .iter()
+                .try_fold(1usize, |acc, &c| acc.checked_mul(c))
+                .unwrap_or(usize::MAX);
+            if n > MAX_CELLS {
+                return Err(Error::invalid(
+                    "mesh.cells",
+                    format!("{cells:?} ({n} cells)"),
+                    format!("at most {MAX_CELLS} cells in total"),
+                ));
+            }
+            if !(distortion.is_finite() && *distortion >= 0.0 && *distortion < 0.25) {
+                return Err(Error::invalid(
+                    "mesh.distortion",
+                    distortion,
+                    "a fraction of the cell size in [0, 0.25)",
+                ));
+            }
+            let mut m =
+                crate::mesh::structured_box(*cells, *size_m).map_err(|e| keyed(e, "mesh"))?;
+            if *distortion > 0.0 {
+                crate::mesh::perturb_interior(&mut m, *distortion, *seed);
+                m.validate().map_err(|e| keyed(e, "mesh.distortion"))?;
+            }
+            Ok(m)
+        }
         MeshSpec::Gmsh { file } => {
             let p = match base {
                 Some(b) => b.join(file),
                 None => Path::new(file).to_path_buf(),
             };
-            crate::mesh::read_msh(&p)
+            if file.trim().is_empty() {
+                return Err(Error::invalid(
+                    "mesh.file",
+                    "\"\"",
+                    "a path to a Gmsh MSH 4.1 file",
+                ));
+            }
+            if !p.is_file() {
+                return Err(Error::invalid(
+                    "mesh.file",
+                    p.display(),
+                    "an existing Gmsh MSH 4.1 file (relative paths refer to the scenario's folder)",
+                ));
+            }
+            let m = crate::mesh::read_msh(&p)?;
+            if m.cells.len() > MAX_CELLS {
+                return Err(Error::invalid(
+                    "mesh.file",
+                    p.display(),
+                    format!("a mesh of at most {MAX_CELLS} cells"),
+                ));
+            }
+            Ok(m)
         }
     }
 }
 
+/// Check Newton's parameters (scenario table `newton`).
+pub fn validate_newton(p: &crate::solver::newton::NewtonParams) -> Result<()> {
+    positive("newton.residual_tol", p.residual_tol, "tolerance")?;
+    positive("newton.update_tol", p.update_tol, "tolerance")?;
+    if p.max_iterations == 0 {
+        return Err(Error::invalid(
+            "newton.max_iterations",
+            p.max_iterations,
+            "at least 1 iteration",
+        ));
+    }
+    Ok(())
+}
+
 /// Translate a scenario (`base`: folder of the scenario file, for relative paths).
 pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
-    let mesh = mesh(&sc.mesh, base)?;
     let sk = &sc.skeleton;
     positive("skeleton.lame_mu_pa", sk.lame_mu_pa, "shear modulus")?;
     if !(sk.lame_lambda_pa.is_finite() && sk.lame_lambda_pa > -2.0 / 3.0 * sk.lame_mu_pa) {
@@ -153,7 +251,35 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
             "a porosity in (0, 1)",
         ));
     }
+    sc.time.validate()?;
+    validate_newton(&sc.newton)?;
+    let out = &sc.output;
+    if !(out.field_interval_s.is_finite() && out.field_interval_s >= 0.0) {
+        return Err(Error::invalid(
+            "output.field_interval_s",
+            out.field_interval_s,
+            "a finite interval >= 0 s (0: every step)",
+        ));
+    }
+    if !(out.checkpoint_interval_s.is_finite() && out.checkpoint_interval_s >= 0.0) {
+        return Err(Error::invalid(
+            "output.checkpoint_interval_s",
+            out.checkpoint_interval_s,
+            "a finite interval >= 0 s (0: no checkpoints)",
+        ));
+    }
+    if !sc.boundary.outlet_pressure_pa.is_finite() {
+        return Err(Error::invalid(
+            "boundary.outlet_pressure_pa",
+            sc.boundary.outlet_pressure_pa,
+            "a finite pressure [Pa]",
+        ));
+    }
     let cement_law = fluid_law("cement", &sc.cement)?;
+    if sc.phases == PhasesChoice::TwoPhase {
+        fluid_law("resident", &sc.resident)?;
+    }
+    let mesh = mesh(&sc.mesh, base)?;
     let mechanics = match sc.mechanics {
         MechanicsChoice::Coupled => Mechanics::Coupled,
         MechanicsChoice::Rigid => Mechanics::Rigid,
@@ -165,7 +291,8 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
         PhasesChoice::TwoPhase => Phases::Two {
             cement: cement_law.clone(),
             marrow: fluid_law("resident", &sc.resident)?,
-            relative_permeability: BrooksCorey::new(sc.relative_permeability.lambda_bc)?,
+            relative_permeability: BrooksCorey::new(sc.relative_permeability.lambda_bc)
+                .map_err(|e| keyed(e, "relative_permeability.lambda_bc"))?,
         },
     };
     let material = Material {
@@ -206,6 +333,18 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
             }
         }
     }
+    mesh.tag_id(&inj.tag)
+        .map_err(|e| keyed(e, "injection.tag"))?;
+    for tag in &sc.boundary.outlet_tags {
+        mesh.tag_id(tag)
+            .map_err(|e| keyed(e, "boundary.outlet_tags"))?;
+    }
+    if mechanics == Mechanics::Coupled {
+        for tag in &sc.boundary.clamped_tags {
+            mesh.tag_id(tag)
+                .map_err(|e| keyed(e, "boundary.clamped_tags"))?;
+        }
+    }
     for bc in &boundary {
         mesh.tag_id(bc.tag())?;
     }
@@ -215,7 +354,14 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
         dev.plunger_diameter_m,
         "diameter",
     )?;
-    let cannula = Pipe::new(0.5 * dev.cannula_inner_diameter_m, dev.cannula_length_m)?;
+    positive(
+        "device.cannula_inner_diameter_m",
+        dev.cannula_inner_diameter_m,
+        "diameter",
+    )?;
+    positive("device.cannula_length_m", dev.cannula_length_m, "length")?;
+    let cannula = Pipe::new(0.5 * dev.cannula_inner_diameter_m, dev.cannula_length_m)
+        .map_err(|e| keyed(e, "device"))?;
     let device = InjectionDevice {
         plunger_area: std::f64::consts::PI * 0.25 * dev.plunger_diameter_m.powi(2),
         cannula,
@@ -225,6 +371,13 @@ pub fn build(sc: &Scenario, base: Option<&Path>) -> Result<BuiltScenario> {
     // Dimensionally consistent, so the scaled system is the same in every unit system.
     let geometry = BoxGeometry::new(&mesh)?;
     let inlet_area = geometry.tag_area(mesh.tag_id(&inj.tag)?);
+    if !(volume / rate).is_finite() {
+        return Err(Error::invalid(
+            "injection.volume_m3",
+            volume,
+            format!("a volume whose injection time volume / rate_m3_per_s is finite (rate {rate})"),
+        ));
+    }
     if inlet_area <= 0.0 {
         return Err(Error::invalid(
             "injection.tag",

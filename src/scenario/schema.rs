@@ -135,6 +135,13 @@ pub enum MeshSpec {
         cells: [usize; 3],
         /// Extents [m].
         size_m: [f64; 3],
+        /// Distortion: every interior vertex moves by a seeded random vector with components
+        /// up to `distortion` × its shortest edge, in [0, 0.25) (default 0: no distortion).
+        #[serde(default)]
+        distortion: f64,
+        /// Seed of the distortion.
+        #[serde(default)]
+        seed: u64,
     },
     /// A Gmsh MSH 4.1 hexahedral mesh (physical groups become tags).
     Gmsh {

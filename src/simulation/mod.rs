@@ -249,21 +249,21 @@ fn drive(
             &params,
             &stops,
             |sys, x, step| {
-                tracker.accept(step);
                 let global = StepInfo {
                     step: steps_before + step.step,
                     ..*step
                 };
-                observer.record_step(sys, x, &global)
+                observer.record_step(sys, x, &global)?;
+                tracker.accept(step);
+                Ok(())
             },
         )
         .map_err(|e| match e {
             Error::Numerical { context, message } => Error::Numerical {
                 context,
                 message: format!(
-                    "run step {} (after {} accepted steps, at t = {:.6e} s): {message}",
+                    "run step {} from t = {:.6e} s: {message}",
                     steps_before + tracker.accepted + 1,
-                    steps_before + tracker.accepted,
                     tracker.t
                 ),
             },

@@ -47,6 +47,15 @@ pub struct ObserverState {
     pub rows: Vec<HistoryRow>,
 }
 
+/// How far a converged saturation may lie outside [0, 1] before the run stops: the discrete
+/// scheme (implicit Euler, full upwinding, rigid skeleton) keeps s in [0, 1]; a converged
+/// Newton iterate differs from the discrete solution by about the last scaled update
+/// (saturation scale 1), below `update_tol`; the factor 10 is the margin for a last update
+/// that underestimates the error.
+pub fn saturation_tolerance(update_tol: f64) -> f64 {
+    10.0 * update_tol
+}
+
 /// Counters of a run that survive a resume (the system and Newton are rebuilt).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RunTotals {
@@ -334,6 +343,33 @@ impl<'a> Observer<'a> {
                 "injection force",
                 format!("{}: not finite (inlet pressure {p_in:e})", where_()),
             ));
+        }
+        if let Some(so) = sys.dofs.s {
+            let bs = sys.dofs.block;
+            let tol = saturation_tolerance(self.scenario.newton.update_tol);
+            let worst = (0..sys.dofs.n_vertices)
+                .map(|v| (v, x[v * bs + so]))
+                .map(|(v, s)| (v, s, (-s).max(s - 1.0)))
+                .fold(
+                    (0, 0.5, f64::NEG_INFINITY),
+                    |a, b| if b.2 > a.2 { b } else { a },
+                );
+            if worst.2 > tol {
+                let xv = sys.mesh.vertices[worst.0];
+                return Err(Error::numerical(
+                    "saturation bounds",
+                    format!(
+                        "{}: resident saturation s = {:.6e} at vertex {} ({:.4e}, {:.4e}, {:.4e}) lies outside [0, 1] by {:.3e} (tolerance {tol:.1e}); the result would be unphysical",
+                        where_(),
+                        worst.1,
+                        worst.0,
+                        xv[0],
+                        xv[1],
+                        xv[2],
+                        worst.2
+                    ),
+                ));
+            }
         }
         self.max_balance = self.max_balance.max(balance);
         self.max_inlet_pressure = self.max_inlet_pressure.max(p_in * pa);
