@@ -48,7 +48,7 @@ pub struct BuiltScenario {
 
 /// Largest mesh a scenario may ask for (cells): beyond this the direct sparse LU of the
 /// monolithic system cannot run on one machine, so refuse before allocating.
-pub const MAX_CELLS: usize = 1_000_000;
+pub const MAX_CELLS: usize = 2_000_000;
 
 /// Give a parameter error of a lower-level constructor the scenario key it came from.
 fn keyed(e: Error, key: &str) -> Error {
@@ -73,11 +73,31 @@ fn keyed(e: Error, key: &str) -> Error {
     }
 }
 
+/// Like [`keyed`], for a constructor whose parameter names are keys of the table `table`.
+fn in_table(e: Error, table: &str) -> Error {
+    match e {
+        Error::InvalidParameter {
+            name,
+            value,
+            expected,
+        } => Error::InvalidParameter {
+            name: format!("{table}.{name}"),
+            value,
+            expected,
+        },
+        other => keyed(other, table),
+    }
+}
+
 fn positive(key: &str, v: f64, what: &str) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(Error::invalid(key, v, format!("a finite {what} > 0")))
+        Err(Error::invalid(
+            key,
+            format!("{v:?}"),
+            format!("a finite {what} > 0"),
+        ))
     }
 }
 
@@ -141,6 +161,15 @@ pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
             cannula_diameter_m,
             tip_depth_m,
         } => {
+            // Level 0 has 2560 cells, each level multiplies by 8.
+            let estimate = 2560f64 * 8f64.powi((*level).min(30) as i32);
+            if estimate > MAX_CELLS as f64 {
+                return Err(Error::invalid(
+                    "mesh.level",
+                    level,
+                    format!("a level with at most {MAX_CELLS} cells (level 0: 2560 cells, ×8 per level; at most 3)"),
+                ));
+            }
             let spec = crate::mesh::CylinderSpec {
                 level: *level,
                 diameter_m: *diameter_m,
@@ -148,7 +177,7 @@ pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
                 cannula_diameter_m: *cannula_diameter_m,
                 tip_depth_m: tip_depth_m.unwrap_or(0.5 * height_m),
             };
-            crate::mesh::benchmark_cylinder(&spec).map_err(|e| keyed(e, "mesh"))
+            crate::mesh::benchmark_cylinder(&spec).map_err(|e| in_table(e, "mesh"))
         }
         MeshSpec::Box {
             cells,
@@ -175,7 +204,7 @@ pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
                 ));
             }
             let mut m =
-                crate::mesh::structured_box(*cells, *size_m).map_err(|e| keyed(e, "mesh"))?;
+                crate::mesh::structured_box(*cells, *size_m).map_err(|e| in_table(e, "mesh"))?;
             if *distortion > 0.0 {
                 crate::mesh::perturb_interior(&mut m, *distortion, *seed);
                 m.validate().map_err(|e| keyed(e, "mesh.distortion"))?;
@@ -201,7 +230,9 @@ pub fn mesh(spec: &MeshSpec, base: Option<&Path>) -> Result<HexMesh> {
                     "an existing Gmsh MSH 4.1 file (relative paths refer to the scenario's folder)",
                 ));
             }
-            let m = crate::mesh::read_msh(&p)?;
+            let mut m = crate::mesh::read_msh(&p)?;
+            // A scenario has one skeleton material: every volume group of the file gets it.
+            m.material.iter_mut().for_each(|id| *id = 0);
             if m.cells.len() > MAX_CELLS {
                 return Err(Error::invalid(
                     "mesh.file",

@@ -275,7 +275,115 @@ pub fn matrix(quick: bool) -> Vec<StressCase> {
             "skeleton.lame_lambda_pa=5.77e9".into(),
         ],
     ));
+    // Beyond breakthrough: 1.5 pore volumes, so cement leaves through x_max.
+    cases.push(case(
+        "breakthrough-1.5pv",
+        "outflow",
+        "1.5 pore volumes, μ_res/μ_cem = 1e-7, λ_bc = 0.1, dt_max = t_end".into(),
+        &[
+            "injection.volume_m3=0.7e-6".into(),
+            format!("resident.mu0_pa_s={:e}", mu_cement * 1e-7),
+            "relative_permeability.lambda_bc=0.1".into(),
+            "time.dt_max_s=1.75".into(),
+        ],
+    ));
+    cases.push(case(
+        "carreau-hp-air-rate2-dt-tend",
+        "rheology",
+        "Carreau cement (Hirasaki–Pope) into air, Q = 2 ml/s, 1.5 pore volumes, dt = t_end".into(),
+        &[
+            "cement.mu0_pa_s=1930.0".into(),
+            "cement.mu_inf_pa_s=1.93".into(),
+            "cement.lambda_s=1.38".into(),
+            "cement.n=0.3".into(),
+            "cement.upscaling={ model = \"hirasaki-pope\" }".into(),
+            "resident.mu0_pa_s=1.8e-5".into(),
+            "injection.rate_m3_per_s=2e-6".into(),
+            "injection.volume_m3=0.7e-6".into(),
+            "time.dt_initial_s=0.35".into(),
+            "time.dt_max_s=0.35".into(),
+        ],
+    ));
+    // A soft skeleton (μ_L = λ_L = 1e8 Pa) deformed by a fast injection of cement into a
+    // thin resident fluid.
+    cases.push(case(
+        "soft-skeleton-coupled",
+        "mechanics",
+        "elastic skeleton μ_L = λ_L = 1e8 Pa, μ_res/μ_cem = 1e-7, Q = 2 ml/s".into(),
+        &[
+            "mechanics=\"coupled\"".into(),
+            "skeleton.lame_mu_pa=1e8".into(),
+            "skeleton.lame_lambda_pa=1e8".into(),
+            format!("resident.mu0_pa_s={:e}", mu_cement * 1e-7),
+            "injection.rate_m3_per_s=2e-6".into(),
+            "time.dt_max_s=0.1".into(),
+        ],
+    ));
+    // A run that cannot be completed (Newton limited to 2 iterations, dt_min = 0.05 s): it
+    // must stop with a diagnostic and leave no folder.
+    cases.push(case(
+        "forced-newton-failure",
+        "diagnostics",
+        "Newton ≤ 2 iterations, dt_min = 0.05 s, μ_res/μ_cem = 1e-7".into(),
+        &[
+            "newton.max_iterations=2".into(),
+            "time.dt_min_s=0.05".into(),
+            "time.dt_initial_s=0.5".into(),
+            "time.dt_max_s=0.5".into(),
+            format!("resident.mu0_pa_s={:e}", mu_cement * 1e-7),
+        ],
+    ));
     if !quick {
+        cases.push(case(
+            "carreau-resident",
+            "rheology",
+            "shear-thinning resident (Carreau μ_0 = 10, μ_∞ = 0.01 Pa s, n = 0.4, Cannella)".into(),
+            &[
+                "resident.mu0_pa_s=10.0".into(),
+                "resident.mu_inf_pa_s=0.01".into(),
+                "resident.lambda_s=1.0".into(),
+                "resident.n=0.4".into(),
+                "resident.upscaling={ model = \"cannella\" }".into(),
+            ],
+        ));
+        cases.push(case(
+            "refined-distorted-0.24",
+            "distorted-mesh",
+            "16×4×4, distortion 0.24 h, μ_res/μ_cem = 1e-7, λ_bc = 0.1, dt_max = t_end".into(),
+            &[
+                "mesh.cells=[16, 4, 4]".into(),
+                "mesh.distortion=0.24".into(),
+                "mesh.seed=7".into(),
+                format!("resident.mu0_pa_s={:e}", mu_cement * 1e-7),
+                "relative_permeability.lambda_bc=0.1".into(),
+                "time.dt_max_s=0.5".into(),
+            ],
+        ));
+        cases.push(case(
+            "soft-skeleton-single-phase",
+            "mechanics",
+            "single-phase cement, elastic skeleton μ_L = λ_L = 1e4 Pa".into(),
+            &[
+                "mechanics=\"coupled\"".into(),
+                "phases=\"single-phase\"".into(),
+                "skeleton.lame_mu_pa=1e4".into(),
+                "skeleton.lame_lambda_pa=1e4".into(),
+            ],
+        ));
+        cases.push(case(
+            "cylinder-rigid",
+            "geometry",
+            "benchmark cylinder (2560 cells), rigid, Newtonian cement 100 Pa s into air, 0.1 ml"
+                .into(),
+            &[
+                "mesh={ kind = \"cylinder\", level = 0 }".into(),
+                "injection.tag=\"inlet\"".into(),
+                "injection.volume_m3=1e-7".into(),
+                "boundary.outlet_tags=[\"outer_side\", \"top\", \"bottom\"]".into(),
+                "boundary.clamped_tags=[\"cannula_wall\"]".into(),
+                "resident.mu0_pa_s=1.8e-5".into(),
+            ],
+        ));
         cases.push(case(
             "single-phase",
             "phases",
