@@ -598,13 +598,14 @@ pub fn run_case(case: &StressCase, runs_dir: &Path) -> CaseResult {
                     s.min_saturation, s.max_saturation
                 ));
             }
-            if !(s.volume_balance_rel_error <= BALANCE_TOL) {
+            if s.volume_balance_rel_error.is_nan() || s.volume_balance_rel_error > BALANCE_TOL {
                 problems.push(format!(
                     "volume balance {:e} > {BALANCE_TOL:e}",
                     s.volume_balance_rel_error
                 ));
             }
-            if !((s.t_end_s - t_expected).abs() <= 1e-9 * t_expected) {
+            let dt_end = (s.t_end_s - t_expected).abs();
+            if dt_end.is_nan() || dt_end > 1e-9 * t_expected {
                 problems.push(format!("end time {} s, expected {t_expected} s", s.t_end_s));
             }
             if problems.is_empty() {
