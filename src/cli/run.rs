@@ -76,6 +76,14 @@ pub fn run(args: &Args) -> Result<()> {
         sc.mesh,
         out_dir.display()
     );
+    if let Ok(stale) = simulation::checkpoint::find(&out_dir) {
+        eprintln!(
+            "note: {} holds a checkpoint of an interrupted run of {}; this run starts afresh (continue the old one with --resume {})",
+            stale.display(),
+            out_dir.display(),
+            out_dir.display()
+        );
+    }
     let base = loaded
         .path
         .as_ref()
