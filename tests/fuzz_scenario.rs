@@ -263,6 +263,15 @@ proptest! {
     }
 
     #[test]
+    fn arbitrary_unicode_never_panics(prefix in 0usize..800, junk in "\\PC{0,40}") {
+        // Multi-byte characters spliced into the valid text (error positions must stay on
+        // character boundaries).
+        let cut = (0..=prefix.min(GOOD.len())).rev().find(|&i| GOOD.is_char_boundary(i)).unwrap();
+        let text = format!("{}{junk}{}", &GOOD[..cut], &GOOD[cut..]);
+        check_file_text(&text, &[])?;
+    }
+
+    #[test]
     fn arbitrary_override_syntax_never_panics(o in "[ -~]{0,30}") {
         check_file_text(GOOD, &[o])?;
     }

@@ -122,15 +122,12 @@ pub fn in_file(e: Error, origin: &str) -> Error {
 /// Dotted key of the `key = value` line holding byte `offset` of a TOML text: the nearest
 /// `key =` at or above the offset, prefixed with the enclosing `[table]` header.
 fn key_at(text: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(text.len());
-    let head = &text[..offset];
-    let line_start = head.rfind('\n').map_or(0, |i| i + 1);
+    let offset = char_boundary(text, offset);
     let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
     let mut key = None;
     let mut table = String::new();
     // Walk lines from the offset's line upwards.
     let lines: Vec<&str> = text[..line_end].lines().collect();
-    let _ = line_start;
     for l in lines.iter().rev() {
         let t = l.trim();
         if t.starts_with('[') {
@@ -160,8 +157,17 @@ fn key_at(text: &str, offset: usize) -> Option<String> {
     }
 }
 
+/// The largest char boundary of `text` at or before byte `offset`.
+fn char_boundary(text: &str, offset: usize) -> usize {
+    let mut o = offset.min(text.len());
+    while !text.is_char_boundary(o) {
+        o -= 1;
+    }
+    o
+}
+
 fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
+    text[..char_boundary(text, offset)].matches('\n').count() + 1
 }
 
 /// Apply one `key=value` override to a TOML table.
