@@ -135,6 +135,13 @@ pub enum MeshSpec {
         cells: [usize; 3],
         /// Extents [m].
         size_m: [f64; 3],
+        /// Distortion: every interior vertex moves by a seeded random vector with components
+        /// up to `distortion` × its shortest edge, in [0, 0.25) (default 0: no distortion).
+        #[serde(default)]
+        distortion: f64,
+        /// Seed of the distortion.
+        #[serde(default)]
+        seed: u64,
     },
     /// A Gmsh MSH 4.1 hexahedral mesh (physical groups become tags).
     Gmsh {
@@ -276,6 +283,9 @@ pub struct OutputSpec {
     pub field_interval_s: f64,
     /// Write fields at all.
     pub fields: bool,
+    /// Save a checkpoint (state, observables, history) at these intervals of simulated time
+    /// [s], for `vertebrox run --resume DIR` (0: no checkpoints).
+    pub checkpoint_interval_s: f64,
 }
 
 impl Default for OutputSpec {
@@ -283,6 +293,7 @@ impl Default for OutputSpec {
         OutputSpec {
             field_interval_s: 0.5,
             fields: true,
+            checkpoint_interval_s: 0.5,
         }
     }
 }

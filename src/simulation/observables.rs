@@ -12,7 +12,60 @@ use crate::problem::{Field, Phases};
 use crate::scenario::build::BuiltScenario;
 use crate::scenario::schema::{MechanicsChoice, PhasesChoice, Scenario};
 use crate::time::adaptive_euler::{StepInfo, TimeInfo};
+use serde::{Deserialize, Serialize};
 use std::io::Write;
+
+/// What the recorder has accumulated, for checkpoints (see [`super::checkpoint`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverState {
+    /// Injected cement volume [scenario length³].
+    pub injected: f64,
+    /// Cement volume stored in the domain [scenario length³].
+    pub in_domain: f64,
+    /// Cement outflow [scenario length³].
+    pub outflow: f64,
+    /// Largest relative volume-balance error so far.
+    pub max_balance: f64,
+    /// Largest inlet pressure so far [Pa].
+    pub max_inlet_pressure_pa: f64,
+    /// Largest injection force so far [N].
+    pub max_force_n: f64,
+    /// Smallest saturation unknown so far.
+    pub min_s: f64,
+    /// Largest saturation unknown so far.
+    pub max_s: f64,
+    /// Largest displacement norm so far [scenario length].
+    pub max_u: f64,
+    /// Next field output time [s].
+    pub next_field_time_s: f64,
+    /// VTU files written so far.
+    pub field_count: usize,
+    /// Entries of fields.pvd (time [s], file).
+    pub pvd_entries: Vec<(f64, String)>,
+    /// History rows so far.
+    pub rows: Vec<HistoryRow>,
+}
+
+/// How far a converged saturation may lie outside [0, 1] before the run stops: the discrete
+/// scheme (implicit Euler, full upwinding, rigid skeleton) keeps s in [0, 1]; a converged
+/// Newton iterate differs from the discrete solution by about the last scaled update
+/// (saturation scale 1), below `update_tol`; the factor 10 is the margin for a last update
+/// that underestimates the error.
+pub fn saturation_tolerance(update_tol: f64) -> f64 {
+    10.0 * update_tol
+}
+
+/// Counters of a run that survive a resume (the system and Newton are rebuilt).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunTotals {
+    /// Rheology-closure evaluations.
+    pub closure_evaluations: u64,
+    /// LU factorizations.
+    pub lu_factorizations: usize,
+    /// Wall time [s].
+    pub wall_seconds: f64,
+}
 
 /// Records a run.
 pub struct Observer<'a> {
@@ -87,6 +140,53 @@ impl<'a> Observer<'a> {
             next_field_time: 0.0,
             field_count: 0,
         })
+    }
+
+    /// The accumulated state (for a checkpoint).
+    pub fn state(&self) -> ObserverState {
+        ObserverState {
+            injected: self.injected,
+            in_domain: self.in_domain,
+            outflow: self.outflow,
+            max_balance: self.max_balance,
+            max_inlet_pressure_pa: self.max_inlet_pressure,
+            max_force_n: self.max_force,
+            min_s: self.min_s,
+            max_s: self.max_s,
+            max_u: self.max_u,
+            next_field_time_s: self.next_field_time,
+            field_count: self.field_count,
+            pvd_entries: self
+                .pvd
+                .as_ref()
+                .map(|p| p.entries().to_vec())
+                .unwrap_or_default(),
+            rows: self.rows.clone(),
+        }
+    }
+
+    /// Continue from a checkpointed state (rewrites fields.pvd with its saved entries).
+    pub fn restore(&mut self, st: &ObserverState) -> Result<()> {
+        self.injected = st.injected;
+        self.in_domain = st.in_domain;
+        self.outflow = st.outflow;
+        self.max_balance = st.max_balance;
+        self.max_inlet_pressure = st.max_inlet_pressure_pa;
+        self.max_force = st.max_force_n;
+        self.min_s = st.min_s;
+        self.max_s = st.max_s;
+        self.max_u = st.max_u;
+        self.next_field_time = st.next_field_time_s;
+        self.field_count = st.field_count;
+        self.rows = st.rows.clone();
+        if self.scenario.output.fields {
+            let mut pvd = PvdWriter::new(&self.folder.path("fields.pvd"));
+            for (t, f) in &st.pvd_entries {
+                pvd.add(*t, f)?;
+            }
+            self.pvd = Some(pvd);
+        }
+        Ok(())
     }
 
     /// Times the integrator must hit (field output times).
@@ -201,6 +301,27 @@ impl<'a> Observer<'a> {
     /// Record one accepted step.
     pub fn record_step(&mut self, sys: &TpmSystem<'_>, x: &[f64], step: &StepInfo) -> Result<()> {
         let r = sys.rates[0];
+        let where_ = || format!("step {} at t = {:.6e} s", step.step, step.time_s);
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::numerical(
+                "time stepping",
+                format!(
+                    "{}: unknown {i} (vertex {}) is {} after a converged Newton solve",
+                    where_(),
+                    i / sys.dofs.block,
+                    x[i]
+                ),
+            ));
+        }
+        if ![r.storage, r.deformation, r.outflow, r.injection]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::numerical(
+                "volume balance",
+                format!("{}: cement volume rates not finite ({r:?})", where_()),
+            ));
+        }
         self.injected += step.dt_s * r.injection;
         self.in_domain += step.dt_s * (r.storage + r.deformation);
         self.outflow += step.dt_s * r.outflow;
@@ -220,8 +341,35 @@ impl<'a> Observer<'a> {
         if !(p_in.is_finite() && force.is_finite()) {
             return Err(Error::numerical(
                 "injection force",
-                format!("not finite at t = {:.6e} s", step.time_s),
+                format!("{}: not finite (inlet pressure {p_in:e})", where_()),
             ));
+        }
+        if let Some(so) = sys.dofs.s {
+            let bs = sys.dofs.block;
+            let tol = saturation_tolerance(self.scenario.newton.update_tol);
+            let worst = (0..sys.dofs.n_vertices)
+                .map(|v| (v, x[v * bs + so]))
+                .map(|(v, s)| (v, s, (-s).max(s - 1.0)))
+                .fold(
+                    (0, 0.5, f64::NEG_INFINITY),
+                    |a, b| if b.2 > a.2 { b } else { a },
+                );
+            if worst.2 > tol {
+                let xv = sys.mesh.vertices[worst.0];
+                return Err(Error::numerical(
+                    "saturation bounds",
+                    format!(
+                        "{}: resident saturation s = {:.6e} at vertex {} ({:.4e}, {:.4e}, {:.4e}) lies outside [0, 1] by {:.3e} (tolerance {tol:.1e}); the result would be unphysical",
+                        where_(),
+                        worst.1,
+                        worst.0,
+                        xv[0],
+                        xv[1],
+                        xv[2],
+                        worst.2
+                    ),
+                ));
+            }
         }
         self.max_balance = self.max_balance.max(balance);
         self.max_inlet_pressure = self.max_inlet_pressure.max(p_in * pa);
@@ -285,8 +433,10 @@ impl<'a> Observer<'a> {
         sys: &mut TpmSystem<'_>,
         _x: &[f64],
         info: &TimeInfo,
-        wall_seconds: f64,
+        totals: &RunTotals,
     ) -> Result<Summary> {
+        let info_lu = totals.lu_factorizations;
+        let wall_seconds = totals.wall_seconds;
         if self.progress == Progress::Bar {
             eprintln!();
         }
@@ -331,8 +481,8 @@ impl<'a> Observer<'a> {
             time_steps: info.steps,
             rejected_steps: info.rejected_steps,
             newton_iterations: info.newton_iterations,
-            closure_evaluations: sys.closure_calls,
-            lu_factorizations: 0,
+            closure_evaluations: totals.closure_evaluations,
+            lu_factorizations: info_lu,
             wall_seconds,
             t_end_s: last.t_s,
             injected_volume_m3: last.injected_volume_m3,
