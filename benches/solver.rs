@@ -27,13 +27,29 @@ fn state(sys: &TpmSystem<'_>) -> Vec<f64> {
 fn bench_assembly(c: &mut Criterion) {
     for (label, overrides) in [
         ("coupled_two_phase_average_viscosity", vec![]),
-        ("rigid_two_phase_average_viscosity", vec!["mechanics=rigid".to_string()]),
-        ("rigid_two_phase_cannella", vec!["mechanics=rigid".to_string(), "cement.upscaling={ model = \"cannella\" }".to_string()]),
-        ("rigid_single_phase_average_viscosity", vec!["mechanics=rigid".to_string(), "phases=single-phase".to_string()]),
+        (
+            "rigid_two_phase_average_viscosity",
+            vec!["mechanics=rigid".to_string()],
+        ),
+        (
+            "rigid_two_phase_cannella",
+            vec![
+                "mechanics=rigid".to_string(),
+                "cement.upscaling={ model = \"cannella\" }".to_string(),
+            ],
+        ),
+        (
+            "rigid_single_phase_average_viscosity",
+            vec![
+                "mechanics=rigid".to_string(),
+                "phases=single-phase".to_string(),
+            ],
+        ),
     ] {
         let sc = load("foam-benchmark", &overrides).unwrap().scenario;
         let b = build(&sc, None).unwrap();
-        let mut sys = TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+        let mut sys =
+            TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
         let x = state(&sys);
         sys.x_old = sys.initial_state();
         sys.dt_s = 0.01;
@@ -43,16 +59,20 @@ fn bench_assembly(c: &mut Criterion) {
         c.bench_function(&format!("assembly_residual_{label}_{cells}_cells"), |bch| {
             bch.iter(|| sys.evaluate(black_box(&x), &mut r, None).unwrap())
         });
-        c.bench_function(&format!("assembly_residual_jacobian_{label}_{cells}_cells"), |bch| {
-            bch.iter(|| sys.evaluate(black_box(&x), &mut r, Some(&mut jac)).unwrap())
-        });
+        c.bench_function(
+            &format!("assembly_residual_jacobian_{label}_{cells}_cells"),
+            |bch| bch.iter(|| sys.evaluate(black_box(&x), &mut r, Some(&mut jac)).unwrap()),
+        );
     }
 }
 
 fn bench_lu(c: &mut Criterion) {
-    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()]).unwrap().scenario;
+    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()])
+        .unwrap()
+        .scenario;
     let b = build(&sc, None).unwrap();
-    let mut sys = TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+    let mut sys =
+        TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
     let x = state(&sys);
     sys.x_old = sys.initial_state();
     sys.dt_s = 0.01;
@@ -62,7 +82,9 @@ fn bench_lu(c: &mut Criterion) {
     let n = jac.n;
     let mut lu = SparseLu::new();
     lu.factor(&jac).unwrap();
-    c.bench_function(&format!("lu_factor_rigid_two_phase_{n}_dofs"), |bch| bch.iter(|| lu.factor(black_box(&jac)).unwrap()));
+    c.bench_function(&format!("lu_factor_rigid_two_phase_{n}_dofs"), |bch| {
+        bch.iter(|| lu.factor(black_box(&jac)).unwrap())
+    });
     let mut rhs = r.clone();
     c.bench_function(&format!("lu_solve_rigid_two_phase_{n}_dofs"), |bch| {
         bch.iter(|| {

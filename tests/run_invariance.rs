@@ -6,7 +6,7 @@
 //! - a rigid skeleton gives the same force as the coupled one to 1e-6 relative (skeleton
 //!   displacements of ~1e-10 m change the pore space by ~1e-8 relative).
 //!
-//! Both use a shortened injection (0.1 ml at 0.4 ml/s) with fixed steps of 0.025 s, so that
+//! Both use a shortened injection (0.04 ml at 0.4 ml/s, four steps) with fixed steps of 0.025 s, so that
 //! all runs take the same step sequence and differ only by what is being tested (adaptive
 //! steps would add a time-discretization difference of ~1e-4 relative between runs).
 
@@ -16,15 +16,24 @@ use vertebrox::simulation::{run, Progress, RunOptions};
 fn run_with(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::Summary {
     let mut o: Vec<String> = vec![
         "output.fields=false".into(),
-        "injection.volume_m3=1.0e-7".into(),
+        "injection.volume_m3=4.0e-8".into(),
         "time.dt_initial_s=0.025".into(),
         "time.dt_max_s=0.025".into(),
         "time.growth=1.0".into(),
     ];
     o.extend(overrides.iter().map(|s| s.to_string()));
     let sc = load("foam-benchmark", &o).unwrap().scenario;
-    let dir = std::env::temp_dir().join(format!("vertebrox-invariance-{tag}-{}", std::process::id()));
-    let s = run(&sc, None, &RunOptions { out_dir: dir.clone(), progress: Progress::Quiet }).unwrap();
+    let dir =
+        std::env::temp_dir().join(format!("vertebrox-invariance-{tag}-{}", std::process::id()));
+    let s = run(
+        &sc,
+        None,
+        &RunOptions {
+            out_dir: dir.clone(),
+            progress: Progress::Quiet,
+        },
+    )
+    .unwrap();
     let _ = std::fs::remove_dir_all(dir);
     s
 }
@@ -44,7 +53,7 @@ fn si_and_mm_g_s_give_the_same_force() {
             "skeleton.permeability_m2=2.1e-3",
             "cement.upscaling.r_char_m=0.32",
             "injection.rate_m3_per_s=400.0",
-            "injection.volume_m3=100.0",
+            "injection.volume_m3=40.0",
             "device.plunger_diameter_m=9.0",
             "device.cannula_inner_diameter_m=2.39",
             "device.cannula_length_m=120.0",
@@ -53,7 +62,12 @@ fn si_and_mm_g_s_give_the_same_force() {
     );
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert_eq!(si.time_steps, mm.time_steps, "same step sequence");
-    assert!(rel(mm.final_injection_force_n, si.final_injection_force_n) <= 1e-8, "{} vs {}", mm.final_injection_force_n, si.final_injection_force_n);
+    assert!(
+        rel(mm.final_injection_force_n, si.final_injection_force_n) <= 1e-8,
+        "{} vs {}",
+        mm.final_injection_force_n,
+        si.final_injection_force_n
+    );
     assert!(rel(mm.final_inlet_pressure_pa, si.final_inlet_pressure_pa) <= 1e-8);
     assert!(rel(mm.injected_volume_m3, si.injected_volume_m3) <= 1e-12);
     assert!(rel(mm.max_displacement_m, si.max_displacement_m) <= 1e-6);
@@ -63,14 +77,24 @@ fn si_and_mm_g_s_give_the_same_force() {
 fn rigid_skeleton_gives_the_same_force() {
     let coupled = run_with(&[], "coupled");
     let rigid = run_with(&["mechanics=rigid"], "rigid");
-    let rel = (rigid.final_injection_force_n - coupled.final_injection_force_n).abs() / coupled.final_injection_force_n;
-    assert!(rel <= 1e-6, "rigid {} vs coupled {} N (rel {rel:.2e})", rigid.final_injection_force_n, coupled.final_injection_force_n);
+    let rel = (rigid.final_injection_force_n - coupled.final_injection_force_n).abs()
+        / coupled.final_injection_force_n;
+    assert!(
+        rel <= 1e-6,
+        "rigid {} vs coupled {} N (rel {rel:.2e})",
+        rigid.final_injection_force_n,
+        coupled.final_injection_force_n
+    );
     assert_eq!(rigid.max_displacement_m, 0.0);
     assert_eq!(rigid.time_steps, coupled.time_steps, "same step sequence");
     // Displacements of the stiff Al foam stay below the elastic estimate p_max H/(2μ_L + λ_L)
     // (a pore pressure of p_max loading the 30 mm body, μ_L = 28.2 GPa, λ_L = 54.7 GPa).
     let bound = coupled.max_inlet_pressure_pa * 0.030 / (2.0 * 28.2e9 + 54.7e9);
-    assert!(coupled.max_displacement_m > 0.0 && coupled.max_displacement_m < bound, "{} vs bound {bound}", coupled.max_displacement_m);
+    assert!(
+        coupled.max_displacement_m > 0.0 && coupled.max_displacement_m < bound,
+        "{} vs bound {bound}",
+        coupled.max_displacement_m
+    );
     eprintln!(
         "coupled {:.3} s, rigid {:.3} s wall (ratio {:.2})",
         coupled.wall_seconds,

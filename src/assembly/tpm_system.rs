@@ -4,7 +4,7 @@
 //! Residual rows per vertex i (only those the physics needs):
 //!
 //! - momentum (δu): ∫ σ_E(u_h) : ε(δu) − p_h div δu dΩ − ∫ f_u·δu dΩ − ∫_Γ t̄·δu dΓ
-//! - first fluid, cement (δp): |B_i| n^F_0 (s^C_i − s^C_i,old)/Δt + ∫ s^C_h div(u_h − u_h,old)/Δt N_i dΩ
+//! - first fluid, cement (δp): |B_i| n^F_0 (s^C_i − s^C_i,old)/Δt + s^C_i ∫ div(u_h − u_h,old)/Δt N_i dΩ
 //!   + Σ_f F_C,f − Q_i − ∫_{B_i} f_C dV
 //! - second fluid, marrow (δs): the same with s^M = s and no injection.
 //!
@@ -359,7 +359,6 @@ impl<'a> TpmSystem<'a> {
                 let mut gu = [[0.0; 3]; 3];
                 let mut div_old = 0.0;
                 let mut ph = 0.0;
-                let mut sh = 0.0;
                 for b in 0..8 {
                     for k in 0..3 {
                         for l in 0..3 {
@@ -368,7 +367,6 @@ impl<'a> TpmSystem<'a> {
                         div_old += u_old[b][k] * q.grad[b][k];
                     }
                     ph += q.shape[b] * p[b];
-                    sh += q.shape[b] * s[b];
                 }
                 let div = gu[0][0] + gu[1][1] + gu[2][2];
                 let mut sig = [[0.0; 3]; 3];
@@ -392,20 +390,27 @@ impl<'a> TpmSystem<'a> {
                         rl[a * bs + uo + k] += w * v;
                     }
                 }
-                // Deformation term of each balance: ∫ s^β_h div(u − u_old)/Δt N_a.
+                // Deformation term of each balance, with the saturation lumped at the test
+                // vertex like the storage term: s^β_a ∫ div(u − u_old)/Δt N_a. Lumping keeps a
+                // box that holds only one fluid from gaining the other through skeleton motion
+                // (with the interpolated s^β_h a soft skeleton drove s out of [0, 1]).
                 let rate = (div - div_old) * inv_dt;
-                let phases: &[(usize, f64, f64)] = if let Some(so) = so {
-                    &[(po, 1.0 - sh, -1.0), (so, sh, 1.0)]
-                } else {
-                    &[(po, 1.0, 0.0)]
+                // (row, s^β at vertex a, ds^β/ds)
+                let phase_sat = |a: usize, ph: usize| -> (usize, f64, f64) {
+                    match (so, ph) {
+                        (Some(_), 0) => (po, 1.0 - s[a], -1.0),
+                        (Some(so), _) => (so, s[a], 1.0),
+                        (None, _) => (po, 1.0, 0.0),
+                    }
                 };
-                for &(row, sb, _) in phases {
+                let n_phases = if so.is_some() { 2 } else { 1 };
+                for ph in 0..n_phases {
                     for a in 0..8 {
+                        let (row, sb, _) = phase_sat(a, ph);
                         let d = w * sb * rate * q.shape[a];
                         rl[a * bs + row] += d;
                         if !fixed_row(a, row) {
-                            let which = usize::from(row != po);
-                            self.rates[which].deformation += d;
+                            self.rates[ph].deformation += d;
                         }
                     }
                 }
@@ -425,7 +430,8 @@ impl<'a> TpmSystem<'a> {
                                 }
                                 jadd!(a * bs + uo + k, b * bs + po, -w * q.shape[b] * ga[k]);
                             }
-                            for &(row, sb, dsb) in phases {
+                            for ph in 0..n_phases {
+                                let (row, sb, _) = phase_sat(a, ph);
                                 for m in 0..3 {
                                     jadd!(
                                         a * bs + row,
@@ -433,13 +439,12 @@ impl<'a> TpmSystem<'a> {
                                         w * sb * gb[m] * inv_dt * q.shape[a]
                                     );
                                 }
-                                if let Some(so) = so {
-                                    jadd!(
-                                        a * bs + row,
-                                        b * bs + so,
-                                        w * dsb * q.shape[b] * rate * q.shape[a]
-                                    );
-                                }
+                            }
+                        }
+                        if let Some(so) = so {
+                            for ph in 0..n_phases {
+                                let (row, _, dsb) = phase_sat(a, ph);
+                                jadd!(a * bs + row, a * bs + so, w * dsb * rate * q.shape[a]);
                             }
                         }
                     }
@@ -795,7 +800,11 @@ impl NonlinearSystem for TpmSystem<'_> {
 
     fn block_split(&self) -> Option<Vec<bool>> {
         let u = self.dofs.u?;
-        Some((0..self.dofs.len()).map(|i| (u..u + 3).contains(&(i % self.dofs.block))).collect())
+        Some(
+            (0..self.dofs.len())
+                .map(|i| (u..u + 3).contains(&(i % self.dofs.block)))
+                .collect(),
+        )
     }
 
     fn max_step(&self, _x: &[f64], dx: &[f64]) -> f64 {

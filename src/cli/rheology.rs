@@ -194,34 +194,75 @@ fn upscaling_model(args: &Args) -> Result<UpscalingModel> {
     })
 }
 
-/// (shear rate, viscosity) at seepage velocity `w`, with the Darcy-consistent |∇p|.
+/// (shear rate, viscosity) at seepage velocity `w`, with the Darcy-consistent |∇p|: the
+/// gradient g solving k_r K g / μ_eff(w, g) = n^β w (Darcy's law). The left side increases with
+/// g wherever the closure is single-valued, so g is found by bisection in ln g between the
+/// Newtonian gradients at μ_0 (where the left side is ≥ n^β w, since μ_eff ≤ μ_0) and at μ_∞
+/// (≤ n^β w), expanding downwards if μ_∞ = 0. Models that ignore |∇p| (capillary bundles,
+/// average-viscosity variants A and B) satisfy it at the first evaluation.
 fn evaluate(model: &dyn Upscaling, fluid: &Carreau, args: &Args, w: f64) -> Result<(f64, f64)> {
-    let darcy_gradient = |mu: f64| args.porosity * w * mu / (args.kr * args.permeability);
-    let mut state = PoreState {
+    let target = args.porosity * w;
+    let darcy_gradient = |mu: f64| target * mu / (args.kr * args.permeability);
+    let state = |g: f64| PoreState {
         seepage_velocity_m_per_s: w,
         phase_fraction: args.porosity,
         k_r: args.kr,
         permeability_m2: args.permeability,
-        grad_p_pa_per_m: darcy_gradient(fluid.mu_0_pa_s),
+        grad_p_pa_per_m: g,
     };
-    for _ in 0..100 {
-        let e = model.effective_viscosity(fluid, &state);
-        if !(e.mu_pa_s.is_finite() && e.shear_rate_per_s.is_finite()) {
-            break;
-        }
-        let g_new = darcy_gradient(e.mu_pa_s);
-        if (g_new - state.grad_p_pa_per_m).abs() <= 1e-13 * g_new {
-            return Ok((e.shear_rate_per_s, e.mu_pa_s));
-        }
-        state.grad_p_pa_per_m = g_new;
+    let fail = || {
+        Error::numerical(
+            "rheology",
+            format!(
+                "model {} did not give a finite, Darcy-consistent viscosity at seepage velocity {w:e} m/s",
+                model.name()
+            ),
+        )
+    };
+    // Residual in log form: ln(k_r K g / μ) − ln(n^β w).
+    let residual = |y: f64| -> Option<(f64, f64, f64)> {
+        let g = y.exp();
+        let e = model.effective_viscosity(fluid, &state(g));
+        let ok = e.mu_pa_s.is_finite() && e.mu_pa_s > 0.0 && e.shear_rate_per_s.is_finite();
+        ok.then(|| {
+            (
+                (args.kr * args.permeability * g / e.mu_pa_s).ln() - target.ln(),
+                e.shear_rate_per_s,
+                e.mu_pa_s,
+            )
+        })
+    };
+    let mut hi = darcy_gradient(fluid.mu_0_pa_s).ln();
+    let (r_hi, g_hi, mu_hi) = residual(hi).ok_or_else(fail)?;
+    if r_hi.abs() <= 1e-13 {
+        return Ok((g_hi, mu_hi));
     }
-    Err(Error::numerical(
-        "rheology",
-        format!(
-            "model {} did not give a finite, Darcy-consistent viscosity at seepage velocity {w:e} m/s",
-            model.name()
-        ),
-    ))
+    let mut lo = if fluid.mu_inf_pa_s > 0.0 {
+        darcy_gradient(fluid.mu_inf_pa_s).ln()
+    } else {
+        hi - 1.0
+    };
+    let mut expansions = 0;
+    while residual(lo).ok_or_else(fail)?.0 > 0.0 {
+        lo -= 2.0;
+        expansions += 1;
+        if expansions > 200 {
+            return Err(fail());
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        let (r, g, mu) = residual(mid).ok_or_else(fail)?;
+        if r.abs() <= 1e-13 || hi - lo <= 1e-15 * mid.abs().max(1.0) {
+            return Ok((g, mu));
+        }
+        if r > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Err(fail())
 }
 
 /// Parameter names from the physics constructors (`mu0`) → command-line flags (`--mu0`).

@@ -60,6 +60,9 @@ impl<'a> Tokens<'a> {
             end_line,
         }
     }
+    fn remaining(&self) -> usize {
+        self.toks.len() - self.pos
+    }
     fn line(&self) -> usize {
         self.toks
             .get(self.pos)
@@ -217,7 +220,7 @@ pub fn parse_msh(path: &Path, text: &str) -> Result<HexMesh> {
                     t.next::<f64>(&ctx, "an entity coordinate")?;
                 }
                 let np: usize = t.next(&ctx, "the number of physical tags")?;
-                let mut phys = Vec::with_capacity(np);
+                let mut phys = Vec::with_capacity(np.min(t.remaining()));
                 for _ in 0..np {
                     phys.push(t.next::<i32>(&ctx, "a physical tag")?);
                 }
@@ -241,14 +244,14 @@ pub fn parse_msh(path: &Path, text: &str) -> Result<HexMesh> {
     let n_nodes: usize = t.next(&ctx, "the number of nodes")?;
     t.next::<u64>(&ctx, "the minimum node tag")?;
     t.next::<u64>(&ctx, "the maximum node tag")?;
-    let mut node_index: HashMap<u64, usize> = HashMap::with_capacity(n_nodes);
-    let mut vertices: Vec<[f64; 3]> = Vec::with_capacity(n_nodes);
+    let mut node_index: HashMap<u64, usize> = HashMap::with_capacity(n_nodes.min(t.remaining()));
+    let mut vertices: Vec<[f64; 3]> = Vec::with_capacity(n_nodes.min(t.remaining()));
     for _ in 0..n_blocks {
         let dim: i32 = t.next(&ctx, "an entity dimension")?;
         t.next::<i32>(&ctx, "an entity tag")?;
         let parametric: i32 = t.next(&ctx, "the parametric flag")?;
         let count: usize = t.next(&ctx, "the number of nodes in the block")?;
-        let mut tags = Vec::with_capacity(count);
+        let mut tags = Vec::with_capacity(count.min(t.remaining()));
         for _ in 0..count {
             let line = t.line();
             let tag: u64 = t.next(&ctx, "a node tag")?;

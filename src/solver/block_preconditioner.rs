@@ -48,7 +48,13 @@ pub struct BlockPreconditioner {
     pub factorizations: [usize; 2],
 }
 
-fn extract(global: &CscMatrix, rows_in: impl Fn(usize) -> bool, cols: &[usize], local: &[usize], n_rows: usize) -> SubMatrix {
+fn extract(
+    global: &CscMatrix,
+    rows_in: impl Fn(usize) -> bool,
+    cols: &[usize],
+    local: &[usize],
+    n_rows: usize,
+) -> SubMatrix {
     let mut col_ptr = vec![0];
     let mut row_idx = Vec::new();
     let mut source = Vec::new();
@@ -64,7 +70,15 @@ fn extract(global: &CscMatrix, rows_in: impl Fn(usize) -> bool, cols: &[usize], 
     }
     let nnz = row_idx.len();
     let _ = n_rows;
-    SubMatrix { m: CscMatrix { n: cols.len(), col_ptr, row_idx, values: vec![0.0; nnz] }, source }
+    SubMatrix {
+        m: CscMatrix {
+            n: cols.len(),
+            col_ptr,
+            row_idx,
+            values: vec![0.0; nnz],
+        },
+        source,
+    }
 }
 
 impl BlockPreconditioner {
@@ -130,7 +144,12 @@ impl BlockPreconditioner {
     /// out = P⁻¹ v for the system scaled with `row_scale` (the lagged factors were computed
     /// with their own row scales: each block is rescaled by the ratio).
     pub fn apply(&self, v: &[f64], out: &mut [f64], row_scale: &[f64]) -> Result<()> {
-        let mut y2: Vec<f64> = self.g2.iter().enumerate().map(|(k, &i)| v[i] * self.scale22[k] / row_scale[i]).collect();
+        let mut y2: Vec<f64> = self
+            .g2
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| v[i] * self.scale22[k] / row_scale[i])
+            .collect();
         self.lu22.solve_in_place(&mut y2)?;
         let mut t1: Vec<f64> = self.g1.iter().map(|&i| v[i]).collect();
         // t1 −= A₁₂ y₂

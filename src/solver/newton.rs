@@ -15,8 +15,8 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use super::csc_matrix::CscMatrix;
 use super::block_preconditioner::BlockPreconditioner;
+use super::csc_matrix::CscMatrix;
 use super::gmres::{gmres, GmresParams};
 use super::sparse_lu::SparseLu;
 use crate::error::{Error, Result};
@@ -314,7 +314,14 @@ impl Newton {
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
             let row_scale = &self.row_scale;
-            let result = gmres(n, rhs, dy, &params, |v, out| jac.mul_vec(v, out), |v, out| block.apply(v, out, row_scale));
+            let result = gmres(
+                n,
+                rhs,
+                dy,
+                &params,
+                |v, out| jac.mul_vec(v, out),
+                |v, out| block.apply(v, out, row_scale),
+            );
             if let Ok(g) = result {
                 info.krylov_iterations += g.iterations as u32;
                 if g.iterations > self.params.refactor_krylov_iterations {
