@@ -212,9 +212,23 @@ impl Newton {
         }
     }
 
-    /// Number of LU factorizations so far.
+    /// Number of LU factorizations so far (monolithic and block).
     pub fn factorizations(&self) -> usize {
         self.lu.factorizations
+            + self
+                .block
+                .as_ref()
+                .map(|b| b.factorizations[0] + b.factorizations[1])
+                .unwrap_or(0)
+    }
+
+    /// Forget the lagged factorization of the (flow) system: the next linear solve factorizes
+    /// afresh. Called at the start of every solve, so that each time step's iterates depend on
+    /// that step alone (a resumed or segmented run repeats an uninterrupted one exactly). The
+    /// mechanics block of the block preconditioner is kept: its scaled values are constant.
+    pub fn reset_preconditioner(&mut self) {
+        self.lu_row_scale.clear();
+        self.refactor_next = true;
     }
 
     fn update_row_scale(&mut self) {
@@ -346,6 +360,7 @@ impl Newton {
         let n = system.len();
         let mut r = vec![0.0; n];
         let mut info = NewtonInfo::default();
+        self.reset_preconditioner();
         let fail = |iteration, source| NewtonError::Failed { iteration, source };
         let clock = std::time::Instant::now();
         system
