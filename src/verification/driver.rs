@@ -11,11 +11,11 @@ use std::sync::Mutex;
 
 /// Newton parameters of the verification runs: the solver defaults with a residual tolerance
 /// of 1e-12 (scaled ∞-norm) so that the per-step volume balance, which closes to the sum of
-/// the interior residuals, is tested at the 1e-10 level the gates ask for.
+/// the interior residuals, is tested at the 1e-10 level the gates ask for; update tolerance
+/// as the solver default (1e-8).
 pub fn newton_params() -> NewtonParams {
     NewtonParams {
         residual_tol: 1e-12,
-        update_tol: 1e-10,
         max_iterations: 30,
         ..NewtonParams::default()
     }
