@@ -23,6 +23,9 @@
 //!   reached the outlet, so no cement left the column), and the per-step balance of the
 //!   solver's phase rates.
 
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // gates are written `!(x >= bound)` so that NaN fails them
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor/station notation
+
 use super::driver::{exact_err, run_fixed, timed, BalanceMonitor};
 use super::mms::gate;
 use super::report::{CaseReport, LevelReport};
@@ -251,13 +254,14 @@ pub fn run_level_cfl(setup: &BlSetup, n: usize, cfl: f64) -> Result<BlLevel> {
         profile.push((xi, v, ex.saturation(xi, t_end).map_err(exact_err)?));
     }
     // Front: s* from the exact solution (upper state of the leading shock).
-    let s_star = ex.shock_saturation().ok_or_else(|| {
-        Error::numerical("Buckley-Leverett", "leading wave is not a shock")
-    })?;
+    let s_star = ex
+        .shock_saturation()
+        .ok_or_else(|| Error::numerical("Buckley-Leverett", "leading wave is not a shock"))?;
     let level = 0.5 * s_star;
-    let k = (0..=n).rev().find(|&i| sc[i] >= level).ok_or_else(|| {
-        Error::numerical("Buckley-Leverett", "no cement in the column at t_end")
-    })?;
+    let k = (0..=n)
+        .rev()
+        .find(|&i| sc[i] >= level)
+        .ok_or_else(|| Error::numerical("Buckley-Leverett", "no cement in the column at t_end"))?;
     let x_front = if k == n {
         LENGTH_M
     } else {
@@ -406,8 +410,14 @@ fn study(name: &str, setups: &[BlSetup], quick: bool, out_dir: &Path) -> Result<
     )?;
     let mut extra = BTreeMap::new();
     extra.insert("front_position_error_m".to_string(), json!(front_max));
-    extra.insert("front_position_error_m_by_subcase".to_string(), json!(front));
-    extra.insert("front_position_tolerance_m".to_string(), json!(2.0 * h_fine));
+    extra.insert(
+        "front_position_error_m_by_subcase".to_string(),
+        json!(front),
+    );
+    extra.insert(
+        "front_position_tolerance_m".to_string(),
+        json!(2.0 * h_fine),
+    );
     extra.insert("cfl".to_string(), json!(CFL));
     let mut exact_info = BTreeMap::new();
     for s in setups {
@@ -446,5 +456,10 @@ pub fn newtonian(quick: bool, out_dir: &Path) -> Result<CaseReport> {
 /// `buckley-leverett-carreau`: Carreau cement (Cannella) against the rate-dependent exact
 /// solution.
 pub fn carreau(quick: bool, out_dir: &Path) -> Result<CaseReport> {
-    study("buckley-leverett-carreau", &[carreau_setup()?], quick, out_dir)
+    study(
+        "buckley-leverett-carreau",
+        &[carreau_setup()?],
+        quick,
+        out_dir,
+    )
 }

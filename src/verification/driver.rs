@@ -50,8 +50,8 @@ impl BalanceMonitor {
         let dt = sys.dt_s;
         for r in &sys.rates[..phases] {
             let defect = dt * (r.storage + r.deformation + r.outflow - r.injection);
-            let scale = dt
-                * (r.storage.abs() + r.deformation.abs() + r.outflow.abs() + r.injection.abs());
+            let scale =
+                dt * (r.storage.abs() + r.deformation.abs() + r.outflow.abs() + r.injection.abs());
             self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max(defect.abs());
             if scale > 0.0 {
                 self.max_relative_defect = self.max_relative_defect.max(defect.abs() / scale);

@@ -138,8 +138,14 @@ pub fn run(_quick: bool) -> Result<CaseReport> {
         observed_order: BTreeMap::new(),
         required_order: BTreeMap::new(),
         extra: BTreeMap::from([
-            ("oscillates_low_permeability".to_string(), json!(low.sign_changes > 1 || low.p_max_rel > 1.0 + 1e-6 || low.p_min_rel < -1e-6)),
-            ("low_permeability_sign_changes".to_string(), json!(low.sign_changes)),
+            (
+                "oscillates_low_permeability".to_string(),
+                json!(low.sign_changes > 1 || low.p_max_rel > 1.0 + 1e-6 || low.p_min_rel < -1e-6),
+            ),
+            (
+                "low_permeability_sign_changes".to_string(),
+                json!(low.sign_changes),
+            ),
             ("window_stations".to_string(), json!(WINDOW)),
         ]),
         failures: fail,

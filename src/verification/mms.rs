@@ -8,6 +8,8 @@
 //! fields through its own copy of the laws), wrapped in [`CachedSources`].
 //! Errors: u in FE L2 / H1 (4×4×4 Gauss), p and s in the lumped discrete L2 norm, at t_end.
 
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // gates are written `!(x >= bound)` so that NaN fails them
+
 use super::driver::{exact_err, run_fixed, solve_steady, timed, CachedSources, SourceValues};
 use super::norms::{displacement_errors, lumped_l2_error};
 use super::report::{observed_order, CaseReport, LevelReport};
@@ -26,7 +28,9 @@ use crate::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem,
 };
-use manufactured::{Biot, Dimension, Elasticity, Exact, Rheology, TimeLaw, TwoPhase, Upscaling as MUp};
+use manufactured::{
+    Biot, Dimension, Elasticity, Exact, Rheology, TimeLaw, TwoPhase, Upscaling as MUp,
+};
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -90,7 +94,11 @@ pub fn run_mms(setup: &MmsSetup, n: usize, stepping: Stepping) -> Result<MmsErro
 }
 
 /// Run `setup` on `mesh` (inside the unit cube; all six box tags Dirichlet) with `stepping`.
-pub fn run_mms_on(setup: &MmsSetup, mesh: crate::mesh::HexMesh, stepping: Stepping) -> Result<MmsErrors> {
+pub fn run_mms_on(
+    setup: &MmsSetup,
+    mesh: crate::mesh::HexMesh,
+    stepping: Stepping,
+) -> Result<MmsErrors> {
     let n = mesh.cells.len();
     let geom = BoxGeometry::new(&mesh)?;
     let two_phase = matches!(setup.physics.phases, Phases::Two { .. });
@@ -98,8 +106,9 @@ pub fn run_mms_on(setup: &MmsSetup, mesh: crate::mesh::HexMesh, stepping: Steppi
         let ex = setup.exact.clone();
         FieldValue::Function(Arc::new(move |x, t| pick(&ex(x, t))))
     };
-    let picks: Vec<(Field, fn(&Exact) -> f64)> = {
-        let mut v: Vec<(Field, fn(&Exact) -> f64)> = vec![
+    type Pick = (Field, fn(&Exact) -> f64);
+    let picks: Vec<Pick> = {
+        let mut v: Vec<Pick> = vec![
             (Field::Displacement(0), |e| e.u[0]),
             (Field::Displacement(1), |e| e.u[1]),
             (Field::Displacement(2), |e| e.u[2]),
@@ -171,7 +180,10 @@ pub fn run_mms_on(setup: &MmsSetup, mesh: crate::mesh::HexMesh, stepping: Steppi
         None => 0.0,
     };
     if ![ue.l2, ue.h1, p_l2, s_l2].iter().all(|v| v.is_finite()) {
-        return Err(Error::numerical("MMS", format!("non-finite error on a mesh of {n} cells")));
+        return Err(Error::numerical(
+            "MMS",
+            format!("non-finite error on a mesh of {n} cells"),
+        ));
     }
     Ok(MmsErrors {
         u_l2: ue.l2,
@@ -400,7 +412,9 @@ pub(crate) fn gate(
     observed.insert(name.to_string(), o);
     req.insert(name.to_string(), required);
     if !(o >= required) {
-        failures.push(format!("{name}: observed order {o:.3} < required {required}"));
+        failures.push(format!(
+            "{name}: observed order {o:.3} < required {required}"
+        ));
     }
 }
 
@@ -545,7 +559,12 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
             let e = run_mms_on(setup, structured_box([n, n, 1], [1.0, 1.0, h])?, stepping)?;
             wall += e.wall_seconds;
             dofs = e.dofs;
-            for (k, v) in [("u_l2", e.u_l2), ("u_h1", e.u_h1), ("p_l2", e.p_l2), ("s_l2", e.s_l2)] {
+            for (k, v) in [
+                ("u_l2", e.u_l2),
+                ("u_h1", e.u_h1),
+                ("p_l2", e.p_l2),
+                ("s_l2", e.s_l2),
+            ] {
                 let name = format!("{}.{k}", m.key());
                 errors.insert(name.clone(), v);
                 pts.entry(name).or_default().push((h, v));
@@ -584,7 +603,10 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
         "volume_balance".to_string(),
         json!("not checked: the manufactured sources enter every box, the solver's phase rates do not include them"),
     );
-    extra.insert("fields".to_string(), json!("plane strain (math-reference §6.2) on n x n x 1 slabs"));
+    extra.insert(
+        "fields".to_string(),
+        json!("plane strain (math-reference §6.2) on n x n x 1 slabs"),
+    );
     Ok(CaseReport {
         case: "mms-two-phase".into(),
         pass: fail.is_empty(),

@@ -47,8 +47,8 @@ pub const CASES: &[&str] = &[
     "equal-order",
 ];
 
-/// Run one case and write its files into `out_dir` (`<case>.json` is written by the caller
-/// through [`CaseReport::write`]; this writes the case's CSV files and refreshes the tables).
+/// Run one case and write its files into `out_dir`: `<case>.json`, `<case>.csv` (and the
+/// case's profile files), then regenerate `out_dir/README.md` from all tables there.
 pub fn run_case(name: &str, quick: bool, out_dir: &Path) -> Result<CaseReport> {
     if let Some(r) = crosscheck::run_case(name, quick, out_dir) {
         return r;
@@ -72,6 +72,8 @@ pub fn run_case(name: &str, quick: bool, out_dir: &Path) -> Result<CaseReport> {
             ));
         }
     };
+    // The JSON first (the caller writes it again), so the README sees this case's gate.
+    report.write(out_dir)?;
     record::write_table(&report, out_dir)?;
     record::write_readme(out_dir, quick)?;
     Ok(report)

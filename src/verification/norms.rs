@@ -7,6 +7,8 @@
 //! - Box unknowns p, s: the lumped discrete L2 norm `(Σ_i |B_i| e_i²)^{1/2}`, `e_i` the nodal
 //!   error and `|B_i|` the box (dual-cell) volume.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the tensor/station notation
+
 use crate::assembly::dof_map::DofMap;
 use crate::error::Result;
 use crate::fe::box_geometry::BoxGeometry;

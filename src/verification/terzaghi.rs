@@ -13,6 +13,8 @@
 //! ‖p_h − p‖ / ‖p‖ at each comparison time; the gate (≤ 1 % at the finest level) is on the
 //! largest of the three.
 
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // gates are written `!(x >= bound)` so that NaN fails them
+
 use super::driver::{exact_err, run_fixed, timed, BalanceMonitor};
 use super::mms::gate;
 use super::norms::{lumped_l2_error, lumped_l2_norm};
@@ -159,14 +161,10 @@ fn run_level(exact: &Terzaghi, n: usize) -> Result<TerzaghiLevel> {
 /// Gate: relative L2 pressure error at the finest level [-].
 pub const REL_P_TOL: f64 = 0.01;
 
-/// `terzaghi`: levels n = 8, 16, 32, 64 (quick: 8, 16, 32), dt ∝ h.
-pub fn run(quick: bool) -> Result<CaseReport> {
+/// `terzaghi`: levels n = 8, 16, 32, 64, dt ∝ h (quick and full alike: 1 s in total).
+pub fn run(_quick: bool) -> Result<CaseReport> {
     let exact = Terzaghi::new(case_params()).map_err(exact_err)?;
-    let ns: Vec<usize> = if quick {
-        vec![8, 16, 32]
-    } else {
-        vec![8, 16, 32, 64]
-    };
+    let ns: Vec<usize> = vec![8, 16, 32, 64];
     let mut levels = Vec::new();
     let mut pts: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     let mut fail = Vec::new();
