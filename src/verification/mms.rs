@@ -541,12 +541,16 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
         .iter()
         .map(|m| two_phase_setup_dim(*m, TimeLaw::Linear, Dimension::PlaneStrain))
         .collect::<Result<Vec<_>>>()?;
+    // h = 1/4 is pre-asymptotic for p (order 0.35 from 1/4 to 1/8). Quick: the Newtonian
+    // cement on 8, 16, 32; the Carreau cements (≈ 55 s each at n = 32) only on 8, 16, where
+    // their p is still pre-asymptotic (Cannella 0.65 from 1/8 to 1/16, 1.19 from 1/16 to
+    // 1/32): their p order is gated in the full run only, their s order in both.
     let ns: Vec<usize> = if quick {
-        // h = 1/4 is pre-asymptotic for p (order 0.35 from 1/4 to 1/8).
-        vec![8, 16]
+        vec![8, 16, 32]
     } else {
         vec![8, 16, 32, 64]
     };
+    let carreau_max_n = if quick { 16 } else { usize::MAX };
     let mut levels = Vec::new();
     let mut pts: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for n in ns {
@@ -556,6 +560,9 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
         let mut wall = 0.0;
         let mut dofs = 0;
         for (m, setup) in models.iter().zip(&setups) {
+            if *m != CementModel::Newtonian && n > carreau_max_n {
+                continue;
+            }
             let e = run_mms_on(setup, structured_box([n, n, 1], [1.0, 1.0, h])?, stepping)?;
             wall += e.wall_seconds;
             dofs = e.dofs;
@@ -585,6 +592,11 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
         let k = m.key();
         for (e, r) in [("p_l2", 0.9), ("s_l2", 0.8)] {
             let name = format!("{k}.{e}");
+            if quick && *m != CementModel::Newtonian && e == "p_l2" {
+                // Reported, not gated in the quick variant (see above).
+                obs.insert(name.clone(), observed_order(&pts[&name]));
+                continue;
+            }
             gate(&name, last3(&pts[&name]), r, &mut obs, &mut req, &mut fail);
         }
         for e in ["u_l2", "u_h1"] {

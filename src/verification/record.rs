@@ -20,14 +20,22 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
 pub fn table_csv(report: &CaseReport) -> String {
     let names: Vec<String> = report
         .levels
-        .first()
-        .map(|l| l.errors.keys().cloned().collect())
-        .unwrap_or_default();
+        .iter()
+        .flat_map(|l| l.errors.keys().cloned())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
     let mut s = format!("level,h,dt,dofs,{},wall_seconds\n", names.join(","));
     for (i, l) in report.levels.iter().enumerate() {
         let errs: Vec<String> = names
             .iter()
-            .map(|n| format!("{:.6e}", l.errors.get(n).copied().unwrap_or(f64::NAN)))
+            .map(|n| {
+                // A quantity not computed at this level is an empty cell.
+                l.errors
+                    .get(n)
+                    .map(|v| format!("{v:.6e}"))
+                    .unwrap_or_default()
+            })
             .collect();
         s.push_str(&format!(
             "{},{:.6e},{:.6e},{},{},{:.3}\n",
