@@ -81,7 +81,8 @@ fn time_convergence_quick() {
     }
 }
 
-/// Reproduction of an open issue (not run by default: about 2 minutes in release).
+/// Reproduction of an open issue (not run by default: about 30 s in release; it fails with
+/// "order -0.59").
 ///
 /// Evidence (full run, Newtonian cement, §6.2 fields in 3D, Dirichlet u, p, s on ∂Ω, dt = 0.5 s
 /// to t = 1 s, `TimeLaw::Linear`): lumped L2 pressure error 2.70e-2, 2.80e-3, 3.56e-3,
