@@ -90,6 +90,10 @@ fn time_convergence_quick() {
 /// (2.12e-2, 1.31e-2, 9.31e-3, 7.19e-3), single-phase Biot p converges at order 2 on the same
 /// meshes, and the same two-phase problem with the plane-strain fields converges (p order
 /// 1.0 → 1.4 from h = 1/8 to 1/64). Expected: order ≥ 0.9 (math-reference §6.3).
+/// Unresolved whether this is a defect: the 10× drop from h = 1/4 to 1/8 suggests a
+/// cancellation between an O(h) (upwind) and an O(h²) error component near h = 1/8, after which
+/// the error would rise before decreasing like h; deciding needs h ≤ 1/24 in 3D (≈ 80 s per
+/// linear solve on this machine).
 #[test]
 #[ignore]
 fn two_phase_cube_pressure_converges() {
