@@ -9,7 +9,10 @@ use std::path::PathBuf;
 /// The exit code is non-zero if any case fails its gate.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Case name, or `all`.
+    /// Case name, or `all`: mms-elasticity, mms-biot, mms-two-phase, time-convergence,
+    /// terzaghi, buckley-leverett, buckley-leverett-carreau, equal-order, and the cross-checks
+    /// crosscheck-ngsolve-elasticity, crosscheck-ngsolve-darcy, crosscheck-ngsolve-biot,
+    /// crosscheck-fipy-buckley-leverett, crosscheck-fipy-darcy.
     pub case: String,
     /// Coarse levels only (what the test suite runs).
     #[arg(long)]
@@ -22,7 +25,11 @@ pub struct Args {
 /// Run the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let cases: Vec<&str> = if args.case == "all" {
-        verification::CASES.to_vec()
+        verification::CASES
+            .iter()
+            .chain(verification::crosscheck::CASES)
+            .copied()
+            .collect()
     } else {
         vec![args.case.as_str()]
     };
