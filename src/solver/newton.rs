@@ -195,7 +195,6 @@ impl Newton {
     /// A solver for `system` (takes its pattern and variable scale).
     pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
         let var_scale = system.variable_scale();
-        let params = params;
         Newton {
             params,
             jac: system.jacobian_pattern(),
