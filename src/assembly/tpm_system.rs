@@ -107,7 +107,7 @@ impl Default for AssemblyOptions {
     fn default() -> Self {
         AssemblyOptions {
             closure: ClosureParams::default(),
-            max_saturation_change: 0.5,
+            max_saturation_change: 0.2,
         }
     }
 }
