@@ -84,6 +84,31 @@ fn scv_quadrature(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
     Ok(out)
 }
 
+/// Fluid `ph` (0: cement or the single fluid, 1: marrow) at the upwind saturation `s_up`
+/// (marrow saturation): its law, k_r, dk_r/ds, its own saturation s^β and ds^β/ds.
+#[inline]
+fn phase_state(phases: &Phases, ph: usize, s_up: f64) -> (&FluidLaw, f64, f64, f64, f64) {
+    match phases {
+        Phases::Single { fluid } => (fluid, 1.0, 0.0, 1.0, 0.0),
+        Phases::Two {
+            cement,
+            relative_permeability: bc,
+            ..
+        } if ph == 0 => (
+            cement,
+            bc.kr_cement(s_up),
+            bc.d_kr_cement(s_up),
+            1.0 - s_up,
+            -1.0,
+        ),
+        Phases::Two {
+            marrow,
+            relative_permeability: bc,
+            ..
+        } => (marrow, bc.kr_marrow(s_up), bc.d_kr_marrow(s_up), s_up, 1.0),
+    }
+}
+
 /// A Dirichlet-constrained unknown.
 #[derive(Debug, Clone)]
 struct FixedDof {
@@ -501,29 +526,8 @@ impl<'a> TpmSystem<'a> {
             let up = if ft >= 0.0 { i } else { j };
             let n_phases = if two_phase { 2 } else { 1 };
             for ph in 0..n_phases {
-                let (row, law): (usize, &FluidLaw) = match (&self.problem.physics.phases, ph) {
-                    (Phases::Single { fluid }, _) => (po, fluid),
-                    (Phases::Two { cement, .. }, 0) => (po, cement),
-                    (Phases::Two { marrow, .. }, _) => (so.expect("two-phase"), marrow),
-                };
-                let (kr, dkr, sb, dsb) = match &self.problem.physics.phases {
-                    Phases::Single { .. } => (1.0, 0.0, 1.0, 0.0),
-                    Phases::Two {
-                        relative_permeability: bc,
-                        ..
-                    } => {
-                        if ph == 0 {
-                            (
-                                bc.kr_cement(s[up]),
-                                bc.d_kr_cement(s[up]),
-                                1.0 - s[up],
-                                -1.0,
-                            )
-                        } else {
-                            (bc.kr_marrow(s[up]), bc.d_kr_marrow(s[up]), s[up], 1.0)
-                        }
-                    }
-                };
+                let (law, kr, dkr, sb, dsb) = phase_state(&self.problem.physics.phases, ph, s[up]);
+                let row = if ph == 0 { po } else { so.expect("two-phase") };
                 let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
                     (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
                 } else {
@@ -717,19 +721,7 @@ impl TpmSystem<'_> {
                     f.local[1] as usize
                 };
                 for ph in 0..(1 + usize::from(two)) {
-                    let (law, kr, sb) = match &self.problem.physics.phases {
-                        Phases::Single { fluid } => (fluid, 1.0, 1.0),
-                        Phases::Two {
-                            cement,
-                            relative_permeability: bc,
-                            ..
-                        } if ph == 0 => (cement, bc.kr_cement(s[up]), 1.0 - s[up]),
-                        Phases::Two {
-                            marrow,
-                            relative_permeability: bc,
-                            ..
-                        } => (marrow, bc.kr_marrow(s[up]), s[up]),
-                    };
+                    let (law, kr, _, sb, _) = phase_state(&self.problem.physics.phases, ph, s[up]);
                     let mu = if law.is_newtonian() {
                         law.carreau.mu_0_pa_s
                     } else {
