@@ -27,6 +27,7 @@ pub mod error;
 pub mod fe;
 pub mod io;
 pub mod mesh;
+pub mod paper;
 pub mod physics;
 pub mod problem;
 pub mod scenario;

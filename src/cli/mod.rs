@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 pub mod fit_rheology;
 pub mod mesh;
+pub mod paper;
 pub mod rheology;
 pub mod run;
 pub mod scenarios;
@@ -39,6 +40,8 @@ enum Command {
     Scenarios(scenarios::Args),
     /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
     Verify(verify::Args),
+    /// Reproduce the source paper: benchmark, marrow and parameter studies, figures, report.
+    Paper(paper::Args),
 }
 
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
@@ -52,6 +55,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Scenarios(a) => scenarios::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Paper(a) => paper::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
