@@ -95,6 +95,33 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The corner (of the four) whose box (40 % wide, 35 % high) holds the fewest data points.
+fn legend_corner(p: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+    let corners = [
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperLeft);
+    for (pos, right, upper) in corners {
+        let n = p
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(a, b)| {
+                let u = (a - x.0) / (x.1 - x.0);
+                let v = (b - y.0) / (y.1 - y.0);
+                (if right { u > 0.6 } else { u < 0.4 }) && (if upper { v > 0.65 } else { v < 0.35 })
+            })
+            .count();
+        if n < best.0 {
+            best = (n, pos);
+        }
+    }
+    best.1
+}
+
 /// Write `dir/name.png` (panels side by side, `columns` per row) and `dir/name.csv`.
 pub fn write_figure(
     dir: &Path,
@@ -174,7 +201,7 @@ pub fn write_figure(
         if p.series.iter().any(|s| !s.label.is_empty()) {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
+                .position(legend_corner(p, (x0, x1), (y0, y1)))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 13))

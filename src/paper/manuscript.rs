@@ -28,9 +28,9 @@ fn curve(r: &RunResult, f: impl Fn(&super::run_data::HistoryPoint) -> f64) -> Ve
 }
 
 /// Points of a profile along a line through the injection point: vertices within a tolerance
-/// of the line, the tolerance growing (1 µm, 0.1 mm, 0.5 mm, 1 mm) until 4 vertices qualify.
+/// of the line, the tolerance growing (1 µm … 5 mm) until 4 vertices qualify.
 fn profile(s: &Snapshot, origin: [f64; 3], along_z: bool) -> Vec<(f64, f64)> {
-    for tol in [1e-6, 1e-4, 5e-4, 1e-3] {
+    for tol in [1e-6, 1e-4, 5e-4, 1e-3, 2.5e-3, 5e-3] {
         let p = if along_z {
             profile_z(s, origin, tol)
         } else {
@@ -245,40 +245,39 @@ pub fn figures(
     }
     // Marrow study.
     {
-        let mut pn = Vec::new();
-        let mut pc = Vec::new();
-        for mu in run_set::MARROW_NEWTONIAN_PA_S {
-            if let Some(r) = runs.get(&format!("marrow-newtonian-mu{mu}")) {
-                pn.push(Series::line(
-                    format!("μ_M = {mu} Pa s"),
-                    curve(r, |h| h.injection_force_n),
-                ));
-            }
-        }
-        for mu in run_set::MARROW_CARREAU_PA_S {
-            if let Some(r) = runs.get(&format!("marrow-carreau-mu{mu}")) {
-                pc.push(Series::line(
-                    format!("μ_0 = {mu} Pa s"),
-                    curve(r, |h| h.injection_force_n),
-                ));
-            }
-        }
         let mut panels = Vec::new();
-        if !pn.is_empty() {
-            panels.push(Panel {
-                title: "Newtonian marrow".into(),
-                x_label: "t [s]".into(),
-                y_label: "F [N]".into(),
-                series: pn,
-            });
-        }
-        if !pc.is_empty() {
-            panels.push(Panel {
-                title: "Carreau marrow".into(),
-                x_label: "t [s]".into(),
-                y_label: "F [N]".into(),
-                series: pc,
-            });
+        for (kind, values, sym) in [
+            ("newtonian", &run_set::MARROW_NEWTONIAN_PA_S[..], "μ_M"),
+            ("carreau", &run_set::MARROW_CARREAU_PA_S[..], "μ_0"),
+        ] {
+            let mut pf = Vec::new();
+            let mut pp = Vec::new();
+            for mu in values {
+                if let Some(r) = runs.get(&format!("marrow-{kind}-mu{mu}")) {
+                    pf.push(Series::line(
+                        format!("{sym} = {mu} Pa s"),
+                        curve(r, |h| h.injection_force_n),
+                    ));
+                    pp.push(Series::line(
+                        format!("{sym} = {mu} Pa s"),
+                        curve(r, |h| h.inlet_pressure_pa * 1e-3),
+                    ));
+                }
+            }
+            if !pf.is_empty() {
+                panels.push(Panel {
+                    title: format!("{kind} marrow: force"),
+                    x_label: "t [s]".into(),
+                    y_label: "F [N]".into(),
+                    series: pf,
+                });
+                panels.push(Panel {
+                    title: format!("{kind} marrow: inlet pore pressure"),
+                    x_label: "t [s]".into(),
+                    y_label: "p_inlet [kPa]".into(),
+                    series: pp,
+                });
+            }
         }
         if !panels.is_empty() {
             write_figure(
@@ -288,7 +287,7 @@ pub fn figures(
                 &panels,
                 2,
             )?;
-            out.push(Figure { name: "marrow_force".into(), caption: "Injection force against time for Newtonian and Carreau marrow of several viscosities.".into() });
+            out.push(Figure { name: "marrow_force".into(), caption: "Injection force and inlet pore pressure against time for Newtonian and Carreau marrow of several viscosities (the device part of F is constant in time).".into() });
         }
         let metric =
             |kind: &str, g: &dyn Fn(&super::run_data::CloudMetrics) -> f64| -> Vec<(f64, f64)> {
@@ -508,17 +507,18 @@ fn bench_table(f: &Findings) -> String {
 }
 
 fn marrow_table(f: &Findings) -> String {
-    let mut s = String::from("| marrow | μ_0 [Pa s] | F_end [N] | F_max [N] | t_peak/t_end | filling ratio | reach [mm] | V(s^C>0.9) [ml] |\n|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from("| marrow | μ_0 [Pa s] | F_end [N] | F_max [N] | t_peak/t_end | filling ratio | saturated share | reach [mm] | V(s^C>0.9) [ml] |\n|---|---|---|---|---|---|---|---|---|\n");
     for m in &f.marrow {
         let c = m.cloud;
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             m.kind,
             fmt(m.mu0_pa_s),
             fmt(m.end_force_n),
             fmt(m.max_force_n),
             fmt(m.peak_time_rel),
             c.map_or("-".into(), |c| fmt(c.filling_ratio)),
+            c.map_or("-".into(), |c| fmt(c.saturated_cement_fraction)),
             c.map_or("-".into(), |c| fmt(c.reach_m * 1e3)),
             c.map_or("-".into(), |c| fmt(c.saturated_volume_m3 * 1e6))
         ));
@@ -698,7 +698,7 @@ pub fn write_paper(
         .values()
         .filter_map(|r| r.summary_f64("volume_balance_rel_error").ok())
         .fold(0.0, f64::max);
-    s.push_str(&format!("Volume balance: the largest relative error |injected − held − outflow| / injected over all {} runs is {}. Rheology fit: pressures generated from the published law through the assumed cannula ({} Pa at 0.1 ml/s, {} Pa at 0.4 ml/s) give back λ_rh = {} s and n_rh = {}. The solver's own verification cases (manufactured solutions, Buckley–Leverett, Terzaghi) run with `vertebrox verify`.\n\n", runs.len(), fmt(maxbal), fmt(f.rheology.dp_q01_pa), fmt(f.rheology.dp_q04_pa), f.rheology.lambda_s, f.rheology.n));
+    s.push_str(&format!("Volume balance: the largest relative error |injected − held − outflow| / injected over all {} runs is {}. Rheology fit: pressures generated from the published law through the assumed cannula ({} Pa at 0.1 ml/s, {} Pa at 0.4 ml/s) give back λ_rh = {:.9} s and n_rh = {:.9}. The solver's own verification cases (manufactured solutions, Buckley–Leverett, Terzaghi) run with `vertebrox verify`.\n\n", runs.len(), fmt(maxbal), fmt(f.rheology.dp_q01_pa), fmt(f.rheology.dp_q04_pa), f.rheology.lambda_s, f.rheology.n));
     s.push_str("## Performance\n\n");
     s.push_str(&runs_table(runs));
     s.push_str("\n## Results\n\n### Lab benchmark\n\n");

@@ -208,6 +208,9 @@ pub struct CloudMetrics {
     pub filling_ratio: f64,
     /// Bulk volume reached (s^C > 0.01) [m³].
     pub reached_volume_m3: f64,
+    /// Share of the cement held in control volumes with s^C > 0.9 [-] (1: all cement sits in
+    /// saturated pores; the front's partly filled boxes hold the rest).
+    pub saturated_cement_fraction: f64,
 }
 
 /// Threshold of s^C above which a vertex counts as reached by cement.
@@ -224,6 +227,7 @@ pub fn cloud_metrics(
     let mut reached = 0.0;
     let mut cement = 0.0;
     let mut reach: f64 = 0.0;
+    let mut cement_saturated = 0.0;
     for ((x, s), v) in snapshot
         .points
         .iter()
@@ -232,6 +236,7 @@ pub fn cloud_metrics(
     {
         if *s > 0.9 {
             sat += v;
+            cement_saturated += v * s;
         }
         if *s > REACHED_THRESHOLD {
             reached += v;
@@ -248,6 +253,11 @@ pub fn cloud_metrics(
         reach_m: reach,
         filling_ratio: if reached > 0.0 { cement / reached } else { 0.0 },
         reached_volume_m3: reached,
+        saturated_cement_fraction: if cement > 0.0 {
+            cement_saturated / cement
+        } else {
+            0.0
+        },
     }
 }
 

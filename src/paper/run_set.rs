@@ -202,13 +202,14 @@ pub fn column() -> Vec<String> {
     ]
 }
 
-/// The quick run set (1D column, rigid skeleton except the one short coupled run).
+/// The quick run set (1D column, rigid skeleton except the one short coupled run): every
+/// upscaling model at both rates, marrow 1e3 and 1e-2 Pa s.
 pub fn quick() -> Vec<RunSpec> {
     let rigid = "mechanics=rigid";
     let col = column();
     let mut v = Vec::new();
     for (rate, extra) in [("q04", vec![]), ("q01", q01())] {
-        for (label, sc, m) in benchmark_models().into_iter().take(3) {
+        for (label, sc, m) in benchmark_models() {
             v.push(
                 RunSpec::new(format!("bench-{rate}-{label}"), sc, &[rigid])
                     .with(&col)
