@@ -546,8 +546,9 @@ fn statements(f: &Findings) -> Vec<Statement> {
             "not run".into()
         } else {
             format!(
-                "{} (criterion: F_end ≥ 0.98 F_max and filling ratio > 0.8; μ_M < {} Pa s / 3)",
+                "{} (criterion: F_end ≥ 0.98 F_max and filling ratio > {} = 0.8 × that of the air-filled foam on the same mesh; μ_M < {} Pa s / 3)",
                 desc(&less),
+                g(compact),
                 g(mu_c)
             )
         },
@@ -556,7 +557,7 @@ fn statements(f: &Findings) -> Vec<Statement> {
         } else {
             Some(less.iter().all(|m| {
                 m.end_force_n >= 0.98 * m.max_force_n
-                    && m.cloud.is_some_and(|c| c.filling_ratio > 0.8)
+                    && m.cloud.is_some_and(|c| c.filling_ratio > compact)
             }))
         },
     );
