@@ -79,8 +79,11 @@ pub const INNER_DIAMETERS_M: [f64; 9] = [
 /// Cannula lengths of the sensitivity sweep [m].
 pub const LENGTHS_M: [f64; 3] = [0.08, 0.12, 0.15];
 
-/// Device force against inner diameter for each length at rate `q`: (length, [(d, F)]).
-pub fn device_sweep(q_m3_per_s: f64) -> Result<Vec<(f64, Vec<(f64, f64)>)>> {
+/// Device force against inner diameter for one cannula length: (length [m], [(d [m], F [N])]).
+pub type DeviceCurve = (f64, Vec<(f64, f64)>);
+
+/// Device force against inner diameter for each length at rate `q`.
+pub fn device_sweep(q_m3_per_s: f64) -> Result<Vec<DeviceCurve>> {
     let plunger = DeviceSpec::default().plunger_diameter_m;
     LENGTHS_M
         .iter()

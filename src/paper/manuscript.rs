@@ -28,7 +28,8 @@ fn curve(r: &RunResult, f: impl Fn(&super::run_data::HistoryPoint) -> f64) -> Ve
 }
 
 /// Points of a profile along a line through the injection point: vertices within a tolerance
-/// of the line, the tolerance growing (1 µm … 5 mm) until 4 vertices qualify.
+/// of the line, the tolerance growing (1 µm … 5 mm) until the vertices found lie at 4 or more distinct
+/// positions along it (a 1-cell-thick column has no line across its thickness: empty).
 fn profile(s: &Snapshot, origin: [f64; 3], along_z: bool) -> Vec<(f64, f64)> {
     for tol in [1e-6, 1e-4, 5e-4, 1e-3, 2.5e-3, 5e-3] {
         let p = if along_z {
@@ -36,7 +37,9 @@ fn profile(s: &Snapshot, origin: [f64; 3], along_z: bool) -> Vec<(f64, f64)> {
         } else {
             profile_x(s, origin, tol)
         };
-        if p.len() >= 4 {
+        let mut xs: Vec<f64> = p.iter().map(|q| (q.0 * 1e7).round()).collect();
+        xs.dedup();
+        if xs.len() >= 4 {
             return p.into_iter().map(|(x, v)| (x * 1e3, v)).collect();
         }
     }
@@ -145,25 +148,27 @@ pub fn figures(
             continue;
         }
         let name = format!("saturation_{id}");
+        let mut panels = vec![Panel {
+            title: "along x through the injection point".into(),
+            x_label: "x − x_tip [mm]".into(),
+            y_label: "s^C [-]".into(),
+            series: px,
+        }];
+        if pz.iter().any(|s| !s.points.is_empty()) {
+            panels.push(Panel {
+                title: "along the axis through the injection point".into(),
+                x_label: "z − z_tip [mm]".into(),
+                y_label: "s^C [-]".into(),
+                series: pz,
+            });
+        }
+        let cols = panels.len();
         write_figure(
             dir,
             &name,
             &format!("Cement saturation snapshots, {id}"),
-            &[
-                Panel {
-                    title: "along x through the injection point".into(),
-                    x_label: "x − x_tip [mm]".into(),
-                    y_label: "s^C [-]".into(),
-                    series: px,
-                },
-                Panel {
-                    title: "along the axis through the injection point".into(),
-                    x_label: "z − z_tip [mm]".into(),
-                    y_label: "s^C [-]".into(),
-                    series: pz,
-                },
-            ],
-            2,
+            &panels,
+            cols,
         )?;
         out.push(Figure { name, caption: format!("Cement saturation along two lines through the injection point at several times ({id}); s^C = 1 behind a front one or two cells wide.") });
     }
