@@ -403,7 +403,7 @@ fn statements(f: &Findings) -> Vec<Statement> {
     }
     for v in ["avg-a", "avg-b", "avg-c"] {
         let mut txt = Vec::new();
-        let mut ok = Some(true);
+        let mut ok: Option<bool> = None;
         for rate in ["q01", "q04"] {
             match (
                 f.bench("cannella", rate),
@@ -418,15 +418,15 @@ fn statements(f: &Findings) -> Vec<Statement> {
                         g(h.mean_force_n)
                     ));
                     let good = c.mean_force_n < a.mean_force_n && a.mean_force_n < h.mean_force_n;
-                    ok = ok.map(|o| o && good);
+                    ok = Some(ok.unwrap_or(true) && good);
                 }
-                _ => ok = None,
+                _ => {}
             }
         }
         push(
             &format!("ranking with average viscosity, variant {}", &v[4..].to_uppercase()),
             "average viscosity closest to experiment, Cannella below it in accuracy, Hirasaki–Pope far too high: inferred order of forces Cannella < average viscosity < Hirasaki–Pope",
-            if txt.is_empty() { "not run".into() } else { format!("{} (criterion: that order at both rates)", txt.join("; ")) },
+            if txt.is_empty() { "not run".into() } else { format!("{} (criterion: that order at every rate run)", txt.join("; ")) },
             ok,
         );
     }

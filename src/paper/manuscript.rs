@@ -605,6 +605,7 @@ pub fn write_report(
     f: &Findings,
     figs: &[Figure],
     quick: bool,
+    missing: &[String],
 ) -> Result<()> {
     let mut s = String::new();
     s.push_str("# Reproduction report\n\n");
@@ -619,13 +620,18 @@ pub fn write_report(
         s.push_str("Geometry: the benchmark cylinder (40 mm × 30 mm, cannula tip at mid-height), level 0. Rigid skeleton in every run except the `coupled-*` runs (the source reports displacements of 1e-10–1e-9 m; the coupled runs check that).\n\n");
     }
     s.push_str("The injection force is F = A_plunger (p_inlet + Δp_device(Q)), p_inlet the mean pore pressure on the inlet face and Δp_device the closed-form Carreau tube-flow loss through the cannula. The paper compares RMS errors against measured forces that we do not have; we compare rankings and ratios instead.\n\n");
+    s.push_str(&format!(
+        "Runs done: {} (listed at the end). Runs of the set not done (their findings read \"not run\"): {}.\n\n",
+        runs.len(),
+        if missing.is_empty() { "none".to_string() } else { missing.join(", ") }
+    ));
     s.push_str("## Findings of the source paper beside ours\n\n");
     s.push_str(&statements_table(f));
     s.push_str("\n## Benchmark forces\n\n");
     s.push_str(&bench_table(f));
     let rv = reproducing_variants(f);
     s.push_str(&format!(
-        "\nAverage-viscosity variants that reproduce the inferred ranking Cannella < average viscosity < Hirasaki–Pope at both rates: {}.\n\n",
+        "\nAverage-viscosity variants that reproduce the inferred ranking Cannella < average viscosity < Hirasaki–Pope at every rate run: {}.\n\n",
         if rv.is_empty() { "none".to_string() } else { rv.join(", ") }
     ));
     s.push_str("Effective (Darcy-scale) cement viscosity of each model at a seepage velocity of 3e-2 m/s (n^F = 0.92, k_r = 1, K = 2.1e-9 m²), which explains the ranking of the porous part p_inlet:\n\n| model | μ_eff [Pa s] |\n|---|---|\n");

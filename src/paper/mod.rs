@@ -199,7 +199,19 @@ pub fn run_paper(options: &PaperOptions) -> Result<PaperOutcome> {
     simulation::outputs::write_file(&json, text.as_bytes())?;
     let fig_dir = options.out_dir.join("figures");
     let figures = manuscript::figures(&runs, &findings, &fig_dir)?;
-    manuscript::write_report(&options.out_dir, &runs, &findings, &figures, options.quick)?;
+    let missing: Vec<String> = specs
+        .iter()
+        .filter(|s| !runs.contains_key(&s.id))
+        .map(|s| s.id.clone())
+        .collect();
+    manuscript::write_report(
+        &options.out_dir,
+        &runs,
+        &findings,
+        &figures,
+        options.quick,
+        &missing,
+    )?;
     manuscript::write_paper(&options.out_dir, &runs, &findings, &figures, options.quick)?;
     Ok(PaperOutcome {
         runs,
