@@ -29,6 +29,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw markers at the points (for sparse data: sweeps).
     pub markers: bool,
+    /// Join the points by a line.
+    pub line: bool,
 }
 
 impl Series {
@@ -38,6 +40,7 @@ impl Series {
             label: label.into(),
             points,
             markers: false,
+            line: true,
         }
     }
     /// A line with markers.
@@ -46,6 +49,16 @@ impl Series {
             label: label.into(),
             points,
             markers: true,
+            line: true,
+        }
+    }
+    /// Markers only (data points).
+    pub fn points(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            label: label.into(),
+            points,
+            markers: true,
+            line: false,
         }
     }
 }
@@ -153,7 +166,7 @@ pub fn write_figure(
     let png = dir.join(format!("{name}.png"));
     let cols = columns.max(1).min(panels.len().max(1));
     let rows = panels.len().div_ceil(cols).max(1);
-    let (w, h) = (560 * cols as u32, 420 * rows as u32 + 50);
+    let (w, h) = ((560 * cols as u32).max(900), 420 * rows as u32 + 50);
     let root = BitMapBackend::new(&png, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(&png, e))?;
     let (top, body) = root.split_vertically(50);
@@ -187,8 +200,9 @@ pub fn write_figure(
                 filled: true,
                 stroke_width: 2,
             };
+            let line: Vec<(f64, f64)> = if s.line { s.points.clone() } else { vec![] };
             chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), style))
+                .draw_series(LineSeries::new(line, style))
                 .map_err(|e| plot_err(&png, e))?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], style));

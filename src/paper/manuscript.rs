@@ -206,7 +206,7 @@ pub fn figures(
                         ),
                         pc(&fitted)?,
                     ),
-                    Series::marked(
+                    Series::points(
                         "fit data",
                         vec![
                             (0.1, f.rheology.dp_q01_pa * 1e-6),
@@ -710,7 +710,7 @@ pub fn write_paper(
         .filter_map(|r| r.summary_f64("volume_balance_rel_error").ok())
         .fold(0.0, f64::max);
     s.push_str(&format!("Volume balance: the largest relative error |injected − held − outflow| / injected over all {} runs is {}. Rheology fit: pressures generated from the published law through the assumed cannula ({} Pa at 0.1 ml/s, {} Pa at 0.4 ml/s) give back λ_rh = {:.9} s and n_rh = {:.9}. The solver's own verification cases (manufactured solutions, Buckley–Leverett, Terzaghi) run with `vertebrox verify`.\n\n", runs.len(), fmt(maxbal), fmt(f.rheology.dp_q01_pa), fmt(f.rheology.dp_q04_pa), f.rheology.lambda_s, f.rheology.n));
-    s.push_str("## Performance\n\n");
+    s.push_str("## Performance\n\nWall time as recorded by each run (`summary.json`); runs may have shared the machine with others, so the times are upper bounds for the hardware.\n\n");
     s.push_str(&runs_table(runs));
     s.push_str("\n## Results\n\n### Lab benchmark\n\n");
     s.push_str(&bench_table(f));
