@@ -405,12 +405,12 @@ fn statements(f: &Findings) -> Vec<Statement> {
         let mut txt = Vec::new();
         let mut ok: Option<bool> = None;
         for rate in ["q01", "q04"] {
-            match (
+            if let (Some(c), Some(a), Some(h)) = (
                 f.bench("cannella", rate),
                 f.bench(v, rate),
                 f.bench("hirasaki-pope", rate),
             ) {
-                (Some(c), Some(a), Some(h)) => {
+                {
                     txt.push(format!(
                         "{rate}: Cannella {} N, {v} {} N, Hirasaki–Pope {} N",
                         g(c.mean_force_n),
@@ -420,7 +420,6 @@ fn statements(f: &Findings) -> Vec<Statement> {
                     let good = c.mean_force_n < a.mean_force_n && a.mean_force_n < h.mean_force_n;
                     ok = Some(ok.unwrap_or(true) && good);
                 }
-                _ => {}
             }
         }
         push(
