@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 pub mod fit_rheology;
 pub mod mesh;
+pub mod paper;
 pub mod rheology;
 pub mod run;
 pub mod scenarios;
@@ -42,6 +43,8 @@ enum Command {
     Stress(stress::Args),
     /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
     Verify(verify::Args),
+    /// Reproduce the source paper: benchmark, marrow and parameter studies, figures, report.
+    Paper(paper::Args),
 }
 
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
@@ -56,6 +59,7 @@ pub fn main() -> ExitCode {
         Command::Scenarios(a) => scenarios::run(a),
         Command::Stress(a) => stress::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Paper(a) => paper::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
