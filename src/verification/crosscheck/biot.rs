@@ -16,6 +16,7 @@
 //! reported, and gated loosely (≤ 5 % of q0 in p, ≤ 2 % of the final settlement in u at
 //! t = 1 s) so that a problem set up wrongly in both codes alike cannot pass.
 
+use super::{common_fields, reference_label, CommonFields};
 use super::{get_f64, get_rows, max_rel_difference, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
@@ -291,22 +292,20 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
     extra.insert("max_rel_difference".into(), serde_json::json!(diff));
     extra.insert("u_max_rel_difference".into(), serde_json::json!(du_max));
     extra.insert("p_max_rel_difference".into(), serde_json::json!(dp_max));
-    extra.insert("tolerance".into(), serde_json::json!(TOLERANCE));
-    extra.insert(
-        "quantity".into(),
-        serde_json::json!("nodal u and p at t = 0.1, 0.5, 1 s"),
-    );
-    extra.insert("reference_wall_seconds".into(), serde_json::json!(ref_wall));
-    extra.insert("vertebrox_wall_seconds".into(), serde_json::json!(wall));
-    extra.insert(
-        "reference".into(),
-        serde_json::json!(format!(
-            "NGSolve {} (Q1-Q1, implicit Euler, scipy splu)",
-            reference
-                .get("ngsolve_version")
-                .and_then(|v| v.as_str())
-                .unwrap_or("?")
-        )),
+    common_fields(
+        &mut extra,
+        CommonFields {
+            quantity: "nodal u and p at t = 0.1, 0.5, 1 s",
+            tolerance: serde_json::json!(TOLERANCE),
+            reference_wall_seconds: ref_wall,
+            vertebrox_wall_seconds: wall,
+            reference: reference_label(
+                &reference,
+                "NGSolve",
+                "ngsolve_version",
+                "Q1-Q1, implicit Euler, scipy splu",
+            ),
+        },
     );
     let mut level_extra = BTreeMap::new();
     level_extra.insert("reference_wall_seconds".into(), serde_json::json!(ref_wall));

@@ -22,6 +22,7 @@
 //! h/2 × (total variation 1) when the matched values agree, so its gate (order ≥ 0.5) only
 //! guards against a different shift.
 
+use super::{common_fields, reference_label, CommonFields};
 use super::{get_f64, get_rows, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
@@ -432,36 +433,15 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
     );
     extra.insert("vertebrox_s_l1".into(), serde_json::json!(fin_vx));
     extra.insert("fipy_s_l1".into(), serde_json::json!(fin_fp));
-    extra.insert(
-        "quantity".into(),
-        serde_json::json!(
-            "cement saturation at t_end: vertebrox vertex i+1 vs FiPy cell i (same scheme, all levels)"
-        ),
-    );
-    extra.insert(
-        "tolerance".into(),
-        serde_json::json!(format!(
+    common_fields(&mut extra, CommonFields {
+        quantity: "cement saturation at t_end: vertebrox vertex i+1 vs FiPy cell i (same scheme, all levels)",
+        tolerance: serde_json::json!(format!(
             "matched ≤ {MATCHED_TOL:e}; L1 orders ≥ {REQUIRED_ORDER}, finest L1 ≤ {FINEST_L1_TOL}"
         )),
-    );
-    extra.insert(
-        "reference_wall_seconds".into(),
-        serde_json::json!(ref_wall_total),
-    );
-    extra.insert(
-        "vertebrox_wall_seconds".into(),
-        serde_json::json!(vx_wall_total),
-    );
-    extra.insert(
-        "reference".into(),
-        serde_json::json!(format!(
-            "FiPy {} (cell-centred upwind FV, Newton sweeps, LinearLUSolver)",
-            reference
-                .get("fipy_version")
-                .and_then(|v| v.as_str())
-                .unwrap_or("?")
-        )),
-    );
+        reference_wall_seconds: ref_wall_total,
+        vertebrox_wall_seconds: vx_wall_total,
+        reference: reference_label(&reference, "FiPy", "fipy_version", "cell-centred upwind FV, Newton sweeps, LinearLUSolver"),
+    });
     Ok(CaseReport {
         case: CASE.into(),
         pass: failures.is_empty(),

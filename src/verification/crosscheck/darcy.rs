@@ -12,6 +12,7 @@
 //! so their difference must shrink at order ≈ 2. Gate: fitted order of the relative nodal L2
 //! difference ≥ 1.8 over the three levels.
 
+use super::{common_fields, reference_label, CommonFields};
 use super::{get_f64, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
@@ -236,31 +237,20 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
     let mut extra = BTreeMap::new();
     extra.insert("max_rel_difference".into(), serde_json::json!(max_finest));
     extra.insert("l2_rel_difference".into(), serde_json::json!(finest));
-    extra.insert(
-        "quantity".into(),
-        serde_json::json!("nodal pressure, box vs Galerkin, relative to Δp (finest level)"),
-    );
-    extra.insert(
-        "tolerance".into(),
-        serde_json::json!(format!("order ≥ {REQUIRED_ORDER}")),
-    );
-    extra.insert(
-        "reference_wall_seconds".into(),
-        serde_json::json!(ref_wall_total),
-    );
-    extra.insert(
-        "vertebrox_wall_seconds".into(),
-        serde_json::json!(vx_wall_total),
-    );
-    extra.insert(
-        "reference".into(),
-        serde_json::json!(format!(
-            "NGSolve {} (H1 order 1 Galerkin, sparsecholesky)",
-            reference
-                .get("ngsolve_version")
-                .and_then(|v| v.as_str())
-                .unwrap_or("?")
-        )),
+    common_fields(
+        &mut extra,
+        CommonFields {
+            quantity: "nodal pressure, box vs Galerkin, relative to Δp (finest level)",
+            tolerance: serde_json::json!(format!("order ≥ {REQUIRED_ORDER}")),
+            reference_wall_seconds: ref_wall_total,
+            vertebrox_wall_seconds: vx_wall_total,
+            reference: reference_label(
+                &reference,
+                "NGSolve",
+                "ngsolve_version",
+                "H1 order 1 Galerkin, sparsecholesky",
+            ),
+        },
     );
     Ok(CaseReport {
         case: CASE.into(),

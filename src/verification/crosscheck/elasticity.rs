@@ -13,6 +13,7 @@
 //! integrates exactly. Same discrete problem ⇒ nodal displacements agree to the round-off of
 //! two direct solvers: gate `max |u_vx − u_ng| / max |u_ng| ≤ 1e-8`.
 
+use super::{common_fields, reference_label, CommonFields};
 use super::{get_f64, get_rows, max_rel_difference, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::Result;
@@ -219,19 +220,20 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
     errors.insert("u_max_rel_difference".to_string(), diff);
     let mut extra = BTreeMap::new();
     extra.insert("max_rel_difference".into(), serde_json::json!(diff));
-    extra.insert("tolerance".into(), serde_json::json!(TOLERANCE));
-    extra.insert("quantity".into(), serde_json::json!("nodal displacement u"));
-    extra.insert("reference_wall_seconds".into(), serde_json::json!(ref_wall));
-    extra.insert("vertebrox_wall_seconds".into(), serde_json::json!(wall));
-    extra.insert(
-        "reference".into(),
-        serde_json::json!(format!(
-            "NGSolve {} (H1 order 1, sparsecholesky)",
-            reference
-                .get("ngsolve_version")
-                .and_then(|v| v.as_str())
-                .unwrap_or("?")
-        )),
+    common_fields(
+        &mut extra,
+        CommonFields {
+            quantity: "nodal displacement u",
+            tolerance: serde_json::json!(TOLERANCE),
+            reference_wall_seconds: ref_wall,
+            vertebrox_wall_seconds: wall,
+            reference: reference_label(
+                &reference,
+                "NGSolve",
+                "ngsolve_version",
+                "H1 order 1, sparsecholesky",
+            ),
+        },
     );
     let mut level_extra = BTreeMap::new();
     level_extra.insert("reference_wall_seconds".into(), serde_json::json!(ref_wall));

@@ -12,6 +12,7 @@
 //! cell centres); all three are O(h²) (second-order two-point fluxes with smooth K): gate
 //! fitted order ≥ 1.8.
 
+use super::{common_fields, reference_label, CommonFields};
 use super::{get_f64, get_rows, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
@@ -226,31 +227,20 @@ pub fn run(dir: &Path) -> Result<CaseReport> {
     extra.insert("max_rel_difference".into(), serde_json::json!(pd[last].1));
     extra.insert("vertebrox_p_max".into(), serde_json::json!(pv[last].1));
     extra.insert("fipy_p_max".into(), serde_json::json!(pf[last].1));
-    extra.insert(
-        "quantity".into(),
-        serde_json::json!("pressure / p_in, max over nodes (finest level, N = 80)"),
-    );
-    extra.insert(
-        "tolerance".into(),
-        serde_json::json!(format!("orders ≥ {REQUIRED_ORDER}")),
-    );
-    extra.insert(
-        "reference_wall_seconds".into(),
-        serde_json::json!(ref_wall_total),
-    );
-    extra.insert(
-        "vertebrox_wall_seconds".into(),
-        serde_json::json!(vx_wall_total),
-    );
-    extra.insert(
-        "reference".into(),
-        serde_json::json!(format!(
-            "FiPy {} (cell-centred FV, DiffusionTerm, LinearLUSolver)",
-            reference
-                .get("fipy_version")
-                .and_then(|v| v.as_str())
-                .unwrap_or("?")
-        )),
+    common_fields(
+        &mut extra,
+        CommonFields {
+            quantity: "pressure / p_in, max over nodes (finest level, N = 80)",
+            tolerance: serde_json::json!(format!("orders ≥ {REQUIRED_ORDER}")),
+            reference_wall_seconds: ref_wall_total,
+            vertebrox_wall_seconds: vx_wall_total,
+            reference: reference_label(
+                &reference,
+                "FiPy",
+                "fipy_version",
+                "cell-centred FV, DiffusionTerm, LinearLUSolver",
+            ),
+        },
     );
     Ok(CaseReport {
         case: CASE.into(),

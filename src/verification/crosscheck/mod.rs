@@ -157,3 +157,50 @@ pub fn max_rel_difference(a: &[f64], b: &[f64]) -> f64 {
 pub(crate) fn holds(value: f64, bound: f64) -> bool {
     value <= bound
 }
+
+/// The fields every cross-check report carries besides its case-specific ones (the contract
+/// of `verification/README.md`'s table).
+pub(crate) struct CommonFields<'a> {
+    /// What is compared.
+    pub quantity: &'a str,
+    /// The gate, as a number or a description.
+    pub tolerance: serde_json::Value,
+    /// Reference code's wall time [s].
+    pub reference_wall_seconds: f64,
+    /// vertebrox's wall time [s].
+    pub vertebrox_wall_seconds: f64,
+    /// Reference code, version and method.
+    pub reference: String,
+}
+
+/// Insert the [`CommonFields`] into a report's `extra` map.
+pub(crate) fn common_fields(
+    extra: &mut std::collections::BTreeMap<String, serde_json::Value>,
+    f: CommonFields<'_>,
+) {
+    extra.insert("quantity".into(), serde_json::json!(f.quantity));
+    extra.insert("tolerance".into(), f.tolerance);
+    extra.insert(
+        "reference_wall_seconds".into(),
+        serde_json::json!(f.reference_wall_seconds),
+    );
+    extra.insert(
+        "vertebrox_wall_seconds".into(),
+        serde_json::json!(f.vertebrox_wall_seconds),
+    );
+    extra.insert("reference".into(), serde_json::json!(f.reference));
+}
+
+/// "CODE VERSION (METHOD)" with the version read from the reference output's `version_key`.
+pub(crate) fn reference_label(
+    reference: &serde_json::Value,
+    code: &str,
+    version_key: &str,
+    method: &str,
+) -> String {
+    let version = reference
+        .get(version_key)
+        .and_then(|v| v.as_str())
+        .unwrap_or("?");
+    format!("{code} {version} ({method})")
+}
