@@ -151,6 +151,7 @@ fn newtonian_fluid_gives_mu_for_every_model() {
         UpscalingModel::AverageViscosity {
             r_char_m: 0.32e-3,
             variant: Default::default(),
+            tabulated: false,
         },
     ]
     .iter()

@@ -799,6 +799,41 @@ impl NonlinearSystem for TpmSystem<'_> {
         )
     }
 
+    /// Saturation steps toward a degenerate end of the relative permeability are taken in the
+    /// variable ψ = s^m in which the vanishing mobility is linear (m the Brooks–Corey exponent
+    /// at that end: k_r^M ~ s^b as s → 0, k_r^C ~ a (1 − s)^3 as s → 1). Newton in s needs
+    /// about ln(s_end/s_start)/ln(1 − 1/m) iterations to drain a box (linear convergence with
+    /// ratio 0.73 at λ_bc = 3); in ψ it needs one or two. The mapped step
+    /// s (1 + m Δs/s)^(1/m) equals s + Δs + O(Δs²/s), so quadratic convergence is kept; steps
+    /// away from the end and all other unknowns are straight.
+    fn trial_point(&self, x: &[f64], dx: &[f64], alpha: f64, out: &mut [f64]) {
+        for ((o, xi), di) in out.iter_mut().zip(x).zip(dx) {
+            *o = xi + alpha * di;
+        }
+        let (
+            Some(so),
+            Phases::Two {
+                relative_permeability: bc,
+                ..
+            },
+        ) = (self.dofs.s, &self.problem.physics.phases)
+        else {
+            return;
+        };
+        let m_marrow = bc.marrow_exponent();
+        let m_cement = 3.0;
+        let bs = self.dofs.block;
+        for v in 0..self.dofs.n_vertices {
+            let i = v * bs + so;
+            let (s, ds) = (x[i], alpha * dx[i]);
+            out[i] = if ds < 0.0 {
+                degenerate_step(s, ds, m_marrow)
+            } else {
+                1.0 - degenerate_step(1.0 - s, -ds, m_cement)
+            };
+        }
+    }
+
     fn max_step(&self, _x: &[f64], dx: &[f64]) -> f64 {
         let Some(so) = self.dofs.s else { return 1.0 };
         let bs = self.dofs.block;
@@ -809,6 +844,26 @@ impl NonlinearSystem for TpmSystem<'_> {
             1.0
         }
     }
+}
+
+/// A decrease `dz < 0` of a saturation-like `z ∈ (0, 1]` taken in ψ = z^m:
+/// ψ_new = ψ g(t), t = 1 + m dz/z, z_new = z g(t)^(1/m), with g(t) = t for t ≥ τ = 0.1 and the
+/// C¹ continuation g(t) = τ²/(2τ − t) below (where the linearised ψ would not stay
+/// positive): z_new stays positive, where k_r and its derivative do not vanish, and depends
+/// smoothly on the line-search factor that scales `dz`. Increases, and z ≤ 0, are straight.
+#[inline]
+fn degenerate_step(z: f64, dz: f64, m: f64) -> f64 {
+    const TAU: f64 = 0.1;
+    if dz >= 0.0 || z <= 0.0 {
+        return z + dz;
+    }
+    let t = 1.0 + m * dz / z;
+    let g = if t >= TAU {
+        t
+    } else {
+        TAU * TAU / (2.0 * TAU - t)
+    };
+    z * g.powf(1.0 / m)
 }
 
 /// The field of unknown `field` as a vector over vertices.

@@ -190,6 +190,7 @@ fn upscaling_model(args: &Args) -> Result<UpscalingModel> {
         ModelName::AverageViscosity => UpscalingModel::AverageViscosity {
             r_char_m: args.r_char,
             variant: args.variant,
+            tabulated: false,
         },
     })
 }

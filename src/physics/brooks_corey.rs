@@ -49,6 +49,12 @@ impl BrooksCorey {
         1.0 + 2.0 / self.lambda_bc
     }
 
+    /// Exponent b = (2+3λ)/λ of the marrow law k_r^M = s^b.
+    #[inline]
+    pub fn marrow_exponent(&self) -> f64 {
+        self.b()
+    }
+
     /// Exponent b = (2+3λ)/λ of the marrow law.
     #[inline]
     fn b(&self) -> f64 {

@@ -82,7 +82,16 @@ pub enum UpscalingModel {
         /// Kinematic variant (math-reference §3.2), default A.
         #[serde(default)]
         variant: crate::physics::average_viscosity::Variant,
+        /// Evaluate through a table built once per fluid (cubic Hermite in ln of the input,
+        /// relative error < 1e-8, about 8× cheaper per evaluation) instead of the exact model.
+        /// Default true; `tabulated = false` selects the exact model.
+        #[serde(default = "default_tabulated")]
+        tabulated: bool,
     },
+}
+
+fn default_tabulated() -> bool {
+    true
 }
 
 impl UpscalingModel {
@@ -94,10 +103,30 @@ impl UpscalingModel {
             UpscalingModel::Cannella => std::sync::Arc::new(CapillaryBundle::cannella()),
             UpscalingModel::HirasakiPope => std::sync::Arc::new(CapillaryBundle::hirasaki_pope()),
             UpscalingModel::CapillaryBundle { c } => std::sync::Arc::new(CapillaryBundle::new(*c)?),
-            UpscalingModel::AverageViscosity { r_char_m, variant } => {
-                std::sync::Arc::new(AverageViscosity::new(*r_char_m, *variant)?)
-            }
+            UpscalingModel::AverageViscosity {
+                r_char_m, variant, ..
+            } => std::sync::Arc::new(AverageViscosity::new(*r_char_m, *variant)?),
         })
+    }
+
+    /// The model as a run uses it for `fluid`: [`Self::build`], except that a `tabulated`
+    /// average-viscosity model is tabulated for this fluid once.
+    pub fn build_for(
+        &self,
+        fluid: &crate::physics::carreau::Carreau,
+    ) -> crate::Result<std::sync::Arc<dyn Upscaling>> {
+        use crate::physics::average_viscosity::{AverageViscosity, AverageViscosityTable};
+        match self {
+            UpscalingModel::AverageViscosity {
+                r_char_m,
+                variant,
+                tabulated: true,
+            } => Ok(std::sync::Arc::new(AverageViscosityTable::new(
+                AverageViscosity::new(*r_char_m, *variant)?,
+                fluid,
+            )?)),
+            _ => self.build(),
+        }
     }
 }
 
@@ -121,7 +150,8 @@ mod tests {
             m,
             UpscalingModel::AverageViscosity {
                 r_char_m: 0.32e-3,
-                variant: crate::physics::average_viscosity::Variant::A
+                variant: crate::physics::average_viscosity::Variant::A,
+                tabulated: true,
             }
         );
         assert_eq!(m.build().unwrap().name(), "average-viscosity");
@@ -162,6 +192,7 @@ mod tests {
         let e = UpscalingModel::AverageViscosity {
             r_char_m: 0.0,
             variant: Default::default(),
+            tabulated: false,
         }
         .build()
         .unwrap_err();

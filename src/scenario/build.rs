@@ -144,7 +144,7 @@ pub fn fluid_law(key: &str, spec: &FluidSpec) -> Result<FluidLaw> {
         })?;
         Some(
             model
-                .build()
+                .build_for(&carreau)
                 .map_err(|e| keyed(e, &format!("{key}.upscaling")))?,
         )
     };

@@ -45,6 +45,15 @@ pub trait NonlinearSystem {
     fn max_step(&self, _x: &[f64], _dx: &[f64]) -> f64 {
         1.0
     }
+    /// The trial point of the line search, `x + α dx` by default. A system may bend the path
+    /// (for instance to take saturation steps in a variable in which a degenerate mobility is
+    /// linear, see `TpmSystem`), provided the bent step agrees with `α dx` to first order, so
+    /// that Newton's local quadratic convergence is kept.
+    fn trial_point(&self, x: &[f64], dx: &[f64], alpha: f64, out: &mut [f64]) {
+        for ((o, xi), di) in out.iter_mut().zip(x).zip(dx) {
+            *o = xi + alpha * di;
+        }
+    }
     /// Optional split of the unknowns into two groups (true = group 1, e.g. mechanics) for the
     /// block preconditioner of the lagged strategy. Default: no split.
     fn block_split(&self) -> Option<Vec<bool>> {
@@ -425,9 +434,7 @@ impl Newton {
             let mut alpha = alpha_max;
             let mut accepted = false;
             for _ in 0..=self.params.max_backtracks {
-                for i in 0..n {
-                    x_trial[i] = x[i] + alpha * dx[i];
-                }
+                system.trial_point(x, &dx, alpha, &mut x_trial);
                 let clock = std::time::Instant::now();
                 system
                     .evaluate(&x_trial, &mut r_trial, Some(&mut self.jac))
@@ -460,6 +467,22 @@ impl Newton {
             res_inf = norm_inf_scaled(&r, &self.row_scale);
             res_2 = norm2_scaled(&r, &self.row_scale);
             if self.trace {
+                // Where the largest scaled update and residual are (dof index and value).
+                let argmax = |v: &[f64], w: &[f64]| {
+                    (0..n).fold(0, |b, i| {
+                        if (v[i] * w[i]).abs() > (v[b] * w[b]).abs() {
+                            i
+                        } else {
+                            b
+                        }
+                    })
+                };
+                let inv_scale: Vec<f64> = self.var_scale.iter().map(|s| 1.0 / s).collect();
+                let (iu, ir) = (argmax(&dx, &inv_scale), argmax(&r, &self.row_scale));
+                eprintln!(
+                    "    largest update at dof {iu} (x {:.4e}, dx {:.3e}); largest residual at dof {ir} (x {:.4e})",
+                    x[iu], alpha * dx[iu], x[ir]
+                );
                 eprintln!(
                     "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), LU {} GMRES {}",
                     info.factorizations, info.krylov_iterations
