@@ -790,6 +790,11 @@ impl NonlinearSystem for TpmSystem<'_> {
         v
     }
 
+    fn flow_blocks(&self) -> Option<(usize, usize)> {
+        // Per vertex the flow unknowns are (p) or (p, s), pressure first.
+        Some((1 + usize::from(self.dofs.s.is_some()), 0))
+    }
+
     fn block_split(&self) -> Option<Vec<bool>> {
         let u = self.dofs.u?;
         Some(

@@ -1,7 +1,11 @@
-//! Linear and nonlinear solvers: sparse LU (faer) and a damped Newton method.
+//! Linear and nonlinear solvers: sparse LU (faer), block ILU(0), the CPR and mechanics/flow
+//! block preconditioners, GMRES and a damped Newton method.
 
+pub mod block_ilu;
 pub mod block_preconditioner;
+pub mod cpr;
 pub mod csc_matrix;
 pub mod gmres;
 pub mod newton;
+pub mod sparse_cholesky;
 pub mod sparse_lu;

@@ -8,7 +8,8 @@
 //! consistent quantities, so iterates and convergence decisions do not depend on the unit
 //! system. The linear solve uses the scaled matrix `D_r J D_x` (better pivoting).
 //!
-//! Convergence: `‖D_r r‖_∞ ≤ residual_tol` and `‖D_x⁻¹ Δx‖_∞ ≤ update_tol` (the last update).
+//! Convergence: `‖D_r r‖_∞ ≤ residual_tol` and `‖D_x⁻¹ Δx‖_∞ ≤ update_tol` (the last update),
+//! or `‖D_r r‖_∞ ≤ 10⁻³ residual_tol` alone.
 //! A plain Newton with clipping is known to converge to a wrong front when the injected fluid
 //! is much more viscous than the resident one (math-reference §4.4); the line search below is
 //! what prevents that.
@@ -16,6 +17,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use super::block_preconditioner::BlockPreconditioner;
+use super::cpr::Cpr;
 use super::csc_matrix::CscMatrix;
 use super::gmres::{gmres, GmresParams};
 use super::sparse_lu::SparseLu;
@@ -54,6 +56,12 @@ pub trait NonlinearSystem {
             *o = xi + alpha * di;
         }
     }
+    /// Layout of the flow unknowns (after the mechanics group of [`Self::block_split`] is
+    /// removed): unknowns per vertex and the pressure's offset in that block, for the CPR
+    /// preconditioner. Default: none (CPR unavailable, the LU strategies are used).
+    fn flow_blocks(&self) -> Option<(usize, usize)> {
+        None
+    }
     /// Optional split of the unknowns into two groups (true = group 1, e.g. mechanics) for the
     /// block preconditioner of the lagged strategy. Default: no split.
     fn block_split(&self) -> Option<Vec<bool>> {
@@ -73,9 +81,11 @@ pub struct NewtonParams {
     pub max_iterations: u32,
     /// Maximum step halvings in the line search.
     pub max_backtracks: u32,
-    /// Linear solves: `lagged-lu` (GMRES preconditioned by the last LU factorization, which is
-    /// refreshed only when GMRES needs more than `refactor_krylov_iterations`) or `direct`
-    /// (a new LU every iteration).
+    /// Linear solves: `cpr` (default: GMRES preconditioned by the two-stage CPR preconditioner
+    /// of the flow unknowns, inside the mechanics/flow block preconditioner for coupled
+    /// systems; refreshed only when GMRES needs more than `refactor_krylov_iterations`),
+    /// `lagged-lu` (the same with a sparse LU of the flow unknowns instead of CPR) or `direct`
+    /// (a new LU of the whole system every iteration).
     pub linear_solver: LinearSolverChoice,
     /// GMRES iterations above which the next iteration refactorizes (lagged-lu).
     pub refactor_krylov_iterations: usize,
@@ -91,6 +101,10 @@ pub enum LinearSolverChoice {
     Direct,
     /// GMRES with the last sparse LU as preconditioner; refactorized when it degrades.
     LaggedLu,
+    /// GMRES with the two-stage CPR preconditioner of the flow unknowns (exact pressure
+    /// solve, block ILU(0)); for coupled systems inside the mechanics/flow block
+    /// preconditioner. Falls back to the LU strategies when the system has one fluid.
+    Cpr,
 }
 
 impl Default for NewtonParams {
@@ -100,7 +114,7 @@ impl Default for NewtonParams {
             update_tol: 1e-8,
             max_iterations: 20,
             max_backtracks: 10,
-            linear_solver: LinearSolverChoice::LaggedLu,
+            linear_solver: LinearSolverChoice::Cpr,
             refactor_krylov_iterations: 8,
             krylov_rel_tol: 1e-7,
         }
@@ -186,6 +200,8 @@ pub struct Newton {
     refactor_next: bool,
     /// Block preconditioner (coupled systems), if the system offers a split.
     block: Option<BlockPreconditioner>,
+    /// CPR preconditioner (uncoupled flow systems, `linear_solver = cpr`).
+    cpr: Option<Cpr>,
 }
 
 fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
@@ -204,6 +220,17 @@ impl Newton {
     /// A solver for `system` (takes its pattern and variable scale).
     pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
         let var_scale = system.variable_scale();
+        let flow = system
+            .flow_blocks()
+            .filter(|&(bs, _)| bs >= 2 && params.linear_solver == LinearSolverChoice::Cpr);
+        let block = system
+            .block_split()
+            .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
+            .map(|g| BlockPreconditioner::new(&system.jacobian_pattern(), g, flow));
+        let cpr = match (&block, flow) {
+            (None, Some((bs, p))) => Cpr::new(&system.jacobian_pattern(), bs, p).ok(),
+            _ => None,
+        };
         Newton {
             params,
             jac: system.jacobian_pattern(),
@@ -213,16 +240,15 @@ impl Newton {
             trace: std::env::var_os("VERTEBROX_TRACE_NEWTON").is_some(),
             lu_row_scale: Vec::new(),
             refactor_next: false,
-            block: system
-                .block_split()
-                .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
-                .map(|g| BlockPreconditioner::new(&system.jacobian_pattern(), g)),
+            block,
+            cpr,
         }
     }
 
     /// Number of LU factorizations so far (monolithic and block).
     pub fn factorizations(&self) -> usize {
         self.lu.factorizations
+            + self.cpr.as_ref().map(|c| c.factorizations).unwrap_or(0)
             + self
                 .block
                 .as_ref()
@@ -267,8 +293,11 @@ impl Newton {
             dy.copy_from_slice(rhs);
             this.lu.solve_in_place(dy)
         };
-        if self.params.linear_solver == LinearSolverChoice::LaggedLu && self.block.is_some() {
+        if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
             return self.block_solve(rhs, dy, info);
+        }
+        if self.cpr.is_some() {
+            return self.cpr_solve(rhs, dy, info);
         }
         if self.params.linear_solver == LinearSolverChoice::Direct
             || self.lu_row_scale.is_empty()
@@ -316,6 +345,62 @@ impl Newton {
         }
     }
 
+    /// GMRES with the CPR preconditioner, refactorized at the start of a solve, when GMRES
+    /// degrades and when it fails; the monolithic LU is the last resort.
+    fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
+        let n = rhs.len();
+        let params = GmresParams {
+            rel_tol: self.params.krylov_rel_tol,
+            restart: 3 * self.params.refactor_krylov_iterations.max(1),
+            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
+        };
+        for attempt in 0..2 {
+            if self.lu_row_scale.is_empty() || self.refactor_next || attempt > 0 {
+                let cpr = self.cpr.as_mut().expect("CPR preconditioner");
+                if cpr.factor(&self.jac).is_err() {
+                    break;
+                }
+                self.lu_row_scale.clone_from(&self.row_scale);
+                self.refactor_next = false;
+                info.factorizations += 1;
+            }
+            let ratio: Vec<f64> = self
+                .lu_row_scale
+                .iter()
+                .zip(&self.row_scale)
+                .map(|(a, b)| a / b)
+                .collect();
+            let cpr = self.cpr.as_ref().expect("CPR preconditioner");
+            let jac = &self.jac;
+            let mut scaled = vec![0.0; n];
+            let result = gmres(
+                n,
+                rhs,
+                dy,
+                &params,
+                |v, out| jac.mul_vec(v, out),
+                |v, out| {
+                    for i in 0..n {
+                        scaled[i] = v[i] * ratio[i];
+                    }
+                    cpr.apply(&scaled, out)
+                },
+            );
+            if let Ok(g) = result {
+                info.krylov_iterations += g.iterations as u32;
+                if g.iterations > self.params.refactor_krylov_iterations {
+                    self.refactor_next = true;
+                }
+                return Ok(());
+            }
+        }
+        self.lu.factor(&self.jac)?;
+        info.factorizations += 1;
+        self.refactor_next = true;
+        dy.copy_from_slice(rhs);
+        self.lu.solve_in_place(dy)
+    }
+
     /// GMRES with the block preconditioner (mechanics / flow); refactorizes the flow block when
     /// GMRES degrades, both blocks if it fails, and falls back to the monolithic LU last.
     fn block_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
@@ -328,7 +413,7 @@ impl Newton {
         for attempt in 0..3 {
             let block = self.block.as_mut().expect("block preconditioner");
             if block.is_empty() || self.refactor_next || attempt > 0 {
-                block.refactor(&self.jac, &self.row_scale, attempt > 1)?;
+                block.refactor(&self.jac, &self.row_scale, &self.var_scale, attempt > 1)?;
                 info.factorizations += 1;
                 self.refactor_next = false;
             }
@@ -391,8 +476,13 @@ impl Newton {
         let mut r_trial = vec![0.0; n];
         let mut update_inf = f64::INFINITY;
         loop {
+            // The update test guards against a small residual far from the root; once the
+            // residual is a thousand times below its tolerance (Newton's quadratic phase) it
+            // adds nothing but one more solve.
             if res_inf <= self.params.residual_tol
-                && (info.iterations == 0 || update_inf <= self.params.update_tol)
+                && (info.iterations == 0
+                    || update_inf <= self.params.update_tol
+                    || res_inf <= 1e-3 * self.params.residual_tol)
             {
                 info.residual_norm = res_inf;
                 info.update_norm = if info.iterations == 0 {

@@ -1,0 +1,383 @@
+//! Block incomplete LU factorization with zero fill, ILU(0), for matrices whose unknowns are
+//! interleaved per vertex in blocks of `bs` (Saad, *Iterative Methods for Sparse Linear
+//! Systems*, §10.3 and §10.7 for the block form).
+//!
+//! The block pattern is the vertex graph of the matrix (block (v, w) present when any entry
+//! couples an unknown of v with one of w). The factors keep exactly that pattern: with
+//! A = [A_vw] in block-CSR, for every block row i in order, for every k < i with A_ik present,
+//! A_ik ← A_ik U_kk⁻¹ and A_ij ← A_ij − A_ik A_kj for the j > k present in both rows i and k;
+//! then U_ii⁻¹ is stored. Solving is one forward and one backward block sweep. A singular
+//! diagonal block is an error, never a panic or a NaN.
+
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
+use super::csc_matrix::CscMatrix;
+use crate::error::{Error, Result};
+
+/// ILU(0) factors in block-CSR form, reusable for matrices of one pattern.
+#[derive(Debug, Clone)]
+pub struct BlockIlu0 {
+    bs: usize,
+    nb: usize,
+    row_ptr: Vec<usize>,
+    col: Vec<usize>,
+    diag: Vec<usize>,
+    /// Block values, row-major bs×bs per block.
+    values: Vec<f64>,
+    /// Inverses of the factored diagonal blocks.
+    dinv: Vec<f64>,
+    /// Where CSC entry k of the source matrix goes in `values`.
+    map: Vec<usize>,
+}
+
+/// Invert the dense row-major `bs`×`bs` matrix `a` into `inv` by Gauss–Jordan elimination with
+/// partial pivoting. Returns false when a pivot is zero or not finite relative to the matrix.
+pub fn invert_small(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
+    let mut m = a.to_vec();
+    inv.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..bs {
+        inv[i * bs + i] = 1.0;
+    }
+    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for c in 0..bs {
+        let piv = (c..bs)
+            .max_by(|&x, &y| m[x * bs + c].abs().total_cmp(&m[y * bs + c].abs()))
+            .expect("non-empty range");
+        let pivot = m[piv * bs + c].abs();
+        if pivot.is_nan() || pivot <= 1e-14 * scale {
+            return false;
+        }
+        if piv != c {
+            for k in 0..bs {
+                m.swap(c * bs + k, piv * bs + k);
+                inv.swap(c * bs + k, piv * bs + k);
+            }
+        }
+        let d = 1.0 / m[c * bs + c];
+        for k in 0..bs {
+            m[c * bs + k] *= d;
+            inv[c * bs + k] *= d;
+        }
+        for r in 0..bs {
+            if r != c {
+                let f = m[r * bs + c];
+                if f != 0.0 {
+                    for k in 0..bs {
+                        m[r * bs + k] -= f * m[c * bs + k];
+                        inv[r * bs + k] -= f * inv[c * bs + k];
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
+impl BlockIlu0 {
+    /// The block pattern of `pattern` (n = nb·bs unknowns, interleaved per vertex).
+    pub fn new(pattern: &CscMatrix, bs: usize) -> Self {
+        assert!(
+            bs > 0 && pattern.n % bs == 0,
+            "matrix size is a multiple of the block"
+        );
+        let nb = pattern.n / bs;
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        for j in 0..pattern.n {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                rows[pattern.row_idx[k] / bs].push(j / bs);
+            }
+        }
+        for i in 0..nb {
+            rows[i].push(i); // the diagonal block is always present
+        }
+        let mut row_ptr = vec![0];
+        let mut col = Vec::new();
+        let mut diag = vec![0; nb];
+        for (i, r) in rows.iter_mut().enumerate() {
+            r.sort_unstable();
+            r.dedup();
+            for &c in r.iter() {
+                if c == i {
+                    diag[i] = col.len();
+                }
+                col.push(c);
+            }
+            row_ptr.push(col.len());
+        }
+        let mut map = vec![0; pattern.nnz()];
+        for j in 0..pattern.n {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
+                let (bi, bj) = (i / bs, j / bs);
+                let pos = row_ptr[bi]
+                    + col[row_ptr[bi]..row_ptr[bi + 1]]
+                        .binary_search(&bj)
+                        .expect("block in pattern");
+                map[k] = pos * bs * bs + (i % bs) * bs + (j % bs);
+            }
+        }
+        BlockIlu0 {
+            bs,
+            nb,
+            values: vec![0.0; col.len() * bs * bs],
+            dinv: vec![0.0; nb * bs * bs],
+            row_ptr,
+            col,
+            diag,
+            map,
+        }
+    }
+
+    /// Factorize the values of `a` (same pattern as at construction).
+    pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        for (k, &pos) in self.map.iter().enumerate() {
+            self.values[pos] += a.values[k];
+        }
+        let mut where_in_row = vec![usize::MAX; self.nb];
+        let mut lik = vec![0.0; b2];
+        let mut prod = vec![0.0; b2];
+        for i in 0..self.nb {
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                where_in_row[self.col[p]] = p;
+            }
+            for p in self.row_ptr[i]..self.diag[i] {
+                let k = self.col[p];
+                // L_ik = A_ik U_kk⁻¹
+                mat_mul(
+                    &self.values[p * b2..(p + 1) * b2],
+                    &self.dinv[k * b2..(k + 1) * b2],
+                    &mut lik,
+                    bs,
+                );
+                self.values[p * b2..(p + 1) * b2].copy_from_slice(&lik);
+                for q in self.diag[k] + 1..self.row_ptr[k + 1] {
+                    let j = self.col[q];
+                    let t = where_in_row[j];
+                    if t != usize::MAX {
+                        mat_mul(&lik, &self.values[q * b2..(q + 1) * b2], &mut prod, bs);
+                        for (v, d) in self.values[t * b2..(t + 1) * b2].iter_mut().zip(&prod) {
+                            *v -= d;
+                        }
+                    }
+                }
+            }
+            let d = self.diag[i];
+            let (head, tail) = self.dinv.split_at_mut(i * b2);
+            let _ = head;
+            if !invert_small(&self.values[d * b2..(d + 1) * b2], &mut tail[..b2], bs) {
+                return Err(Error::numerical(
+                    "block ILU(0)",
+                    format!("singular diagonal block at block row {i}"),
+                ));
+            }
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                where_in_row[self.col[p]] = usize::MAX;
+            }
+        }
+        Ok(())
+    }
+
+    /// x = (L U)⁻¹ b with the last factorization.
+    pub fn solve(&self, b: &[f64], x: &mut [f64]) {
+        x.copy_from_slice(b);
+        match self.bs {
+            1 => self.sweeps::<1>(x),
+            2 => self.sweeps::<2>(x),
+            3 => self.sweeps::<3>(x),
+            _ => self.sweeps_dyn(x),
+        }
+    }
+
+    /// Forward and backward sweeps for a block size known at compile time (the hot path).
+    fn sweeps<const B: usize>(&self, x: &mut [f64]) {
+        let b2 = B * B;
+        // Forward: y_i = b_i − Σ_{k<i} L_ik y_k (unit block diagonal).
+        for i in 0..self.nb {
+            let mut acc = [0.0; B];
+            acc.copy_from_slice(&x[i * B..(i + 1) * B]);
+            for p in self.row_ptr[i]..self.diag[i] {
+                let k = self.col[p];
+                let blk = &self.values[p * b2..(p + 1) * b2];
+                for r in 0..B {
+                    for c in 0..B {
+                        acc[r] -= blk[r * B + c] * x[k * B + c];
+                    }
+                }
+            }
+            x[i * B..(i + 1) * B].copy_from_slice(&acc);
+        }
+        // Backward: x_i = U_ii⁻¹ (y_i − Σ_{j>i} U_ij x_j).
+        for i in (0..self.nb).rev() {
+            let mut acc = [0.0; B];
+            acc.copy_from_slice(&x[i * B..(i + 1) * B]);
+            for p in self.diag[i] + 1..self.row_ptr[i + 1] {
+                let j = self.col[p];
+                let blk = &self.values[p * b2..(p + 1) * b2];
+                for r in 0..B {
+                    for c in 0..B {
+                        acc[r] -= blk[r * B + c] * x[j * B + c];
+                    }
+                }
+            }
+            let di = &self.dinv[i * b2..(i + 1) * b2];
+            for r in 0..B {
+                let mut s = 0.0;
+                for c in 0..B {
+                    s += di[r * B + c] * acc[c];
+                }
+                x[i * B + r] = s;
+            }
+        }
+    }
+
+    /// The same sweeps for any block size.
+    fn sweeps_dyn(&self, x: &mut [f64]) {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        let mut acc = vec![0.0; bs];
+        for i in 0..self.nb {
+            acc.copy_from_slice(&x[i * bs..(i + 1) * bs]);
+            for p in self.row_ptr[i]..self.diag[i] {
+                let k = self.col[p];
+                let blk = &self.values[p * b2..(p + 1) * b2];
+                for r in 0..bs {
+                    for c in 0..bs {
+                        acc[r] -= blk[r * bs + c] * x[k * bs + c];
+                    }
+                }
+            }
+            x[i * bs..(i + 1) * bs].copy_from_slice(&acc);
+        }
+        for i in (0..self.nb).rev() {
+            acc.copy_from_slice(&x[i * bs..(i + 1) * bs]);
+            for p in self.diag[i] + 1..self.row_ptr[i + 1] {
+                let j = self.col[p];
+                let blk = &self.values[p * b2..(p + 1) * b2];
+                for r in 0..bs {
+                    for c in 0..bs {
+                        acc[r] -= blk[r * bs + c] * x[j * bs + c];
+                    }
+                }
+            }
+            let di = &self.dinv[i * b2..(i + 1) * b2];
+            for r in 0..bs {
+                let mut s = 0.0;
+                for c in 0..bs {
+                    s += di[r * bs + c] * acc[c];
+                }
+                x[i * bs + r] = s;
+            }
+        }
+    }
+}
+
+/// out = a b for dense row-major bs×bs blocks.
+#[inline]
+fn mat_mul(a: &[f64], b: &[f64], out: &mut [f64], bs: usize) {
+    for r in 0..bs {
+        for c in 0..bs {
+            let mut s = 0.0;
+            for k in 0..bs {
+                s += a[r * bs + k] * b[k * bs + c];
+            }
+            out[r * bs + c] = s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Block tridiagonal matrices (bs = 1, 2 and 4, the last on the generic path): ILU(0) has
+    /// no fill to drop, so it is the exact LU and one solve reproduces x to round-off.
+    #[test]
+    fn exact_for_block_tridiagonal() {
+        for bs in [1, 2, 4] {
+            exact_for_block_tridiagonal_with(bs);
+        }
+    }
+
+    fn exact_for_block_tridiagonal_with(bs: usize) {
+        let nb = 6;
+        let n = nb * bs;
+        let mut dense = vec![0.0; n * n];
+        for i in 0..nb {
+            for (dj, scale) in [(-1i64, -0.7), (0, 4.0), (1, -1.3)] {
+                let j = i as i64 + dj;
+                if j < 0 || j >= nb as i64 {
+                    continue;
+                }
+                let j = j as usize;
+                for r in 0..bs {
+                    for c in 0..bs {
+                        let v = if dj == 0 && r == c {
+                            scale
+                        } else {
+                            scale * 0.1 * (1 + r + 2 * c) as f64
+                        };
+                        dense[(i * bs + r) * n + j * bs + c] = v;
+                    }
+                }
+            }
+        }
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                if dense[i * n + j] != 0.0 {
+                    row_idx.push(i);
+                    values.push(dense[i * n + j]);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 0.5).collect();
+        let mut b = vec![0.0; n];
+        a.mul_vec(&x_true, &mut b);
+        let mut ilu = BlockIlu0::new(&a, bs);
+        ilu.factor(&a).unwrap();
+        let mut x = vec![0.0; n];
+        ilu.solve(&b, &mut x);
+        for (u, v) in x.iter().zip(&x_true) {
+            assert!((u - v).abs() < 1e-13, "{u} vs {v}");
+        }
+    }
+
+    #[test]
+    fn singular_diagonal_block_is_an_error() {
+        // 2×2 zero matrix with an explicit pattern: the diagonal block is singular.
+        let a = CscMatrix {
+            n: 2,
+            col_ptr: vec![0, 2, 4],
+            row_idx: vec![0, 1, 0, 1],
+            values: vec![1.0, 2.0, 2.0, 4.0],
+        };
+        let mut ilu = BlockIlu0::new(&a, 2);
+        let e = ilu.factor(&a).unwrap_err();
+        assert!(e.to_string().contains("singular diagonal block"), "{e}");
+    }
+
+    #[test]
+    fn small_inverse_is_exact() {
+        let a = [2.0, 1.0, 0.5, 3.0];
+        let mut inv = [0.0; 4];
+        assert!(invert_small(&a, &mut inv, 2));
+        let det = 2.0 * 3.0 - 0.5;
+        let expected = [3.0 / det, -1.0 / det, -0.5 / det, 2.0 / det];
+        for (u, v) in inv.iter().zip(expected) {
+            assert!((u - v).abs() < 1e-15);
+        }
+    }
+}

@@ -1,0 +1,289 @@
+//! Constrained-pressure-residual (CPR) two-stage preconditioner for the fluid balances
+//! (Wallis 1983; Lacroix, Vassilevski & Wheeler 2001), with quasi-IMPES decoupling.
+//!
+//! The flow unknowns are interleaved per vertex in blocks of `bs` (pressure at offset `p`,
+//! then the saturation). With D the block diagonal of A (the vertex blocks), the pressure
+//! system is the pressure rows of D⁻¹A restricted to the pressure columns,
+//!
+//! ```text
+//!     A_pp = R D⁻¹ A C,    R = pressure rows,  C = pressure columns (prolongation by zeros),
+//! ```
+//!
+//! a vertex-graph matrix of one unknown per vertex: the total-volume balance, elliptic in p with
+//! the total mobility, where the viscosity contrast (up to 1e8 between cement and air) lives.
+//! It is factorized exactly (sparse LU of a quarter-size system, `bs` = 2). The second stage
+//! is block ILU(0) of the whole flow matrix, which handles the upwind transport of saturation:
+//!
+//! ```text
+//!     M⁻¹ r = x₁ + ILU⁻¹ (r − A x₁),    x₁ = C A_pp⁻¹ R D⁻¹ r.
+//! ```
+//!
+//! M⁻¹ is a fixed linear operator between refactorizations, so it preconditions GMRES
+//! (right preconditioning) at the cost of one pressure solve, one ILU sweep and one partial
+//! product per iteration, instead of a factorization of the whole flow matrix whose fill in
+//! three dimensions dominates the run time.
+
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
+use super::block_ilu::{invert_small, BlockIlu0};
+use super::csc_matrix::CscMatrix;
+use super::sparse_lu::SparseLu;
+use crate::error::{Error, Result};
+
+/// The CPR preconditioner with its (lagged) factorizations.
+#[derive(Debug)]
+pub struct Cpr {
+    bs: usize,
+    p: usize,
+    nv: usize,
+    /// Values of the flow matrix at the last factorization (the operator the preconditioner
+    /// belongs to).
+    a: CscMatrix,
+    /// Inverses of the vertex blocks of A (row-major bs×bs).
+    dinv: Vec<f64>,
+    /// Pressure matrix with the vertex-graph pattern.
+    app: CscMatrix,
+    /// For each entry k of A in a pressure column: (k, entry of A_pp, row vertex, row offset).
+    app_sources: Vec<(usize, usize, usize, usize)>,
+    /// For each vertex and each entry of A in its block: (k, offset in the block).
+    diag_sources: Vec<(usize, usize)>,
+    lu: SparseLu,
+    ilu: BlockIlu0,
+    /// Factorizations so far.
+    pub factorizations: usize,
+}
+
+impl Cpr {
+    /// The preconditioner for matrices with the pattern of `pattern`: `bs` unknowns per vertex,
+    /// the pressure at offset `p` of each block.
+    pub fn new(pattern: &CscMatrix, bs: usize, p: usize) -> Result<Self> {
+        if bs == 0 || p >= bs || pattern.n % bs != 0 {
+            return Err(Error::numerical(
+                "CPR",
+                format!(
+                    "block size {bs} with pressure offset {p} does not fit {} unknowns",
+                    pattern.n
+                ),
+            ));
+        }
+        let nv = pattern.n / bs;
+        // Vertex graph of the pressure columns.
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        for w in 0..nv {
+            let j = w * bs + p;
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                cols[w].push(pattern.row_idx[k] / bs);
+            }
+            cols[w].push(w);
+            cols[w].sort_unstable();
+            cols[w].dedup();
+        }
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for c in &cols {
+            row_idx.extend_from_slice(c);
+            col_ptr.push(row_idx.len());
+        }
+        let app = CscMatrix {
+            n: nv,
+            values: vec![0.0; row_idx.len()],
+            col_ptr,
+            row_idx,
+        };
+        let mut app_sources = Vec::new();
+        let mut diag_sources = Vec::new();
+        for j in 0..pattern.n {
+            let w = j / bs;
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
+                let v = i / bs;
+                if v == w {
+                    diag_sources.push((k, (i % bs) * bs + j % bs));
+                }
+                if j % bs == p {
+                    let pos = app.col_ptr[w]
+                        + app.row_idx[app.col_ptr[w]..app.col_ptr[w + 1]]
+                            .binary_search(&v)
+                            .expect("vertex in pattern");
+                    app_sources.push((k, pos, v, i % bs));
+                }
+            }
+        }
+        Ok(Cpr {
+            bs,
+            p,
+            nv,
+            a: pattern.clone(),
+            dinv: vec![0.0; nv * bs * bs],
+            app,
+            app_sources,
+            diag_sources,
+            lu: SparseLu::new(),
+            ilu: BlockIlu0::new(pattern, bs),
+            factorizations: 0,
+        })
+    }
+
+    /// Set up both stages from the values of `a` (same pattern as at construction).
+    pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        self.a.values.copy_from_slice(&a.values);
+        let mut d = vec![0.0; self.nv * b2];
+        for &(k, off) in &self.diag_sources {
+            let v = self.a.row_idx[k] / bs;
+            d[v * b2 + off] += a.values[k];
+        }
+        for v in 0..self.nv {
+            if !invert_small(
+                &d[v * b2..(v + 1) * b2],
+                &mut self.dinv[v * b2..(v + 1) * b2],
+                bs,
+            ) {
+                return Err(Error::numerical(
+                    "CPR",
+                    format!("singular vertex block at vertex {v}"),
+                ));
+            }
+        }
+        self.app.values.iter_mut().for_each(|x| *x = 0.0);
+        for &(k, pos, v, r) in &self.app_sources {
+            self.app.values[pos] += self.dinv[v * b2 + self.p * bs + r] * a.values[k];
+        }
+        self.lu.factor(&self.app)?;
+        self.ilu.factor(a)?;
+        self.factorizations += 1;
+        Ok(())
+    }
+
+    /// out = M⁻¹ v (the two-stage preconditioner of the last factorization).
+    pub fn apply(&self, v: &[f64], out: &mut [f64]) -> Result<()> {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        // Stage 1: pressure correction x₁ = C A_pp⁻¹ R D⁻¹ v.
+        let mut dp: Vec<f64> = (0..self.nv)
+            .map(|w| {
+                let row = &self.dinv[w * b2 + self.p * bs..w * b2 + (self.p + 1) * bs];
+                (0..bs).map(|c| row[c] * v[w * bs + c]).sum()
+            })
+            .collect();
+        self.lu.solve_in_place(&mut dp)?;
+        // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
+        let mut r2 = v.to_vec();
+        for w in 0..self.nv {
+            let j = w * bs + self.p;
+            for k in self.a.col_ptr[j]..self.a.col_ptr[j + 1] {
+                r2[self.a.row_idx[k]] -= self.a.values[k] * dp[w];
+            }
+        }
+        // Stage 2: x₂ = ILU⁻¹ r₂; out = x₁ + x₂.
+        self.ilu.solve(&r2, out);
+        for w in 0..self.nv {
+            out[w * bs + self.p] += dp[w];
+        }
+        if out.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(Error::numerical(
+                "CPR",
+                "preconditioner produced a non-finite vector",
+            ))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::gmres::{gmres, GmresParams};
+
+    /// A 1D two-unknown-per-vertex system shaped like the fluid balances: pressure rows with a
+    /// mobility-weighted Laplacian, saturation rows with storage and upwind transport. GMRES
+    /// preconditioned by CPR reproduces the exact solution (constructed first, b = A x).
+    #[test]
+    fn gmres_with_cpr_solves_a_two_phase_like_system() {
+        let nv = 40;
+        let bs = 2;
+        let n = nv * bs;
+        let mut dense = vec![0.0; n * n];
+        let mob = |i: usize| if i < 10 { 1e-6 } else { 1.0 }; // 1e6 mobility contrast
+        for i in 0..nv {
+            let (pi, si) = (i * bs, i * bs + 1);
+            for j in [i.wrapping_sub(1), i + 1] {
+                if j >= nv {
+                    continue;
+                }
+                let t = mob(i.min(j)) + 1e-3;
+                dense[pi * n + pi] += t;
+                dense[pi * n + j * bs] -= t;
+                dense[si * n + si] += 0.1 * t;
+                dense[si * n + j * bs + 1] -= 0.05 * t;
+                dense[pi * n + j * bs + 1] += 0.02;
+            }
+            dense[si * n + si] += 1.0; // storage
+            dense[si * n + pi] += 0.3;
+            dense[pi * n + si] -= 0.5;
+        }
+        dense[0] += 1.0; // a Dirichlet-like anchor for the pressure
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                if dense[i * n + j] != 0.0 || i / bs == j / bs {
+                    row_idx.push(i);
+                    values.push(dense[i * n + j]);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).cos()).collect();
+        let mut b = vec![0.0; n];
+        a.mul_vec(&x_true, &mut b);
+        let mut cpr = Cpr::new(&a, bs, 0).unwrap();
+        cpr.factor(&a).unwrap();
+        let mut x = vec![0.0; n];
+        let params = GmresParams {
+            rel_tol: 1e-12,
+            restart: 60,
+            max_iterations: 60,
+        };
+        let info = gmres(
+            n,
+            &b,
+            &mut x,
+            &params,
+            |v, o| a.mul_vec(v, o),
+            |v, o| cpr.apply(v, o),
+        )
+        .unwrap();
+        let err = x
+            .iter()
+            .zip(&x_true)
+            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+        // The relative residual 1e-12 bounds the error by cond(A)·1e-12; cond ≈ 1e6 here.
+        assert!(
+            err < 1e-5,
+            "max error {err}, {} iterations",
+            info.iterations
+        );
+        // A 1D problem: ILU(0) is exact for block tridiagonal matrices, so very few iterations.
+        assert!(info.iterations <= 5, "{} iterations", info.iterations);
+    }
+
+    #[test]
+    fn rejects_a_block_size_that_does_not_fit() {
+        let a = CscMatrix {
+            n: 3,
+            col_ptr: vec![0, 1, 2, 3],
+            row_idx: vec![0, 1, 2],
+            values: vec![1.0; 3],
+        };
+        let e = Cpr::new(&a, 2, 0).unwrap_err();
+        assert!(e.to_string().contains("block size 2"), "{e}");
+    }
+}

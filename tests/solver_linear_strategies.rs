@@ -1,0 +1,151 @@
+//! The linear-solver strategies of Newton give the same answer (issue: an iterative path
+//! "with a test that it gives the same answer as LU").
+//!
+//! - One linear system of the lab benchmark (cylinder level 0, rigid two-phase, a cement cloud
+//!   near the inlet): GMRES preconditioned by CPR against the sparse LU solution. GMRES stops at
+//!   a relative residual of 1e-10; the scaled system's condition number is below ~1e4 (the
+//!   rows and columns are scaled to O(1) entries), so the solutions agree to ~1e-6 relative at
+//!   worst; 1e-6 is asserted.
+//! - Whole shortened runs (0.02 ml at 0.4 ml/s, five fixed steps of 0.01 s) with `direct`,
+//!   `lagged-lu` and `cpr` (rigid), `lagged-lu` and `cpr` (coupled; the monolithic LU of the
+//!   coupled system takes minutes): Newton converges every step to a scaled residual ≤ 1e-10
+//!   whatever the linear solver, so the injection forces agree to ~1e-9 relative; 1e-8 is
+//!   asserted, on the same step sequence (a rejected step would change the time
+//!   discretization, ~1e-4 at these steps, and is checked first).
+
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
+use vertebrox::scenario::{build::build, load::load};
+use vertebrox::simulation::{run, Progress, RunOptions};
+use vertebrox::solver::cpr::Cpr;
+use vertebrox::solver::gmres::{gmres, GmresParams};
+use vertebrox::solver::newton::NonlinearSystem;
+use vertebrox::solver::sparse_lu::SparseLu;
+
+#[test]
+fn cpr_gmres_matches_lu_on_a_benchmark_jacobian() {
+    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()])
+        .unwrap()
+        .scenario;
+    let b = build(&sc, None).unwrap();
+    let mut sys =
+        TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+    let mut x = sys.initial_state();
+    let bs = sys.dofs.block;
+    for (v, xv) in sys.mesh.vertices.iter().enumerate() {
+        let r = (xv[0].powi(2) + xv[1].powi(2) + (xv[2] - 0.015).powi(2)).sqrt();
+        x[v * bs + sys.dofs.p] = 1e6 * (-r / 0.005).exp();
+        x[v * bs + sys.dofs.s.unwrap()] = 1.0 - 0.99 * (-r / 0.004).exp();
+    }
+    sys.impose_dirichlet(&mut x, 0.01);
+    sys.x_old = sys.initial_state();
+    sys.dt_s = 0.01;
+    sys.time_s = 0.01;
+    let mut r = vec![0.0; sys.len()];
+    let mut jac = sys.jacobian_pattern();
+    sys.evaluate(&x, &mut r, Some(&mut jac)).unwrap();
+    // The scaling Newton uses: D_r = 1/Σ_j |J_ij| D_x,j, D_x from the system.
+    let dx = sys.variable_scale();
+    let n = jac.n;
+    let mut rs = vec![0.0; n];
+    for (j, dxj) in dx.iter().enumerate() {
+        for k in jac.col_ptr[j]..jac.col_ptr[j + 1] {
+            rs[jac.row_idx[k]] += jac.values[k].abs() * dxj;
+        }
+    }
+    let rs: Vec<f64> = rs.iter().map(|s| 1.0 / s).collect();
+    jac.scale(&rs, &dx);
+    let rhs: Vec<f64> = r.iter().zip(&rs).map(|(a, b)| -a * b).collect();
+
+    let mut lu = SparseLu::new();
+    lu.factor(&jac).unwrap();
+    let mut y_lu = rhs.clone();
+    lu.solve_in_place(&mut y_lu).unwrap();
+
+    let mut cpr = Cpr::new(&jac, 2, 0).unwrap();
+    cpr.factor(&jac).unwrap();
+    let mut y = vec![0.0; n];
+    let params = GmresParams {
+        rel_tol: 1e-10,
+        restart: 100,
+        max_iterations: 100,
+    };
+    let info = gmres(
+        n,
+        &rhs,
+        &mut y,
+        &params,
+        |v, o| jac.mul_vec(v, o),
+        |v, o| cpr.apply(v, o),
+    )
+    .unwrap();
+    let norm = y_lu.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let err = y
+        .iter()
+        .zip(&y_lu)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "CPR-GMRES: {} iterations, max |y − y_LU| / max |y_LU| = {:.2e}",
+        info.iterations,
+        err / norm
+    );
+    assert!(err <= 1e-6 * norm, "{err} vs {norm}");
+    // A good preconditioner for this system: far fewer iterations than unknowns.
+    assert!(info.iterations <= 40, "{} iterations", info.iterations);
+}
+
+fn short_run(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::Summary {
+    let mut o: Vec<String> = vec![
+        "output.fields=false".into(),
+        "injection.volume_m3=2.0e-8".into(),
+        "time.dt_initial_s=0.01".into(),
+        "time.dt_max_s=0.01".into(),
+        "time.growth=1.0".into(),
+    ];
+    o.extend(overrides.iter().map(|s| s.to_string()));
+    let sc = load("foam-benchmark", &o).unwrap().scenario;
+    let dir = std::env::temp_dir().join(format!("vertebrox-linear-{tag}-{}", std::process::id()));
+    let s = run(
+        &sc,
+        None,
+        &RunOptions {
+            out_dir: dir.clone(),
+            progress: Progress::Quiet,
+        },
+    )
+    .unwrap();
+    let _ = std::fs::remove_dir_all(dir);
+    s
+}
+
+#[test]
+fn every_linear_solver_gives_the_same_force() {
+    for (mech, reference, others) in [
+        ("rigid", "direct", &["lagged-lu", "cpr"][..]),
+        ("coupled", "lagged-lu", &["cpr"][..]),
+    ] {
+        let m = format!("mechanics={mech}");
+        let with = |choice: &str| {
+            short_run(
+                &[&m, &format!("newton.linear_solver=\"{choice}\"")],
+                &format!("{mech}-{choice}"),
+            )
+        };
+        let base = with(reference);
+        assert_eq!(base.rejected_steps, 0, "{mech} {reference}");
+        for &choice in others {
+            let s = with(choice);
+            assert_eq!(s.time_steps, base.time_steps, "{mech} {choice}: same steps");
+            assert_eq!(s.rejected_steps, 0, "{mech} {choice}");
+            let rel = (s.final_injection_force_n - base.final_injection_force_n).abs()
+                / base.final_injection_force_n;
+            eprintln!(
+                "{mech} {choice}: force {} N vs {reference} {} N (rel {rel:.2e}); wall {:.2} s vs {:.2} s",
+                s.final_injection_force_n,
+                base.final_injection_force_n,
+                s.wall_seconds,
+                base.wall_seconds
+            );
+            assert!(rel <= 1e-8, "{mech} {choice}: rel {rel:.2e}");
+        }
+    }
+}
