@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use std::sync::Arc;
+use vertebrox::assembly::stabilization::PressureStabilization;
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::fe::BoxGeometry;
 use vertebrox::mesh::{perturb_interior, structured_box, SplitMix64};
@@ -90,15 +91,35 @@ fn problem(
 }
 
 fn check(mechanics: Mechanics, two_phase: bool, upscaling: Option<Arc<dyn Upscaling>>, seed: u64) {
+    check_with(
+        mechanics,
+        two_phase,
+        upscaling,
+        seed,
+        PressureStabilization::Off,
+    );
+}
+
+fn check_with(
+    mechanics: Mechanics,
+    two_phase: bool,
+    upscaling: Option<Arc<dyn Upscaling>>,
+    seed: u64,
+    stabilization: PressureStabilization,
+) {
     let label = format!(
-        "{mechanics:?} two_phase={two_phase} {:?}",
+        "{mechanics:?} two_phase={two_phase} {:?} {stabilization:?}",
         upscaling.as_ref().map(|u| u.name())
     );
     let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
     perturb_interior(&mut mesh, 0.2, seed);
     let geom = BoxGeometry::new(&mesh).unwrap();
     let prob = problem(mechanics, two_phase, upscaling);
-    let mut sys = TpmSystem::new(&mesh, &geom, &prob, AssemblyOptions::default()).unwrap();
+    let options = AssemblyOptions {
+        pressure_stabilization: stabilization,
+        ..AssemblyOptions::default()
+    };
+    let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
     let n = sys.len();
     let bs = sys.dofs.block;
     let mut rng = SplitMix64::new(seed);
@@ -109,6 +130,11 @@ fn check(mechanics: Mechanics, two_phase: bool, upscaling: Option<Arc<dyn Upscal
         // rates ~10–100 1/s, deep in the cement's shear-thinning range (λ_rh = 1.38 s), so the
         // closure's derivatives matter; saturations inside (0.05, 0.95); micrometre displacements.
         x[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+        if stabilization.is_active() {
+            // The stabilisation acts on p − p_old: a random old pressure as well (drawn only
+            // here so that the other cases keep their random states).
+            x_old[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+        }
         if let Some(s) = sys.dofs.s {
             x[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
             x_old[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
@@ -203,5 +229,19 @@ fn jacobian_coupled_single_phase() {
 fn jacobian_coupled_two_phase() {
     for (k, m) in models().into_iter().enumerate() {
         check(Mechanics::Coupled, true, m, 41 + k as u64);
+    }
+}
+
+/// The pressure stabilisation (Aguilar et al. 2008) with c_τ = 20: τ/Δt = 20 h²/(4(λ+2μ)Δt)
+/// ≈ 4e-11 m²/(Pa s) on this mesh (h ≈ 3 mm, λ+2μ = 13.5 MPa, Δt = 0.1 s), as large as the
+/// Darcy coefficient K/μ_C = 4.2e-11, so an error in its derivatives shows in the scaled rows.
+#[test]
+fn jacobian_coupled_stabilised() {
+    let stab = PressureStabilization::FluidPressureLaplacian { factor: 20.0 };
+    let few: Vec<Option<Arc<dyn Upscaling>>> =
+        vec![None, Some(Arc::new(CapillaryBundle::cannella()))];
+    for (k, m) in few.into_iter().enumerate() {
+        check_with(Mechanics::Coupled, false, m.clone(), 51 + k as u64, stab);
+        check_with(Mechanics::Coupled, true, m, 61 + k as u64, stab);
     }
 }

@@ -112,3 +112,22 @@ fn two_phase_cube_pressure_converges() {
         e12.p_l2
     );
 }
+
+/// Measurement behind the 3D pressure study (not run by default; prints the anatomy of the
+/// Newtonian 3D two-phase pressure error for n = 4, 8, 12, 16). Asserts only what consistency
+/// requires: the truncation error of both balances decreases under refinement.
+#[test]
+#[ignore]
+fn two_phase_cube_pressure_anatomy() {
+    use vertebrox::verification::mms_anatomy::anatomy;
+    let setup = two_phase_setup(CementModel::Newtonian, manufactured::TimeLaw::Linear).unwrap();
+    let mut prev: Option<(f64, f64)> = None;
+    for n in [4, 8, 12, 16] {
+        let a = anatomy(&setup, n, 0.5, 1.0).unwrap();
+        eprintln!("{a:?}");
+        if let Some((tc, tm)) = prev {
+            assert!(a.tau_cement < tc && a.tau_marrow < tm, "{a:?}");
+        }
+        prev = Some((a.tau_cement, a.tau_marrow));
+    }
+}

@@ -23,14 +23,39 @@ fn terzaghi_quick() {
 fn equal_order_first_step() {
     let dir = std::env::temp_dir().join(format!("vertebrox-eq-{}", std::process::id()));
     let r = run_case("equal-order", true, &dir).unwrap();
-    // The control (resolved boundary layer) is monotone and within [0, q0].
+    // Gates: the controls (resolved boundary layer) are monotone within [0, q0], the
+    // stabilised low-permeability step is not oscillating, and Terzaghi / Biot MMS keep their
+    // gates with the stabilisation on.
     assert!(r.pass, "{:?}", r.failures);
+    // Levels: 0 plain low K, 1 plain control, 2 stabilised low K, 3 stabilised control.
     assert_eq!(r.levels[1].errors["sign_changes"], 0.0);
-    // Reported finding (math-reference §5.5): at K = 1e-14 m², dt = 1e-6 s the first-step
-    // pressure is a checkerboard (p/q0 alternating near 0 and 2 along the column). If the
-    // discretisation is stabilised this assertion must be inverted.
+    assert_eq!(r.levels[3].errors["sign_changes"], 0.0);
+    // Reported finding (math-reference §5.5): at K = 1e-14 m², dt = 1e-6 s the plain
+    // first-step pressure is a checkerboard (p/q0 alternating near 0 and 2 along the column).
     assert_eq!(
         r.extra["oscillates_low_permeability"],
         serde_json::json!(true)
+    );
+    assert!(r.levels[0].errors["p_max_over_q0"] > 1.5);
+    // With the fluid-pressure Laplacian stabilisation (τ = h²/(4(λ+2μ))) the undrained first
+    // step is monotone: at most the one inflection of the boundary layer and p/q0 in [0, 1]
+    // up to 1e-6 (the undrained value is 1).
+    assert_eq!(
+        r.extra["oscillates_low_permeability_stabilised"],
+        serde_json::json!(false)
+    );
+    assert!(r.levels[2].errors["sign_changes"] <= 1.0);
+    // Orders kept with the stabilisation: Terzaghi combined refinement first order (gate 0.9),
+    // Biot MMS u and p second order in L2 (gate 1.8).
+    for (k, o) in &r.observed_order {
+        assert!(*o >= r.required_order[k], "{k}: {o}");
+    }
+    assert!(r.observed_order["biot_stabilised.p_l2"] >= 1.8);
+    assert!(r.observed_order["biot_stabilised.u_l2"] >= 1.8);
+    assert!(
+        r.extra["terzaghi_stabilised_rel_p_l2_finest"]
+            .as_f64()
+            .unwrap()
+            <= 0.01
     );
 }

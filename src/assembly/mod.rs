@@ -2,4 +2,5 @@
 
 pub mod dof_map;
 pub mod sparsity;
+pub mod stabilization;
 pub mod tpm_system;

@@ -42,6 +42,9 @@ pub struct PhaseRates {
     pub outflow: f64,
     /// Injection through inlet tags.
     pub injection: f64,
+    /// Σ ∫_{B_i} f_β dV: volume sources of the balance (manufactured solutions), interior boxes.
+    /// Balance: storage + deformation + outflow = injection + source.
+    pub source: f64,
 }
 
 /// A quadrature point inside one sub-control volume (for volume sources): position [m] and
@@ -126,6 +129,9 @@ pub struct AssemblyOptions {
     pub closure: ClosureParams,
     /// Largest saturation change per Newton iteration (limits the update, math-reference §4.4).
     pub max_saturation_change: f64,
+    /// Pressure stabilisation of the equal-order u–p pair (coupled mechanics only; default
+    /// off), see [`super::stabilization`].
+    pub pressure_stabilization: super::stabilization::PressureStabilization,
 }
 
 impl Default for AssemblyOptions {
@@ -133,6 +139,7 @@ impl Default for AssemblyOptions {
         AssemblyOptions {
             closure: ClosureParams::default(),
             max_saturation_change: 0.2,
+            pressure_stabilization: Default::default(),
         }
     }
 }
@@ -500,9 +507,17 @@ impl<'a> TpmSystem<'a> {
         if let Some(src) = &self.problem.sources {
             for a in 0..8 {
                 for q in &self.scv_quadrature[c][a] {
-                    rl[a * bs + po] -= q.w * src.first_fluid(q.x, t);
+                    let f_first = q.w * src.first_fluid(q.x, t);
+                    rl[a * bs + po] -= f_first;
+                    if !fixed_row(a, po) {
+                        self.rates[0].source += f_first;
+                    }
                     if let Some(so) = so {
-                        rl[a * bs + so] -= q.w * src.second_fluid(q.x, t);
+                        let f_second = q.w * src.second_fluid(q.x, t);
+                        rl[a * bs + so] -= f_second;
+                        if !fixed_row(a, so) {
+                            self.rates[1].source += f_second;
+                        }
                     }
                 }
             }
@@ -584,6 +599,10 @@ impl<'a> TpmSystem<'a> {
                 }
             }
         }
+        // --- Pressure stabilisation of the equal-order u–p pair (option, own file) ---
+        let stab_outflow = super::stabilization::add_cell_terms(self, c, &p, &s, rl, jl);
+        self.rates[0].outflow += stab_outflow[0];
+        self.rates[1].outflow += stab_outflow[1];
         let _ = nl;
         Ok(())
     }

@@ -34,29 +34,58 @@ pub fn fixed_steps(dt_s: f64) -> TimeStepParams {
 }
 
 /// Largest per-step volume-balance defect of one phase relative to the step's volume scale:
-/// `|Δt (storage + deformation + outflow − injection)| / max(Δt·injection, Σ|terms|·Δt, tiny)`.
+/// `|storage + deformation + outflow − injection − source| / (|storage| + |deformation| +
+/// |outflow| + |injection| + |source|)` from the phase rates of the converged state
+/// ([`crate::assembly::tpm_system::PhaseRates`]; the common factor Δt cancels, so a steady
+/// solve is checked the same way). `source` is the volume source of the manufactured cases
+/// integrated over the interior boxes.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BalanceMonitor {
     /// Largest relative defect over all steps and phases [-].
     pub max_relative_defect: f64,
-    /// Largest absolute defect over all steps and phases [m³].
+    /// Largest absolute defect over all steps and phases [m³] (Δt × rate; rate [m³/s] for a
+    /// steady solve).
     pub max_absolute_defect_m3: f64,
+    /// Number of (step, phase) balances recorded with a non-zero scale.
+    pub checked: usize,
 }
 
 impl BalanceMonitor {
     /// Record the balance of the step just accepted by `sys` (phase rates at the converged
     /// state; `phases` = 1 for single-phase, 2 for two-phase).
     pub fn record(&mut self, sys: &TpmSystem<'_>, phases: usize) {
-        let dt = sys.dt_s;
+        let dt = if sys.dt_s.is_finite() { sys.dt_s } else { 1.0 };
         for r in &sys.rates[..phases] {
-            let defect = dt * (r.storage + r.deformation + r.outflow - r.injection);
-            let scale =
-                dt * (r.storage.abs() + r.deformation.abs() + r.outflow.abs() + r.injection.abs());
-            self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max(defect.abs());
+            let defect = r.storage + r.deformation + r.outflow - r.injection - r.source;
+            let scale = r.storage.abs()
+                + r.deformation.abs()
+                + r.outflow.abs()
+                + r.injection.abs()
+                + r.source.abs();
+            self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max((dt * defect).abs());
             if scale > 0.0 {
                 self.max_relative_defect = self.max_relative_defect.max(defect.abs() / scale);
+                self.checked += 1;
+            } else if defect != 0.0 {
+                // No volume term at all but a non-zero (or NaN) defect.
+                self.max_relative_defect = f64::INFINITY;
             }
         }
+    }
+}
+
+/// Gate of the per-step volume balance in every case (issue: "volume balance ≤ 1e-10 per step
+/// in every case"), relative to the step's volume terms [-].
+pub const BALANCE_TOL: f64 = 1e-10;
+
+/// Append a failure to `failures` unless `monitor` holds the per-step balance gate.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // written `!(b <= tol)` so that NaN fails
+pub fn check_balance(label: &str, monitor: &BalanceMonitor, failures: &mut Vec<String>) {
+    let b = monitor.max_relative_defect;
+    if !(b <= BALANCE_TOL) {
+        failures.push(format!(
+            "{label}: per-step volume balance {b:.3e} > {BALANCE_TOL:e}"
+        ));
     }
 }
 

@@ -9,14 +9,28 @@
 //!
 //! Measured along the column axis (x-station means): the number of sign changes of the
 //! discrete second difference `p_{i+1} − 2p_i + p_{i−1}` over the 10 stations nearest the
-//! loaded boundary, and the extremes of p/q_0 over the column (undrained value 1).
-//! Gate: the control run is free of oscillations (no sign change) and bounded (p/q_0 ∈
-//! [−1e-9, 1 + 1e-9]). The low-permeability numbers are reported (diagnostic, not gated):
-//! stabilisation would be a change of the discretisation.
+//! loaded boundary, and the extremes of p/q_0 over the column (undrained value 1). The
+//! oscillation indicator is `sign_changes > 1 || p/q_0 ∉ [−1e-6, 1 + 1e-6]` (one sign change
+//! is the physical boundary layer's inflection).
+//!
+//! Finding: the plain equal-order scheme oscillates at low permeability (p/q_0 alternating
+//! near 0 and 2). The fix is the fluid-pressure Laplacian stabilisation
+//! ([`crate::assembly::stabilization`], τ = h²/(4(λ_L + 2μ_L)), c_τ = 1), an assembly option.
+//!
+//! Gates:
+//! - the control run (plain and stabilised) is free of oscillations (no sign change) and
+//!   bounded (p/q_0 ∈ [−1e-9, 1 + 1e-9]);
+//! - the stabilised low-permeability run is not oscillating by the indicator above;
+//! - with the stabilisation the other coupled cases keep their gates: Terzaghi (relative L2
+//!   pressure error ≤ 1 % at the finest level, order ≥ 0.9, per-step balance ≤ 1e-10) and the
+//!   Biot MMS (u L2 ≥ 1.8, u H1 ≥ 0.9, p L2 ≥ 1.8), run here with the stabilisation on.
+//!
+//! The plain low-permeability run is reported (`oscillates_low_permeability`, expected true).
 
-use super::driver::{run_fixed, timed};
+use super::driver::{check_balance, run_fixed, timed, BalanceMonitor};
 use super::report::{CaseReport, LevelReport};
 use super::terzaghi::column_problem;
+use crate::assembly::stabilization::PressureStabilization;
 use crate::assembly::tpm_system::{vertex_field, AssemblyOptions, TpmSystem};
 use crate::error::Result;
 use crate::fe::BoxGeometry;
@@ -46,10 +60,28 @@ pub struct FirstStep {
     pub dofs: usize,
     /// Wall time [s].
     pub wall_seconds: f64,
+    /// Volume balance of the step.
+    pub balance: BalanceMonitor,
 }
 
-/// One step of `dt_s` on the column with permeability `k_m2`.
-pub fn first_step(k_m2: f64, dt_s: f64) -> Result<FirstStep> {
+impl FirstStep {
+    /// The oscillation indicator: more than one sign change of the second difference near the
+    /// loaded boundary, or p/q_0 outside [−1e-6, 1 + 1e-6].
+    pub fn oscillates(&self) -> bool {
+        self.sign_changes > 1 || self.p_max_rel > 1.0 + 1e-6 || self.p_min_rel < -1e-6
+    }
+}
+
+/// Assembly options with the standard pressure stabilisation (c_τ = 1).
+pub fn stabilised() -> AssemblyOptions {
+    AssemblyOptions {
+        pressure_stabilization: PressureStabilization::STANDARD,
+        ..AssemblyOptions::default()
+    }
+}
+
+/// One step of `dt_s` on the column with permeability `k_m2`, assembly `options`.
+pub fn first_step(k_m2: f64, dt_s: f64, options: AssemblyOptions) -> Result<FirstStep> {
     let params = TerzaghiParams {
         height_m: 1.0,
         load_pa: 1e6,
@@ -61,10 +93,14 @@ pub fn first_step(k_m2: f64, dt_s: f64) -> Result<FirstStep> {
     let mesh = column(CELLS, params.height_m, 0.1)?;
     let geom = BoxGeometry::new(&mesh)?;
     let problem = column_problem(&params)?;
+    let mut balance = BalanceMonitor::default();
     let ((x, dofs), wall) = timed(|| {
-        let mut sys = TpmSystem::new(&mesh, &geom, &problem, AssemblyOptions::default())?;
+        let mut sys = TpmSystem::new(&mesh, &geom, &problem, options)?;
         let mut x = sys.initial_state();
-        run_fixed(&mut sys, &mut x, 0.0, dt_s, dt_s, |_, _, _| Ok(()))?;
+        run_fixed(&mut sys, &mut x, 0.0, dt_s, dt_s, |s, _, _| {
+            balance.record(s, 1);
+            Ok(())
+        })?;
         Ok((x, sys.dofs))
     })?;
     let p = vertex_field(&dofs, &x, Field::Pressure).expect("pressure");
@@ -96,27 +132,57 @@ pub fn first_step(k_m2: f64, dt_s: f64) -> Result<FirstStep> {
         profile,
         dofs: dofs.len(),
         wall_seconds: wall,
+        balance,
     })
 }
 
-/// `equal-order` (the same in quick and full mode: one step on 40 cells).
-pub fn run(_quick: bool) -> Result<CaseReport> {
-    let low = first_step(1e-14, 1e-6)?;
-    let control = first_step(1e-8, 1e-2)?;
+/// `equal-order`: one step on 40 cells, plain and stabilised, low permeability and control;
+/// then the Terzaghi case and the Biot MMS (quick or full levels) with the stabilisation.
+pub fn run(quick: bool) -> Result<CaseReport> {
+    let plain = AssemblyOptions::default();
+    let stab = stabilised();
+    let low = first_step(1e-14, 1e-6, plain)?;
+    let low_stab = first_step(1e-14, 1e-6, stab)?;
+    let control = first_step(1e-8, 1e-2, plain)?;
+    let control_stab = first_step(1e-8, 1e-2, stab)?;
     let mut fail = Vec::new();
-    if control.sign_changes != 0 {
+    for (label, r) in [("control", &control), ("stabilised control", &control_stab)] {
+        if r.sign_changes != 0 {
+            fail.push(format!(
+                "{label} run (K = 1e-8 m², dt = 1e-2 s) oscillates: {} sign changes",
+                r.sign_changes
+            ));
+        }
+        if !(r.p_min_rel >= -1e-9 && r.p_max_rel <= 1.0 + 1e-9) {
+            fail.push(format!(
+                "{label} run out of [0, q0]: p/q0 in [{:.3e}, {:.3e}]",
+                r.p_min_rel, r.p_max_rel
+            ));
+        }
+    }
+    if low_stab.oscillates() {
         fail.push(format!(
-            "control run (K = 1e-8 m², dt = 1e-2 s) oscillates: {} sign changes",
-            control.sign_changes
+            "stabilised low-permeability run oscillates: {} sign changes, p/q0 in [{:.3e}, {:.3e}]",
+            low_stab.sign_changes, low_stab.p_min_rel, low_stab.p_max_rel
         ));
     }
-    if !(control.p_min_rel >= -1e-9 && control.p_max_rel <= 1.0 + 1e-9) {
-        fail.push(format!(
-            "control run out of [0, q0]: p/q0 in [{:.3e}, {:.3e}]",
-            control.p_min_rel, control.p_max_rel
-        ));
+    for (label, r) in [
+        ("plain low", &low),
+        ("stabilised low", &low_stab),
+        ("plain control", &control),
+        ("stabilised control", &control_stab),
+    ] {
+        check_balance(label, &r.balance, &mut fail);
     }
-    let lvl = |r: &FirstStep, dt: f64, k: f64| LevelReport {
+    // The other coupled cases with the stabilisation on: their gates must hold.
+    let terz = super::terzaghi::run_with(quick, stab)?;
+    let biot = super::mms::biot_with(quick, stab)?;
+    for r in [&terz, &biot] {
+        for f in &r.failures {
+            fail.push(format!("{} with stabilisation: {f}", r.case));
+        }
+    }
+    let lvl = |r: &FirstStep, dt: f64, k: f64, stabilised: bool| LevelReport {
         h: 1.0 / CELLS as f64,
         dt,
         dofs: r.dofs,
@@ -124,28 +190,67 @@ pub fn run(_quick: bool) -> Result<CaseReport> {
             ("sign_changes".to_string(), r.sign_changes as f64),
             ("p_min_over_q0".to_string(), r.p_min_rel),
             ("p_max_over_q0".to_string(), r.p_max_rel),
+            ("step_balance".to_string(), r.balance.max_relative_defect),
         ]),
         wall_seconds: r.wall_seconds,
         extra: BTreeMap::from([
             ("permeability_m2".to_string(), json!(k)),
+            ("stabilised".to_string(), json!(stabilised)),
+            ("oscillates".to_string(), json!(r.oscillates())),
             ("profile_p_over_q0".to_string(), json!(r.profile)),
         ]),
     };
+    let mut observed = BTreeMap::new();
+    let mut required = BTreeMap::new();
+    for (prefix, r) in [("terzaghi_stabilised", &terz), ("biot_stabilised", &biot)] {
+        for (k, v) in &r.observed_order {
+            observed.insert(format!("{prefix}.{k}"), *v);
+        }
+        for (k, v) in &r.required_order {
+            required.insert(format!("{prefix}.{k}"), *v);
+        }
+    }
     Ok(CaseReport {
         case: "equal-order".into(),
         pass: fail.is_empty(),
-        levels: vec![lvl(&low, 1e-6, 1e-14), lvl(&control, 1e-2, 1e-8)],
-        observed_order: BTreeMap::new(),
-        required_order: BTreeMap::new(),
+        levels: vec![
+            lvl(&low, 1e-6, 1e-14, false),
+            lvl(&control, 1e-2, 1e-8, false),
+            lvl(&low_stab, 1e-6, 1e-14, true),
+            lvl(&control_stab, 1e-2, 1e-8, true),
+        ],
+        observed_order: observed,
+        required_order: required,
         extra: BTreeMap::from([
             (
                 "oscillates_low_permeability".to_string(),
-                json!(low.sign_changes > 1 || low.p_max_rel > 1.0 + 1e-6 || low.p_min_rel < -1e-6),
+                json!(low.oscillates()),
             ),
             (
                 "low_permeability_sign_changes".to_string(),
                 json!(low.sign_changes),
             ),
+            (
+                "oscillates_low_permeability_stabilised".to_string(),
+                json!(low_stab.oscillates()),
+            ),
+            (
+                "low_permeability_sign_changes_stabilised".to_string(),
+                json!(low_stab.sign_changes),
+            ),
+            (
+                "stabilisation".to_string(),
+                json!("fluid-pressure Laplacian, tau = h^2/(4(lambda+2mu)) with h^2 -> J J^T (Aguilar et al. 2008), AssemblyOptions::pressure_stabilization"),
+            ),
+            (
+                "terzaghi_stabilised_rel_p_l2_finest".to_string(),
+                terz.extra["rel_p_l2_finest"].clone(),
+            ),
+            (
+                "terzaghi_stabilised_levels".to_string(),
+                json!(terz.levels),
+            ),
+            ("biot_stabilised_levels".to_string(), json!(biot.levels)),
             ("window_stations".to_string(), json!(WINDOW)),
         ]),
         failures: fail,

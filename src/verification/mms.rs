@@ -10,7 +10,10 @@
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // gates are written `!(x >= bound)` so that NaN fails them
 
-use super::driver::{exact_err, run_fixed, solve_steady, timed, CachedSources, SourceValues};
+use super::driver::{
+    check_balance, exact_err, run_fixed, solve_steady, timed, BalanceMonitor, CachedSources,
+    SourceValues,
+};
 use super::norms::{displacement_errors, lumped_l2_error};
 use super::report::{observed_order, CaseReport, LevelReport};
 use crate::assembly::tpm_system::{vertex_field, AssemblyOptions, TpmSystem};
@@ -86,21 +89,13 @@ pub struct MmsErrors {
     pub wall_seconds: f64,
     /// Final state (solver layout).
     pub state: Vec<f64>,
+    /// Per-step volume balance of every phase (including the manufactured volume sources).
+    pub balance: BalanceMonitor,
 }
 
-/// Run `setup` on the n³ unit cube with `stepping`.
-pub fn run_mms(setup: &MmsSetup, n: usize, stepping: Stepping) -> Result<MmsErrors> {
-    run_mms_on(setup, structured_box([n, n, n], [1.0, 1.0, 1.0])?, stepping)
-}
-
-/// Run `setup` on `mesh` (inside the unit cube; all six box tags Dirichlet) with `stepping`.
-pub fn run_mms_on(
-    setup: &MmsSetup,
-    mesh: crate::mesh::HexMesh,
-    stepping: Stepping,
-) -> Result<MmsErrors> {
-    let n = mesh.cells.len();
-    let geom = BoxGeometry::new(&mesh)?;
+/// The solver's problem of `setup`: Dirichlet u, p (and s) from the exact fields on all six
+/// box tags (plane strain: z faces rollers), manufactured sources, exact initial state.
+pub fn mms_problem(setup: &MmsSetup) -> Problem {
     let two_phase = matches!(setup.physics.phases, Phases::Two { .. });
     let field_fn = |pick: fn(&Exact) -> f64| -> FieldValue {
         let ex = setup.exact.clone();
@@ -136,7 +131,7 @@ pub fn run_mms_on(
         }
     }
     let src = setup.source.clone();
-    let problem = Problem {
+    Problem {
         physics: setup.physics.clone(),
         materials: vec![setup.material],
         boundary,
@@ -151,17 +146,51 @@ pub fn run_mms_on(
             ],
         },
         pressure_scale_pa: setup.pressure_scale_pa,
-    };
+    }
+}
+
+/// Run `setup` on the n³ unit cube with `stepping`.
+pub fn run_mms(setup: &MmsSetup, n: usize, stepping: Stepping) -> Result<MmsErrors> {
+    run_mms_on(setup, structured_box([n, n, n], [1.0, 1.0, 1.0])?, stepping)
+}
+
+/// Run `setup` on `mesh` (inside the unit cube; all six box tags Dirichlet) with `stepping`.
+pub fn run_mms_on(
+    setup: &MmsSetup,
+    mesh: crate::mesh::HexMesh,
+    stepping: Stepping,
+) -> Result<MmsErrors> {
+    run_mms_with(setup, mesh, stepping, AssemblyOptions::default())
+}
+
+/// [`run_mms_on`] with assembly `options` (e.g. the pressure stabilisation).
+pub fn run_mms_with(
+    setup: &MmsSetup,
+    mesh: crate::mesh::HexMesh,
+    stepping: Stepping,
+    options: AssemblyOptions,
+) -> Result<MmsErrors> {
+    let n = mesh.cells.len();
+    let geom = BoxGeometry::new(&mesh)?;
+    let two_phase = matches!(setup.physics.phases, Phases::Two { .. });
+    let problem = mms_problem(setup);
+    let n_phases = if two_phase { 2 } else { 1 };
+    let mut balance = BalanceMonitor::default();
     let (x, wall) = timed(|| {
-        let mut sys = TpmSystem::new(&mesh, &geom, &problem, AssemblyOptions::default())?;
+        let mut sys = TpmSystem::new(&mesh, &geom, &problem, options)?;
         let mut x = sys.initial_state();
         let t_end = match stepping {
             Stepping::Steady => {
                 solve_steady(&mut sys, &mut x, 0.0)?;
+                // Newton's last evaluation is at the returned state: the rates are its rates.
+                balance.record(&sys, n_phases);
                 0.0
             }
             Stepping::Fixed { dt_s, t_end_s } => {
-                run_fixed(&mut sys, &mut x, 0.0, t_end_s, dt_s, |_, _, _| Ok(()))?;
+                run_fixed(&mut sys, &mut x, 0.0, t_end_s, dt_s, |s, _, _| {
+                    balance.record(s, n_phases);
+                    Ok(())
+                })?;
                 t_end_s
             }
         };
@@ -193,6 +222,7 @@ pub fn run_mms_on(
         dofs: dofs.len(),
         wall_seconds: wall,
         state: x,
+        balance,
     })
 }
 
@@ -436,6 +466,7 @@ fn last3<T: Copy>(v: &[T]) -> &[T] {
 pub fn elasticity(quick: bool) -> Result<CaseReport> {
     let setup = elasticity_setup()?;
     let mut levels = Vec::new();
+    let mut balances = Vec::new();
     let (mut l2, mut h1) = (Vec::new(), Vec::new());
     for n in mesh_levels(quick) {
         let e = run_mms(&setup, n, Stepping::Steady)?;
@@ -446,10 +477,15 @@ pub fn elasticity(quick: bool) -> Result<CaseReport> {
             ("u_l2".to_string(), e.u_l2),
             ("u_h1".to_string(), e.u_h1),
             ("p_l2".to_string(), e.p_l2),
+            ("step_balance".to_string(), e.balance.max_relative_defect),
         ]);
+        balances.push((n, e.balance));
         levels.push(level(n, 0.0, &e, errors));
     }
     let (mut obs, mut req, mut fail) = (BTreeMap::new(), BTreeMap::new(), Vec::new());
+    for (n, b) in &balances {
+        check_balance(&format!("n = {n}"), b, &mut fail);
+    }
     gate("u_l2", last3(&l2), 1.9, &mut obs, &mut req, &mut fail);
     gate("u_h1", last3(&h1), 0.95, &mut obs, &mut req, &mut fail);
     // p ≡ 0 exactly: Dirichlet p = 0 on ∂Ω, no source, dt = ∞ removes div u̇.
@@ -468,11 +504,14 @@ pub fn elasticity(quick: bool) -> Result<CaseReport> {
         required_order: req,
         extra: BTreeMap::from([(
             "volume_balance".to_string(),
-            json!("not applicable: steady, p ≡ 0, no fluid flow"),
+            json!("steady, p ≡ 0: every phase rate vanishes, the balance is checked (step_balance 0 where all rates are 0)"),
         )]),
         failures: fail,
     })
 }
+
+/// How the manufactured cases check the volume balance (JSON field `volume_balance`).
+pub const BALANCE_NOTE: &str = "per step and phase: |storage + deformation + outflow - injection - source| / sum of their magnitudes <= 1e-10 (errors.step_balance: the largest over the steps of the level), with the manufactured volume source integrated over the interior boxes";
 
 /// Time stepping of the spatial MMS studies: fields linear in t (`TimeLaw::Linear`), so
 /// implicit Euler is exact in time; two steps of 0.5 s to t = 1 s.
@@ -481,15 +520,23 @@ const MMS_T_END_S: f64 = 1.0;
 
 /// `mms-biot`: gates u L2 ≥ 1.8 and p L2 ≥ 1.8 (Q1 u, box p: second order, §6.3).
 pub fn biot(quick: bool) -> Result<CaseReport> {
+    biot_with(quick, AssemblyOptions::default())
+}
+
+/// [`biot`] with assembly `options` (the equal-order study runs it with the pressure
+/// stabilisation).
+pub fn biot_with(quick: bool, options: AssemblyOptions) -> Result<CaseReport> {
     let setup = biot_setup(TimeLaw::Linear)?;
     let stepping = Stepping::Fixed {
         dt_s: MMS_DT_S,
         t_end_s: MMS_T_END_S,
     };
     let mut levels = Vec::new();
+    let mut balances = Vec::new();
     let (mut ul2, mut uh1, mut pl2) = (Vec::new(), Vec::new(), Vec::new());
     for n in mesh_levels(quick) {
-        let e = run_mms(&setup, n, stepping)?;
+        let mesh = structured_box([n, n, n], [1.0, 1.0, 1.0])?;
+        let e = run_mms_with(&setup, mesh, stepping, options)?;
         let h = 1.0 / n as f64;
         ul2.push((h, e.u_l2));
         uh1.push((h, e.u_h1));
@@ -498,10 +545,15 @@ pub fn biot(quick: bool) -> Result<CaseReport> {
             ("u_l2".to_string(), e.u_l2),
             ("u_h1".to_string(), e.u_h1),
             ("p_l2".to_string(), e.p_l2),
+            ("step_balance".to_string(), e.balance.max_relative_defect),
         ]);
+        balances.push((n, e.balance));
         levels.push(level(n, MMS_DT_S, &e, errors));
     }
     let (mut obs, mut req, mut fail) = (BTreeMap::new(), BTreeMap::new(), Vec::new());
+    for (n, b) in &balances {
+        check_balance(&format!("n = {n}"), b, &mut fail);
+    }
     gate("u_l2", last3(&ul2), 1.8, &mut obs, &mut req, &mut fail);
     gate("u_h1", last3(&uh1), 0.9, &mut obs, &mut req, &mut fail);
     gate("p_l2", last3(&pl2), 1.8, &mut obs, &mut req, &mut fail);
@@ -511,10 +563,7 @@ pub fn biot(quick: bool) -> Result<CaseReport> {
         levels,
         observed_order: obs,
         required_order: req,
-        extra: BTreeMap::from([(
-            "volume_balance".to_string(),
-            json!("not checked: the manufactured source enters every box, the solver's phase rates do not include it"),
-        )]),
+        extra: BTreeMap::from([("volume_balance".to_string(), json!(BALANCE_NOTE))]),
         failures: fail,
     })
 }
@@ -552,6 +601,7 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
     };
     let carreau_max_n = if quick { 16 } else { usize::MAX };
     let mut levels = Vec::new();
+    let mut balance_fail = Vec::new();
     let mut pts: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for n in ns {
         let h = 1.0 / n as f64;
@@ -566,6 +616,11 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
             let e = run_mms_on(setup, structured_box([n, n, 1], [1.0, 1.0, h])?, stepping)?;
             wall += e.wall_seconds;
             dofs = e.dofs;
+            errors.insert(
+                format!("{}.step_balance", m.key()),
+                e.balance.max_relative_defect,
+            );
+            balance_fail.push((format!("{}, n = {n}", m.key()), e.balance));
             for (k, v) in [
                 ("u_l2", e.u_l2),
                 ("u_h1", e.u_h1),
@@ -588,6 +643,9 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
         });
     }
     let (mut obs, mut req, mut fail) = (BTreeMap::new(), BTreeMap::new(), Vec::new());
+    for (label, b) in &balance_fail {
+        check_balance(label, b, &mut fail);
+    }
     for m in &models {
         let k = m.key();
         for (e, r) in [("p_l2", 0.9), ("s_l2", 0.8)] {
@@ -611,10 +669,7 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
             json!(min_viscosity_ratio(*m, MMS_T_END_S)?),
         );
     }
-    extra.insert(
-        "volume_balance".to_string(),
-        json!("not checked: the manufactured sources enter every box, the solver's phase rates do not include them"),
-    );
+    extra.insert("volume_balance".to_string(), json!(BALANCE_NOTE));
     extra.insert(
         "fields".to_string(),
         json!("plane strain (math-reference §6.2) on n x n x 1 slabs"),

@@ -13,6 +13,7 @@
 //! | `norms` | FE L2/H1 displacement errors, lumped discrete L2 |
 //! | `driver` | fixed-step runs, steady solves, cached manufactured sources, volume balance |
 //! | `mms` | `mms-elasticity`, `mms-biot`, `mms-two-phase` |
+//! | `mms_anatomy` | truncation error and split of a manufactured pressure error |
 //! | `time_convergence` | `time-convergence` (implicit Euler order, combined refinement) |
 //! | `buckley_leverett` | `buckley-leverett`, `buckley-leverett-carreau` |
 //! | `terzaghi` | `terzaghi` |
@@ -24,6 +25,7 @@ pub mod crosscheck;
 pub mod driver;
 pub mod equal_order;
 pub mod mms;
+pub mod mms_anatomy;
 pub mod norms;
 pub mod record;
 pub mod report;

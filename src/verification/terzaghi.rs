@@ -100,7 +100,7 @@ struct TerzaghiLevel {
     wall: f64,
 }
 
-fn run_level(exact: &Terzaghi, n: usize) -> Result<TerzaghiLevel> {
+fn run_level(exact: &Terzaghi, n: usize, options: AssemblyOptions) -> Result<TerzaghiLevel> {
     let p = exact.params;
     let mesh: HexMesh = column(n, p.height_m, WIDTH_M)?;
     let geom = BoxGeometry::new(&mesh)?;
@@ -113,7 +113,7 @@ fn run_level(exact: &Terzaghi, n: usize) -> Result<TerzaghiLevel> {
     let mut settlement_rel = 0.0;
     let mut balance = BalanceMonitor::default();
     let ((_, dofs), wall) = timed(|| {
-        let mut sys = TpmSystem::new(&mesh, &geom, &problem, AssemblyOptions::default())?;
+        let mut sys = TpmSystem::new(&mesh, &geom, &problem, options)?;
         let mut x = sys.initial_state();
         let t_end = t_of(*TV_COMPARE.last().expect("times"));
         run_fixed(&mut sys, &mut x, 0.0, t_end, dt, |s, x, st| {
@@ -162,7 +162,13 @@ fn run_level(exact: &Terzaghi, n: usize) -> Result<TerzaghiLevel> {
 pub const REL_P_TOL: f64 = 0.01;
 
 /// `terzaghi`: levels n = 8, 16, 32, 64, dt ∝ h (quick and full alike: 1 s in total).
-pub fn run(_quick: bool) -> Result<CaseReport> {
+pub fn run(quick: bool) -> Result<CaseReport> {
+    run_with(quick, AssemblyOptions::default())
+}
+
+/// [`run`] with assembly `options` (the equal-order study runs it with the pressure
+/// stabilisation).
+pub fn run_with(_quick: bool, options: AssemblyOptions) -> Result<CaseReport> {
     let exact = Terzaghi::new(case_params()).map_err(exact_err)?;
     let ns: Vec<usize> = vec![8, 16, 32, 64];
     let mut levels = Vec::new();
@@ -171,7 +177,7 @@ pub fn run(_quick: bool) -> Result<CaseReport> {
     let mut worst_fine = 0.0;
     let mut balance_max = 0.0f64;
     for &n in &ns {
-        let l = run_level(&exact, n)?;
+        let l = run_level(&exact, n, options)?;
         let h = exact.params.height_m / n as f64;
         let mut errors = BTreeMap::new();
         for (k, tv) in TV_COMPARE.iter().enumerate() {

@@ -73,6 +73,7 @@ pub fn run(quick: bool) -> Result<CaseReport> {
     let mesh = slab(n)?;
     let dofs = DofMap::new(&setup.physics, mesh.vertices.len());
     let mut levels = Vec::new();
+    let mut balances = vec![(dt_ref, reference.balance)];
     let mut pts: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for &dt in &dts {
         let e = run(dt)?;
@@ -84,7 +85,9 @@ pub fn run(quick: bool) -> Result<CaseReport> {
             ("u_l2_vs_ref".to_string(), du),
             ("p_l2_vs_ref".to_string(), dp),
             ("s_l2_vs_ref".to_string(), ds),
+            ("step_balance".to_string(), e.balance.max_relative_defect),
         ]);
+        balances.push((dt, e.balance));
         for (k, v) in &errors {
             pts.entry(k.clone()).or_default().push((dt, *v));
         }
@@ -98,6 +101,9 @@ pub fn run(quick: bool) -> Result<CaseReport> {
         });
     }
     let (mut obs, mut req, mut fail) = (BTreeMap::new(), BTreeMap::new(), Vec::new());
+    for (dt, b) in &balances {
+        super::driver::check_balance(&format!("dt = {dt}"), b, &mut fail);
+    }
     for k in ["u_l2_vs_ref", "p_l2_vs_ref", "s_l2_vs_ref"] {
         gate(k, &pts[k], 0.9, &mut obs, &mut req, &mut fail);
     }
@@ -113,6 +119,10 @@ pub fn run(quick: bool) -> Result<CaseReport> {
         required_order: req,
         extra: BTreeMap::from([
             ("order_fitted_against".to_string(), json!("dt")),
+            (
+                "volume_balance".to_string(),
+                json!(super::mms::BALANCE_NOTE),
+            ),
             ("dt_reference".to_string(), json!(dt_ref)),
             (
                 "reference_errors_vs_exact".to_string(),
