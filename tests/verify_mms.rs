@@ -131,3 +131,16 @@ fn two_phase_cube_pressure_anatomy() {
         prev = Some((a.tau_cement, a.tau_marrow));
     }
 }
+
+/// The finer 3D levels of the anatomy (not run by default; minutes in release): n = 20, 24.
+#[test]
+#[ignore]
+fn two_phase_cube_pressure_anatomy_fine() {
+    use vertebrox::verification::mms_anatomy::anatomy;
+    let setup = two_phase_setup(CementModel::Newtonian, manufactured::TimeLaw::Linear).unwrap();
+    for n in [20, 24] {
+        let t0 = std::time::Instant::now();
+        let a = anatomy(&setup, n, 0.5, 1.0).unwrap();
+        eprintln!("{a:?} ({:.0} s)", t0.elapsed().as_secs_f64());
+    }
+}

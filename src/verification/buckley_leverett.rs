@@ -35,10 +35,16 @@
 //! the smearing width: measured (CFL 0.5, h = 1/100 … 1/800) it shrinks like h^0.75–0.8, i.e.
 //! 1.5h → 2.3h for (λ_bc, μ_C/μ_M) = (2, 1), 2.2h → 3.4h for (2, 0.1), so "≤ 2h" fails at
 //! h = 1/800 not because the front is misplaced but because the threshold measures width.
-//! A smaller Courant number lowers D only by the factor (1 + ν)/1.5 (ν = 0.5 → 0.1:
-//! √(1.1/1.5) = 0.86 in the width) at 5× the steps, and does not change the √h scaling. The
-//! equal-area location is the standard position of a captured shock (the shock fitting of
-//! the smeared profile by conservation), insensitive to the symmetric part of the smearing.
+//! A smaller Courant number lowers D only by the factor (1 + ν)/1.5 (ν = 0.5 → 0.1: √(1.1/1.5)
+//! = 0.86 in the width) at 5× the steps, and does not change the √h scaling; measured for
+//! (2, 0.1) at h = 1/200 (ignored test `front_error_against_courant_number`): threshold error
+//! 2.54h at CFL 0.5, 2.04h at CFL 0.1 (3.4× the wall time), still above 2h. The equal-area
+//! location is the standard position of a captured shock (the shock fitted to the smeared
+//! profile by conservation), insensitive to how the smearing is distributed: its error is the
+//! cement-volume defect upstream of x_a over s*, i.e. the time-integrated flux error at x_a
+//! (0.94h at CFL 0.5, 0.78h at CFL 0.1 in the same runs). It converges like the L1 error
+//! (order ≈ 0.8 on these levels; (2, 0.1): 0.84h, 0.94h at h = 1/100, 1/200), so it is a
+//! measure of the scheme's accuracy, not of the profile's width.
 //! - volume error: |V_C(t) − Q t| / (Q t), V_C = Σ_interior |B_i| φ s^C_i (the front has not
 //!   reached the outlet, so no cement left the column), and the per-step balance of the
 //!   solver's phase rates.
