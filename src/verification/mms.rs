@@ -574,8 +574,10 @@ pub fn biot_with(quick: bool, options: AssemblyOptions) -> Result<CaseReport> {
 ///
 /// Fields: the plane-strain fields of §6.2 (`Dimension::PlaneStrain`) on n × n × 1 slabs of
 /// [0, 1]² × [0, 1/n] (z faces rollers), so that h = 1/64 is affordable. On the 3D unit cube
-/// the pressure error stops decreasing between h = 1/8 and 1/16 (see the case README and the
-/// ignored test `verify_mms::two_phase_cube_pressure_converges`).
+/// the pressure error is pre-asymptotic up to h = 1/24: an O(h²) and an opposite O(h) component
+/// cancel near h = 1/8, the error peaks near h = 1/14 and decreases beyond (local order 0.5 from
+/// 1/20 to 1/24; the truncation errors are first order), see the case README,
+/// [`super::mms_anatomy`] and the ignored test `verify_mms::two_phase_cube_pressure_converges`.
 pub fn two_phase(quick: bool) -> Result<CaseReport> {
     let stepping = Stepping::Fixed {
         dt_s: MMS_DT_S,
