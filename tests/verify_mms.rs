@@ -1,7 +1,7 @@
 //! Quick variants of the manufactured-solution cases (the full levels run from
 //! `vertebrox verify`): gates and the size of the errors.
 
-use vertebrox::verification::mms::{run_mms, two_phase_setup, CementModel, Stepping};
+use vertebrox::verification::mms::{two_phase_setup, CementModel};
 use vertebrox::verification::{run_case, CaseReport};
 
 fn quick(case: &str) -> CaseReport {
