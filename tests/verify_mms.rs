@@ -150,3 +150,52 @@ fn two_phase_cube_pressure_anatomy() {
         prev = Some((a.tau_cement, a.tau_marrow));
     }
 }
+
+/// The pressure stabilisation (option, off by default) on the two-phase MMS (not run by
+/// default, ~20 s in release): Newtonian cement, plane-strain slabs n = 8, 16, 32, with and
+/// without stabilisation. The perturbation is O(h²), so the gated orders (p L2 ≥ 0.9, s L2 ≥ 0.8
+/// over these levels) must hold with it as without it. Measured: p L2 4.53e-3, 2.23e-3, 9.04e-4
+/// plain (order 1.16) and 8.16e-3, 2.89e-3, 1.02e-3 stabilised (order 1.50: a larger O(h²)
+/// constant that fades under refinement, 13 % above plain at n = 32); s L2 orders 1.42 / 1.35.
+/// This is why the option stays off by default.
+#[test]
+#[ignore]
+fn two_phase_orders_with_stabilisation() {
+    use vertebrox::assembly::stabilization::PressureStabilization;
+    use vertebrox::assembly::tpm_system::AssemblyOptions;
+    use vertebrox::mesh::structured_box;
+    use vertebrox::verification::mms::{run_mms_with, two_phase_setup_dim, Stepping};
+    use vertebrox::verification::report::observed_order;
+    let setup = two_phase_setup_dim(
+        CementModel::Newtonian,
+        manufactured::TimeLaw::Linear,
+        manufactured::Dimension::PlaneStrain,
+    )
+    .unwrap();
+    let step = Stepping::Fixed {
+        dt_s: 0.5,
+        t_end_s: 1.0,
+    };
+    for stab in [PressureStabilization::Off, PressureStabilization::STANDARD] {
+        let options = AssemblyOptions {
+            pressure_stabilization: stab,
+            ..AssemblyOptions::default()
+        };
+        let (mut p, mut s) = (Vec::new(), Vec::new());
+        for n in [8, 16, 32] {
+            let h = 1.0 / n as f64;
+            let mesh = structured_box([n, n, 1], [1.0, 1.0, h]).unwrap();
+            let e = run_mms_with(&setup, mesh, step, options).unwrap();
+            eprintln!(
+                "{stab:?} n = {n}: p {:.4e}, s {:.4e}, u {:.4e}, balance {:.1e}",
+                e.p_l2, e.s_l2, e.u_l2, e.balance.max_relative_defect
+            );
+            assert!(e.balance.max_relative_defect <= 1e-10);
+            p.push((h, e.p_l2));
+            s.push((h, e.s_l2));
+        }
+        let (op, os) = (observed_order(&p), observed_order(&s));
+        eprintln!("{stab:?}: p order {op:.3}, s order {os:.3}");
+        assert!(op >= 0.9 && os >= 0.8, "{stab:?}: p {op}, s {os}");
+    }
+}
