@@ -43,7 +43,9 @@
 use super::tpm_system::TpmSystem;
 
 /// Which pressure stabilisation the assembly adds (an [`super::tpm_system::AssemblyOptions`]
-/// field; default off).
+/// field; default off: it keeps the measured orders of Terzaghi, Biot and two-phase MMS but
+/// raises the two-phase MMS pressure error constant, 13 % at h = 1/32, see
+/// `verification/cases/equal-order/README.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum PressureStabilization {
     /// No stabilisation (the plain equal-order scheme).
