@@ -13,8 +13,8 @@
 
 use super::cpr::Cpr;
 use super::csc_matrix::CscMatrix;
-use super::sparse_cholesky::SparseCholesky;
 use super::sparse_lu::SparseLu;
+use super::symmetric_solve::SymmetricSolve;
 use crate::error::Result;
 
 /// A sub-matrix of the global CSC matrix with a fixed map from its entries to global entries.
@@ -32,109 +32,6 @@ impl SubMatrix {
     }
 }
 
-/// The mechanics block A₁₁ = R K C (row scale R, column scale C, K the stiffness matrix with
-/// Dirichlet rows replaced by their diagonal) solved through a Cholesky factorization of K with
-/// the Dirichlet columns moved to the right-hand side: K z = R⁻¹ v, y = C⁻¹ z.
-#[derive(Debug)]
-struct Mechanics {
-    chol: SparseCholesky,
-    /// Column scale C of the block's unknowns.
-    col_scale: Vec<f64>,
-    /// Diagonal K_ff of each Dirichlet (fixed) row, NaN for free rows.
-    fixed_diag: Vec<f64>,
-    /// Entries K_if of free rows in fixed columns: (row i, column f, K_if).
-    fixed_cols: Vec<(usize, usize, f64)>,
-}
-
-impl Mechanics {
-    /// Build from the scaled block `a` with its row and column scales; None when K is not
-    /// symmetric to 1e-10 relative (then the LU is used).
-    fn new(a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> Option<Self> {
-        let n = a.n;
-        let k = |i: usize, j: usize, v: f64| v / (row_scale[i] * col_scale[j]);
-        let mut off_diag = vec![false; n];
-        let mut diag = vec![0.0; n];
-        let mut max_abs = 0.0f64;
-        for j in 0..n {
-            for p in a.col_ptr[j]..a.col_ptr[j + 1] {
-                let i = a.row_idx[p];
-                let v = k(i, j, a.values[p]);
-                max_abs = max_abs.max(v.abs());
-                if i == j {
-                    diag[i] = v;
-                } else if v != 0.0 {
-                    off_diag[i] = true;
-                }
-            }
-        }
-        let fixed: Vec<bool> = off_diag.iter().map(|o| !o).collect();
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        let mut fixed_cols = Vec::new();
-        for j in 0..n {
-            for p in a.col_ptr[j]..a.col_ptr[j + 1] {
-                let i = a.row_idx[p];
-                let v = k(i, j, a.values[p]);
-                if fixed[i] {
-                    if i == j {
-                        row_idx.push(i);
-                        values.push(v);
-                    }
-                    continue;
-                }
-                if fixed[j] {
-                    if v != 0.0 {
-                        fixed_cols.push((i, j, v));
-                    }
-                    continue;
-                }
-                // Symmetry of the free part: K_ij = K_ji.
-                let t = a.position(j, i)?;
-                let vt = k(j, i, a.values[t]);
-                if (v - vt).abs() > 1e-10 * max_abs {
-                    return None;
-                }
-                if i >= j {
-                    row_idx.push(i);
-                    values.push(v);
-                }
-            }
-            col_ptr.push(row_idx.len());
-        }
-        let lower = CscMatrix {
-            n,
-            col_ptr,
-            row_idx,
-            values,
-        };
-        let chol = SparseCholesky::factor(&lower).ok()?;
-        Some(Mechanics {
-            chol,
-            col_scale: col_scale.to_vec(),
-            fixed_diag: (0..n)
-                .map(|i| if fixed[i] { diag[i] } else { f64::NAN })
-                .collect(),
-            fixed_cols,
-        })
-    }
-
-    /// Solve (R K C) y = t for the current row scale `row_scale` (t overwritten by y).
-    fn solve(&self, t: &mut [f64], row_scale: &[f64]) -> Result<()> {
-        for (v, r) in t.iter_mut().zip(row_scale) {
-            *v /= r;
-        }
-        for &(i, f, kif) in &self.fixed_cols {
-            t[i] -= kif * t[f] / self.fixed_diag[f];
-        }
-        self.chol.solve_in_place(t)?;
-        for (v, c) in t.iter_mut().zip(&self.col_scale) {
-            *v /= c;
-        }
-        Ok(())
-    }
-}
-
 /// The block preconditioner with its (lagged) factorizations.
 #[derive(Debug)]
 pub struct BlockPreconditioner {
@@ -148,7 +45,7 @@ pub struct BlockPreconditioner {
     lu11: SparseLu,
     /// Cholesky of the unscaled mechanics block when it is symmetric (with its Dirichlet rows
     /// and columns eliminated), used instead of `lu11`.
-    chol11: Option<Mechanics>,
+    chol11: Option<SymmetricSolve>,
     lu22: SparseLu,
     /// CPR instead of the LU of the flow block, when chosen.
     cpr22: Option<Cpr>,
@@ -250,18 +147,18 @@ impl BlockPreconditioner {
             self.a11.fill(jac);
             self.scale11 = self.g1.iter().map(|&i| row_scale[i]).collect();
             let c11: Vec<f64> = self.g1.iter().map(|&i| var_scale[i]).collect();
-            self.chol11 = Mechanics::new(&self.a11.m, &self.scale11, &c11);
+            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11, false);
             if self.chol11.is_none() {
                 self.lu11.factor(&self.a11.m)?;
             }
             self.factorizations[0] += 1;
         }
         self.a22.fill(jac);
+        self.scale22 = self.g2.iter().map(|&i| row_scale[i]).collect();
         match &mut self.cpr22 {
-            Some(cpr) => cpr.factor(&self.a22.m)?,
+            Some(cpr) => cpr.factor(&self.a22.m, &self.scale22)?,
             None => self.lu22.factor(&self.a22.m)?,
         }
-        self.scale22 = self.g2.iter().map(|&i| row_scale[i]).collect();
         self.factorizations[1] += 1;
         Ok(())
     }
@@ -314,65 +211,5 @@ impl BlockPreconditioner {
         }
         let _ = (&self.group, &self.local);
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #![allow(clippy::needless_range_loop)] // index loops mirror the matrix definition
-    use super::*;
-
-    /// A = R K C with K the 1D Laplacian whose first row is a Dirichlet row (diagonal only, its
-    /// column kept, as the assembly leaves it): the Cholesky path with the fixed column moved to
-    /// the right-hand side solves A y = t as exactly as the LU of A (round-off, cond ~ n²).
-    #[test]
-    fn mechanics_cholesky_matches_lu_with_dirichlet_rows_and_scaling() {
-        let n: usize = 12;
-        let (r, c): (Vec<f64>, Vec<f64>) = (0..n)
-            .map(|i| (1.0 + 0.3 * (i as f64).sin(), 2.0 + (i as f64 * 0.7).cos()))
-            .unzip();
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        for j in 0..n {
-            for i in j.saturating_sub(1)..(j + 2).min(n) {
-                let kij = if i == 0 {
-                    if j == 0 {
-                        5.0
-                    } else {
-                        0.0
-                    } // Dirichlet row: diagonal only
-                } else if i == j {
-                    2.0
-                } else {
-                    -1.0
-                };
-                row_idx.push(i);
-                values.push(r[i] * kij * c[j]);
-            }
-            col_ptr.push(row_idx.len());
-        }
-        let a = CscMatrix {
-            n,
-            col_ptr,
-            row_idx,
-            values,
-        };
-        let t: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
-        let mut y_lu = t.clone();
-        let mut lu = SparseLu::new();
-        lu.factor(&a).unwrap();
-        lu.solve_in_place(&mut y_lu).unwrap();
-        let mech = Mechanics::new(&a, &r, &c).expect("symmetric after unscaling");
-        let mut y = t.clone();
-        mech.solve(&mut y, &r).unwrap();
-        for (u, v) in y.iter().zip(&y_lu) {
-            assert!((u - v).abs() < 1e-12 * n as f64 * n as f64, "{u} vs {v}");
-        }
-        // A non-symmetric K is refused (the LU is used instead).
-        let mut b = a.clone();
-        let p = b.position(2, 3).unwrap();
-        b.values[p] *= 1.5;
-        assert!(Mechanics::new(&b, &r, &c).is_none());
     }
 }

@@ -1,21 +1,25 @@
 //! Constrained-pressure-residual (CPR) two-stage preconditioner for the fluid balances
-//! (Wallis 1983; Lacroix, Vassilevski & Wheeler 2001), with quasi-IMPES decoupling.
+//! (Wallis 1983; Lacroix, Vassilevski & Wheeler 2001), with true-IMPES decoupling.
 //!
 //! The flow unknowns are interleaved per vertex in blocks of `bs` (pressure at offset `p`,
-//! then the saturation). With D the block diagonal of A (the vertex blocks), the pressure
-//! system is the pressure rows of D⁻¹A restricted to the pressure columns,
+//! then the saturation); A is the row-scaled Jacobian D_r J D_x. The restriction R sums the
+//! *unscaled* balance rows of each vertex (R = Σ_rows D_r⁻¹: cement + marrow volume balance,
+//! in which the storage terms n ∂s/∂t cancel exactly), the prolongation C injects a pressure
+//! correction, and the pressure system
 //!
 //! ```text
-//!     A_pp = R D⁻¹ A C,    R = pressure rows,  C = pressure columns (prolongation by zeros),
+//!     A_pp = R A C
 //! ```
 //!
-//! a vertex-graph matrix of one unknown per vertex: the total-volume balance, elliptic in p with
-//! the total mobility, where the viscosity contrast (up to 1e8 between cement and air) lives.
-//! It is factorized exactly (sparse LU of a quarter-size system, `bs` = 2). The second stage
-//! is block ILU(0) of the whole flow matrix, which handles the upwind transport of saturation:
+//! is the total-volume balance, elliptic in p with the total mobility, where the viscosity
+//! contrast (up to 1e8 between cement and air) lives. It is symmetric for Newtonian fluids
+//! (the upwinded mobility of a face enters both of its vertices' rows) and nearly so with
+//! shear thinning, so its symmetric part is factorized by sparse Cholesky
+//! ([`SymmetricSolve`]); an LU is the fallback. The second stage is block ILU(0) of the whole
+//! flow matrix, which handles the upwind transport of saturation:
 //!
 //! ```text
-//!     M⁻¹ r = x₁ + ILU⁻¹ (r − A x₁),    x₁ = C A_pp⁻¹ R D⁻¹ r.
+//!     M⁻¹ r = x₁ + ILU⁻¹ (r − A x₁),    x₁ = C A_pp⁻¹ R r.
 //! ```
 //!
 //! M⁻¹ is a fixed linear operator between refactorizations, so it preconditions GMRES
@@ -25,9 +29,10 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use super::block_ilu::{invert_small, BlockIlu0};
+use super::block_ilu::BlockIlu0;
 use super::csc_matrix::CscMatrix;
 use super::sparse_lu::SparseLu;
+use super::symmetric_solve::SymmetricSolve;
 use crate::error::{Error, Result};
 
 /// The CPR preconditioner with its (lagged) factorizations.
@@ -39,14 +44,14 @@ pub struct Cpr {
     /// Values of the flow matrix at the last factorization (the operator the preconditioner
     /// belongs to).
     a: CscMatrix,
-    /// Inverses of the vertex blocks of A (row-major bs×bs).
-    dinv: Vec<f64>,
+    /// Row scale of A at the last factorization (R sums the rows divided by it).
+    row_scale: Vec<f64>,
     /// Pressure matrix with the vertex-graph pattern.
     app: CscMatrix,
-    /// For each entry k of A in a pressure column: (k, entry of A_pp, row vertex, row offset).
-    app_sources: Vec<(usize, usize, usize, usize)>,
-    /// For each vertex and each entry of A in its block: (k, offset in the block).
-    diag_sources: Vec<(usize, usize)>,
+    /// For each entry k of A in a pressure column: (k, entry of A_pp).
+    app_sources: Vec<(usize, usize)>,
+    /// Cholesky of the pressure matrix's symmetric part, or None (then `lu` is used).
+    chol: Option<SymmetricSolve>,
     lu: SparseLu,
     ilu: BlockIlu0,
     /// Factorizations so far.
@@ -91,22 +96,15 @@ impl Cpr {
             row_idx,
         };
         let mut app_sources = Vec::new();
-        let mut diag_sources = Vec::new();
-        for j in 0..pattern.n {
-            let w = j / bs;
+        for w in 0..nv {
+            let j = w * bs + p;
             for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                let i = pattern.row_idx[k];
-                let v = i / bs;
-                if v == w {
-                    diag_sources.push((k, (i % bs) * bs + j % bs));
-                }
-                if j % bs == p {
-                    let pos = app.col_ptr[w]
-                        + app.row_idx[app.col_ptr[w]..app.col_ptr[w + 1]]
-                            .binary_search(&v)
-                            .expect("vertex in pattern");
-                    app_sources.push((k, pos, v, i % bs));
-                }
+                let v = pattern.row_idx[k] / bs;
+                let pos = app.col_ptr[w]
+                    + app.row_idx[app.col_ptr[w]..app.col_ptr[w + 1]]
+                        .binary_search(&v)
+                        .expect("vertex in pattern");
+                app_sources.push((k, pos));
             }
         }
         Ok(Cpr {
@@ -114,42 +112,30 @@ impl Cpr {
             p,
             nv,
             a: pattern.clone(),
-            dinv: vec![0.0; nv * bs * bs],
+            row_scale: vec![1.0; pattern.n],
             app,
             app_sources,
-            diag_sources,
+            chol: None,
             lu: SparseLu::new(),
             ilu: BlockIlu0::new(pattern, bs),
             factorizations: 0,
         })
     }
 
-    /// Set up both stages from the values of `a` (same pattern as at construction).
-    pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
-        let (bs, b2) = (self.bs, self.bs * self.bs);
+    /// Set up both stages from the values of `a` (same pattern as at construction), whose
+    /// rows carry the scale `row_scale` (A = D_r J D_x, `row_scale` = D_r).
+    pub fn factor(&mut self, a: &CscMatrix, row_scale: &[f64]) -> Result<()> {
         self.a.values.copy_from_slice(&a.values);
-        let mut d = vec![0.0; self.nv * b2];
-        for &(k, off) in &self.diag_sources {
-            let v = self.a.row_idx[k] / bs;
-            d[v * b2 + off] += a.values[k];
-        }
-        for v in 0..self.nv {
-            if !invert_small(
-                &d[v * b2..(v + 1) * b2],
-                &mut self.dinv[v * b2..(v + 1) * b2],
-                bs,
-            ) {
-                return Err(Error::numerical(
-                    "CPR",
-                    format!("singular vertex block at vertex {v}"),
-                ));
-            }
-        }
+        self.row_scale.copy_from_slice(row_scale);
         self.app.values.iter_mut().for_each(|x| *x = 0.0);
-        for &(k, pos, v, r) in &self.app_sources {
-            self.app.values[pos] += self.dinv[v * b2 + self.p * bs + r] * a.values[k];
+        for &(k, pos) in &self.app_sources {
+            self.app.values[pos] += a.values[k] / row_scale[a.row_idx[k]];
         }
-        self.lu.factor(&self.app)?;
+        let ones = vec![1.0; self.nv];
+        self.chol = SymmetricSolve::new(&self.app, &ones, &ones, true);
+        if self.chol.is_none() {
+            self.lu.factor(&self.app)?;
+        }
         self.ilu.factor(a)?;
         self.factorizations += 1;
         Ok(())
@@ -157,15 +143,19 @@ impl Cpr {
 
     /// out = M⁻¹ v (the two-stage preconditioner of the last factorization).
     pub fn apply(&self, v: &[f64], out: &mut [f64]) -> Result<()> {
-        let (bs, b2) = (self.bs, self.bs * self.bs);
-        // Stage 1: pressure correction x₁ = C A_pp⁻¹ R D⁻¹ v.
+        let bs = self.bs;
+        // Stage 1: pressure correction x₁ = C A_pp⁻¹ R v.
         let mut dp: Vec<f64> = (0..self.nv)
             .map(|w| {
-                let row = &self.dinv[w * b2 + self.p * bs..w * b2 + (self.p + 1) * bs];
-                (0..bs).map(|c| row[c] * v[w * bs + c]).sum()
+                (0..bs)
+                    .map(|c| v[w * bs + c] / self.row_scale[w * bs + c])
+                    .sum()
             })
             .collect();
-        self.lu.solve_in_place(&mut dp)?;
+        match &self.chol {
+            Some(chol) => chol.solve(&mut dp, &vec![1.0; self.nv])?,
+            None => self.lu.solve_in_place(&mut dp)?,
+        }
         // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
         let mut r2 = v.to_vec();
         for w in 0..self.nv {
@@ -245,7 +235,7 @@ mod tests {
         let mut b = vec![0.0; n];
         a.mul_vec(&x_true, &mut b);
         let mut cpr = Cpr::new(&a, bs, 0).unwrap();
-        cpr.factor(&a).unwrap();
+        cpr.factor(&a, &vec![1.0; n]).unwrap();
         let mut x = vec![0.0; n];
         let params = GmresParams {
             rel_tol: 1e-12,

@@ -9,3 +9,4 @@ pub mod gmres;
 pub mod newton;
 pub mod sparse_cholesky;
 pub mod sparse_lu;
+pub mod symmetric_solve;

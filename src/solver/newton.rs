@@ -8,8 +8,7 @@
 //! consistent quantities, so iterates and convergence decisions do not depend on the unit
 //! system. The linear solve uses the scaled matrix `D_r J D_x` (better pivoting).
 //!
-//! Convergence: `‖D_r r‖_∞ ≤ residual_tol` and `‖D_x⁻¹ Δx‖_∞ ≤ update_tol` (the last update),
-//! or `‖D_r r‖_∞ ≤ 10⁻³ residual_tol` alone.
+//! Convergence: `‖D_r r‖_∞ ≤ residual_tol` and `‖D_x⁻¹ Δx‖_∞ ≤ update_tol` (the last update).
 //! A plain Newton with clipping is known to converge to a wrong front when the injected fluid
 //! is much more viscous than the resident one (math-reference §4.4); the line search below is
 //! what prevents that.
@@ -357,7 +356,7 @@ impl Newton {
         for attempt in 0..2 {
             if self.lu_row_scale.is_empty() || self.refactor_next || attempt > 0 {
                 let cpr = self.cpr.as_mut().expect("CPR preconditioner");
-                if cpr.factor(&self.jac).is_err() {
+                if cpr.factor(&self.jac, &self.row_scale).is_err() {
                     break;
                 }
                 self.lu_row_scale.clone_from(&self.row_scale);
@@ -476,13 +475,13 @@ impl Newton {
         let mut r_trial = vec![0.0; n];
         let mut update_inf = f64::INFINITY;
         loop {
-            // The update test guards against a small residual far from the root; once the
-            // residual is a thousand times below its tolerance (Newton's quadratic phase) it
-            // adds nothing but one more solve.
+            // The update test is kept even when the residual is far below its tolerance: the
+            // row scaling measures each equation against its largest terms, and small terms
+            // (the volume balance of a low-permeability, short step) still move in the next
+            // iteration (measured in `equal-order`: 9e-10 balance defect after one iteration
+            // with a scaled residual of 4e-18).
             if res_inf <= self.params.residual_tol
-                && (info.iterations == 0
-                    || update_inf <= self.params.update_tol
-                    || res_inf <= 1e-3 * self.params.residual_tol)
+                && (info.iterations == 0 || update_inf <= self.params.update_tol)
             {
                 info.residual_norm = res_inf;
                 info.update_norm = if info.iterations == 0 {
