@@ -30,6 +30,7 @@ use crate::physics::flux_closure::{ClosureInput, ClosureParams, FluidLaw};
 use crate::problem::{BoundaryCondition, Field, FieldValue, Phases, Problem};
 use crate::solver::csc_matrix::CscMatrix;
 use crate::solver::newton::NonlinearSystem;
+use rayon::prelude::*;
 
 /// Volume rates of one phase at the last evaluated state [m³/s], summed over interior boxes.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -327,12 +328,15 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)².
+    /// `acc` receives the cell's share of the phase rates and its closure-call count (summed
+    /// over cells in cell order by [`Self::assemble`]).
     fn cell_terms(
-        &mut self,
+        &self,
         c: usize,
         x: &[f64],
         rl: &mut [f64],
         mut jl: Option<&mut [f64]>,
+        acc: &mut CellAccumulator,
     ) -> Result<()> {
         let bs = self.dofs.block;
         let nl = 8 * bs;
@@ -435,7 +439,7 @@ impl<'a> TpmSystem<'a> {
                         let d = w * sb * rate * q.shape[a];
                         rl[a * bs + row] += d;
                         if !fixed_row(a, row) {
-                            self.rates[ph].deformation += d;
+                            acc.rates[ph].deformation += d;
                         }
                     }
                 }
@@ -486,10 +490,10 @@ impl<'a> TpmSystem<'a> {
                 rl[a * bs + po] -= v * ds;
                 rl[a * bs + so] += v * ds;
                 if !fixed_row(a, po) {
-                    self.rates[0].storage -= v * ds;
+                    acc.rates[0].storage -= v * ds;
                 }
                 if !fixed_row(a, so) {
-                    self.rates[1].storage += v * ds;
+                    acc.rates[1].storage += v * ds;
                 }
                 jadd!(a * bs + po, a * bs + so, -v);
                 jadd!(a * bs + so, a * bs + so, v);
@@ -531,7 +535,7 @@ impl<'a> TpmSystem<'a> {
                 let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
                     (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
                 } else {
-                    self.closure_calls += 1;
+                    acc.closure_calls += 1;
                     let input = ClosureInput {
                         k_r: kr,
                         phase_fraction: n0 * sb.max(0.0),
@@ -554,9 +558,9 @@ impl<'a> TpmSystem<'a> {
                 rl[j * bs + row] -= flux;
                 let (fi, fj) = (fixed_row(i, row), fixed_row(j, row));
                 if fj && !fi {
-                    self.rates[ph].outflow += flux;
+                    acc.rates[ph].outflow += flux;
                 } else if fi && !fj {
-                    self.rates[ph].outflow -= flux;
+                    acc.rates[ph].outflow -= flux;
                 }
                 if jl.is_some() {
                     let dlam_dg = -kr / (mu * mu) * dmu_dg;
@@ -589,6 +593,15 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Full assembly of residual and (optionally) Jacobian at state `x`.
+    ///
+    /// Parallel over cells on the current rayon pool, with results bitwise independent of the
+    /// number of threads: cells are taken in fixed batches (in cell order); the element terms
+    /// of a batch are computed in parallel into private buffers, then scattered by contiguous
+    /// vertex ranges (each range owns its residual rows and its Jacobian columns), every range
+    /// visiting the batch's cells in cell order. Each residual and Jacobian entry is therefore
+    /// summed in cell order exactly as a serial loop would sum it; the phase rates and closure
+    /// counts are summed per cell, in cell order. The first failing cell (in cell order)
+    /// determines the error.
     pub fn assemble(
         &mut self,
         x: &[f64],
@@ -601,38 +614,63 @@ impl<'a> TpmSystem<'a> {
         if let Some(j) = jac.as_deref_mut() {
             j.values.iter_mut().for_each(|v| *v = 0.0);
         }
-        self.rates = [PhaseRates::default(); 2];
-        let mut rl = vec![0.0; nl];
-        let mut jl = vec![0.0; nl * nl];
-        for c in 0..self.mesh.cells.len() {
-            rl.iter_mut().for_each(|v| *v = 0.0);
-            let want_j = jac.is_some();
-            if want_j {
-                jl.iter_mut().for_each(|v| *v = 0.0);
+        let want_j = jac.is_some();
+        let n_cells = self.mesh.cells.len();
+        let batch = assembly_batch_cells(nl, want_j).min(n_cells.max(1));
+        // Length of one cell's Jacobian buffer (1 when unused: chunks must not be empty).
+        let nlj = if want_j { nl * nl } else { 1 };
+        let mut rl_buf = vec![0.0; batch * nl];
+        let mut jl_buf = vec![0.0; batch * nlj];
+        let mut accs = vec![CellAccumulator::default(); batch];
+        let mut rates = [PhaseRates::default(); 2];
+        let mut closure_calls = 0u64;
+        let n_parts = rayon::current_num_threads().clamp(1, self.dofs.n_vertices.max(1));
+        for start in (0..n_cells).step_by(batch) {
+            let m = batch.min(n_cells - start);
+            let this = &*self;
+            let results: Vec<Result<()>> = rl_buf[..m * nl]
+                .par_chunks_mut(nl)
+                .zip(jl_buf[..m * nlj].par_chunks_mut(nlj))
+                .zip(accs[..m].par_iter_mut())
+                .enumerate()
+                .map(|(k, ((rl, jl), acc))| {
+                    rl.iter_mut().for_each(|v| *v = 0.0);
+                    *acc = CellAccumulator::default();
+                    let jl = if want_j {
+                        jl.iter_mut().for_each(|v| *v = 0.0);
+                        Some(jl)
+                    } else {
+                        None
+                    };
+                    this.cell_terms(start + k, x, rl, jl, acc)
+                })
+                .collect();
+            for res in results {
+                res?;
             }
-            self.cell_terms(c, x, &mut rl, want_j.then_some(&mut jl[..]))?;
-            let cell = self.mesh.cells[c];
-            for a in 0..8 {
-                for ci in 0..bs {
-                    r[cell[a] * bs + ci] += rl[a * bs + ci];
+            for acc in &accs[..m] {
+                for ph in 0..2 {
+                    rates[ph].storage += acc.rates[ph].storage;
+                    rates[ph].deformation += acc.rates[ph].deformation;
+                    rates[ph].outflow += acc.rates[ph].outflow;
                 }
+                closure_calls += acc.closure_calls;
             }
-            if let Some(j) = jac.as_deref_mut() {
-                let slots = &self.pattern.cell_slot[c];
-                for b in 0..8 {
-                    for cj in 0..bs {
-                        let col = cell[b] * bs + cj;
-                        let base = j.col_ptr[col];
-                        for a in 0..8 {
-                            let pos = base + slots[a][b] as usize * bs;
-                            for ci in 0..bs {
-                                j.values[pos + ci] += jl[(a * bs + ci) * nl + b * bs + cj];
-                            }
-                        }
-                    }
-                }
-            }
+            let cells = &self.mesh.cells[start..start + m];
+            let slots = &self.pattern.cell_slot[start..start + m];
+            scatter_batch(
+                cells,
+                slots,
+                bs,
+                &rl_buf[..m * nl],
+                want_j.then_some(&jl_buf[..m * nlj]),
+                r,
+                jac.as_deref_mut(),
+                n_parts,
+            );
         }
+        self.rates = rates;
+        self.closure_calls += closure_calls;
         // Injection of the first fluid through inlet tags.
         for &(v, q) in &self.injection {
             let dof = v * bs + self.dofs.p;
@@ -665,6 +703,103 @@ impl<'a> TpmSystem<'a> {
         }
         Ok(())
     }
+}
+
+/// One cell's share of the quantities [`TpmSystem::assemble`] sums besides residual and
+/// Jacobian.
+#[derive(Debug, Clone, Copy, Default)]
+struct CellAccumulator {
+    rates: [PhaseRates; 2],
+    closure_calls: u64,
+}
+
+/// Cells per assembly batch: element buffers of about 4 MiB (cache-sized, bounded memory).
+/// The results do not depend on it (every entry is summed in cell order).
+fn assembly_batch_cells(nl: usize, want_j: bool) -> usize {
+    let per_cell_bytes = 8 * (nl + if want_j { nl * nl } else { 0 });
+    ((4 << 20) / per_cell_bytes).clamp(64, 8192)
+}
+
+/// Add the element residuals `rl` (nl per cell) and Jacobians `jl` (row-major nl², per cell)
+/// of a batch of cells into `r` and `jac`, in parallel over `n_parts` contiguous vertex
+/// ranges. A range owns the residual rows and the Jacobian columns (CSC: contiguous values)
+/// of its vertices and visits the cells in their order, so every entry receives its
+/// contributions in cell order whatever `n_parts` is.
+#[allow(clippy::too_many_arguments)]
+fn scatter_batch(
+    cells: &[[usize; 8]],
+    slots: &[[[u32; 8]; 8]],
+    bs: usize,
+    rl: &[f64],
+    jl: Option<&[f64]>,
+    r: &mut [f64],
+    jac: Option<&mut CscMatrix>,
+    n_parts: usize,
+) {
+    let nl = 8 * bs;
+    let n_vertices = r.len() / bs;
+    let bounds: Vec<usize> = (0..=n_parts).map(|k| k * n_vertices / n_parts).collect();
+    // Split the residual by vertex ranges.
+    let mut r_parts = Vec::with_capacity(n_parts);
+    let mut rest = r;
+    for k in 0..n_parts {
+        let (head, tail) = rest.split_at_mut((bounds[k + 1] - bounds[k]) * bs);
+        r_parts.push(head);
+        rest = tail;
+    }
+    // Split the Jacobian values by the same ranges of columns.
+    let (col_ptr, mut v_parts): (&[usize], Vec<Option<&mut [f64]>>) = match jac {
+        Some(j) => {
+            let mut parts = Vec::with_capacity(n_parts);
+            let mut rest = &mut j.values[..];
+            for k in 0..n_parts {
+                let len = j.col_ptr[bounds[k + 1] * bs] - j.col_ptr[bounds[k] * bs];
+                let (head, tail) = rest.split_at_mut(len);
+                parts.push(Some(head));
+                rest = tail;
+            }
+            (&j.col_ptr[..], parts)
+        }
+        None => (&[][..], (0..n_parts).map(|_| None).collect()),
+    };
+    r_parts
+        .into_par_iter()
+        .zip(v_parts.par_iter_mut())
+        .enumerate()
+        .for_each(|(k, (r_part, v_part))| {
+            let (lo, hi) = (bounds[k], bounds[k + 1]);
+            for (e, cell) in cells.iter().enumerate() {
+                let rl = &rl[e * nl..(e + 1) * nl];
+                for a in 0..8 {
+                    if (lo..hi).contains(&cell[a]) {
+                        let base = (cell[a] - lo) * bs;
+                        for ci in 0..bs {
+                            r_part[base + ci] += rl[a * bs + ci];
+                        }
+                    }
+                }
+                let (Some(values), Some(jl)) = (v_part.as_deref_mut(), jl) else {
+                    continue;
+                };
+                let jl = &jl[e * nl * nl..(e + 1) * nl * nl];
+                let offset = col_ptr[lo * bs];
+                for b in 0..8 {
+                    if !(lo..hi).contains(&cell[b]) {
+                        continue;
+                    }
+                    for cj in 0..bs {
+                        let col = cell[b] * bs + cj;
+                        let base = col_ptr[col] - offset;
+                        for a in 0..8 {
+                            let pos = base + slots[e][a][b] as usize * bs;
+                            for ci in 0..bs {
+                                values[pos + ci] += jl[(a * bs + ci) * nl + b * bs + cj];
+                            }
+                        }
+                    }
+                }
+            }
+        });
 }
 
 /// Per-cell fluid quantities for output: viscosity and Darcy velocity of each fluid.
