@@ -28,6 +28,7 @@ pub mod fe;
 pub mod io;
 pub mod mesh;
 pub mod paper;
+pub mod performance;
 pub mod physics;
 pub mod problem;
 pub mod scenario;

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 pub mod fit_rheology;
 pub mod mesh;
 pub mod paper;
+pub mod performance;
 pub mod rheology;
 pub mod run;
 pub mod scenarios;
@@ -45,6 +46,8 @@ enum Command {
     Verify(verify::Args),
     /// Reproduce the source paper: benchmark, marrow and parameter studies, figures, report.
     Paper(paper::Args),
+    /// Measure the performance report: work against error, scaling, physics options.
+    Performance(performance::Args),
 }
 
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
@@ -60,6 +63,7 @@ pub fn main() -> ExitCode {
         Command::Stress(a) => stress::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Paper(a) => paper::run(a),
+        Command::Performance(a) => performance::run_cli(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

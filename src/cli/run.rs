@@ -1,6 +1,6 @@
 //! `vertebrox run`: run a scenario and write its results.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scenario::{builtin, load};
 use crate::simulation::outputs::Summary;
 use crate::simulation::{self, Progress, RunOptions};
@@ -23,6 +23,11 @@ use std::path::{Path, PathBuf};
 ///   vertebrox run foam-benchmark-cannella --set mechanics=rigid
 ///   vertebrox run my-case.toml --out results/my-case --set injection.rate_m3_per_s=1e-7
 ///   vertebrox run --resume results/my-case
+///   vertebrox run --threads 1
+///
+/// Threads: the assembly runs in parallel over cells on --threads N threads (default: the
+/// RAYON_NUM_THREADS environment variable if set, else all logical CPUs); the results are
+/// bitwise the same for any number of threads.
 #[derive(Debug, clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -43,10 +48,34 @@ pub struct Args {
     /// No progress display.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Threads for the parallel assembly (results do not depend on it)
+    /// [default: RAYON_NUM_THREADS, else all logical CPUs].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+/// Size rayon's global pool: `threads` if given, else rayon's own default (RAYON_NUM_THREADS,
+/// else the number of logical CPUs). `Some(0)` is bad input.
+pub fn configure_threads(threads: Option<usize>) -> Result<()> {
+    let Some(n) = threads else { return Ok(()) };
+    if n == 0 {
+        return Err(Error::InvalidParameter {
+            name: "--threads".into(),
+            value: "0".into(),
+            expected: "a positive number of threads".into(),
+        });
+    }
+    // The global pool can be built once per process; a second call (library use) keeps the
+    // first size, which is harmless because the results do not depend on it.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global();
+    Ok(())
 }
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> Result<()> {
+    configure_threads(args.threads)?;
     let progress = if args.quiet {
         Progress::Quiet
     } else if std::io::stderr().is_terminal() {

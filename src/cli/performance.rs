@@ -1,0 +1,77 @@
+//! `vertebrox performance`: measure the performance report side by side on this machine.
+
+use crate::error::{Error, Result};
+use crate::performance::{markdown, run, PerformanceOptions};
+use std::path::PathBuf;
+
+/// Measure and write the performance report: Buckley–Leverett work against error (vertebrox
+/// and FiPy, one thread each, at the same cell counts), cylinder scaling (per Newton
+/// iteration: assembly on 1 and 2 threads, LU factorization, solve; peak RSS; assembly bytes
+/// per second against the measured memory bandwidth; a labelled extrapolation of where direct
+/// LU reaches 24 GiB), and each physics option of the default scenario (per assembly and per
+/// shortened run).
+///
+/// Writes DIR/performance.json, DIR/scaling.csv, DIR/variants.csv,
+/// DIR/work-precision-points.csv, DIR/work-precision.png (+ .csv, the plotted data) and
+/// DIR/performance.md. FiPy runs from target/python-reference (the pinned environment the
+/// cross-check tests create); without it the report says so.
+/// The full report takes about 15–20 min on 2 cores, --quick about 2 min.
+///
+/// Examples:
+///   vertebrox performance --quick --out results/performance-quick
+///   vertebrox performance --readme README.md
+#[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Small sizes only (levels 0–1, 100 and 200 cells, runs of 1.2e-8 m³).
+    #[arg(long)]
+    pub quick: bool,
+    /// Output folder [default: results/performance, or results/performance-quick].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Also replace the generated section of FILE (between the performance markers) with
+    /// DIR/performance.md and link the figure relative to FILE's folder.
+    #[arg(long, value_name = "FILE")]
+    pub readme: Option<PathBuf>,
+}
+
+/// Run the subcommand.
+pub fn run_cli(args: &Args) -> Result<()> {
+    let out_dir = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(if args.quick {
+            "results/performance-quick"
+        } else {
+            "results/performance"
+        })
+    });
+    let report = run(
+        &PerformanceOptions {
+            out_dir: out_dir.clone(),
+            quick: args.quick,
+        },
+        &mut |line| eprintln!("vertebrox performance: {line}"),
+    )?;
+    if let Some(file) = &args.readme {
+        let io = |e: std::io::Error| Error::Io {
+            path: file.clone(),
+            source: e,
+        };
+        let text = std::fs::read_to_string(file).map_err(io)?;
+        let base = file.parent().unwrap_or(std::path::Path::new("."));
+        let png = out_dir.join("work-precision.png");
+        let rel = png.strip_prefix(base).unwrap_or(&png);
+        let section = format!(
+            "{}\n![work against error]({})\n",
+            markdown::render(&report),
+            rel.display()
+        );
+        let new = markdown::splice(&text, &section, &file.display().to_string())?;
+        crate::io::write_atomic(file, new.as_bytes())?;
+    }
+    eprintln!(
+        "vertebrox performance: report in {} ({:.0} s)",
+        out_dir.join("performance.md").display(),
+        report.report_wall_s
+    );
+    Ok(())
+}

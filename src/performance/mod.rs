@@ -1,0 +1,171 @@
+//! `vertebrox performance`: a performance report measured side by side in one run on this
+//! machine — work against error (Buckley–Leverett, vertebrox vs FiPy), cylinder scaling (time
+//! per Newton iteration split into assembly, factorization and solve; peak memory; assembly
+//! throughput against the measured memory bandwidth; where direct LU stops), and the cost of
+//! each physics option of the default scenario. Writes DIR/performance.json, DIR/*.csv,
+//! DIR/work-precision.png and DIR/performance.md (the README's generated section).
+
+pub mod machine;
+pub mod markdown;
+pub mod scaling;
+pub mod variants;
+pub mod work_precision;
+
+use crate::error::{Error, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What to measure.
+#[derive(Debug, Clone)]
+pub struct PerformanceOptions {
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// The ~2 min variant: levels 0–1, two Buckley–Leverett levels, very short runs.
+    pub quick: bool,
+}
+
+/// Sizes of a report (chosen by [`PerformanceOptions::quick`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct Plan {
+    /// Buckley–Leverett cell counts.
+    pub buckley_leverett_cells: Vec<usize>,
+    /// Cylinder levels.
+    pub cylinder_levels: Vec<u32>,
+    /// Largest system factorized by the monolithic LU [unknowns].
+    pub lu_max_dofs: usize,
+    /// Largest system solved by one Newton step [unknowns].
+    pub newton_max_dofs: usize,
+    /// Injected volume of the shortened default-scenario runs [m³] (the scenario: 2e-6).
+    pub run_volume_m3: f64,
+}
+
+impl Plan {
+    /// The plan of a quick or full report.
+    pub fn new(quick: bool) -> Self {
+        if quick {
+            Plan {
+                buckley_leverett_cells: vec![100, 200],
+                cylinder_levels: vec![0, 1],
+                lu_max_dofs: 20_000,
+                newton_max_dofs: 20_000,
+                run_volume_m3: 1.2e-8,
+            }
+        } else {
+            Plan {
+                buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
+                cylinder_levels: vec![0, 1, 2],
+                lu_max_dofs: 50_000,
+                newton_max_dofs: 120_000,
+                run_volume_m3: 2e-7,
+            }
+        }
+    }
+}
+
+/// The whole report (DIR/performance.json).
+#[derive(Debug, Clone, Serialize)]
+pub struct PerformanceReport {
+    /// The command that reproduces it.
+    pub command: String,
+    /// Quick variant.
+    pub quick: bool,
+    /// The sizes measured.
+    pub plan: Plan,
+    /// This machine.
+    pub machine: machine::Machine,
+    /// Buckley–Leverett work against error.
+    pub work_precision: work_precision::WorkPrecision,
+    /// Cylinder scaling rows.
+    pub scaling: Vec<scaling::ScalingRow>,
+    /// Direct-LU extrapolation to 24 GiB (EXTRAPOLATION of the measured growth).
+    pub lu_extrapolation: Vec<scaling::LuExtrapolation>,
+    /// Physics options of the default scenario.
+    pub variants: Vec<variants::VariantRow>,
+    /// Wall time of the whole report [s].
+    pub report_wall_s: f64,
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    }
+}
+
+/// Measure everything and write the report files; `log` receives one line per stage.
+pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<PerformanceReport> {
+    let t0 = Instant::now();
+    let plan = Plan::new(opts.quick);
+    std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
+    let work = opts.out_dir.join(".work");
+    std::fs::create_dir_all(&work).map_err(io_err(&work))?;
+    log("machine and memory bandwidth");
+    let machine = machine::describe();
+    log(&format!(
+        "Buckley–Leverett work–precision at {:?} cells",
+        plan.buckley_leverett_cells
+    ));
+    let work_precision = work_precision::measure(&plan.buckley_leverett_cells, &work)?;
+    let mut scaling_rows = Vec::new();
+    for &level in &plan.cylinder_levels {
+        for mech in ["rigid", "coupled"] {
+            log(&format!("cylinder level {level}, {mech}"));
+            scaling_rows.push(scaling::measure(
+                level,
+                mech,
+                plan.lu_max_dofs,
+                plan.newton_max_dofs,
+            )?);
+        }
+    }
+    let lu_extrapolation = scaling::extrapolate(&scaling_rows);
+    log(&format!(
+        "physics options of the default scenario (runs of {:e} m³)",
+        plan.run_volume_m3
+    ));
+    let variant_rows = variants::measure(plan.run_volume_m3, &work)?;
+    let _ = std::fs::remove_dir_all(&work);
+    let report = PerformanceReport {
+        command: if opts.quick {
+            "vertebrox performance --quick".into()
+        } else {
+            "vertebrox performance".into()
+        },
+        quick: opts.quick,
+        plan,
+        machine,
+        work_precision,
+        scaling: scaling_rows,
+        lu_extrapolation,
+        variants: variant_rows,
+        report_wall_s: t0.elapsed().as_secs_f64(),
+    };
+    write(&report, &opts.out_dir)?;
+    Ok(report)
+}
+
+/// Write performance.json, the CSV tables, work-precision.png and performance.md into `dir`.
+pub fn write(report: &PerformanceReport, dir: &Path) -> Result<()> {
+    let json = serde_json::to_string_pretty(report)
+        .map_err(|e| Error::numerical("performance report", e.to_string()))?;
+    crate::io::write_atomic(&dir.join("performance.json"), json.as_bytes())?;
+    crate::io::write_atomic(
+        &dir.join("scaling.csv"),
+        markdown::scaling_csv(&report.scaling).as_bytes(),
+    )?;
+    crate::io::write_atomic(
+        &dir.join("variants.csv"),
+        markdown::variants_csv(&report.variants).as_bytes(),
+    )?;
+    crate::io::write_atomic(
+        &dir.join("work-precision-points.csv"),
+        markdown::work_csv(&report.work_precision).as_bytes(),
+    )?;
+    markdown::work_precision_figure(&report.work_precision, dir)?;
+    crate::io::write_atomic(
+        &dir.join("performance.md"),
+        markdown::render(report).as_bytes(),
+    )?;
+    Ok(())
+}

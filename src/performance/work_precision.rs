@@ -1,0 +1,208 @@
+//! Work against error: the Buckley–Leverett column of the FiPy cross-check
+//! ([`crate::verification::crosscheck::buckley_leverett`]) at the same cell counts in vertebrox
+//! and in FiPy (run here, one thread, from the pinned reference environment), L1 error against
+//! the exact solution and wall time of each, and the ratio of run times at equal error.
+
+use crate::error::{Error, Result};
+use crate::verification::crosscheck::buckley_leverett as bl_case;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One code at one cell count.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkPoint {
+    /// `vertebrox` or `FiPy`.
+    pub code: String,
+    /// Cells of the column.
+    pub cells: usize,
+    /// L1 error of the cement saturation at t_end against the exact cell averages [m].
+    pub l1_error_m: f64,
+    /// Wall time of the time loop [s].
+    pub wall_s: f64,
+}
+
+/// The Buckley–Leverett work–precision study.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkPrecision {
+    /// Case (the cross-check it reuses).
+    pub case: String,
+    /// Points of both codes.
+    pub points: Vec<WorkPoint>,
+    /// For each vertebrox point whose error lies inside FiPy's measured error range: FiPy's
+    /// wall time interpolated in log–log at that error divided by vertebrox's wall time.
+    pub time_ratio_at_equal_error: Vec<(f64, f64)>,
+    /// Why FiPy did not run, if it did not.
+    pub fipy_note: Option<String>,
+}
+
+/// The pinned reference interpreter `target/python-reference/bin/python` (created by the
+/// integration tests' `tests/common/mod.rs` from `verification/reference/requirements.txt`);
+/// `None` if it does not exist.
+pub fn reference_python() -> Option<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    let p = target.join("python-reference/bin/python");
+    p.exists().then_some(p)
+}
+
+/// L1 error of piecewise-constant values on `[edges[k], edges[k+1]]` against the exact cell
+/// averages (the cross-check's definition).
+fn l1_error(
+    bl: &manufactured::BuckleyLeverett,
+    t: f64,
+    edges: &[f64],
+    vals: &[f64],
+) -> Result<f64> {
+    let mut e = 0.0;
+    for (k, v) in vals.iter().enumerate() {
+        let (a, b) = (edges[k], edges[k + 1]);
+        let avg = bl
+            .average_over(a, b, t)
+            .map_err(|e| Error::numerical("Buckley-Leverett solution", e.to_string()))?;
+        e += (v - avg).abs() * (b - a);
+    }
+    Ok(e)
+}
+
+/// Run FiPy at `levels` in `dir`: the cross-check's parameters with these levels, one thread.
+fn run_fipy(python: &Path, levels: &[usize], dir: &Path) -> Result<serde_json::Value> {
+    bl_case::write_inputs(dir)?;
+    let params = dir.join("buckley_leverett.params.json");
+    let io = |e: std::io::Error| Error::Io {
+        path: params.clone(),
+        source: e,
+    };
+    let text = std::fs::read_to_string(&params).map_err(io)?;
+    let mut v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::invalid(params.display().to_string(), e, "JSON"))?;
+    v["levels"] = serde_json::json!(levels);
+    std::fs::write(&params, v.to_string()).map_err(io)?;
+    let out = dir.join("fipy_work_precision.json");
+    let script = crate::verification::crosscheck::reference_dir().join("fipy_buckley_leverett.py");
+    let status = Command::new(python)
+        .arg(&script)
+        .arg(&params)
+        .arg(&out)
+        .env("OMP_NUM_THREADS", "1")
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("MKL_NUM_THREADS", "1")
+        .output()
+        .map_err(|e| Error::numerical("FiPy reference run", e.to_string()))?;
+    if !status.status.success() {
+        return Err(Error::numerical(
+            "FiPy reference run",
+            String::from_utf8_lossy(&status.stderr).to_string(),
+        ));
+    }
+    crate::verification::crosscheck::read_reference(dir, "fipy_work_precision.json")
+}
+
+/// Interpolate `ln t` at `ln e` over points sorted by error (piecewise linear in log–log);
+/// `None` outside the measured range.
+pub fn time_at_error(points: &[(f64, f64)], e: f64) -> Option<f64> {
+    let mut p: Vec<(f64, f64)> = points.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for w in p.windows(2) {
+        let ((e0, t0), (e1, t1)) = (w[0], w[1]);
+        if e >= e0 && e <= e1 && e1 > e0 {
+            let s = (e.ln() - e0.ln()) / (e1.ln() - e0.ln());
+            return Some((t0.ln() + s * (t1.ln() - t0.ln())).exp());
+        }
+    }
+    None
+}
+
+/// Measure vertebrox and FiPy at `levels` cells; FiPy's files go to `work_dir`.
+pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
+    let bl = bl_case::exact()?;
+    let mut points = Vec::new();
+    for &n in levels {
+        let run = bl_case::solve(n)?;
+        let (t_end, _) = bl_case::times(&bl, n);
+        let h = 1.0 / n as f64; // the cross-check's column has length 1 m
+        let mut edges = vec![0.0];
+        edges.extend((0..n).map(|i| (i as f64 + 0.5) * h));
+        edges.push(1.0);
+        points.push(WorkPoint {
+            code: "vertebrox".into(),
+            cells: n,
+            l1_error_m: l1_error(&bl, t_end, &edges, &run.cement_saturation)?,
+            wall_s: run.wall_seconds,
+        });
+    }
+    let mut fipy_note = None;
+    match reference_python() {
+        None => {
+            fipy_note = Some(
+                "FiPy not run: no reference environment at target/python-reference \
+                 (created by `cargo test --test crosscheck_fipy`)"
+                    .into(),
+            )
+        }
+        Some(py) => match run_fipy(&py, levels, work_dir) {
+            Err(e) => fipy_note = Some(format!("FiPy failed: {e}")),
+            Ok(v) => {
+                let lv = v.get("levels").and_then(|l| l.as_array()).cloned();
+                for (&n, l) in levels.iter().zip(lv.unwrap_or_default()) {
+                    let s: Vec<f64> = l
+                        .get("saturation")
+                        .and_then(|s| s.as_array())
+                        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+                        .unwrap_or_default();
+                    if s.len() != n {
+                        fipy_note = Some(format!("FiPy output at {n} cells malformed"));
+                        continue;
+                    }
+                    let (t_end, _) = bl_case::times(&bl, n);
+                    let edges: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
+                    points.push(WorkPoint {
+                        code: "FiPy".into(),
+                        cells: n,
+                        l1_error_m: l1_error(&bl, t_end, &edges, &s)?,
+                        wall_s: l
+                            .get("wall_seconds")
+                            .and_then(|w| w.as_f64())
+                            .unwrap_or(f64::NAN),
+                    });
+                }
+            }
+        },
+    }
+    let fipy: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.code == "FiPy")
+        .map(|p| (p.l1_error_m, p.wall_s))
+        .collect();
+    let time_ratio_at_equal_error = points
+        .iter()
+        .filter(|p| p.code == "vertebrox")
+        .filter_map(|p| time_at_error(&fipy, p.l1_error_m).map(|t| (p.l1_error_m, t / p.wall_s)))
+        .collect();
+    Ok(WorkPrecision {
+        case: bl_case::CASE.into(),
+        points,
+        time_ratio_at_equal_error,
+        fipy_note,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_is_exact_for_a_power_law() {
+        // t = e^-2 is a straight line in log–log: interpolation reproduces it inside the range
+        // and refuses outside.
+        let pts: Vec<(f64, f64)> = [1e-3, 1e-2, 1e-1]
+            .iter()
+            .map(|&e: &f64| (e, e.powi(-2)))
+            .collect();
+        let t = time_at_error(&pts, 3e-2).unwrap();
+        assert!((t / (3e-2f64).powi(-2) - 1.0).abs() < 1e-12);
+        assert!(time_at_error(&pts, 1.0).is_none());
+    }
+}
