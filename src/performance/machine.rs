@@ -17,7 +17,7 @@ pub struct Machine {
     pub memory_total_bytes: u64,
     /// 1-minute load average at the start of the report (a shared machine inflates wall times).
     pub load_average_1min: f64,
-    /// UTC date and time at the start of the report, `YYYY-MM-DD HH:MM`.
+    /// UTC date and time at the start of the report (`verification::record::utc_date`).
     pub date_utc: String,
     /// Measured memory bandwidth, triad a = b + s c on 3 × 64 MiB arrays, one thread, best of
     /// 5 [bytes/s] (24 bytes moved per element: two reads, one write; write-allocate traffic

@@ -1,0 +1,83 @@
+//! `vertebrox performance --quick` writes the report files with the documented fields (no
+//! timing asserts: wall times depend on the machine and its load).
+
+use std::process::Command;
+
+#[test]
+fn quick_performance_report_has_its_fields_and_figure() {
+    let dir = std::env::temp_dir().join(format!("vertebrox-performance-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_vertebrox"))
+        .args(["performance", "--quick", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "exit {:?}\n{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("performance.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["quick"], true);
+    assert_eq!(v["command"], "vertebrox performance --quick");
+    let m = &v["machine"];
+    assert!(m["logical_cpus"].as_u64().unwrap() >= 1);
+    assert!(m["memory_total_bytes"].as_u64().unwrap() > 0);
+    assert!(m["triad_bandwidth_bytes_per_s"].as_f64().unwrap() > 0.0);
+    assert!(!m["cpu_model"].as_str().unwrap().is_empty());
+    assert!(!m["date_utc"].as_str().unwrap().is_empty());
+
+    // Work–precision: vertebrox at both quick levels; the L1 error falls under refinement
+    // (first-order upwind scheme: the error roughly halves from 100 to 200 cells).
+    let pts = v["work_precision"]["points"].as_array().unwrap();
+    let vx: Vec<f64> = pts
+        .iter()
+        .filter(|p| p["code"] == "vertebrox")
+        .map(|p| p["l1_error_m"].as_f64().unwrap())
+        .collect();
+    assert_eq!(vx.len(), 2);
+    assert!(vx[1] < vx[0], "L1 error must fall with refinement: {vx:?}");
+    // FiPy either ran (two points) or the report says why not.
+    let fipy = pts.iter().filter(|p| p["code"] == "FiPy").count();
+    assert!(fipy == 2 || v["work_precision"]["fipy_note"].is_string());
+
+    // Scaling: levels 0 and 1, rigid and coupled; the parallel assembly is bitwise
+    // deterministic; level 0 has a Newton step.
+    let rows = v["scaling"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        assert_eq!(r["assembly_bitwise_equal"], true);
+        assert!(r["dofs"].as_u64().unwrap() > 0);
+        assert!(r["assembly_1_thread_s"].as_f64().unwrap() > 0.0);
+        assert!(r["assembly_throughput_bytes_per_s"].as_f64().unwrap() > 0.0);
+        assert!(r["peak_rss_bytes"].as_u64().unwrap() > 0);
+    }
+    assert!(rows[0]["newton_step"]["iterations"].as_u64().unwrap() >= 1);
+
+    // Physics options: six variants, each run finished.
+    let variants = v["variants"].as_array().unwrap();
+    assert_eq!(variants.len(), 6);
+    for r in variants {
+        assert_eq!(r["run_status"], "ok", "{r}");
+    }
+
+    for f in [
+        "work-precision.png",
+        "work-precision.csv",
+        "scaling.csv",
+        "variants.csv",
+        "performance.md",
+    ] {
+        let meta = std::fs::metadata(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(meta.len() > 0, "{f} is empty");
+    }
+    let png = std::fs::read(dir.join("work-precision.png")).unwrap();
+    assert_eq!(
+        &png[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "work-precision.png is a PNG"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
