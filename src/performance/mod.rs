@@ -56,7 +56,7 @@ impl Plan {
                 buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
                 cylinder_levels: vec![0, 1, 2],
                 lu_max_dofs: 50_000,
-                newton_max_dofs: 120_000,
+                newton_max_dofs: 50_000,
                 run_volume_m3: 2e-7,
             }
         }

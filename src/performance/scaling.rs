@@ -51,7 +51,8 @@ pub struct ScalingRow {
     /// Process CPU time / wall time during the 2-thread assemblies (≈ 2 when both threads
     /// ran; less on a loaded machine, which caps the speed-up).
     pub assembly_2_threads_cpu_per_wall: f64,
-    /// One implicit Euler step (dt = 0.01 s from the initial state) solved by the solver's
+    /// The first implicit Euler step from the initial state (dt = 0.01 s, else 1e-3 or 1e-4 s,
+    /// the first that converges) solved by the solver's
     /// default Newton (`NewtonParams::default()`); `None` above the size cap.
     pub newton_step: Option<NewtonStep>,
     /// Why the Newton step was not measured, if it was not.
@@ -66,6 +67,8 @@ pub struct ScalingRow {
 /// One Newton solve of the first time step, per iteration.
 #[derive(Debug, Clone, Serialize)]
 pub struct NewtonStep {
+    /// Step length of the solved step [s].
+    pub dt_s: f64,
     /// Newton iterations.
     pub iterations: u32,
     /// Residual/Jacobian evaluations (line search included).
@@ -236,26 +239,39 @@ pub fn measure(
     drop(j1);
     let (mut newton_step, mut newton_note) = (None, None);
     if n <= newton_max_dofs {
-        let mut x = sys.initial_state();
-        sys.impose_dirichlet(&mut x, sys.time_s);
-        let mut newton = Newton::new(&sys, NewtonParams::default());
-        let t0 = Instant::now();
-        match newton.solve(&mut sys, &mut x) {
-            Ok(info) => {
-                let wall = t0.elapsed().as_secs_f64();
-                let it = f64::from(info.iterations.max(1));
-                newton_step = Some(NewtonStep {
-                    iterations: info.iterations,
-                    evaluations: info.evaluations,
-                    factorizations: info.factorizations,
-                    krylov_iterations: info.krylov_iterations,
-                    wall_s: wall,
-                    assembly_s_per_iteration: info.assembly_seconds / it,
-                    linear_s_per_iteration: info.linear_solver_seconds / it,
-                    wall_s_per_iteration: wall / it,
-                });
+        // The first step from rest, dt = 0.01 s as in the scenario; like the time stepper,
+        // retry with dt / 10 when Newton fails (finer meshes need shorter first steps).
+        let mut failures = Vec::new();
+        for dt in [1e-2, 1e-3, 1e-4] {
+            sys.x_old = sys.initial_state();
+            sys.dt_s = dt;
+            sys.time_s = dt;
+            let mut x = sys.initial_state();
+            sys.impose_dirichlet(&mut x, dt);
+            let mut newton = Newton::new(&sys, NewtonParams::default());
+            let t0 = Instant::now();
+            match newton.solve(&mut sys, &mut x) {
+                Ok(info) => {
+                    let wall = t0.elapsed().as_secs_f64();
+                    let it = f64::from(info.iterations.max(1));
+                    newton_step = Some(NewtonStep {
+                        dt_s: dt,
+                        iterations: info.iterations,
+                        evaluations: info.evaluations,
+                        factorizations: info.factorizations,
+                        krylov_iterations: info.krylov_iterations,
+                        wall_s: wall,
+                        assembly_s_per_iteration: info.assembly_seconds / it,
+                        linear_s_per_iteration: info.linear_solver_seconds / it,
+                        wall_s_per_iteration: wall / it,
+                    });
+                    break;
+                }
+                Err(e) => failures.push(format!("dt = {dt:e} s: {e}")),
             }
-            Err(e) => newton_note = Some(format!("Newton failed: {e}")),
+        }
+        if !failures.is_empty() {
+            newton_note = Some(format!("Newton failed at {}", failures.join("; ")));
         }
     } else {
         newton_note = Some(format!(
