@@ -514,13 +514,13 @@ impl<'a> TpmSystem<'a> {
                     let f_first = q.w * src.first_fluid(q.x, t);
                     rl[a * bs + po] -= f_first;
                     if !fixed_row(a, po) {
-                        self.rates[0].source += f_first;
+                        acc.rates[0].source += f_first;
                     }
                     if let Some(so) = so {
                         let f_second = q.w * src.second_fluid(q.x, t);
                         rl[a * bs + so] -= f_second;
                         if !fixed_row(a, so) {
-                            self.rates[1].source += f_second;
+                            acc.rates[1].source += f_second;
                         }
                     }
                 }
@@ -605,8 +605,8 @@ impl<'a> TpmSystem<'a> {
         }
         // --- Pressure stabilisation of the equal-order u–p pair (option, own file) ---
         let stab_outflow = super::stabilization::add_cell_terms(self, c, &p, &s, rl, jl);
-        self.rates[0].outflow += stab_outflow[0];
-        self.rates[1].outflow += stab_outflow[1];
+        acc.rates[0].outflow += stab_outflow[0];
+        acc.rates[1].outflow += stab_outflow[1];
         let _ = nl;
         Ok(())
     }
@@ -672,6 +672,7 @@ impl<'a> TpmSystem<'a> {
                     rates[ph].storage += acc.rates[ph].storage;
                     rates[ph].deformation += acc.rates[ph].deformation;
                     rates[ph].outflow += acc.rates[ph].outflow;
+                    rates[ph].source += acc.rates[ph].source;
                 }
                 closure_calls += acc.closure_calls;
             }
