@@ -3,8 +3,13 @@
 
 use std::process::Command;
 
+mod common;
+
 #[test]
 fn quick_performance_report_has_its_fields_and_figure() {
+    // The report runs FiPy from the pinned reference environment: build it first, so that the
+    // FiPy side is always measured here (never skipped).
+    common::python_reference();
     let dir = std::env::temp_dir().join(format!("vertebrox-performance-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_vertebrox"))
@@ -39,9 +44,9 @@ fn quick_performance_report_has_its_fields_and_figure() {
         .collect();
     assert_eq!(vx.len(), 2);
     assert!(vx[1] < vx[0], "L1 error must fall with refinement: {vx:?}");
-    // FiPy either ran (two points) or the report says why not.
+    // FiPy ran at both levels (the reference environment exists, see above).
     let fipy = pts.iter().filter(|p| p["code"] == "FiPy").count();
-    assert!(fipy == 2 || v["work_precision"]["fipy_note"].is_string());
+    assert_eq!(fipy, 2, "FiPy note: {}", v["work_precision"]["fipy_note"]);
 
     // Scaling: levels 0 and 1, rigid and coupled; the parallel assembly is bitwise
     // deterministic; level 0 has a Newton step.
