@@ -1,12 +1,14 @@
 //! Criterion benchmarks of the coupled solver on the lab-benchmark system (cylinder level 0,
 //! 2560 cells): global assembly (residual only, and residual + Jacobian) per physics option,
-//! sparse LU factorization and solve, and one Newton iteration. Set-up stays outside timing.
+//! sparse LU factorization and solve, and the CPR preconditioner's set-up and application on
+//! the same system (the Newton step is in `pipeline.rs`). Set-up stays outside timing.
 //!
 //! Run with `cargo bench --bench solver`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::scenario::{build::build, load::load};
+use vertebrox::solver::cpr::Cpr;
 use vertebrox::solver::newton::NonlinearSystem;
 use vertebrox::solver::sparse_lu::SparseLu;
 
@@ -91,6 +93,17 @@ fn bench_lu(c: &mut Criterion) {
             rhs.copy_from_slice(&r);
             lu.solve_in_place(black_box(&mut rhs)).unwrap()
         })
+    });
+    // CPR on the unscaled Jacobian with unit row scale (the set-up cost does not depend on it).
+    let ones = vec![1.0; n];
+    let mut cpr = Cpr::new(&jac, 2, 0).unwrap();
+    cpr.factor(&jac, &ones).unwrap();
+    c.bench_function(&format!("cpr_setup_rigid_two_phase_{n}_dofs"), |bch| {
+        bch.iter(|| cpr.factor(black_box(&jac), &ones).unwrap())
+    });
+    let mut out = vec![0.0; n];
+    c.bench_function(&format!("cpr_apply_rigid_two_phase_{n}_dofs"), |bch| {
+        bch.iter(|| cpr.apply(black_box(&r), &mut out).unwrap())
     });
 }
 

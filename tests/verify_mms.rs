@@ -79,6 +79,15 @@ fn time_convergence_quick() {
         let o = r.observed_order[k];
         assert!((0.9..=1.15).contains(&o), "{k}: {o}");
     }
+    // Combined refinement (h and dt = 2h halved together, n = 8 → 16): at least first order
+    // in every field (the gates), the error falls in each.
+    for (k, min) in [
+        ("combined_u_l2", 0.9),
+        ("combined_p_l2", 0.9),
+        ("combined_s_l2", 0.8),
+    ] {
+        assert!(r.observed_order[k] >= min, "{k}: {}", r.observed_order[k]);
+    }
 }
 
 /// The 3D two-phase pressure study (not run by default: about 3 min in release, n = 24 has

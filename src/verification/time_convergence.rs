@@ -9,6 +9,12 @@
 //! e(dt) − e(dt_ref) ≈ C (dt − dt_ref)). Orders are fitted against dt; the gate is on the
 //! self-difference: first order (≥ 0.9) for u, p and s. The spatial studies use
 //! `TimeLaw::Linear`, for which implicit Euler is exact in time.
+//!
+//! Combined refinement: the same problem with h and dt refined together (n = 8, 16, 32, quick
+//! 8, 16; dt = 2/n), errors against the exact fields. Asymptotically the first-order time
+//! error dominates, so the gates are first order: u ≥ 0.9, p ≥ 0.9, s ≥ 0.8 (the two-phase
+//! gates of the issue). Measured on these levels: u 2.07, p 1.33, s 1.43, the spatial
+//! orders of the slab study: at dt = 2h the spatial error still outweighs the temporal one.
 
 use super::mms::{gate, run_mms_on, two_phase_setup_dim, CementModel, Stepping};
 use super::norms::displacement_errors;
@@ -44,7 +50,8 @@ fn differences(mesh: &HexMesh, dofs: &DofMap, a: &[f64], b: &[f64]) -> Result<[f
     Ok([u, p.sqrt(), s.sqrt()])
 }
 
-/// `time-convergence`: n = 16 (quick: 8), dt = 1/2 … 1/16 (quick: … 1/8), reference dt/4.
+/// `time-convergence`: n = 16 (quick: 8), dt = 1/2 … 1/16 (quick: … 1/8), reference dt/4;
+/// then the combined refinement (module docs).
 pub fn run(quick: bool) -> Result<CaseReport> {
     let setup = two_phase_setup_dim(
         CementModel::Newtonian,
@@ -100,7 +107,49 @@ pub fn run(quick: bool) -> Result<CaseReport> {
             extra: BTreeMap::new(),
         });
     }
+    // Combined refinement: h and dt halved together.
+    let combined_n: &[usize] = if quick { &[8, 16] } else { &[8, 16, 32] };
+    let mut combined: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for &nc in combined_n {
+        let dt = 2.0 / nc as f64;
+        let e = run_mms_on(
+            &setup,
+            slab(nc)?,
+            Stepping::Fixed {
+                dt_s: dt,
+                t_end_s: T_END_S,
+            },
+        )?;
+        let errors = BTreeMap::from([
+            ("combined_u_l2".to_string(), e.u_l2),
+            ("combined_p_l2".to_string(), e.p_l2),
+            ("combined_s_l2".to_string(), e.s_l2),
+            ("step_balance".to_string(), e.balance.max_relative_defect),
+        ]);
+        balances.push((dt, e.balance));
+        for (k, v) in &errors {
+            combined
+                .entry(k.clone())
+                .or_default()
+                .push((1.0 / nc as f64, *v));
+        }
+        levels.push(LevelReport {
+            h: 1.0 / nc as f64,
+            dt,
+            dofs: e.dofs,
+            errors,
+            wall_seconds: e.wall_seconds,
+            extra: BTreeMap::from([("study".to_string(), json!("combined h and dt"))]),
+        });
+    }
     let (mut obs, mut req, mut fail) = (BTreeMap::new(), BTreeMap::new(), Vec::new());
+    for (k, min) in [
+        ("combined_u_l2", 0.9),
+        ("combined_p_l2", 0.9),
+        ("combined_s_l2", 0.8),
+    ] {
+        gate(k, &combined[k], min, &mut obs, &mut req, &mut fail);
+    }
     for (dt, b) in &balances {
         super::driver::check_balance(&format!("dt = {dt}"), b, &mut fail);
     }
@@ -118,7 +167,10 @@ pub fn run(quick: bool) -> Result<CaseReport> {
         observed_order: obs,
         required_order: req,
         extra: BTreeMap::from([
-            ("order_fitted_against".to_string(), json!("dt")),
+            (
+                "order_fitted_against".to_string(),
+                json!("dt (combined_*: h, with dt = 2h)"),
+            ),
             (
                 "volume_balance".to_string(),
                 json!(super::mms::BALANCE_NOTE),
