@@ -46,7 +46,11 @@ use super::tpm_system::TpmSystem;
 /// field; default off: it keeps the measured orders of Terzaghi, Biot and two-phase MMS but
 /// raises the two-phase MMS pressure error constant, 13 % at h = 1/32, see
 /// `verification/cases/equal-order/README.md`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+///
+/// In a scenario: `[discretization] pressure_stabilization = { method = "off" }` (default) or
+/// `{ method = "fluid-pressure-laplacian", factor = 1.0 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "method", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum PressureStabilization {
     /// No stabilisation (the plain equal-order scheme).
     #[default]

@@ -49,9 +49,23 @@ pub struct Scenario {
     /// Newton parameters.
     #[serde(default)]
     pub newton: NewtonParams,
+    /// Discretization options.
+    #[serde(default)]
+    pub discretization: DiscretizationSpec,
     /// Output control.
     #[serde(default)]
     pub output: OutputSpec,
+}
+
+/// Discretization options (`[discretization]`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DiscretizationSpec {
+    /// Pressure stabilisation of the equal-order (Q1/Q1) u–p pair for coupled runs with low
+    /// permeability and short steps (math-reference §5.5): `{ method = "off" }` (default) or
+    /// `{ method = "fluid-pressure-laplacian", factor = 1.0 }` (τ = factor · h²/(4(λ + 2μ)),
+    /// dimensionless factor > 0; see `verification/cases/equal-order/README.md`).
+    pub pressure_stabilization: crate::assembly::stabilization::PressureStabilization,
 }
 
 /// Unit system of a scenario file.

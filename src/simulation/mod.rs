@@ -174,11 +174,27 @@ fn drive(
         Some(r) => OutputFolder::adopt(&options.out_dir, &r.staging)?,
         None => OutputFolder::create(&options.out_dir)?,
     };
+    let stabilization = scenario.discretization.pressure_stabilization;
+    if let crate::assembly::stabilization::PressureStabilization::FluidPressureLaplacian {
+        factor,
+    } = stabilization
+    {
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(Error::invalid(
+                "discretization.pressure_stabilization.factor",
+                factor,
+                "a finite dimensionless factor > 0",
+            ));
+        }
+    }
     let mut system = TpmSystem::new(
         &built.mesh,
         &built.geometry,
         &built.problem,
-        AssemblyOptions::default(),
+        AssemblyOptions {
+            pressure_stabilization: stabilization,
+            ..AssemblyOptions::default()
+        },
     )?;
     let mut newton = Newton::new(&system, scenario.newton);
     let mut observer = Observer::new(scenario, &built, &folder, options.progress)?;
