@@ -18,7 +18,7 @@
 use super::block_preconditioner::BlockPreconditioner;
 use super::cpr::Cpr;
 use super::csc_matrix::CscMatrix;
-use super::gmres::{gmres, GmresParams};
+use super::gmres::{gmres, GmresInfo, GmresParams};
 use super::sparse_lu::SparseLu;
 use crate::error::{Error, Result};
 
@@ -284,14 +284,6 @@ impl Newton {
     /// Solve the scaled system `self.jac` dy = `rhs` into `dy` with the chosen strategy.
     fn linear_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let n = rhs.len();
-        let direct = |this: &mut Self, dy: &mut [f64], info: &mut NewtonInfo| -> Result<()> {
-            this.lu.factor(&this.jac)?;
-            this.lu_row_scale.clone_from(&this.row_scale);
-            this.refactor_next = false;
-            info.factorizations += 1;
-            dy.copy_from_slice(rhs);
-            this.lu.solve_in_place(dy)
-        };
         if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
             return self.block_solve(rhs, dy, info);
         }
@@ -302,23 +294,14 @@ impl Newton {
             || self.lu_row_scale.is_empty()
             || self.refactor_next
         {
-            return direct(self, dy, info);
+            return self.direct_solve(rhs, dy, info);
         }
         // GMRES on D_r J D_x, preconditioned by the last factorization of D_r' J' D_x:
         // M⁻¹ v = LU'⁻¹ (D_r' / D_r ∘ v).
-        let params = GmresParams {
-            rel_tol: self.params.krylov_rel_tol,
-            restart: 3 * self.params.refactor_krylov_iterations.max(1),
-            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
-        };
+        let params = self.krylov_params();
+        let ratio = self.lagged_ratio();
         let jac = &self.jac;
         let lu = &self.lu;
-        let ratio: Vec<f64> = self
-            .lu_row_scale
-            .iter()
-            .zip(&self.row_scale)
-            .map(|(a, b)| a / b)
-            .collect();
         let result = gmres(
             n,
             rhs,
@@ -334,25 +317,68 @@ impl Newton {
         );
         match result {
             Ok(g) => {
-                info.krylov_iterations += g.iterations as u32;
-                if g.iterations > self.params.refactor_krylov_iterations {
-                    self.refactor_next = true;
-                }
+                self.record_krylov(g, info);
                 Ok(())
             }
-            Err(_) => direct(self, dy, info),
+            Err(_) => self.direct_solve(rhs, dy, info),
         }
+    }
+
+    /// GMRES parameters of the preconditioned strategies: restart and limit at three times
+    /// the refactorization threshold.
+    fn krylov_params(&self) -> GmresParams {
+        GmresParams {
+            rel_tol: self.params.krylov_rel_tol,
+            restart: 3 * self.params.refactor_krylov_iterations.max(1),
+            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
+        }
+    }
+
+    /// D_r' / D_r: rescales a vector of the current scaled system to the row scale of the
+    /// lagged factorization.
+    fn lagged_ratio(&self) -> Vec<f64> {
+        self.lu_row_scale
+            .iter()
+            .zip(&self.row_scale)
+            .map(|(a, b)| a / b)
+            .collect()
+    }
+
+    /// Count a converged GMRES solve; ask for a refactorization when it needed more than the
+    /// threshold.
+    fn record_krylov(&mut self, g: GmresInfo, info: &mut NewtonInfo) {
+        info.krylov_iterations += g.iterations as u32;
+        if g.iterations > self.params.refactor_krylov_iterations {
+            self.refactor_next = true;
+        }
+    }
+
+    /// Sparse LU of the whole scaled system and one solve.
+    fn monolithic_solve(
+        &mut self,
+        rhs: &[f64],
+        dy: &mut [f64],
+        info: &mut NewtonInfo,
+    ) -> Result<()> {
+        self.lu.factor(&self.jac)?;
+        info.factorizations += 1;
+        dy.copy_from_slice(rhs);
+        self.lu.solve_in_place(dy)
+    }
+
+    /// The monolithic LU as the (new) lagged preconditioner of the lagged-LU strategy.
+    fn direct_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
+        self.monolithic_solve(rhs, dy, info)?;
+        self.lu_row_scale.clone_from(&self.row_scale);
+        self.refactor_next = false;
+        Ok(())
     }
 
     /// GMRES with the CPR preconditioner, refactorized at the start of a solve, when GMRES
     /// degrades and when it fails; the monolithic LU is the last resort.
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let n = rhs.len();
-        let params = GmresParams {
-            rel_tol: self.params.krylov_rel_tol,
-            restart: 3 * self.params.refactor_krylov_iterations.max(1),
-            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
-        };
+        let params = self.krylov_params();
         for attempt in 0..2 {
             if self.lu_row_scale.is_empty() || self.refactor_next || attempt > 0 {
                 let cpr = self.cpr.as_mut().expect("CPR preconditioner");
@@ -363,12 +389,7 @@ impl Newton {
                 self.refactor_next = false;
                 info.factorizations += 1;
             }
-            let ratio: Vec<f64> = self
-                .lu_row_scale
-                .iter()
-                .zip(&self.row_scale)
-                .map(|(a, b)| a / b)
-                .collect();
+            let ratio = self.lagged_ratio();
             let cpr = self.cpr.as_ref().expect("CPR preconditioner");
             let jac = &self.jac;
             let mut scaled = vec![0.0; n];
@@ -386,29 +407,20 @@ impl Newton {
                 },
             );
             if let Ok(g) = result {
-                info.krylov_iterations += g.iterations as u32;
-                if g.iterations > self.params.refactor_krylov_iterations {
-                    self.refactor_next = true;
-                }
+                self.record_krylov(g, info);
                 return Ok(());
             }
         }
-        self.lu.factor(&self.jac)?;
-        info.factorizations += 1;
+        self.monolithic_solve(rhs, dy, info)?;
         self.refactor_next = true;
-        dy.copy_from_slice(rhs);
-        self.lu.solve_in_place(dy)
+        Ok(())
     }
 
     /// GMRES with the block preconditioner (mechanics / flow); refactorizes the flow block when
     /// GMRES degrades, both blocks if it fails, and falls back to the monolithic LU last.
     fn block_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let n = rhs.len();
-        let params = GmresParams {
-            rel_tol: self.params.krylov_rel_tol,
-            restart: 3 * self.params.refactor_krylov_iterations.max(1),
-            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
-        };
+        let params = self.krylov_params();
         for attempt in 0..3 {
             let block = self.block.as_mut().expect("block preconditioner");
             if block.is_empty() || self.refactor_next || attempt > 0 {
@@ -429,18 +441,12 @@ impl Newton {
                 |v, out| block.apply(v, out, row_scale),
             );
             if let Ok(g) = result {
-                info.krylov_iterations += g.iterations as u32;
-                if g.iterations > self.params.refactor_krylov_iterations {
-                    self.refactor_next = true;
-                }
+                self.record_krylov(g, info);
                 return Ok(());
             }
         }
         // Last resort: the monolithic factorization.
-        self.lu.factor(&self.jac)?;
-        info.factorizations += 1;
-        dy.copy_from_slice(rhs);
-        self.lu.solve_in_place(dy)
+        self.monolithic_solve(rhs, dy, info)
     }
 
     /// Solve `system` from the initial guess `x` (overwritten with the solution).

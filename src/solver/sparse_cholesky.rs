@@ -7,11 +7,12 @@
 //! allow for any row exchange.
 
 use super::csc_matrix::CscMatrix;
+use super::sparse_lu::guarded_solve;
 use crate::error::{Error, Result};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Side};
+use faer::Side;
 
 /// A Cholesky factorization L Lᵀ = A.
 pub struct SparseCholesky {
@@ -58,19 +59,9 @@ impl SparseCholesky {
 
     /// Solve A x = b in place (`rhs` holds b on entry, x on exit).
     pub fn solve_in_place(&self, rhs: &mut [f64]) -> Result<()> {
-        let n = rhs.len();
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.llt
-                .solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
-        }))
-        .map_err(|_| Error::numerical("sparse Cholesky", "triangular solve panicked"))?;
-        if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(Error::numerical(
-                "sparse Cholesky",
-                "solution is not finite",
-            ));
-        }
-        Ok(())
+        guarded_solve("sparse Cholesky", "solution is not finite", rhs, |m| {
+            self.llt.solve_in_place(m)
+        })
     }
 }
 

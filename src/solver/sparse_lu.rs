@@ -73,20 +73,32 @@ impl SparseLu {
             .numeric
             .as_ref()
             .ok_or_else(|| Error::numerical("sparse LU", "solve called before factor"))?;
-        let n = rhs.len();
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let m = MatMut::from_column_major_slice_mut(rhs, n, 1);
-            lu.solve_in_place(m);
-        }))
-        .map_err(|_| Error::numerical("sparse LU", "triangular solve panicked"))?;
-        if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(Error::numerical(
-                "sparse LU",
-                "solution is not finite (singular matrix)",
-            ));
-        }
-        Ok(())
+        guarded_solve(
+            "sparse LU",
+            "solution is not finite (singular matrix)",
+            rhs,
+            |m| lu.solve_in_place(m),
+        )
     }
+}
+
+/// Run a factorization's in-place triangular solve on `rhs` as one column, turning a panic
+/// inside it or a non-finite solution into [`Error::Numerical`] (`context`, `not_finite`).
+pub(crate) fn guarded_solve(
+    context: &'static str,
+    not_finite: &'static str,
+    rhs: &mut [f64],
+    solve: impl FnOnce(MatMut<'_, f64>),
+) -> Result<()> {
+    let n = rhs.len();
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        solve(MatMut::from_column_major_slice_mut(rhs, n, 1));
+    }))
+    .map_err(|_| Error::numerical(context, "triangular solve panicked"))?;
+    if rhs.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical(context, not_finite));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
