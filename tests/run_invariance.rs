@@ -10,32 +10,16 @@
 //! all runs take the same step sequence and differ only by what is being tested (adaptive
 //! steps would add a time-discretization difference of ~1e-4 relative between runs).
 
-use vertebrox::scenario::load::load;
-use vertebrox::simulation::{run, Progress, RunOptions};
+mod common;
 
 fn run_with(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::Summary {
-    let mut o: Vec<String> = vec![
-        "output.fields=false".into(),
-        "injection.volume_m3=4.0e-8".into(),
-        "time.dt_initial_s=0.025".into(),
-        "time.dt_max_s=0.025".into(),
-        "time.growth=1.0".into(),
+    let settings = [
+        "injection.volume_m3=4.0e-8",
+        "time.dt_initial_s=0.025",
+        "time.dt_max_s=0.025",
+        "time.growth=1.0",
     ];
-    o.extend(overrides.iter().map(|s| s.to_string()));
-    let sc = load("foam-benchmark", &o).unwrap().scenario;
-    let dir =
-        std::env::temp_dir().join(format!("vertebrox-invariance-{tag}-{}", std::process::id()));
-    let s = run(
-        &sc,
-        None,
-        &RunOptions {
-            out_dir: dir.clone(),
-            progress: Progress::Quiet,
-        },
-    )
-    .unwrap();
-    let _ = std::fs::remove_dir_all(dir);
-    s
+    common::run_benchmark(&settings, overrides, &format!("invariance-{tag}")).unwrap()
 }
 
 #[test]

@@ -3,33 +3,13 @@
 //! closes (its fluxes are counted), does nothing for a rigid skeleton (the term needs the
 //! deformation coupling), and a bad factor is an error naming the key.
 
-use vertebrox::scenario::load::load;
-use vertebrox::simulation::{run, Progress, RunOptions};
+mod common;
 
 fn short_run(
     overrides: &[&str],
     tag: &str,
 ) -> vertebrox::Result<vertebrox::simulation::outputs::Summary> {
-    let mut o: Vec<String> = vec![
-        "output.fields=false".into(),
-        "injection.volume_m3=2.0e-8".into(),
-        "time.dt_initial_s=0.01".into(),
-        "time.dt_max_s=0.01".into(),
-        "time.growth=1.0".into(),
-    ];
-    o.extend(overrides.iter().map(|s| s.to_string()));
-    let sc = load("foam-benchmark", &o)?.scenario;
-    let dir = std::env::temp_dir().join(format!("vertebrox-stab-{tag}-{}", std::process::id()));
-    let s = run(
-        &sc,
-        None,
-        &RunOptions {
-            out_dir: dir.clone(),
-            progress: Progress::Quiet,
-        },
-    );
-    let _ = std::fs::remove_dir_all(dir);
-    s
+    common::run_benchmark(common::SHORT_RUN, overrides, &format!("stab-{tag}"))
 }
 
 const ON: &str =

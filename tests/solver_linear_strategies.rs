@@ -15,11 +15,12 @@
 
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::scenario::{build::build, load::load};
-use vertebrox::simulation::{run, Progress, RunOptions};
 use vertebrox::solver::cpr::Cpr;
 use vertebrox::solver::gmres::{gmres, GmresParams};
 use vertebrox::solver::newton::NonlinearSystem;
 use vertebrox::solver::sparse_lu::SparseLu;
+
+mod common;
 
 #[test]
 fn cpr_gmres_matches_lu_on_a_benchmark_jacobian() {
@@ -94,27 +95,7 @@ fn cpr_gmres_matches_lu_on_a_benchmark_jacobian() {
 }
 
 fn short_run(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::Summary {
-    let mut o: Vec<String> = vec![
-        "output.fields=false".into(),
-        "injection.volume_m3=2.0e-8".into(),
-        "time.dt_initial_s=0.01".into(),
-        "time.dt_max_s=0.01".into(),
-        "time.growth=1.0".into(),
-    ];
-    o.extend(overrides.iter().map(|s| s.to_string()));
-    let sc = load("foam-benchmark", &o).unwrap().scenario;
-    let dir = std::env::temp_dir().join(format!("vertebrox-linear-{tag}-{}", std::process::id()));
-    let s = run(
-        &sc,
-        None,
-        &RunOptions {
-            out_dir: dir.clone(),
-            progress: Progress::Quiet,
-        },
-    )
-    .unwrap();
-    let _ = std::fs::remove_dir_all(dir);
-    s
+    common::run_benchmark(common::SHORT_RUN, overrides, &format!("linear-{tag}")).unwrap()
 }
 
 #[test]

@@ -162,3 +162,39 @@ pub fn run_python_file(script: &Path, args: &[&Path]) -> String {
     }
     String::from_utf8(out.stdout).unwrap()
 }
+
+/// Settings of a shortened benchmark run: 0.02 ml injected in five fixed steps of 0.01 s.
+pub const SHORT_RUN: &[&str] = &[
+    "injection.volume_m3=2.0e-8",
+    "time.dt_initial_s=0.01",
+    "time.dt_max_s=0.01",
+    "time.growth=1.0",
+];
+
+/// Run the built-in lab benchmark (`foam-benchmark`) quietly with field output off, the
+/// `settings` (e.g. a shortened injection and fixed steps) and then the `overrides`, in a
+/// temporary folder named after `tag` (removed afterwards).
+pub fn run_benchmark(
+    settings: &[&str],
+    overrides: &[&str],
+    tag: &str,
+) -> vertebrox::Result<vertebrox::simulation::outputs::Summary> {
+    use vertebrox::simulation::{run, Progress, RunOptions};
+    let o: Vec<String> = std::iter::once("output.fields=false")
+        .chain(settings.iter().copied())
+        .chain(overrides.iter().copied())
+        .map(str::to_string)
+        .collect();
+    let sc = vertebrox::scenario::load::load("foam-benchmark", &o)?.scenario;
+    let dir = std::env::temp_dir().join(format!("vertebrox-{tag}-{}", std::process::id()));
+    let s = run(
+        &sc,
+        None,
+        &RunOptions {
+            out_dir: dir.clone(),
+            progress: Progress::Quiet,
+        },
+    );
+    let _ = std::fs::remove_dir_all(dir);
+    s
+}
