@@ -64,11 +64,14 @@ fn run_ok(dir: &Path, args: &[&str]) {
     );
 }
 
-/// summary.json without its wall time (the only number that may differ).
+/// summary.json without its wall times (`wall_seconds`, `assembly_wall_seconds`, …: the only
+/// numbers that may differ).
 fn summary_without_wall(p: &Path) -> serde_json::Value {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
-    v.as_object_mut().unwrap().remove("wall_seconds");
+    v.as_object_mut()
+        .unwrap()
+        .retain(|k, _| !k.ends_with("wall_seconds"));
     v
 }
 
@@ -248,6 +251,7 @@ proptest! {
             closure_evaluations: u64::from(u32::MAX) * 4,
             lu_factorizations: 40,
             wall_seconds: v[2],
+            solver_work: Default::default(),
             state_file: "state-2.bin".into(),
             observer: ObserverState {
                 injected: v[3],

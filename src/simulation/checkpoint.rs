@@ -70,6 +70,9 @@ pub struct Checkpoint {
     pub lu_factorizations: usize,
     /// Wall time spent so far [s] (informative; excluded from result comparisons).
     pub wall_seconds: f64,
+    /// Newton's work so far (informative, like the wall time).
+    #[serde(default)]
+    pub solver_work: super::outputs::SolverWork,
     /// File (in `checkpoint/`) holding x.
     pub state_file: String,
     /// The recorder's state.

@@ -203,7 +203,7 @@ fn drive(
     let mut x;
     let mut totals = TimeInfo::default();
     let (first_segment, mut t0, mut dt_next);
-    let (closure_before, lu_before, wall_before);
+    let (closure_before, lu_before, wall_before, work_before);
     match restored {
         Some(r) => {
             let cp = r.checkpoint;
@@ -231,6 +231,7 @@ fn drive(
             closure_before = cp.closure_evaluations;
             lu_before = cp.lu_factorizations;
             wall_before = cp.wall_seconds;
+            work_before = cp.solver_work;
         }
         None => {
             x = system.initial_state();
@@ -248,6 +249,7 @@ fn drive(
             closure_before = 0;
             lu_before = 0;
             wall_before = 0.0;
+            work_before = outputs::SolverWork::default();
         }
     }
     let stops = observer.output_times();
@@ -304,6 +306,7 @@ fn drive(
                 closure_evaluations: closure_before + system.closure_calls,
                 lu_factorizations: lu_before + newton.factorizations(),
                 wall_seconds: wall_before + wall.elapsed().as_secs_f64(),
+                solver_work: work_before.plus(&newton.totals),
                 state_file: format!("state-{}.bin", k + 1),
                 observer: observer.state(),
             };
@@ -314,6 +317,7 @@ fn drive(
         closure_evaluations: closure_before + system.closure_calls,
         lu_factorizations: lu_before + newton.factorizations(),
         wall_seconds: wall_before + wall.elapsed().as_secs_f64(),
+        solver_work: work_before.plus(&newton.totals),
     };
     let summary = observer.finish(&mut system, &x, &totals, &run_totals)?;
     folder.commit()?;

@@ -65,6 +65,8 @@ pub struct RunTotals {
     pub lu_factorizations: usize,
     /// Wall time [s].
     pub wall_seconds: f64,
+    /// Newton's work (evaluations, GMRES iterations, time in assembly and linear solves).
+    pub solver_work: super::outputs::SolverWork,
 }
 
 /// Records a run.
@@ -483,6 +485,7 @@ impl<'a> Observer<'a> {
             newton_iterations: info.newton_iterations,
             closure_evaluations: totals.closure_evaluations,
             lu_factorizations: info_lu,
+            solver_work: totals.solver_work,
             wall_seconds,
             t_end_s: last.t_s,
             injected_volume_m3: last.injected_volume_m3,

@@ -184,6 +184,35 @@ pub fn history_csv(rows: &[HistoryRow]) -> String {
     s
 }
 
+/// Where a run's solver work went, summed over every Newton solve (rejected attempts included).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverWork {
+    /// Residual and Jacobian evaluations (line-search trials included).
+    pub residual_evaluations: u64,
+    /// GMRES iterations.
+    pub krylov_iterations: u64,
+    /// Line-search step halvings.
+    pub line_search_backtracks: u64,
+    /// Wall time in residual and Jacobian assembly [s].
+    pub assembly_wall_seconds: f64,
+    /// Wall time in linear solves (factorizations, preconditioners, GMRES) [s].
+    pub linear_solver_wall_seconds: f64,
+}
+
+impl SolverWork {
+    /// `self` plus the totals of a Newton solver.
+    pub fn plus(&self, n: &crate::solver::newton::NewtonInfo) -> SolverWork {
+        SolverWork {
+            residual_evaluations: self.residual_evaluations + u64::from(n.evaluations),
+            krylov_iterations: self.krylov_iterations + u64::from(n.krylov_iterations),
+            line_search_backtracks: self.line_search_backtracks + u64::from(n.backtracks),
+            assembly_wall_seconds: self.assembly_wall_seconds + n.assembly_seconds,
+            linear_solver_wall_seconds: self.linear_solver_wall_seconds + n.linear_solver_seconds,
+        }
+    }
+}
+
 /// `summary.json` of a run (SI units).
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -202,6 +231,10 @@ pub struct Summary {
     pub newton_iterations: u64,
     pub closure_evaluations: u64,
     pub lu_factorizations: usize,
+    /// Residual evaluations, GMRES iterations, backtracks and the wall time in assembly and in
+    /// linear solves (flattened into the summary).
+    #[serde(flatten)]
+    pub solver_work: SolverWork,
     pub wall_seconds: f64,
     pub t_end_s: f64,
     pub injected_volume_m3: f64,

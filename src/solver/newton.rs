@@ -145,6 +145,20 @@ pub struct NewtonInfo {
     pub krylov_iterations: u32,
 }
 
+impl NewtonInfo {
+    /// Add the counters and times of `other` (norms are not summed: they keep `self`'s).
+    pub fn accumulate(&mut self, other: &NewtonInfo) {
+        self.iterations += other.iterations;
+        self.backtracks += other.backtracks;
+        self.limited_steps += other.limited_steps;
+        self.evaluations += other.evaluations;
+        self.assembly_seconds += other.assembly_seconds;
+        self.linear_solver_seconds += other.linear_solver_seconds;
+        self.factorizations += other.factorizations;
+        self.krylov_iterations += other.krylov_iterations;
+    }
+}
+
 /// Newton failure, with how far it got.
 #[derive(Debug)]
 pub enum NewtonError {
@@ -201,6 +215,9 @@ pub struct Newton {
     block: Option<BlockPreconditioner>,
     /// CPR preconditioner (uncoupled flow systems, `linear_solver = cpr`).
     cpr: Option<Cpr>,
+    /// Counters summed over every solve so far, converged or not (iterations, evaluations,
+    /// time in assembly and in linear solves, GMRES iterations, backtracks).
+    pub totals: NewtonInfo,
 }
 
 fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
@@ -241,6 +258,7 @@ impl Newton {
             refactor_next: false,
             block,
             cpr,
+            totals: NewtonInfo::default(),
         }
     }
 
@@ -455,9 +473,21 @@ impl Newton {
         system: &mut impl NonlinearSystem,
         x: &mut [f64],
     ) -> std::result::Result<NewtonInfo, NewtonError> {
+        let mut info = NewtonInfo::default();
+        let result = self.solve_counted(system, x, &mut info);
+        self.totals.accumulate(&info);
+        result
+    }
+
+    /// [`Self::solve`], counting into `info` whether or not it converges.
+    fn solve_counted(
+        &mut self,
+        system: &mut impl NonlinearSystem,
+        x: &mut [f64],
+        info: &mut NewtonInfo,
+    ) -> std::result::Result<NewtonInfo, NewtonError> {
         let n = system.len();
         let mut r = vec![0.0; n];
-        let mut info = NewtonInfo::default();
         self.reset_preconditioner();
         let fail = |iteration, source| NewtonError::Failed { iteration, source };
         let clock = std::time::Instant::now();
@@ -495,7 +525,7 @@ impl Newton {
                 } else {
                     update_inf
                 };
-                return Ok(info);
+                return Ok(*info);
             }
             if info.iterations >= self.params.max_iterations {
                 return Err(NewtonError::NoConvergence {
@@ -512,7 +542,7 @@ impl Newton {
             for i in 0..n {
                 rhs[i] = -r[i] * self.row_scale[i];
             }
-            self.linear_solve(&rhs, &mut dx, &mut info)
+            self.linear_solve(&rhs, &mut dx, info)
                 .map_err(|e| fail(it, e))?;
             info.linear_solver_seconds += clock.elapsed().as_secs_f64();
             for i in 0..n {
