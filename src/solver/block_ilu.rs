@@ -133,14 +133,85 @@ impl BlockIlu0 {
 
     /// Factorize the values of `a` (same pattern as at construction).
     pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
-        let (bs, b2) = (self.bs, self.bs * self.bs);
         self.values.iter_mut().for_each(|v| *v = 0.0);
         for (k, &pos) in self.map.iter().enumerate() {
             self.values[pos] += a.values[k];
         }
+        match self.bs {
+            1 => self.eliminate::<1>(),
+            2 => self.eliminate::<2>(),
+            3 => self.eliminate::<3>(),
+            _ => self.eliminate_dyn(),
+        }
+    }
+
+    /// The elimination of [`Self::factor`] for a block size known at compile time (the hot
+    /// path: fixed-size block products the compiler unrolls).
+    fn eliminate<const B: usize>(&mut self) -> Result<()> {
+        let b2 = B * B;
+        let mut where_in_row = vec![usize::MAX; self.nb];
+        let mut inv = vec![0.0; b2];
+        for i in 0..self.nb {
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                where_in_row[self.col[p]] = p;
+            }
+            for p in self.row_ptr[i]..self.diag[i] {
+                let k = self.col[p];
+                // L_ik = A_ik U_kk⁻¹
+                let mut lik = [[0.0; B]; B];
+                {
+                    let aik = &self.values[p * b2..(p + 1) * b2];
+                    let dk = &self.dinv[k * b2..(k + 1) * b2];
+                    for r in 0..B {
+                        for c in 0..B {
+                            let mut s = 0.0;
+                            for m in 0..B {
+                                s += aik[r * B + m] * dk[m * B + c];
+                            }
+                            lik[r][c] = s;
+                        }
+                    }
+                }
+                for r in 0..B {
+                    self.values[p * b2 + r * B..p * b2 + (r + 1) * B].copy_from_slice(&lik[r]);
+                }
+                // A_ij ← A_ij − L_ik U_kj for the j > k present in row i.
+                for q in self.diag[k] + 1..self.row_ptr[k + 1] {
+                    let t = where_in_row[self.col[q]];
+                    if t == usize::MAX {
+                        continue;
+                    }
+                    let mut ukj = [[0.0; B]; B];
+                    for r in 0..B {
+                        ukj[r].copy_from_slice(&self.values[q * b2 + r * B..q * b2 + (r + 1) * B]);
+                    }
+                    let aij = &mut self.values[t * b2..(t + 1) * b2];
+                    for r in 0..B {
+                        for c in 0..B {
+                            let mut s = 0.0;
+                            for m in 0..B {
+                                s += lik[r][m] * ukj[m][c];
+                            }
+                            aij[r * B + c] -= s;
+                        }
+                    }
+                }
+            }
+            self.invert_diagonal(i, &mut inv)?;
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                where_in_row[self.col[p]] = usize::MAX;
+            }
+        }
+        Ok(())
+    }
+
+    /// The same elimination for any block size.
+    fn eliminate_dyn(&mut self) -> Result<()> {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
         let mut where_in_row = vec![usize::MAX; self.nb];
         let mut lik = vec![0.0; b2];
         let mut prod = vec![0.0; b2];
+        let mut inv = vec![0.0; b2];
         for i in 0..self.nb {
             for p in self.row_ptr[i]..self.row_ptr[i + 1] {
                 where_in_row[self.col[p]] = p;
@@ -166,19 +237,25 @@ impl BlockIlu0 {
                     }
                 }
             }
-            let d = self.diag[i];
-            let (head, tail) = self.dinv.split_at_mut(i * b2);
-            let _ = head;
-            if !invert_small(&self.values[d * b2..(d + 1) * b2], &mut tail[..b2], bs) {
-                return Err(Error::numerical(
-                    "block ILU(0)",
-                    format!("singular diagonal block at block row {i}"),
-                ));
-            }
+            self.invert_diagonal(i, &mut inv)?;
             for p in self.row_ptr[i]..self.row_ptr[i + 1] {
                 where_in_row[self.col[p]] = usize::MAX;
             }
         }
+        Ok(())
+    }
+
+    /// Store U_ii⁻¹ of the factored diagonal block of block row `i` (`inv`: scratch of b²).
+    fn invert_diagonal(&mut self, i: usize, inv: &mut [f64]) -> Result<()> {
+        let b2 = self.bs * self.bs;
+        let d = self.diag[i];
+        if !invert_small(&self.values[d * b2..(d + 1) * b2], inv, self.bs) {
+            return Err(Error::numerical(
+                "block ILU(0)",
+                format!("singular diagonal block at block row {i}"),
+            ));
+        }
+        self.dinv[i * b2..(i + 1) * b2].copy_from_slice(inv);
         Ok(())
     }
 
