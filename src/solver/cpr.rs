@@ -12,11 +12,16 @@
 //! ```
 //!
 //! is the total-volume balance, elliptic in p with the total mobility, where the viscosity
-//! contrast (up to 1e8 between cement and air) lives. It is symmetric for Newtonian fluids
-//! (the upwinded mobility of a face enters both of its vertices' rows) and nearly so with
-//! shear thinning, so its symmetric part is factorized by sparse Cholesky
-//! ([`SymmetricSolve`]); an LU is the fallback. The second stage is block ILU(0) of the whole
-//! flow matrix, which handles the upwind transport of saturation:
+//! contrast (up to 1e8 between cement and air) lives. It is not symmetric: a box face's flux
+//! uses the Q1 gradient of its whole cell, so a face upwinded on the mobile (air) side couples
+//! its two vertices to all eight corners with the large mobility, while the corners' own faces
+//! may be upwinded on the cement side (measured on the benchmark: the symmetric part is
+//! indefinite in 361 of 363 factorizations, so a Cholesky of it is no option). The pressure
+//! stage is therefore either ILU(0) of A_pp ([`PressureStage::Ilu0`], the default: 2.4 ms to
+//! set up on the 2945-vertex benchmark against 23 ms for a sparse LU, with 1.5× the GMRES
+//! iterations and 2.2× less linear-solver time over the benchmark run) or its exact sparse LU
+//! ([`PressureStage::Direct`]). The second stage is block ILU(0) of the whole flow matrix,
+//! which handles the upwind transport of saturation:
 //!
 //! ```text
 //!     M⁻¹ r = x₁ + ILU⁻¹ (r − A x₁),    x₁ = C A_pp⁻¹ R r.
@@ -32,8 +37,17 @@
 use super::block_ilu::BlockIlu0;
 use super::csc_matrix::CscMatrix;
 use super::sparse_lu::SparseLu;
-use super::symmetric_solve::SymmetricSolve;
 use crate::error::{Error, Result};
+
+/// How the first (pressure) stage of CPR solves A_pp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PressureStage {
+    /// One ILU(0) solve of A_pp (inexact; the default).
+    #[default]
+    Ilu0,
+    /// Sparse LU of A_pp (exact; its fill grows fast with the mesh).
+    Direct,
+}
 
 /// The CPR preconditioner with its (lagged) factorizations.
 #[derive(Debug)]
@@ -50,8 +64,11 @@ pub struct Cpr {
     app: CscMatrix,
     /// For each entry k of A in a pressure column: (k, entry of A_pp).
     app_sources: Vec<(usize, usize)>,
-    /// Cholesky of the pressure matrix's symmetric part, or None (then `lu` is used).
-    chol: Option<SymmetricSolve>,
+    /// How A_pp is solved.
+    stage: PressureStage,
+    /// ILU(0) of A_pp (`PressureStage::Ilu0`).
+    pressure_ilu: BlockIlu0,
+    /// LU of A_pp (`PressureStage::Direct`).
     lu: SparseLu,
     ilu: BlockIlu0,
     /// Factorizations so far.
@@ -60,8 +77,18 @@ pub struct Cpr {
 
 impl Cpr {
     /// The preconditioner for matrices with the pattern of `pattern`: `bs` unknowns per vertex,
-    /// the pressure at offset `p` of each block.
+    /// the pressure at offset `p` of each block; the default pressure stage.
     pub fn new(pattern: &CscMatrix, bs: usize, p: usize) -> Result<Self> {
+        Self::with_pressure_stage(pattern, bs, p, PressureStage::default())
+    }
+
+    /// [`Self::new`] with the pressure stage `stage`.
+    pub fn with_pressure_stage(
+        pattern: &CscMatrix,
+        bs: usize,
+        p: usize,
+        stage: PressureStage,
+    ) -> Result<Self> {
         if bs == 0 || p >= bs || pattern.n % bs != 0 {
             return Err(Error::numerical(
                 "CPR",
@@ -107,7 +134,10 @@ impl Cpr {
                 app_sources.push((k, pos));
             }
         }
+        let pressure_ilu = BlockIlu0::new(&app, 1);
         Ok(Cpr {
+            stage,
+            pressure_ilu,
             bs,
             p,
             nv,
@@ -115,7 +145,6 @@ impl Cpr {
             row_scale: vec![1.0; pattern.n],
             app,
             app_sources,
-            chol: None,
             lu: SparseLu::new(),
             ilu: BlockIlu0::new(pattern, bs),
             factorizations: 0,
@@ -131,10 +160,9 @@ impl Cpr {
         for &(k, pos) in &self.app_sources {
             self.app.values[pos] += a.values[k] / row_scale[a.row_idx[k]];
         }
-        let ones = vec![1.0; self.nv];
-        self.chol = SymmetricSolve::new(&self.app, &ones, &ones, true);
-        if self.chol.is_none() {
-            self.lu.factor(&self.app)?;
+        match self.stage {
+            PressureStage::Ilu0 => self.pressure_ilu.factor(&self.app)?,
+            PressureStage::Direct => self.lu.factor(&self.app)?,
         }
         self.ilu.factor(a)?;
         self.factorizations += 1;
@@ -152,9 +180,12 @@ impl Cpr {
                     .sum()
             })
             .collect();
-        match &self.chol {
-            Some(chol) => chol.solve(&mut dp, &vec![1.0; self.nv])?,
-            None => self.lu.solve_in_place(&mut dp)?,
+        match self.stage {
+            PressureStage::Ilu0 => {
+                let rp = dp.clone();
+                self.pressure_ilu.solve(&rp, &mut dp);
+            }
+            PressureStage::Direct => self.lu.solve_in_place(&mut dp)?,
         }
         // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
         let mut r2 = v.to_vec();
@@ -234,35 +265,43 @@ mod tests {
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).cos()).collect();
         let mut b = vec![0.0; n];
         a.mul_vec(&x_true, &mut b);
-        let mut cpr = Cpr::new(&a, bs, 0).unwrap();
-        cpr.factor(&a, &vec![1.0; n]).unwrap();
-        let mut x = vec![0.0; n];
-        let params = GmresParams {
-            rel_tol: 1e-12,
-            restart: 60,
-            max_iterations: 60,
-        };
-        let info = gmres(
-            n,
-            &b,
-            &mut x,
-            &params,
-            |v, o| a.mul_vec(v, o),
-            |v, o| cpr.apply(v, o),
-        )
-        .unwrap();
-        let err = x
-            .iter()
-            .zip(&x_true)
-            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
-        // The relative residual 1e-12 bounds the error by cond(A)·1e-12; cond ≈ 1e6 here.
-        assert!(
-            err < 1e-5,
-            "max error {err}, {} iterations",
-            info.iterations
-        );
-        // A 1D problem: ILU(0) is exact for block tridiagonal matrices, so very few iterations.
-        assert!(info.iterations <= 5, "{} iterations", info.iterations);
+        // Both pressure stages: in 1D A_pp is tridiagonal, so its ILU(0) is exact too.
+        for stage in [PressureStage::Ilu0, PressureStage::Direct] {
+            let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
+            cpr.factor(&a, &vec![1.0; n]).unwrap();
+            let mut x = vec![0.0; n];
+            let params = GmresParams {
+                rel_tol: 1e-12,
+                restart: 60,
+                max_iterations: 60,
+            };
+            let info = gmres(
+                n,
+                &b,
+                &mut x,
+                &params,
+                |v, o| a.mul_vec(v, o),
+                |v, o| cpr.apply(v, o),
+            )
+            .unwrap();
+            let err = x
+                .iter()
+                .zip(&x_true)
+                .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+            // The relative residual 1e-12 bounds the error by cond(A)·1e-12; cond ≈ 1e6 here.
+            assert!(
+                err < 1e-5,
+                "{stage:?}: max error {err}, {} iterations",
+                info.iterations
+            );
+            // A 1D problem: ILU(0) is exact for block tridiagonal matrices, so very few
+            // iterations.
+            assert!(
+                info.iterations <= 5,
+                "{stage:?}: {} iterations",
+                info.iterations
+            );
+        }
     }
 
     #[test]

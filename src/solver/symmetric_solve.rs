@@ -8,10 +8,10 @@
 //!     z_f = w_f / K_ff,   K_free z = w − K_{·f} z_f,   w = R⁻¹ t,   y = C⁻¹ z.
 //! ```
 //!
-//! Used for the elasticity block (K exactly symmetric: checked to 1e-10 relative) and, with
-//! `symmetrize`, for the pressure stage of CPR, where the symmetric part ½(K + Kᵀ) of a nearly
-//! symmetric matrix (the total-mobility Laplacian; shear-thinning adds a non-symmetric part)
-//! serves as a preconditioner. A Cholesky factorization keeps the fill of the vertex graph,
+//! Used for the elasticity block (K exactly symmetric: checked to 1e-10 relative); with
+//! `symmetrize`, the symmetric part ½(K + Kᵀ) of a nearly symmetric matrix can serve as a
+//! preconditioner (not for CPR's pressure system, whose symmetric part is indefinite across
+//! cement fronts, see `cpr.rs`). A Cholesky factorization keeps the fill of the vertex graph,
 //! far below that of an LU with partial pivoting.
 
 use super::csc_matrix::CscMatrix;
