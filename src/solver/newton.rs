@@ -510,6 +510,8 @@ impl Newton {
         let mut x_trial = vec![0.0; n];
         let mut r_trial = vec![0.0; n];
         let mut update_inf = f64::INFINITY;
+        // Estimated scaled distance of the current iterate from the solution (see below).
+        let mut error_estimate = f64::INFINITY;
         loop {
             // The update test is kept even when the residual is far below its tolerance: the
             // row scaling measures each equation against its largest terms, and small terms
@@ -517,7 +519,9 @@ impl Newton {
             // iteration (measured in `equal-order`: 9e-10 balance defect after one iteration
             // with a scaled residual of 4e-18).
             if res_inf <= self.params.residual_tol
-                && (info.iterations == 0 || update_inf <= self.params.update_tol)
+                && (info.iterations == 0
+                    || update_inf <= self.params.update_tol
+                    || error_estimate <= self.params.update_tol)
             {
                 info.residual_norm = res_inf;
                 info.update_norm = if info.iterations == 0 {
@@ -586,7 +590,25 @@ impl Newton {
                     residual_norm: res_inf,
                 });
             }
+            // A posteriori error estimate (Deuflhard, *Newton Methods for Nonlinear Problems*,
+            // §2.1): with the contraction θ = ‖Δx_k‖ / ‖Δx_{k−1}‖ of two successive full
+            // steps, the remaining updates sum to at most θ / (1 − θ) ‖Δx_k‖ while θ < 1; under
+            // quadratic convergence they are smaller still. Used only for θ ≤ 1/2 and full
+            // steps, it spares the iteration that would only confirm an update already
+            // below the tolerance.
+            let full_step = alpha >= 1.0;
+            let previous_update = update_inf;
             update_inf = alpha * dx_scaled_inf;
+            error_estimate = if full_step && previous_update.is_finite() {
+                let theta = update_inf / previous_update;
+                if theta <= 0.5 {
+                    theta / (1.0 - theta) * update_inf
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                f64::INFINITY
+            };
             x.copy_from_slice(&x_trial);
             std::mem::swap(&mut r, &mut r_trial);
             res_inf = norm_inf_scaled(&r, &self.row_scale);
