@@ -21,6 +21,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use super::dof_map::DofMap;
+use super::mechanics_element::{MechanicsElement, NU};
 use super::sparsity::BlockPattern;
 use crate::error::{Error, Result};
 use crate::fe::box_geometry::BoxGeometry;
@@ -159,6 +160,9 @@ pub struct TpmSystem<'a> {
     pub options: AssemblyOptions,
     pattern: BlockPattern,
     quadrature: Vec<Vec<QuadPoint>>,
+    /// The constant momentum/deformation operators per cell (empty when over the memory
+    /// budget [`MECHANICS_CACHE_BYTES`]: then computed at each assembly).
+    mechanics: Vec<MechanicsElement>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
     is_fixed: Vec<bool>,
@@ -175,6 +179,11 @@ pub struct TpmSystem<'a> {
     /// Number of rheology-closure evaluations so far (0 for Newtonian fluids).
     pub closure_calls: u64,
 }
+
+/// Memory budget of the cached element operators of the momentum balance [bytes]: 6 KiB per
+/// cell, so meshes up to about 350 000 cells keep them (2 GiB); larger ones recompute them at
+/// every assembly.
+pub const MECHANICS_CACHE_BYTES: usize = 2 << 30;
 
 /// Vertices of the boundary faces carrying `tag` (via the per-corner boundary pieces).
 fn tag_vertices(geometry: &BoxGeometry, tag: u32, n_vertices: usize) -> Vec<usize> {
@@ -213,6 +222,18 @@ impl<'a> TpmSystem<'a> {
             (0..mesh.cells.len())
                 .map(|c| cell_quadrature(mesh, c, 2))
                 .collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        let mechanics = if needs_quadrature
+            && mesh.cells.len().saturating_mul(MechanicsElement::BYTES) <= MECHANICS_CACHE_BYTES
+        {
+            (0..mesh.cells.len())
+                .map(|c| {
+                    let lame = problem.materials[mesh.material[c] as usize].lame;
+                    MechanicsElement::new(&quadrature[c], lame.mu_pa, lame.lambda_pa)
+                })
+                .collect()
         } else {
             Vec::new()
         };
@@ -285,6 +306,7 @@ impl<'a> TpmSystem<'a> {
             options,
             pattern,
             quadrature,
+            mechanics,
             scv_quadrature,
             fixed,
             is_fixed,
@@ -381,107 +403,88 @@ impl<'a> TpmSystem<'a> {
 
         // --- Momentum and the deformation term (Galerkin Q1, 2×2×2 Gauss) ---
         if let Some(uo) = self.dofs.u {
-            let (mu, lam) = (mat.lame.mu_pa, mat.lame.lambda_pa);
-            let mut u = [[0.0; 3]; 8];
-            let mut u_old = [[0.0; 3]; 8];
+            let computed;
+            let me = match self.mechanics.get(c) {
+                Some(m) => m,
+                None => {
+                    computed = MechanicsElement::new(
+                        &self.quadrature[c],
+                        mat.lame.mu_pa,
+                        mat.lame.lambda_pa,
+                    );
+                    &computed
+                }
+            };
+            let mut u = [0.0; NU];
+            let mut du = [0.0; NU];
             for a in 0..8 {
                 for k in 0..3 {
-                    u[a][k] = x[cell[a] * bs + uo + k];
-                    u_old[a][k] = self.x_old[cell[a] * bs + uo + k];
+                    let g = cell[a] * bs + uo + k;
+                    u[3 * a + k] = x[g];
+                    du[3 * a + k] = x[g] - self.x_old[g];
                 }
             }
-            for q in &self.quadrature[c] {
-                let w = q.weight;
-                let mut gu = [[0.0; 3]; 3];
-                let mut div_old = 0.0;
-                let mut ph = 0.0;
-                for b in 0..8 {
-                    for k in 0..3 {
-                        for l in 0..3 {
-                            gu[k][l] += u[b][k] * q.grad[b][l];
-                        }
-                        div_old += u_old[b][k] * q.grad[b][k];
-                    }
-                    ph += q.shape[b] * p[b];
-                }
-                let div = gu[0][0] + gu[1][1] + gu[2][2];
-                let mut sig = [[0.0; 3]; 3];
+            // Momentum: K u + C p − ∫ f_u N_a.
+            let mom = me.momentum(&u, &p);
+            for a in 0..8 {
                 for k in 0..3 {
-                    for l in 0..3 {
-                        sig[k][l] = mu * (gu[k][l] + gu[l][k]);
-                    }
-                    sig[k][k] += lam * div;
+                    rl[a * bs + uo + k] += mom[3 * a + k];
                 }
-                let f_u = match &self.problem.sources {
-                    Some(src) => src.momentum(q.x, t),
-                    None => [0.0; 3],
-                };
+            }
+            if let Some(src) = &self.problem.sources {
+                for q in &self.quadrature[c] {
+                    let f_u = src.momentum(q.x, t);
+                    for a in 0..8 {
+                        for k in 0..3 {
+                            rl[a * bs + uo + k] -= q.weight * f_u[k] * q.shape[a];
+                        }
+                    }
+                }
+            }
+            // Deformation term of each balance, with the saturation lumped at the test
+            // vertex like the storage term: s^β_a ∫ div(u − u_old)/Δt N_a. Lumping keeps a
+            // box that holds only one fluid from gaining the other through skeleton motion
+            // (with the interpolated s^β_h a soft skeleton drove s out of [0, 1]).
+            let div = me.divergence(&du);
+            // (row, s^β at vertex a, ds^β/ds)
+            let phase_sat = |a: usize, ph: usize| -> (usize, f64, f64) {
+                match (so, ph) {
+                    (Some(_), 0) => (po, 1.0 - s[a], -1.0),
+                    (Some(so), _) => (so, s[a], 1.0),
+                    (None, _) => (po, 1.0, 0.0),
+                }
+            };
+            let n_phases = if so.is_some() { 2 } else { 1 };
+            for ph in 0..n_phases {
                 for a in 0..8 {
-                    let ga = q.grad[a];
+                    let (row, sb, _) = phase_sat(a, ph);
+                    let d = sb * div[a] * inv_dt;
+                    rl[a * bs + row] += d;
+                    if !fixed_row(a, row) {
+                        acc.rates[ph].deformation += d;
+                    }
+                }
+            }
+            if jl.is_some() {
+                for a in 0..8 {
                     for k in 0..3 {
-                        let mut v = -ph * ga[k] - f_u[k] * q.shape[a];
-                        for l in 0..3 {
-                            v += sig[k][l] * ga[l];
-                        }
-                        rl[a * bs + uo + k] += w * v;
-                    }
-                }
-                // Deformation term of each balance, with the saturation lumped at the test
-                // vertex like the storage term: s^β_a ∫ div(u − u_old)/Δt N_a. Lumping keeps a
-                // box that holds only one fluid from gaining the other through skeleton motion
-                // (with the interpolated s^β_h a soft skeleton drove s out of [0, 1]).
-                let rate = (div - div_old) * inv_dt;
-                // (row, s^β at vertex a, ds^β/ds)
-                let phase_sat = |a: usize, ph: usize| -> (usize, f64, f64) {
-                    match (so, ph) {
-                        (Some(_), 0) => (po, 1.0 - s[a], -1.0),
-                        (Some(so), _) => (so, s[a], 1.0),
-                        (None, _) => (po, 1.0, 0.0),
-                    }
-                };
-                let n_phases = if so.is_some() { 2 } else { 1 };
-                for ph in 0..n_phases {
-                    for a in 0..8 {
-                        let (row, sb, _) = phase_sat(a, ph);
-                        let d = w * sb * rate * q.shape[a];
-                        rl[a * bs + row] += d;
-                        if !fixed_row(a, row) {
-                            acc.rates[ph].deformation += d;
-                        }
-                    }
-                }
-                if jl.is_some() {
-                    for a in 0..8 {
-                        let ga = q.grad[a];
+                        let i = 3 * a + k;
                         for b in 0..8 {
-                            let gb = q.grad[b];
-                            let dot = ga[0] * gb[0] + ga[1] * gb[1] + ga[2] * gb[2];
-                            for k in 0..3 {
-                                for m in 0..3 {
-                                    let mut v = mu * ga[m] * gb[k] + lam * ga[k] * gb[m];
-                                    if k == m {
-                                        v += mu * dot;
-                                    }
-                                    jadd!(a * bs + uo + k, b * bs + uo + m, w * v);
-                                }
-                                jadd!(a * bs + uo + k, b * bs + po, -w * q.shape[b] * ga[k]);
+                            for m in 0..3 {
+                                jadd!(a * bs + uo + k, b * bs + uo + m, me.k[i * NU + 3 * b + m]);
                             }
-                            for ph in 0..n_phases {
-                                let (row, sb, _) = phase_sat(a, ph);
-                                for m in 0..3 {
-                                    jadd!(
-                                        a * bs + row,
-                                        b * bs + uo + m,
-                                        w * sb * gb[m] * inv_dt * q.shape[a]
-                                    );
-                                }
-                            }
+                            jadd!(a * bs + uo + k, b * bs + po, me.c[i * 8 + b]);
+                        }
+                    }
+                    for ph in 0..n_phases {
+                        let (row, sb, dsb) = phase_sat(a, ph);
+                        for j in 0..NU {
+                            let b = j / 3;
+                            let m = j % 3;
+                            jadd!(a * bs + row, b * bs + uo + m, sb * me.d(a, j) * inv_dt);
                         }
                         if let Some(so) = so {
-                            for ph in 0..n_phases {
-                                let (row, _, dsb) = phase_sat(a, ph);
-                                jadd!(a * bs + row, a * bs + so, w * dsb * rate * q.shape[a]);
-                            }
+                            jadd!(a * bs + row, a * bs + so, dsb * div[a] * inv_dt);
                         }
                     }
                 }
