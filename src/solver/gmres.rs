@@ -1,6 +1,10 @@
-//! Restarted, right-preconditioned GMRES (Saad & Schultz 1986) with modified Gram–Schmidt and
+//! Restarted, flexible right-preconditioned GMRES (FGMRES, Saad 1993; GMRES of Saad & Schultz
+//! 1986 with the preconditioned vectors z_k = M_k⁻¹ v_k kept) with modified Gram–Schmidt and
 //! Givens rotations. Right preconditioning keeps the true residual norm ‖b − A x‖ as the
-//! quantity being minimised and tested.
+//! quantity being minimised and tested. Keeping the z_k (one vector per Krylov step) lets the
+//! preconditioner change from one step to the next (an inner iterative solve, say) and spares
+//! the extra preconditioner application of each cycle's update x += M⁻¹ V y; for a fixed
+//! preconditioner the iterates are those of right-preconditioned GMRES.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
@@ -36,9 +40,9 @@ pub struct GmresInfo {
     pub rel_residual: f64,
 }
 
-/// Solve A x = b with GMRES from x = 0. `apply_a(v, out)` computes out = A v,
-/// `apply_m(v, out)` computes out ≈ A⁻¹ v (the preconditioner). On failure the error reports
-/// how far the iteration got.
+/// Solve A x = b with (flexible) GMRES from x = 0. `apply_a(v, out)` computes out = A v,
+/// `apply_m(v, out)` computes out ≈ A⁻¹ v (the preconditioner, which may vary between
+/// calls). On failure the error reports how far the iteration got.
 pub fn gmres(
     n: usize,
     b: &[f64],
@@ -59,7 +63,7 @@ pub fn gmres(
     }
     let m = params.restart.max(1);
     let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
-    let mut z = vec![0.0; n];
+    let mut z: Vec<Vec<f64>> = vec![vec![0.0; n]; m];
     let mut w = vec![0.0; n];
     let mut h = vec![vec![0.0; m]; m + 1];
     let mut cs = vec![0.0; m];
@@ -94,8 +98,8 @@ pub fn gmres(
         g[0] = beta;
         let mut k_used = 0;
         for k in 0..m {
-            apply_m(&v[k], &mut z)?;
-            apply_a(&z, &mut w);
+            apply_m(&v[k], &mut z[k])?;
+            apply_a(&z[k], &mut w);
             total += 1;
             for j in 0..=k {
                 h[j][k] = dot(&w, &v[j]);
@@ -142,15 +146,10 @@ pub fn gmres(
             }
             y[i] = s / h[i][i];
         }
-        w.iter_mut().for_each(|e| *e = 0.0);
         for (j, yj) in y.iter().enumerate() {
             for i in 0..n {
-                w[i] += yj * v[j][i];
+                x[i] += yj * z[j][i];
             }
-        }
-        apply_m(&w, &mut z)?;
-        for i in 0..n {
-            x[i] += z[i];
         }
         if total >= params.max_iterations && rel > params.rel_tol {
             // Recompute the true residual once before giving up.
@@ -230,6 +229,55 @@ mod tests {
         })
         .unwrap();
         assert!(info2.iterations <= info.iterations);
+    }
+
+    /// A preconditioner that changes between calls (Jacobi on odd calls, a damped identity on
+    /// even ones): flexible GMRES still converges to the known solution, because the update
+    /// uses the stored preconditioned vectors, not a re-application of the last one.
+    #[test]
+    fn converges_with_a_varying_preconditioner() {
+        let n = 40;
+        let apply = |v: &[f64], out: &mut [f64]| {
+            for i in 0..n {
+                let mut s = (2.0 + i as f64 * 0.1) * v[i];
+                if i > 0 {
+                    s -= 0.7 * v[i - 1];
+                }
+                if i + 1 < n {
+                    s -= 0.4 * v[i + 1];
+                }
+                out[i] = s;
+            }
+        };
+        let x_true: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64 * 0.5).cos()).collect();
+        let mut b = vec![0.0; n];
+        apply(&x_true, &mut b);
+        let mut x = vec![0.0; n];
+        let mut calls = 0usize;
+        let params = GmresParams {
+            rel_tol: 1e-12,
+            restart: 15,
+            max_iterations: 200,
+        };
+        let info = gmres(n, &b, &mut x, &params, apply, |v, o| {
+            calls += 1;
+            for i in 0..n {
+                o[i] = if calls % 2 == 1 {
+                    v[i] / (2.0 + i as f64 * 0.1)
+                } else {
+                    0.3 * v[i]
+                };
+            }
+            Ok(())
+        })
+        .unwrap();
+        assert!(info.rel_residual <= 1e-12);
+        // One preconditioner application per iteration: none is spent on the updates.
+        assert_eq!(calls, info.iterations);
+        // Diagonally dominant (condition number < 10): error within 10× the residual.
+        for (a, e) in x.iter().zip(&x_true) {
+            assert!((a - e).abs() < 1e-10, "{a} vs {e}");
+        }
     }
 
     #[test]
