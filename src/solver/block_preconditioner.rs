@@ -10,9 +10,17 @@
 //! refactorized only when GMRES degrades. The neglected block A₂₁ is the deformation term
 //! s div(u̇) of the fluid balances, weak for a stiff skeleton, so GMRES needs few iterations.
 //! Both factorizations are of diagonal blocks, much smaller than the monolithic LU.
+//!
+//! With CPR for the flow block ([`BlockPreconditioner::apply_inner`]), A₂₂⁻¹ is applied by an
+//! inner GMRES on the current flow block preconditioned by CPR, to a loose relative tolerance:
+//! each outer (flexible) GMRES iteration then costs one elasticity solve and a few cheap flow
+//! iterations, and the outer iteration count is set by the weak coupling A₂₁ alone, where a
+//! single CPR application per outer iteration made the outer count, and with it the number of
+//! elasticity solves (the dominant cost), follow the CPR's own convergence.
 
 use super::cpr::Cpr;
 use super::csc_matrix::CscMatrix;
+use super::gmres::{gmres, GmresParams};
 use super::sparse_lu::SparseLu;
 use super::symmetric_solve::SymmetricSolve;
 use crate::error::Result;
@@ -41,6 +49,8 @@ pub struct BlockPreconditioner {
     g2: Vec<usize>,
     a11: SubMatrix,
     a22: SubMatrix,
+    /// The flow block of the current Jacobian (the operator of the inner GMRES).
+    a22_now: SubMatrix,
     a12: SubMatrix,
     lu11: SparseLu,
     /// Cholesky of the unscaled mechanics block when it is symmetric (with its Dirichlet rows
@@ -106,6 +116,7 @@ impl BlockPreconditioner {
         }
         let a11 = extract(global, |i| group[i], &g1, &local, g1.len());
         let a22 = extract(global, |i| !group[i], &g2, &local, g2.len());
+        let a22_now = a22.clone();
         // A₁₂: rows of group 1, columns of group 2 (not square: n = number of columns).
         let a12 = extract(global, |i| group[i], &g2, &local, g1.len());
         let cpr22 = flow_cpr.and_then(|(bs, p)| Cpr::new(&a22.m, bs, p).ok());
@@ -116,6 +127,7 @@ impl BlockPreconditioner {
             g2,
             a11,
             a22,
+            a22_now,
             a12,
             lu11: SparseLu::new(),
             chol11: None,
@@ -163,9 +175,69 @@ impl BlockPreconditioner {
         Ok(())
     }
 
-    /// Load the current coupling block A₁₂ from the scaled matrix (before applying).
+    /// Load the current coupling block A₁₂ and flow block A₂₂ from the scaled matrix (before
+    /// applying).
     pub fn update_coupling(&mut self, jac: &CscMatrix) {
         self.a12.fill(jac);
+        self.a22_now.fill(jac);
+    }
+
+    /// True when the flow block is preconditioned by CPR (then [`Self::apply_inner`] applies).
+    pub fn has_cpr(&self) -> bool {
+        self.cpr22.is_some()
+    }
+
+    /// out ≈ P⁻¹ v with A₂₂⁻¹ applied by an inner GMRES (`inner`, CPR-preconditioned) on the
+    /// current flow block; returns the inner iterations. An inner solve that does not reach
+    /// its tolerance leaves its last iterate (still a valid, if weaker, preconditioner for the
+    /// flexible outer GMRES). Without CPR this is [`Self::apply`] (0 inner iterations).
+    pub fn apply_inner(
+        &self,
+        v: &[f64],
+        out: &mut [f64],
+        row_scale: &[f64],
+        inner: &GmresParams,
+    ) -> Result<usize> {
+        let Some(cpr) = &self.cpr22 else {
+            self.apply(v, out, row_scale)?;
+            return Ok(0);
+        };
+        let n2 = self.g2.len();
+        let v2: Vec<f64> = self.g2.iter().map(|&i| v[i]).collect();
+        let ratio: Vec<f64> = self
+            .g2
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| self.scale22[k] / row_scale[i])
+            .collect();
+        let mut y2 = vec![0.0; n2];
+        let mut scaled = vec![0.0; n2];
+        let a22 = &self.a22_now.m;
+        let result = gmres(
+            n2,
+            &v2,
+            &mut y2,
+            inner,
+            |x, o| a22.mul_vec(x, o),
+            |x, o| {
+                for k in 0..n2 {
+                    scaled[k] = x[k] * ratio[k];
+                }
+                cpr.apply(&scaled, o)
+            },
+        );
+        let iterations = match result {
+            Ok(g) => g.iterations,
+            Err(_) => inner.max_iterations,
+        };
+        if y2.iter().any(|x| !x.is_finite()) {
+            for k in 0..n2 {
+                scaled[k] = v2[k] * ratio[k];
+            }
+            cpr.apply(&scaled, &mut y2)?;
+        }
+        self.finish_mechanics(v, &y2, out, row_scale)?;
+        Ok(iterations)
     }
 
     /// out = P⁻¹ v for the system scaled with `row_scale` (the lagged factors were computed
@@ -184,6 +256,17 @@ impl BlockPreconditioner {
             }
             None => self.lu22.solve_in_place(&mut y2)?,
         }
+        self.finish_mechanics(v, &y2, out, row_scale)
+    }
+
+    /// Given the flow part y₂, set out = (A₁₁⁻¹ (v₁ − A₁₂ y₂), y₂) in global order.
+    fn finish_mechanics(
+        &self,
+        v: &[f64],
+        y2: &[f64],
+        out: &mut [f64],
+        row_scale: &[f64],
+    ) -> Result<()> {
         let mut t1: Vec<f64> = self.g1.iter().map(|&i| v[i]).collect();
         // t1 −= A₁₂ y₂
         for (jl, &yj) in y2.iter().enumerate() {

@@ -450,16 +450,39 @@ impl Newton {
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
             let row_scale = &self.row_scale;
+            // Inner flow solves (CPR) to a relative 1e-5, so that the outer iterations are
+            // governed by the weak mechanics/flow coupling (measured on the shortened
+            // benchmark, 286 Newton iterations: linear-solver time 41 s at 1e-1, 28 s at
+            // 1e-2, 24 s at 1e-3, 22 s from 1e-4 to 1e-7); their largest count decides whether
+            // the CPR is refreshed, as the GMRES count does without inner solves.
+            let inner = GmresParams {
+                rel_tol: 1e-5,
+                ..params
+            };
+            let (mut inner_total, mut inner_max) = (0usize, 0usize);
             let result = gmres(
                 n,
                 rhs,
                 dy,
                 &params,
                 |v, out| jac.mul_vec(v, out),
-                |v, out| block.apply(v, out, row_scale),
+                |v, out| {
+                    let k = block.apply_inner(v, out, row_scale, &inner)?;
+                    inner_total += k;
+                    inner_max = inner_max.max(k);
+                    Ok(())
+                },
             );
             if let Ok(g) = result {
-                self.record_krylov(g, info);
+                info.krylov_iterations += inner_total as u32;
+                if block.has_cpr() {
+                    info.krylov_iterations += g.iterations as u32;
+                    if inner_max > self.params.refactor_krylov_iterations {
+                        self.refactor_next = true;
+                    }
+                } else {
+                    self.record_krylov(g, info);
+                }
                 return Ok(());
             }
         }
