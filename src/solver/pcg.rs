@@ -1,0 +1,781 @@
+//! Preconditioned conjugate gradients (PCG) for symmetric positive definite sparse systems
+//! K x = b (Hestenes & Stiefel 1952; Saad, *Iterative Methods for Sparse Linear Systems*,
+//! 2nd ed., Alg. 9.1):
+//!
+//! ```text
+//!     r₀ = b − K x₀,  z₀ = M⁻¹ r₀,  p₀ = z₀
+//!     αₖ = (rₖ·zₖ) / (pₖ·K pₖ),  xₖ₊₁ = xₖ + αₖ pₖ,  rₖ₊₁ = rₖ − αₖ K pₖ
+//!     zₖ₊₁ = M⁻¹ rₖ₊₁,  βₖ = (rₖ₊₁·zₖ₊₁) / (rₖ·zₖ),  pₖ₊₁ = zₖ₊₁ + βₖ pₖ
+//! ```
+//!
+//! stopped when ‖rₖ‖₂ ≤ `rel_tol` ‖b‖₂. Preconditioners M: point Jacobi (M = diag K),
+//! block Jacobi (M = the bs×bs diagonal blocks of K, e.g. the 3×3 displacement block of a
+//! vertex, inverted by [`invert_small`]) and symmetric successive over-relaxation
+//! (SSOR, M = (D/ω + L) (D/ω)⁻¹ (D/ω + Lᵀ) · ω/(2 − ω), Saad §4.1 / §10.2).
+//!
+//! The assembly leaves Dirichlet rows as diagonal-only rows with their columns kept (a
+//! non-symmetric matrix). [`ReducedSpd`] eliminates them as
+//! [`super::symmetric_solve::SymmetricSolve`] does — z_f = b_f / K_ff, the columns K_{·f} moved
+//! to the right-hand side — and keeps the free part (optionally only a selected group of
+//! unknowns, e.g. the displacements of a coupled system), which CG then sees as SPD.
+//!
+//! Matrices are stored in full (both triangles) CSC form; for a symmetric matrix column j
+//! equals row j, so K x is computed as a gather over columns (`y_j = Σ_k K_kj x_k`), which
+//! writes each y_j once. Everything runs on one thread.
+
+use super::block_ilu::invert_small;
+use super::csc_matrix::CscMatrix;
+use crate::error::{Error, Result};
+
+/// Stopping parameters of [`pcg`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PcgParams {
+    /// Relative tolerance on the Euclidean residual norm: stop when ‖b − K x‖₂ ≤ rel_tol ‖b‖₂.
+    pub rel_tol: f64,
+    /// Iterations after which PCG gives up with an error.
+    pub max_iterations: usize,
+}
+
+impl Default for PcgParams {
+    fn default() -> Self {
+        PcgParams {
+            rel_tol: 1e-8,
+            max_iterations: 10_000,
+        }
+    }
+}
+
+/// What a converged PCG solve did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct PcgInfo {
+    /// CG iterations (matrix–vector products after the initial residual).
+    pub iterations: usize,
+    /// Final relative residual ‖b − K x‖₂ / ‖b‖₂ (recursively updated residual).
+    pub relative_residual: f64,
+}
+
+/// A symmetric positive definite preconditioner: z = M⁻¹ r.
+pub trait Preconditioner {
+    /// Apply M⁻¹ to `r` into `z` (same length as the matrix).
+    fn apply(&self, r: &[f64], z: &mut [f64]);
+}
+
+/// Which preconditioner to build (see [`build_preconditioner`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum PreconditionerKind {
+    /// M = diag K.
+    Jacobi,
+    /// M = the diagonal blocks of consecutive unknowns of the same group (see
+    /// [`BlockJacobi::with_groups`]), `block_size` = unknowns per vertex.
+    BlockJacobi {
+        /// Unknowns per block (e.g. 3 for the displacement of a vertex).
+        block_size: usize,
+    },
+    /// Symmetric SOR with relaxation factor ω ∈ (0, 2).
+    Ssor {
+        /// Relaxation factor ω (1 = symmetric Gauss–Seidel).
+        omega: f64,
+    },
+}
+
+impl PreconditionerKind {
+    /// Short label for reports.
+    pub fn label(&self) -> String {
+        match self {
+            PreconditionerKind::Jacobi => "Jacobi".into(),
+            PreconditionerKind::BlockJacobi { block_size } => {
+                format!("block Jacobi ({block_size}×{block_size})")
+            }
+            PreconditionerKind::Ssor { omega } => format!("SSOR (ω = {omega})"),
+        }
+    }
+}
+
+/// Diagonal entry of column j (None when it is not in the pattern).
+fn diagonal(a: &CscMatrix, j: usize) -> Option<f64> {
+    a.position(j, j).map(|p| a.values[p])
+}
+
+/// Point Jacobi: z_i = r_i / K_ii.
+#[derive(Debug, Clone)]
+pub struct Jacobi {
+    inv_diag: Vec<f64>,
+}
+
+impl Jacobi {
+    /// From the diagonal of `a`; an error when a diagonal entry is missing, ≤ 0 or not finite
+    /// (K is then not SPD).
+    pub fn new(a: &CscMatrix) -> Result<Self> {
+        let inv_diag = (0..a.n)
+            .map(|j| match diagonal(a, j) {
+                Some(d) if d > 0.0 && d.is_finite() => Ok(1.0 / d),
+                d => Err(Error::numerical(
+                    "Jacobi preconditioner",
+                    format!("diagonal entry {j} is {d:?}, expected a positive finite value"),
+                )),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Jacobi { inv_diag })
+    }
+}
+
+impl Preconditioner for Jacobi {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        for ((zi, ri), di) in z.iter_mut().zip(r).zip(&self.inv_diag) {
+            *zi = ri * di;
+        }
+    }
+}
+
+/// Block Jacobi: the diagonal blocks of K over runs of consecutive unknowns that share a group
+/// id, each inverted densely.
+#[derive(Debug, Clone)]
+pub struct BlockJacobi {
+    /// Start of each block; length blocks + 1.
+    starts: Vec<usize>,
+    /// Start of each block's inverse in `inv` (row-major size²).
+    offsets: Vec<usize>,
+    inv: Vec<f64>,
+}
+
+/// Largest block of [`BlockJacobi`].
+pub const MAX_BLOCK: usize = 8;
+
+impl BlockJacobi {
+    /// Blocks of `block_size` consecutive unknowns (the last one may be shorter).
+    pub fn new(a: &CscMatrix, block_size: usize) -> Result<Self> {
+        if block_size == 0 || block_size > MAX_BLOCK {
+            return Err(Error::invalid(
+                "block_size",
+                block_size,
+                format!("1..={MAX_BLOCK}"),
+            ));
+        }
+        let groups: Vec<usize> = (0..a.n).map(|i| i / block_size).collect();
+        Self::with_groups(a, &groups)
+    }
+
+    /// Blocks = maximal runs of consecutive unknowns with equal `group[i]` (e.g. the vertex of
+    /// each unknown after Dirichlet unknowns were removed). An error when a run is longer than
+    /// [`MAX_BLOCK`] or a block is singular.
+    pub fn with_groups(a: &CscMatrix, group: &[usize]) -> Result<Self> {
+        if group.len() != a.n {
+            return Err(Error::invalid(
+                "block Jacobi groups",
+                group.len(),
+                format!("one group per unknown ({})", a.n),
+            ));
+        }
+        let mut starts = vec![0];
+        for i in 1..a.n {
+            if group[i] != group[i - 1] || i - starts[starts.len() - 1] == MAX_BLOCK {
+                starts.push(i);
+            }
+        }
+        if a.n > 0 {
+            starts.push(a.n);
+        }
+        let mut offsets = Vec::with_capacity(starts.len());
+        let mut inv = Vec::new();
+        let mut block = Vec::new();
+        let mut block_inv = Vec::new();
+        for w in starts.windows(2) {
+            let (s, e) = (w[0], w[1]);
+            let bs = e - s;
+            block.clear();
+            block.resize(bs * bs, 0.0);
+            for j in s..e {
+                for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                    let i = a.row_idx[k];
+                    if (s..e).contains(&i) {
+                        block[(i - s) * bs + (j - s)] = a.values[k];
+                    }
+                }
+            }
+            block_inv.resize(bs * bs, 0.0);
+            if !invert_small(&block, &mut block_inv, bs) {
+                return Err(Error::numerical(
+                    "block Jacobi preconditioner",
+                    format!("diagonal block of unknowns {s}..{e} is singular"),
+                ));
+            }
+            offsets.push(inv.len());
+            inv.extend_from_slice(&block_inv);
+        }
+        Ok(BlockJacobi {
+            starts,
+            offsets,
+            inv,
+        })
+    }
+
+    /// Number of diagonal blocks.
+    pub fn blocks(&self) -> usize {
+        self.offsets.len()
+    }
+}
+
+impl Preconditioner for BlockJacobi {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        for (b, w) in self.starts.windows(2).enumerate() {
+            let (s, e) = (w[0], w[1]);
+            let bs = e - s;
+            let m = &self.inv[self.offsets[b]..self.offsets[b] + bs * bs];
+            for i in 0..bs {
+                let row = &m[i * bs..(i + 1) * bs];
+                z[s + i] = row.iter().zip(&r[s..e]).map(|(a, b)| a * b).sum();
+            }
+        }
+    }
+}
+
+/// Symmetric SOR: forward sweep (D/ω + L) y = r, then backward sweep (D/ω + Lᵀ) z = (D/ω) y,
+/// scaled by (2 − ω)/ω, with L the strict lower triangle of K (K symmetric, full storage).
+#[derive(Debug, Clone)]
+pub struct Ssor {
+    a: CscMatrix,
+    /// Position of each diagonal entry in `a.values`.
+    diag_pos: Vec<usize>,
+    omega: f64,
+}
+
+impl Ssor {
+    /// From a symmetric matrix with a positive diagonal; ω ∈ (0, 2).
+    pub fn new(a: &CscMatrix, omega: f64) -> Result<Self> {
+        if !(omega > 0.0 && omega < 2.0) {
+            return Err(Error::invalid("SSOR omega", omega, "a value in (0, 2)"));
+        }
+        let diag_pos = (0..a.n)
+            .map(|j| match a.position(j, j) {
+                Some(p) if a.values[p] > 0.0 && a.values[p].is_finite() => Ok(p),
+                p => Err(Error::numerical(
+                    "SSOR preconditioner",
+                    format!(
+                        "diagonal entry {j} is {:?}, expected a positive finite value",
+                        p.map(|p| a.values[p])
+                    ),
+                )),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Ssor {
+            a: a.clone(),
+            diag_pos,
+            omega,
+        })
+    }
+}
+
+impl Preconditioner for Ssor {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        let a = &self.a;
+        let w = self.omega;
+        // Forward: column-oriented substitution with L (column j below the diagonal).
+        let mut t = r.to_vec();
+        for j in 0..a.n {
+            let dj = a.values[self.diag_pos[j]] / w;
+            let yj = t[j] / dj;
+            z[j] = yj;
+            for k in self.diag_pos[j] + 1..a.col_ptr[j + 1] {
+                t[a.row_idx[k]] -= a.values[k] * yj;
+            }
+        }
+        // Right-hand side (D/ω) y, then backward substitution with Lᵀ: row i of Lᵀ is column
+        // i of K below the diagonal (symmetry).
+        for j in 0..a.n {
+            z[j] *= a.values[self.diag_pos[j]] / w;
+        }
+        for i in (0..a.n).rev() {
+            let mut s = z[i];
+            for k in self.diag_pos[i] + 1..a.col_ptr[i + 1] {
+                s -= a.values[k] * z[a.row_idx[k]];
+            }
+            z[i] = s / (a.values[self.diag_pos[i]] / w);
+        }
+        let f = (2.0 - w) / w;
+        z.iter_mut().for_each(|v| *v *= f);
+    }
+}
+
+/// Build the preconditioner of `kind` for the symmetric matrix `a`; `groups` (one id per
+/// unknown, e.g. the vertex) refines the block Jacobi blocks, see [`BlockJacobi::with_groups`].
+pub fn build_preconditioner(
+    a: &CscMatrix,
+    kind: PreconditionerKind,
+    groups: Option<&[usize]>,
+) -> Result<Box<dyn Preconditioner>> {
+    Ok(match kind {
+        PreconditionerKind::Jacobi => Box::new(Jacobi::new(a)?),
+        PreconditionerKind::BlockJacobi { block_size } => match groups {
+            Some(g) => Box::new(BlockJacobi::with_groups(a, g)?),
+            None => Box::new(BlockJacobi::new(a, block_size)?),
+        },
+        PreconditionerKind::Ssor { omega } => Box::new(Ssor::new(a, omega)?),
+    })
+}
+
+/// y = K x for a symmetric `a` in full CSC storage (gather over columns).
+pub fn symmetric_mul_vec(a: &CscMatrix, x: &[f64], y: &mut [f64]) {
+    for (j, yj) in y.iter_mut().enumerate() {
+        let (s, e) = (a.col_ptr[j], a.col_ptr[j + 1]);
+        *yj = a.values[s..e]
+            .iter()
+            .zip(&a.row_idx[s..e])
+            .map(|(v, &i)| v * x[i])
+            .sum();
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Solve K x = b by PCG from the initial guess in `x` (K symmetric positive definite in full
+/// CSC storage, M = `pre`). Errors: dimension mismatch; breakdown (pᵀKp ≤ 0 or rᵀM⁻¹r ≤ 0:
+/// K or M not SPD, or non-finite values); no convergence within `max_iterations`.
+pub fn pcg(
+    a: &CscMatrix,
+    b: &[f64],
+    x: &mut [f64],
+    pre: &dyn Preconditioner,
+    params: &PcgParams,
+) -> Result<PcgInfo> {
+    let n = a.n;
+    if b.len() != n || x.len() != n {
+        return Err(Error::invalid(
+            "PCG vector length",
+            format!("b {}, x {}", b.len(), x.len()),
+            format!("{n} (the matrix size)"),
+        ));
+    }
+    if !(params.rel_tol > 0.0 && params.rel_tol < 1.0) {
+        return Err(Error::invalid("PCG rel_tol", params.rel_tol, "a value in (0, 1)"));
+    }
+    let b_norm = dot(b, b).sqrt();
+    if !b_norm.is_finite() {
+        return Err(Error::numerical("PCG", "right-hand side is not finite"));
+    }
+    if b_norm == 0.0 {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        return Ok(PcgInfo::default());
+    }
+    let mut r = vec![0.0; n];
+    symmetric_mul_vec(a, x, &mut r);
+    for (ri, bi) in r.iter_mut().zip(b) {
+        *ri = bi - *ri;
+    }
+    let target = params.rel_tol * b_norm;
+    let mut r_norm = dot(&r, &r).sqrt();
+    if r_norm <= target {
+        return Ok(PcgInfo {
+            iterations: 0,
+            relative_residual: r_norm / b_norm,
+        });
+    }
+    let mut z = vec![0.0; n];
+    pre.apply(&r, &mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut q = vec![0.0; n];
+    let breakdown = |what: &str, v: f64, k: usize| {
+        Error::numerical(
+            "PCG",
+            format!("breakdown at iteration {k}: {what} = {v:e} (expected > 0: matrix or preconditioner not SPD)"),
+        )
+    };
+    for k in 1..=params.max_iterations {
+        if !(rz > 0.0 && rz.is_finite()) {
+            return Err(breakdown("r·M⁻¹r", rz, k));
+        }
+        symmetric_mul_vec(a, &p, &mut q);
+        let pq = dot(&p, &q);
+        if !(pq > 0.0 && pq.is_finite()) {
+            return Err(breakdown("p·Kp", pq, k));
+        }
+        let alpha = rz / pq;
+        for i in 0..n {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+        }
+        r_norm = dot(&r, &r).sqrt();
+        if r_norm <= target {
+            return Ok(PcgInfo {
+                iterations: k,
+                relative_residual: r_norm / b_norm,
+            });
+        }
+        pre.apply(&r, &mut z);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for i in 0..n {
+            p[i] = z[i] + beta * p[i];
+        }
+    }
+    Err(Error::numerical(
+        "PCG",
+        format!(
+            "no convergence in {} iterations (relative residual {:.3e} > rel_tol {:e})",
+            params.max_iterations,
+            r_norm / b_norm,
+            params.rel_tol
+        ),
+    ))
+}
+
+/// The free part of a selected group of unknowns of an assembled matrix, with its Dirichlet
+/// rows eliminated: for the selected unknowns S of A (length n), a row i ∈ S with no non-zero
+/// entry off the diagonal within S is *fixed* (z_i = t_i / A_ii exactly); the rest F ⊂ S forms
+/// the SPD matrix K = A_FF, and A_{F,fixed} z_fixed moves to the right-hand side.
+#[derive(Debug, Clone)]
+pub struct ReducedSpd {
+    /// Size of the full system.
+    pub n: usize,
+    /// Global index of each free unknown (increasing).
+    pub free: Vec<usize>,
+    /// K = A_FF, symmetric, full storage, in the order of `free`.
+    pub matrix: CscMatrix,
+    /// Fixed unknowns: (global index, A_ii).
+    fixed: Vec<(usize, f64)>,
+    /// Entries of free rows in fixed columns: (local free row, global fixed column, A_if).
+    coupling: Vec<(usize, usize, f64)>,
+}
+
+impl ReducedSpd {
+    /// Reduce `a` to the unknowns with `select[i]` (all when None). An error when a fixed row
+    /// has a non-positive diagonal, or K is not symmetric to 1e-10 relative to max |A_FF| (a
+    /// transposed entry missing from the pattern counts as 0).
+    pub fn new(a: &CscMatrix, select: Option<&[bool]>) -> Result<Self> {
+        let n = a.n;
+        if let Some(s) = select {
+            if s.len() != n {
+                return Err(Error::invalid(
+                    "ReducedSpd selection",
+                    s.len(),
+                    format!("one flag per unknown ({n})"),
+                ));
+            }
+        }
+        let sel = |i: usize| select.is_none_or(|s| s[i]);
+        let mut off_diag = vec![false; n];
+        let mut diag = vec![0.0; n];
+        for j in (0..n).filter(|&j| sel(j)) {
+            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                let i = a.row_idx[k];
+                if !sel(i) {
+                    continue;
+                }
+                if i == j {
+                    diag[i] = a.values[k];
+                } else if a.values[k] != 0.0 {
+                    off_diag[i] = true;
+                }
+            }
+        }
+        let mut local = vec![usize::MAX; n];
+        let mut free = Vec::new();
+        let mut fixed = Vec::new();
+        for i in (0..n).filter(|&i| sel(i)) {
+            if off_diag[i] {
+                local[i] = free.len();
+                free.push(i);
+            } else {
+                if diag[i] == 0.0 || !diag[i].is_finite() {
+                    return Err(Error::numerical(
+                        "ReducedSpd",
+                        format!("fixed row {i} has diagonal {:e}, expected non-zero", diag[i]),
+                    ));
+                }
+                fixed.push((i, diag[i]));
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(free.len() + 1);
+        col_ptr.push(0);
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        let mut coupling = Vec::new();
+        let mut max_abs = 0.0f64;
+        for &j in &free {
+            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                let i = a.row_idx[k];
+                if local[i] != usize::MAX {
+                    row_idx.push(local[i]);
+                    values.push(a.values[k]);
+                    max_abs = max_abs.max(a.values[k].abs());
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        // Free rows in fixed columns.
+        for &(f, _) in &fixed {
+            for k in a.col_ptr[f]..a.col_ptr[f + 1] {
+                let i = a.row_idx[k];
+                if local[i] != usize::MAX && a.values[k] != 0.0 {
+                    coupling.push((local[i], f, a.values[k]));
+                }
+            }
+        }
+        let matrix = CscMatrix {
+            n: free.len(),
+            col_ptr,
+            row_idx,
+            values,
+        };
+        // Symmetry of K.
+        for j in 0..matrix.n {
+            for k in matrix.col_ptr[j]..matrix.col_ptr[j + 1] {
+                let i = matrix.row_idx[k];
+                if i <= j {
+                    continue;
+                }
+                let vt = matrix.position(j, i).map_or(0.0, |p| matrix.values[p]);
+                if (matrix.values[k] - vt).abs() > 1e-10 * max_abs {
+                    return Err(Error::numerical(
+                        "ReducedSpd",
+                        format!(
+                            "matrix not symmetric: K[{},{}] = {:e} but K[{},{}] = {vt:e}",
+                            free[i], free[j], matrix.values[k], free[j], free[i]
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(ReducedSpd {
+            n,
+            free,
+            matrix,
+            fixed,
+            coupling,
+        })
+    }
+
+    /// Number of fixed (eliminated) unknowns.
+    pub fn fixed_count(&self) -> usize {
+        self.fixed.len()
+    }
+
+    /// Group id of each free unknown: its global index divided by `block_size` (the vertex,
+    /// for unknowns interleaved per vertex), for [`BlockJacobi::with_groups`].
+    pub fn vertex_groups(&self, block_size: usize) -> Vec<usize> {
+        self.free.iter().map(|&i| i / block_size.max(1)).collect()
+    }
+
+    /// Solve the selected rows of A y = t for the selected unknowns of y (length n each; the
+    /// other entries of `y` are left alone and must not couple into the selected rows, i.e.
+    /// the caller has moved their contribution into `t`). The free unknowns start from the
+    /// values in `y`.
+    pub fn solve(
+        &self,
+        t: &[f64],
+        y: &mut [f64],
+        pre: &dyn Preconditioner,
+        params: &PcgParams,
+    ) -> Result<PcgInfo> {
+        if t.len() != self.n || y.len() != self.n {
+            return Err(Error::invalid(
+                "ReducedSpd vector length",
+                format!("t {}, y {}", t.len(), y.len()),
+                format!("{}", self.n),
+            ));
+        }
+        for &(f, d) in &self.fixed {
+            y[f] = t[f] / d;
+        }
+        let mut b: Vec<f64> = self.free.iter().map(|&i| t[i]).collect();
+        for &(i, f, v) in &self.coupling {
+            b[i] -= v * y[f];
+        }
+        let mut x: Vec<f64> = self.free.iter().map(|&i| y[i]).collect();
+        let info = pcg(&self.matrix, &b, &mut x, pre, params)?;
+        for (&g, v) in self.free.iter().zip(&x) {
+            y[g] = *v;
+        }
+        Ok(info)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 7-point Laplacian on an m³ grid of unknowns (h = 1), `comps` identical copies per grid
+    /// point coupled by a small symmetric positive definite point matrix, interleaved per point:
+    /// K = L ⊗ C with C = I + 0.3 (J − I) (eigenvalues 0.7 and 1 + 0.3 (comps − 1) > 0) is SPD.
+    fn laplacian(m: usize, comps: usize) -> CscMatrix {
+        let idx = |i: usize, j: usize, k: usize| (i * m + j) * m + k;
+        let n = m * m * m * comps;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        let c = |a: usize, b: usize| if a == b { 1.0 } else { 0.3 };
+        for i in 0..m {
+            for j in 0..m {
+                for k in 0..m {
+                    let me = idx(i, j, k);
+                    let mut nb: Vec<(usize, f64)> = vec![(me, 6.0)];
+                    let (i, j, k) = (i as isize, j as isize, k as isize);
+                    for (di, dj, dk) in [
+                        (-1, 0, 0),
+                        (1, 0, 0),
+                        (0, -1, 0),
+                        (0, 1, 0),
+                        (0, 0, -1),
+                        (0, 0, 1),
+                    ] {
+                        let (a, b, cc) = (i + di, j + dj, k + dk);
+                        let inside = |v: isize| v >= 0 && v < m as isize;
+                        if inside(a) && inside(b) && inside(cc) {
+                            nb.push((idx(a as usize, b as usize, cc as usize), -1.0));
+                        }
+                    }
+                    nb.sort_by_key(|e| e.0);
+                    for q in 0..comps {
+                        for &(p, l) in &nb {
+                            for r in 0..comps {
+                                row_idx.push(p * comps + r);
+                                values.push(l * c(r, q));
+                            }
+                        }
+                        col_ptr.push(row_idx.len());
+                    }
+                }
+            }
+        }
+        CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        }
+    }
+
+    fn exact(n: usize) -> Vec<f64> {
+        (0..n).map(|i| (0.37 * i as f64).sin() + 0.1).collect()
+    }
+
+    fn residual(a: &CscMatrix, x: &[f64], b: &[f64]) -> f64 {
+        let mut ax = vec![0.0; a.n];
+        a.mul_vec(x, &mut ax);
+        let r: f64 = ax.iter().zip(b).map(|(u, v)| (u - v).powi(2)).sum();
+        r.sqrt() / dot(b, b).sqrt()
+    }
+
+    /// PCG reaches the tolerance on a 3D Laplacian with a known solution x* (b = K x*
+    /// constructed first): the true residual is below rel_tol (the recursive residual may
+    /// drift from it by round-off only, ~1e-15 cond), and the error ‖x − x*‖ ≤ cond(K) · rel_tol ·
+    /// ‖x*‖ with cond(K) ≤ 12/(2 − 2 cos(π/(m+1)))·(1.6/0.7) ≈ 480 for m = 10, 3 components.
+    /// Iteration counts: block Jacobi (the exact 3×3 point block C ⊗ 6) needs fewer iterations
+    /// than point Jacobi, whose M ignores C; SSOR fewer than both.
+    #[test]
+    fn solves_a_laplacian_with_known_solution() {
+        let (m, comps) = (10, 3);
+        let a = laplacian(m, comps);
+        let xs = exact(a.n);
+        let mut b = vec![0.0; a.n];
+        a.mul_vec(&xs, &mut b);
+        let params = PcgParams {
+            rel_tol: 1e-10,
+            max_iterations: 1000,
+        };
+        let mut its = Vec::new();
+        for kind in [
+            PreconditionerKind::Jacobi,
+            PreconditionerKind::BlockJacobi { block_size: 3 },
+            PreconditionerKind::Ssor { omega: 1.0 },
+        ] {
+            let pre = build_preconditioner(&a, kind, None).unwrap();
+            let mut x = vec![0.0; a.n];
+            let info = pcg(&a, &b, &mut x, pre.as_ref(), &params).unwrap();
+            let res = residual(&a, &x, &b);
+            assert!(res <= 1.01e-10, "{kind:?}: true residual {res:e}");
+            assert!(info.relative_residual <= 1e-10);
+            let err = x.iter().zip(&xs).map(|(u, v)| (u - v).powi(2)).sum::<f64>().sqrt()
+                / dot(&xs, &xs).sqrt();
+            assert!(err < 480.0 * 1e-10, "{kind:?}: error {err:e}");
+            its.push(info.iterations);
+        }
+        eprintln!("PCG iterations on the 10³×3 Laplacian (Jacobi, block Jacobi, SSOR): {its:?}");
+        assert!(its[1] < its[0], "block Jacobi {} vs Jacobi {}", its[1], its[0]);
+        assert!(its[2] < its[1], "SSOR {} vs block Jacobi {}", its[2], its[1]);
+    }
+
+    /// Too few iterations: an error naming the residual, not a panic or a silent result.
+    #[test]
+    fn non_convergence_is_an_error() {
+        let a = laplacian(8, 1);
+        let mut b = vec![0.0; a.n];
+        a.mul_vec(&exact(a.n), &mut b);
+        let pre = Jacobi::new(&a).unwrap();
+        let mut x = vec![0.0; a.n];
+        let params = PcgParams {
+            rel_tol: 1e-12,
+            max_iterations: 3,
+        };
+        let e = pcg(&a, &b, &mut x, &pre, &params).unwrap_err();
+        assert!(e.to_string().contains("no convergence in 3"), "{e}");
+    }
+
+    /// An indefinite matrix (−K) breaks down at the first step (p·Kp < 0): an error.
+    #[test]
+    fn indefinite_matrix_is_a_breakdown_error() {
+        let mut a = laplacian(4, 1);
+        a.values.iter_mut().for_each(|v| *v = -*v);
+        let b = vec![1.0; a.n];
+        let pre = Jacobi::new(&laplacian(4, 1)).unwrap();
+        let mut x = vec![0.0; a.n];
+        let e = pcg(&a, &b, &mut x, &pre, &PcgParams::default()).unwrap_err();
+        assert!(e.to_string().contains("breakdown"), "{e}");
+        assert!(Jacobi::new(&a).is_err(), "negative diagonal refused");
+    }
+
+    /// Dirichlet rows as the assembly leaves them (row reduced to its diagonal 7.0, column
+    /// kept: a non-symmetric A) on the 6³ Laplacian with 2 components; only the first
+    /// component selected, the second decoupled by zeroing the cross terms. The reduced solve
+    /// reproduces y* with A y* = t (t constructed from y*) to cond · rel_tol.
+    #[test]
+    fn dirichlet_rows_are_eliminated() {
+        let mut a = laplacian(6, 2);
+        // Decouple components (C = I): zero the cross-component entries.
+        for j in 0..a.n {
+            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                if a.row_idx[k] % 2 != j % 2 {
+                    a.values[k] = 0.0;
+                }
+            }
+        }
+        // Grid points 0..36 (the face i = 0) fixed for component 0.
+        let fixed: Vec<usize> = (0..36).map(|p| 2 * p).collect();
+        for j in 0..a.n {
+            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                let i = a.row_idx[k];
+                if fixed.contains(&i) {
+                    a.values[k] = if i == j { 7.0 } else { 0.0 };
+                }
+            }
+        }
+        let ys = exact(a.n);
+        let mut t = vec![0.0; a.n];
+        a.mul_vec(&ys, &mut t);
+        let select: Vec<bool> = (0..a.n).map(|i| i % 2 == 0).collect();
+        let red = ReducedSpd::new(&a, Some(&select)).unwrap();
+        assert_eq!(red.fixed_count(), 36);
+        assert_eq!(red.free.len(), 216 - 36);
+        let pre = BlockJacobi::with_groups(&red.matrix, &red.vertex_groups(2)).unwrap();
+        let mut y = vec![0.0; a.n];
+        let params = PcgParams {
+            rel_tol: 1e-12,
+            max_iterations: 500,
+        };
+        red.solve(&t, &mut y, &pre, &params).unwrap();
+        for i in (0..a.n).filter(|i| i % 2 == 0) {
+            // cond of the 6³ Dirichlet Laplacian ≤ 12/(2 − 2cos(π/7)) ≈ 31.
+            assert!((y[i] - ys[i]).abs() < 31.0 * 1e-12 * 20.0, "{i}: {} vs {}", y[i], ys[i]);
+        }
+        for i in (0..a.n).filter(|i| i % 2 == 1) {
+            assert_eq!(y[i], 0.0, "unselected unknowns untouched");
+        }
+        // Perturbing one free off-diagonal entry breaks the symmetry of K: reported.
+        let p = a.position(72, 74).unwrap(); // grid points 36, 37: free
+        a.values[p] *= 1.5;
+        assert!(ReducedSpd::new(&a, Some(&select)).is_err());
+    }
+}
