@@ -2,6 +2,7 @@
 //! markdown section that the top-level README includes between
 //! [`BEGIN_MARKER`] and [`END_MARKER`] ([`splice`]).
 
+use super::ngsolve_work_precision::{CaseComparison, NgsolveWorkPrecision};
 use super::scaling::ScalingRow;
 use super::variants::VariantRow;
 use super::work_precision::WorkPrecision;
@@ -85,6 +86,103 @@ pub fn work_csv(w: &WorkPrecision) -> String {
         );
     }
     s
+}
+
+/// ngsolve-work-precision.csv: one row per case, level and code/solver.
+pub fn ngsolve_work_csv(w: &NgsolveWorkPrecision) -> String {
+    let mut s = String::from("case,n,dofs,code,solver,iterations,l2_error,assembly_s,solve_s\n");
+    for c in [&w.elasticity, &w.darcy] {
+        let case = c.case.name();
+        for v in &c.vertebrox {
+            let asm = v.setup_s + v.assembly_s;
+            for p in &v.pcg {
+                let _ = writeln!(
+                    s,
+                    "{case},{},{},vertebrox,\"PCG {}\",{},{:.6e},{:.6e},{:.6e}",
+                    v.n, v.field_dofs, p.preconditioner, p.iterations, p.l2_error, asm, p.solve_s
+                );
+            }
+            if let (Some(e), Some(t)) = (v.direct_l2_error, v.direct_solve_s) {
+                let _ = writeln!(
+                    s,
+                    "{case},{},{},vertebrox,direct LU (Newton),,{e:.6e},{asm:.6e},{t:.6e}",
+                    v.n, v.field_dofs
+                );
+            }
+        }
+        for l in &c.ngsolve {
+            let _ = writeln!(
+                s,
+                "{case},{},{},NGSolve,Jacobi-CG,{},{:.6e},{:.6e},{:.6e}",
+                l.n, l.dofs, l.cg_iterations, l.cg_l2_error, l.assembly_s, l.cg_s
+            );
+            if let (Some(e), Some(t)) = (l.cholesky_l2_error, l.cholesky_s) {
+                let _ = writeln!(
+                    s,
+                    "{case},{},{},NGSolve,sparsecholesky,,{e:.6e},{:.6e},{t:.6e}",
+                    l.n, l.dofs, l.assembly_s
+                );
+            }
+        }
+    }
+    s
+}
+
+fn ratios(list: &[(f64, f64)]) -> String {
+    if list.is_empty() {
+        return "none (no vertebrox error inside NGSolve's measured range)".into();
+    }
+    list.iter()
+        .map(|(e, q)| format!("{q:.2}× at L2 = {e:.2e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn ngsolve_case(s: &mut String, c: &CaseComparison) {
+    let title = match c.case {
+        super::ngsolve_work_precision::Case::Elasticity => "elasticity",
+        super::ngsolve_work_precision::Case::Darcy => "Darcy",
+    };
+    let _ = writeln!(
+        s,
+        "| n³ | dofs | vertebrox L2 | set-up + assembly [s] | PCG [s] (preconditioner, iterations) | direct LU [s] | NGSolve L2 | NGSolve assembly [s] | NGSolve Jacobi-CG [s] (iterations) | NGSolve sparsecholesky [s] |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for v in &c.vertebrox {
+        let ng = c.ngsolve.iter().find(|l| l.n == v.n);
+        let best = v.best_pcg();
+        let sec = |x: Option<f64>| x.map_or("–".into(), |t| format!("{t:.3}"));
+        let _ = writeln!(
+            s,
+            "| {}³ | {} | {} | {:.3} | {} | {} | {} | {} | {} | {} |",
+            v.n,
+            v.field_dofs,
+            best.map_or("–".into(), |b| format!("{:.3e}", b.l2_error)),
+            v.setup_s + v.assembly_s,
+            best.map_or("–".into(), |b| format!(
+                "{:.3} ({}, {})",
+                b.solve_s, b.preconditioner, b.iterations
+            )),
+            sec(v.direct_solve_s),
+            ng.map_or("–".into(), |l| format!("{:.3e}", l.cg_l2_error)),
+            sec(ng.map(|l| l.assembly_s)),
+            ng.map_or("–".into(), |l| format!(
+                "{:.3} ({})",
+                l.cg_s, l.cg_iterations
+            )),
+            sec(ng.and_then(|l| l.cholesky_s)),
+        );
+    }
+    if let Some(note) = &c.ngsolve_note {
+        let _ = writeln!(s, "\nNote ({title}): {note}.");
+    }
+    let _ = writeln!(
+        s,
+        "\n{title}: NGSolve time / vertebrox time at equal L2 error (NGSolve interpolated in \
+         log–log): solve {}; whole (assembly + solve) {}.\n",
+        ratios(&c.solve_ratio_at_equal_error),
+        ratios(&c.total_ratio_at_equal_error)
+    );
 }
 
 /// work-precision.png (and work-precision.csv, the plotted data): log10 wall time against
@@ -195,6 +293,32 @@ pub fn render(r: &PerformanceReport) -> String {
             list.join(", ")
         );
     }
+    // Q1 elasticity and Darcy against NGSolve.
+    let g = &r.ngsolve_work_precision;
+    let _ = writeln!(
+        s,
+        "\n**Work against error, Q1 elasticity and Darcy** (unit cube, n³ hexahedra, Dirichlet on \
+         the whole boundary; elasticity μ = λ = 1, u = (0.01, 0.02, 0.03) sin πx sin πy sin πz; \
+         Darcy −div(K ∇p) = f, K = 1 + ½ sin 2πx, p = sin πx sin πy sin πz; L2 error against the \
+         exact field; one thread each, NGSolve {} without TaskManager; CG relative tolerance \
+         {:e} in both (vertebrox on ‖r‖₂, NGSolve on its preconditioned residual); vertebrox \
+         PCG = the fastest of its preconditioners on the assembled Jacobian with the Dirichlet \
+         rows eliminated, direct LU = the Newton path with the sparse LU; set-up = geometry and \
+         system set-up. Both manufactured problems are separable (sine factors in y and z are \
+         discrete eigenvectors on the uniform grid), which lets Jacobi-CG converge in at most \
+         about n iterations in both codes: a favourable case for CG, not typical of the \
+         injection scenarios).\n",
+        g.elasticity
+            .ngsolve_version
+            .as_deref()
+            .or(g.darcy.ngsolve_version.as_deref())
+            .unwrap_or("(not run)"),
+        g.rel_tol
+    );
+    let _ = writeln!(s, "Elasticity:\n");
+    ngsolve_case(&mut s, &g.elasticity);
+    let _ = writeln!(s, "Darcy:\n");
+    ngsolve_case(&mut s, &g.darcy);
     // Scaling.
     let _ = writeln!(
         s,

@@ -1,5 +1,6 @@
 //! `vertebrox performance`: a performance report measured side by side in one run on this
-//! machine — work against error (Buckley–Leverett, vertebrox vs FiPy), cylinder scaling (time
+//! machine — work against error (Buckley–Leverett, vertebrox vs FiPy; Q1 elasticity and
+//! Darcy, vertebrox's PCG vs NGSolve's Jacobi-CG and sparse Cholesky), cylinder scaling (time
 //! per Newton iteration split into assembly, factorization and solve; peak memory; assembly
 //! throughput against the measured memory bandwidth; where direct LU stops), and the cost of
 //! each physics option of the default scenario. Writes DIR/performance.json, DIR/*.csv,
@@ -7,6 +8,7 @@
 
 pub mod machine;
 pub mod markdown;
+pub mod ngsolve_work_precision;
 pub mod scaling;
 pub mod variants;
 pub mod work_precision;
@@ -38,6 +40,8 @@ pub struct Plan {
     pub newton_max_dofs: usize,
     /// Injected volume of the shortened default-scenario runs [m³] (the scenario: 2e-6).
     pub run_volume_m3: f64,
+    /// Sizes of the elasticity and Darcy work–precision comparison with NGSolve.
+    pub ngsolve: ngsolve_work_precision::NgsolvePlan,
 }
 
 impl Plan {
@@ -50,6 +54,7 @@ impl Plan {
                 lu_max_dofs: 20_000,
                 newton_max_dofs: 20_000,
                 run_volume_m3: 1.2e-8,
+                ngsolve: ngsolve_work_precision::NgsolvePlan::new(true),
             }
         } else {
             Plan {
@@ -58,6 +63,7 @@ impl Plan {
                 lu_max_dofs: 50_000,
                 newton_max_dofs: 50_000,
                 run_volume_m3: 2e-7,
+                ngsolve: ngsolve_work_precision::NgsolvePlan::new(false),
             }
         }
     }
@@ -76,6 +82,8 @@ pub struct PerformanceReport {
     pub machine: machine::Machine,
     /// Buckley–Leverett work against error.
     pub work_precision: work_precision::WorkPrecision,
+    /// Q1 elasticity and Darcy work against error, vertebrox (PCG) vs NGSolve.
+    pub ngsolve_work_precision: ngsolve_work_precision::NgsolveWorkPrecision,
     /// Cylinder scaling rows.
     pub scaling: Vec<scaling::ScalingRow>,
     /// Direct-LU extrapolation to 24 GiB (EXTRAPOLATION of the measured growth).
@@ -107,6 +115,11 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         plan.buckley_leverett_cells
     ));
     let work_precision = work_precision::measure(&plan.buckley_leverett_cells, &work)?;
+    log(&format!(
+        "Q1 elasticity ({:?} cells per direction) and Darcy ({:?}) work–precision against NGSolve",
+        plan.ngsolve.elasticity_levels, plan.ngsolve.darcy_levels
+    ));
+    let ngsolve_work_precision = ngsolve_work_precision::measure(&plan.ngsolve, &work)?;
     let mut scaling_rows = Vec::new();
     for &level in &plan.cylinder_levels {
         for mech in ["rigid", "coupled"] {
@@ -136,6 +149,7 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         plan,
         machine,
         work_precision,
+        ngsolve_work_precision,
         scaling: scaling_rows,
         lu_extrapolation,
         variants: variant_rows,
@@ -157,6 +171,10 @@ pub fn write(report: &PerformanceReport, dir: &Path) -> Result<()> {
     crate::io::write_atomic(
         &dir.join("variants.csv"),
         markdown::variants_csv(&report.variants).as_bytes(),
+    )?;
+    crate::io::write_atomic(
+        &dir.join("ngsolve-work-precision.csv"),
+        markdown::ngsolve_work_csv(&report.ngsolve_work_precision).as_bytes(),
     )?;
     crate::io::write_atomic(
         &dir.join("work-precision-points.csv"),

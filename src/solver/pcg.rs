@@ -23,6 +23,8 @@
 //! equals row j, so K x is computed as a gather over columns (`y_j = Σ_k K_kj x_k`), which
 //! writes each y_j once. Everything runs on one thread.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the sparse formulas
+
 use super::block_ilu::invert_small;
 use super::csc_matrix::CscMatrix;
 use crate::error::{Error, Result};
@@ -348,7 +350,11 @@ pub fn pcg(
         ));
     }
     if !(params.rel_tol > 0.0 && params.rel_tol < 1.0) {
-        return Err(Error::invalid("PCG rel_tol", params.rel_tol, "a value in (0, 1)"));
+        return Err(Error::invalid(
+            "PCG rel_tol",
+            params.rel_tol,
+            "a value in (0, 1)",
+        ));
     }
     let b_norm = dot(b, b).sqrt();
     if !b_norm.is_finite() {
@@ -422,6 +428,54 @@ pub fn pcg(
     ))
 }
 
+/// Check K = Kᵀ to 1e-10 · `max_abs` in O(nnz) (sorted rows per column): every lower entry
+/// (i, j), i > j, is looked up in column i with a cursor that only moves forward (the rows j
+/// asked for in column i increase with j); upper entries never matched must be zero.
+fn check_symmetric(k: &CscMatrix, max_abs: f64, names: &[usize]) -> Result<()> {
+    let tol = 1e-10 * max_abs;
+    let mut cursor: Vec<usize> = k.col_ptr[..k.n].to_vec();
+    let mut matched = vec![false; k.nnz()];
+    let asym = |i: usize, j: usize, a: f64, b: f64| {
+        Error::numerical(
+            "ReducedSpd",
+            format!(
+                "matrix not symmetric: K[{},{}] = {a:e} but K[{},{}] = {b:e}",
+                names[i], names[j], names[j], names[i]
+            ),
+        )
+    };
+    for j in 0..k.n {
+        for p in k.col_ptr[j]..k.col_ptr[j + 1] {
+            let i = k.row_idx[p];
+            if i <= j {
+                continue;
+            }
+            let end = k.col_ptr[i + 1];
+            while cursor[i] < end && k.row_idx[cursor[i]] < j {
+                cursor[i] += 1;
+            }
+            let vt = if cursor[i] < end && k.row_idx[cursor[i]] == j {
+                matched[cursor[i]] = true;
+                k.values[cursor[i]]
+            } else {
+                0.0
+            };
+            if (k.values[p] - vt).abs() > tol {
+                return Err(asym(i, j, k.values[p], vt));
+            }
+        }
+    }
+    for j in 0..k.n {
+        for p in k.col_ptr[j]..k.col_ptr[j + 1] {
+            let i = k.row_idx[p];
+            if i < j && !matched[p] && k.values[p].abs() > tol {
+                return Err(asym(i, j, k.values[p], 0.0));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The free part of a selected group of unknowns of an assembled matrix, with its Dirichlet
 /// rows eliminated: for the selected unknowns S of A (length n), a row i ∈ S with no non-zero
 /// entry off the diagonal within S is *fixed* (z_i = t_i / A_ii exactly); the rest F ⊂ S forms
@@ -455,7 +509,10 @@ impl ReducedSpd {
                 ));
             }
         }
-        let sel = |i: usize| select.is_none_or(|s| s[i]);
+        let sel = |i: usize| match select {
+            None => true,
+            Some(s) => s[i],
+        };
         let mut off_diag = vec![false; n];
         let mut diag = vec![0.0; n];
         for j in (0..n).filter(|&j| sel(j)) {
@@ -482,7 +539,10 @@ impl ReducedSpd {
                 if diag[i] == 0.0 || !diag[i].is_finite() {
                     return Err(Error::numerical(
                         "ReducedSpd",
-                        format!("fixed row {i} has diagonal {:e}, expected non-zero", diag[i]),
+                        format!(
+                            "fixed row {i} has diagonal {:e}, expected non-zero",
+                            diag[i]
+                        ),
                     ));
                 }
                 fixed.push((i, diag[i]));
@@ -520,25 +580,7 @@ impl ReducedSpd {
             row_idx,
             values,
         };
-        // Symmetry of K.
-        for j in 0..matrix.n {
-            for k in matrix.col_ptr[j]..matrix.col_ptr[j + 1] {
-                let i = matrix.row_idx[k];
-                if i <= j {
-                    continue;
-                }
-                let vt = matrix.position(j, i).map_or(0.0, |p| matrix.values[p]);
-                if (matrix.values[k] - vt).abs() > 1e-10 * max_abs {
-                    return Err(Error::numerical(
-                        "ReducedSpd",
-                        format!(
-                            "matrix not symmetric: K[{},{}] = {:e} but K[{},{}] = {vt:e}",
-                            free[i], free[j], matrix.values[k], free[j], free[i]
-                        ),
-                    ));
-                }
-            }
-        }
+        check_symmetric(&matrix, max_abs, &free)?;
         Ok(ReducedSpd {
             n,
             free,
@@ -688,14 +730,29 @@ mod tests {
             let res = residual(&a, &x, &b);
             assert!(res <= 1.01e-10, "{kind:?}: true residual {res:e}");
             assert!(info.relative_residual <= 1e-10);
-            let err = x.iter().zip(&xs).map(|(u, v)| (u - v).powi(2)).sum::<f64>().sqrt()
+            let err = x
+                .iter()
+                .zip(&xs)
+                .map(|(u, v)| (u - v).powi(2))
+                .sum::<f64>()
+                .sqrt()
                 / dot(&xs, &xs).sqrt();
             assert!(err < 480.0 * 1e-10, "{kind:?}: error {err:e}");
             its.push(info.iterations);
         }
         eprintln!("PCG iterations on the 10³×3 Laplacian (Jacobi, block Jacobi, SSOR): {its:?}");
-        assert!(its[1] < its[0], "block Jacobi {} vs Jacobi {}", its[1], its[0]);
-        assert!(its[2] < its[1], "SSOR {} vs block Jacobi {}", its[2], its[1]);
+        assert!(
+            its[1] < its[0],
+            "block Jacobi {} vs Jacobi {}",
+            its[1],
+            its[0]
+        );
+        assert!(
+            its[2] < its[1],
+            "SSOR {} vs block Jacobi {}",
+            its[2],
+            its[1]
+        );
     }
 
     /// Too few iterations: an error naming the residual, not a panic or a silent result.
@@ -768,14 +825,29 @@ mod tests {
         red.solve(&t, &mut y, &pre, &params).unwrap();
         for i in (0..a.n).filter(|i| i % 2 == 0) {
             // cond of the 6³ Dirichlet Laplacian ≤ 12/(2 − 2cos(π/7)) ≈ 31.
-            assert!((y[i] - ys[i]).abs() < 31.0 * 1e-12 * 20.0, "{i}: {} vs {}", y[i], ys[i]);
+            assert!(
+                (y[i] - ys[i]).abs() < 31.0 * 1e-12 * 20.0,
+                "{i}: {} vs {}",
+                y[i],
+                ys[i]
+            );
         }
         for i in (0..a.n).filter(|i| i % 2 == 1) {
             assert_eq!(y[i], 0.0, "unselected unknowns untouched");
         }
         // Perturbing one free off-diagonal entry breaks the symmetry of K: reported.
         let p = a.position(72, 74).unwrap(); // grid points 36, 37: free
-        a.values[p] *= 1.5;
+        let v = a.values[p];
+        a.values[p] *= 1.5; // upper triangle (row < column)
         assert!(ReducedSpd::new(&a, Some(&select)).is_err());
+        a.values[p] = v;
+        let q = a.position(74, 72).unwrap();
+        a.values[q] *= 1.5; // lower triangle
+        assert!(ReducedSpd::new(&a, Some(&select)).is_err());
+        a.values[q] = v;
+        assert!(
+            ReducedSpd::new(&a, Some(&select)).is_ok(),
+            "restored: symmetric again"
+        );
     }
 }
