@@ -4,6 +4,7 @@
 
 use super::ngsolve_work_precision::{CaseComparison, NgsolveWorkPrecision};
 use super::scaling::ScalingRow;
+use super::two_phase_work_precision::TwoPhaseRow;
 use super::variants::VariantRow;
 use super::work_precision::WorkPrecision;
 use super::PerformanceReport;
@@ -128,6 +129,43 @@ pub fn ngsolve_work_csv(w: &NgsolveWorkPrecision) -> String {
     s
 }
 
+/// Fitted orders log2(e_coarse / e_fine) between consecutive levels (h halves).
+fn orders(e: &[f64]) -> String {
+    e.windows(2)
+        .map(|w| format!("{:.2}", (w[0] / w[1]).log2()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn two_phase_table(s: &mut String, rows: &[TwoPhaseRow]) {
+    let _ = writeln!(
+        s,
+        "**Work against error, two-phase manufactured case** (vertebrox only: the Newtonian-cement \
+         plane-strain fields of math-reference §6.2 on n × n × 1 slabs, implicit Euler dt = 0.5 s \
+         to t = 1 s, default Newton and linear solver; wall = system set-up and all steps; L2 \
+         errors at t = 1 s, p and s lumped).\n"
+    );
+    let _ = writeln!(s, "| n | dofs | wall [s] | u L2 | p L2 | s L2 |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.3} | {:.3e} | {:.3e} | {:.3e} |",
+            r.n, r.dofs, r.wall_s, r.u_l2, r.p_l2, r.s_l2
+        );
+    }
+    if rows.len() > 1 {
+        let col = |f: fn(&TwoPhaseRow) -> f64| orders(&rows.iter().map(f).collect::<Vec<_>>());
+        let _ = writeln!(
+            s,
+            "\nObserved orders between levels: u {}; p {}; s {}.\n",
+            col(|r| r.u_l2),
+            col(|r| r.p_l2),
+            col(|r| r.s_l2)
+        );
+    }
+}
+
 fn ratios(list: &[(f64, f64)]) -> String {
     if list.is_empty() {
         return "none (no vertebrox error inside NGSolve's measured range)".into();
@@ -160,8 +198,8 @@ fn ngsolve_case(s: &mut String, c: &CaseComparison) {
             best.map_or("–".into(), |b| format!("{:.3e}", b.l2_error)),
             v.setup_s + v.assembly_s,
             best.map_or("–".into(), |b| format!(
-                "{:.3} ({}, {})",
-                b.solve_s, b.preconditioner, b.iterations
+                "{:.3} ({}, {}; CG alone {:.3})",
+                b.solve_s, b.preconditioner, b.iterations, b.cg_s
             )),
             sec(v.direct_solve_s),
             ng.map_or("–".into(), |l| format!("{:.3e}", l.cg_l2_error)),
@@ -305,9 +343,9 @@ pub fn render(r: &PerformanceReport) -> String {
          PCG = the fastest of its preconditioners on the assembled Jacobian with the Dirichlet \
          rows eliminated, direct LU = the Newton path with the sparse LU; set-up = geometry and \
          system set-up. Both manufactured problems are separable (sine factors in y and z are \
-         discrete eigenvectors on the uniform grid), which lets Jacobi-CG converge in at most \
-         about n iterations in both codes: a favourable case for CG, not typical of the \
-         injection scenarios).\n",
+         discrete eigenvectors on the uniform grid): Jacobi-CG needs at most n − 1 iterations for \
+         Darcy (a 1D problem in x remains) and about 3n for elasticity, in both codes, a \
+         favourable case for CG, not typical of the injection scenarios).\n",
         g.elasticity
             .ngsolve_version
             .as_deref()
@@ -319,6 +357,7 @@ pub fn render(r: &PerformanceReport) -> String {
     ngsolve_case(&mut s, &g.elasticity);
     let _ = writeln!(s, "Darcy:\n");
     ngsolve_case(&mut s, &g.darcy);
+    two_phase_table(&mut s, &r.two_phase_work_precision);
     // Scaling.
     let _ = writeln!(
         s,
@@ -460,6 +499,83 @@ pub fn splice(text: &str, section: &str, file: &str) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::performance::ngsolve_work_precision::{Case, NgsolveLevel, PcgRun, VertebroxLevel};
+
+    /// The NGSolve table shows the fastest PCG run, both codes' errors and times, and the
+    /// ratios sentence; the CSV has one row per solver; the two-phase table shows fitted
+    /// orders (errors 4e-3 → 1e-3: log2 4 = 2.00).
+    #[test]
+    fn ngsolve_and_two_phase_sections_render() {
+        let run = |label: &str, t: f64| PcgRun {
+            preconditioner: label.into(),
+            solve_s: t,
+            setup_s: 0.1 * t,
+            cg_s: 0.9 * t,
+            iterations: 44,
+            other_block_iterations: 0,
+            relative_residual: 5e-9,
+            l2_error: 5.6e-5,
+            rel_difference_to_direct: None,
+        };
+        let c = CaseComparison {
+            case: Case::Elasticity,
+            levels: vec![16],
+            vertebrox: vec![VertebroxLevel {
+                n: 16,
+                field_dofs: 14739,
+                system_dofs: 19652,
+                setup_s: 0.06,
+                assembly_s: 0.04,
+                pcg: vec![run("Jacobi", 0.05), run("SSOR (ω = 1)", 0.07)],
+                direct_newton_s: Some(3.6),
+                direct_solve_s: Some(3.5),
+                direct_newton_iterations: Some(2),
+                direct_l2_error: Some(5.6e-5),
+            }],
+            ngsolve: vec![NgsolveLevel {
+                n: 16,
+                dofs: 14739,
+                assembly_s: 0.3,
+                cg_s: 0.06,
+                cg_iterations: 45,
+                cg_l2_error: 5.61e-5,
+                cholesky_s: Some(0.7),
+                cholesky_l2_error: Some(5.61e-5),
+            }],
+            ngsolve_version: Some("6.2.2608".into()),
+            solve_ratio_at_equal_error: vec![(5.6e-5, 1.25)],
+            total_ratio_at_equal_error: vec![],
+            ngsolve_note: None,
+        };
+        let mut s = String::new();
+        ngsolve_case(&mut s, &c);
+        assert!(s.contains("| 16³ | 14739 | 5.600e-5 | 0.100 | 0.050 (Jacobi, 44; CG alone 0.045) | 3.500 | 5.610e-5 | 0.300 | 0.060 (45) | 0.700 |"), "{s}");
+        assert!(
+            s.contains("solve 1.25× at L2 = 5.60e-5; whole (assembly + solve) none"),
+            "{s}"
+        );
+        let w = NgsolveWorkPrecision {
+            rel_tol: 1e-8,
+            elasticity: c.clone(),
+            darcy: CaseComparison {
+                case: Case::Darcy,
+                ..c
+            },
+        };
+        let csv = ngsolve_work_csv(&w);
+        assert_eq!(csv.lines().count(), 1 + 2 * 5, "{csv}");
+        let rows = [4e-3, 1e-3].map(|e| TwoPhaseRow {
+            n: 8,
+            dofs: 10,
+            wall_s: 1.0,
+            u_l2: e,
+            p_l2: e,
+            s_l2: e,
+        });
+        let mut t = String::new();
+        two_phase_table(&mut t, &rows);
+        assert!(t.contains("u 2.00; p 2.00; s 2.00"), "{t}");
+    }
 
     #[test]
     fn splice_replaces_only_the_marked_section() {

@@ -10,6 +10,7 @@ pub mod machine;
 pub mod markdown;
 pub mod ngsolve_work_precision;
 pub mod scaling;
+pub mod two_phase_work_precision;
 pub mod variants;
 pub mod work_precision;
 
@@ -42,6 +43,8 @@ pub struct Plan {
     pub run_volume_m3: f64,
     /// Sizes of the elasticity and Darcy work–precision comparison with NGSolve.
     pub ngsolve: ngsolve_work_precision::NgsolvePlan,
+    /// Cells in x and y of the two-phase manufactured slabs.
+    pub two_phase_levels: Vec<usize>,
 }
 
 impl Plan {
@@ -55,6 +58,7 @@ impl Plan {
                 newton_max_dofs: 20_000,
                 run_volume_m3: 1.2e-8,
                 ngsolve: ngsolve_work_precision::NgsolvePlan::new(true),
+                two_phase_levels: vec![8, 16],
             }
         } else {
             Plan {
@@ -64,6 +68,7 @@ impl Plan {
                 newton_max_dofs: 50_000,
                 run_volume_m3: 2e-7,
                 ngsolve: ngsolve_work_precision::NgsolvePlan::new(false),
+                two_phase_levels: vec![8, 16, 32, 64],
             }
         }
     }
@@ -84,6 +89,8 @@ pub struct PerformanceReport {
     pub work_precision: work_precision::WorkPrecision,
     /// Q1 elasticity and Darcy work against error, vertebrox (PCG) vs NGSolve.
     pub ngsolve_work_precision: ngsolve_work_precision::NgsolveWorkPrecision,
+    /// Two-phase manufactured case, run time against error (vertebrox only).
+    pub two_phase_work_precision: Vec<two_phase_work_precision::TwoPhaseRow>,
     /// Cylinder scaling rows.
     pub scaling: Vec<scaling::ScalingRow>,
     /// Direct-LU extrapolation to 24 GiB (EXTRAPOLATION of the measured growth).
@@ -120,6 +127,11 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         plan.ngsolve.elasticity_levels, plan.ngsolve.darcy_levels
     ));
     let ngsolve_work_precision = ngsolve_work_precision::measure(&plan.ngsolve, &work)?;
+    log(&format!(
+        "two-phase manufactured case, run time against error at {:?} cells",
+        plan.two_phase_levels
+    ));
+    let two_phase_work_precision = two_phase_work_precision::measure(&plan.two_phase_levels)?;
     let mut scaling_rows = Vec::new();
     for &level in &plan.cylinder_levels {
         for mech in ["rigid", "coupled"] {
@@ -150,6 +162,7 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         machine,
         work_precision,
         ngsolve_work_precision,
+        two_phase_work_precision,
         scaling: scaling_rows,
         lu_extrapolation,
         variants: variant_rows,
