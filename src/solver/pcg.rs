@@ -327,6 +327,19 @@ pub fn symmetric_mul_vec(a: &CscMatrix, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// [`symmetric_mul_vec`] with 32-bit row indices (`idx` = `a.row_idx` narrowed): 12 instead of
+/// 16 bytes per stored entry, the memory traffic that bounds the product.
+fn symmetric_mul_vec32(a: &CscMatrix, idx: &[u32], x: &[f64], y: &mut [f64]) {
+    for (j, yj) in y.iter_mut().enumerate() {
+        let (s, e) = (a.col_ptr[j], a.col_ptr[j + 1]);
+        *yj = a.values[s..e]
+            .iter()
+            .zip(&idx[s..e])
+            .map(|(v, &i)| v * x[i as usize])
+            .sum();
+    }
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -364,8 +377,15 @@ pub fn pcg(
         x.iter_mut().for_each(|v| *v = 0.0);
         return Ok(PcgInfo::default());
     }
+    let idx32: Option<Vec<u32>> = u32::try_from(n)
+        .is_ok()
+        .then(|| a.row_idx.iter().map(|&i| i as u32).collect());
+    let matvec = |v: &[f64], out: &mut [f64]| match &idx32 {
+        Some(idx) => symmetric_mul_vec32(a, idx, v, out),
+        None => symmetric_mul_vec(a, v, out),
+    };
     let mut r = vec![0.0; n];
-    symmetric_mul_vec(a, x, &mut r);
+    matvec(x, &mut r);
     for (ri, bi) in r.iter_mut().zip(b) {
         *ri = bi - *ri;
     }
@@ -392,17 +412,19 @@ pub fn pcg(
         if !(rz > 0.0 && rz.is_finite()) {
             return Err(breakdown("r·M⁻¹r", rz, k));
         }
-        symmetric_mul_vec(a, &p, &mut q);
+        matvec(&p, &mut q);
         let pq = dot(&p, &q);
         if !(pq > 0.0 && pq.is_finite()) {
             return Err(breakdown("p·Kp", pq, k));
         }
         let alpha = rz / pq;
+        let mut rr = 0.0;
         for i in 0..n {
             x[i] += alpha * p[i];
             r[i] -= alpha * q[i];
+            rr += r[i] * r[i];
         }
-        r_norm = dot(&r, &r).sqrt();
+        r_norm = rr.sqrt();
         if r_norm <= target {
             return Ok(PcgInfo {
                 iterations: k,
