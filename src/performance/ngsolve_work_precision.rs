@@ -645,7 +645,6 @@ fn run_ngsolve(
         .arg(&script)
         .arg(&params)
         .arg(&out)
-        .current_dir(crate::verification::crosscheck::reference_dir())
         .env("OMP_NUM_THREADS", "1")
         .env("OPENBLAS_NUM_THREADS", "1")
         .env("MKL_NUM_THREADS", "1")
@@ -716,7 +715,12 @@ pub fn measure_case(
             )
         }
         Some(py) => match run_ngsolve(&py, case, plan, levels, work_dir) {
-            Err(e) => ngsolve_note = Some(format!("NGSolve failed: {e}")),
+            Err(e) => {
+                // The last line of the message (a Python traceback ends with the exception).
+                let e = e.to_string();
+                let last = e.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+                ngsolve_note = Some(format!("NGSolve failed: {}", last.trim()))
+            }
             Ok(v) => {
                 ngsolve_version = v
                     .get("ngsolve_version")
