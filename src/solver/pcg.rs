@@ -450,6 +450,19 @@ pub fn pcg(
     ))
 }
 
+/// K = R⁻¹ A C⁻¹ of a matrix given in the scaled form A = R K C (R, C diagonal row and column
+/// scales, as Newton's scaled Jacobian): a copy with K_ij = A_ij / (r_i c_j). To solve
+/// A y = t with PCG: z solves K z = R⁻¹ t (e.g. [`ReducedSpd`] of K), then y = C⁻¹ z.
+pub fn unscaled(a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> CscMatrix {
+    let mut k = a.clone();
+    for j in 0..a.n {
+        for p in a.col_ptr[j]..a.col_ptr[j + 1] {
+            k.values[p] /= row_scale[a.row_idx[p]] * col_scale[j];
+        }
+    }
+    k
+}
+
 /// Check K = Kᵀ to 1e-10 · `max_abs` in O(nnz) (sorted rows per column): every lower entry
 /// (i, j), i > j, is looked up in column i with a cursor that only moves forward (the rows j
 /// asked for in column i increase with j); upper entries never matched must be zero.
@@ -804,6 +817,66 @@ mod tests {
         let e = pcg(&a, &b, &mut x, &pre, &PcgParams::default()).unwrap_err();
         assert!(e.to_string().contains("breakdown"), "{e}");
         assert!(Jacobi::new(&a).is_err(), "negative diagonal refused");
+    }
+
+    /// The scaled form A = R K C of symmetric_solve's test (1D Laplacian, first row a
+    /// Dirichlet row with diagonal 5): [`unscaled`] + [`ReducedSpd`] + PCG reproduce the
+    /// Cholesky path of `SymmetricSolve` to cond · rel_tol (cond ≤ 4/(2 − 2 cos(π/12)) ≈ 59
+    /// after scaling, bound taken as 100 · 1e-12).
+    #[test]
+    fn scaled_matrix_matches_symmetric_solve() {
+        use crate::solver::symmetric_solve::SymmetricSolve;
+        let n: usize = 12;
+        let (r, c): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|i| (1.0 + 0.3 * (i as f64).sin(), 2.0 + (i as f64 * 0.7).cos()))
+            .unzip();
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            for i in j.saturating_sub(1)..(j + 2).min(n) {
+                let kij = match (i, j) {
+                    (0, 0) => 5.0,
+                    (0, _) => 0.0,
+                    _ if i == j => 2.0,
+                    _ => -1.0,
+                };
+                row_idx.push(i);
+                values.push(r[i] * kij * c[j]);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let t: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
+        let mut y_ref = t.clone();
+        SymmetricSolve::new(&a, &r, &c, false)
+            .unwrap()
+            .solve(&mut y_ref, &r)
+            .unwrap();
+        let red = ReducedSpd::new(&unscaled(&a, &r, &c), None).unwrap();
+        assert_eq!(red.fixed_count(), 1);
+        let tk: Vec<f64> = t.iter().zip(&r).map(|(v, ri)| v / ri).collect();
+        let mut z = vec![0.0; n];
+        let pre = Jacobi::new(&red.matrix).unwrap();
+        let params = PcgParams {
+            rel_tol: 1e-12,
+            max_iterations: 100,
+        };
+        red.solve(&tk, &mut z, &pre, &params).unwrap();
+        let scale = y_ref.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..n {
+            let y = z[i] / c[i];
+            assert!(
+                (y - y_ref[i]).abs() <= 100.0 * 1e-12 * scale,
+                "{i}: {y} vs {}",
+                y_ref[i]
+            );
+        }
     }
 
     /// Dirichlet rows as the assembly leaves them (row reduced to its diagonal 7.0, column
