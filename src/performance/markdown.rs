@@ -183,16 +183,16 @@ fn ngsolve_case(s: &mut String, c: &CaseComparison) {
     };
     let _ = writeln!(
         s,
-        "| n³ | dofs | vertebrox L2 | set-up + assembly [s] | PCG [s] (preconditioner, iterations) | direct LU [s] | NGSolve L2 | NGSolve assembly [s] | NGSolve Jacobi-CG [s] (iterations) | NGSolve sparsecholesky [s] |"
+        "| n³ | dofs | vertebrox L2 | set-up + assembly [s] | PCG [s] (preconditioner, iterations) | direct LU [s] | NGSolve L2 | NGSolve assembly [s] | NGSolve Jacobi-CG [s] (iterations) | NGSolve sparsecholesky [s] | NGSolve CG / vertebrox PCG at equal n |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for v in &c.vertebrox {
         let ng = c.ngsolve.iter().find(|l| l.n == v.n);
         let best = v.best_pcg();
         let sec = |x: Option<f64>| x.map_or("–".into(), |t| format!("{t:.3}"));
         let _ = writeln!(
             s,
-            "| {}³ | {} | {} | {:.3} | {} | {} | {} | {} | {} | {} |",
+            "| {}³ | {} | {} | {:.3} | {} | {} | {} | {} | {} | {} | {} |",
             v.n,
             v.field_dofs,
             best.map_or("–".into(), |b| format!("{:.3e}", b.l2_error)),
@@ -209,6 +209,10 @@ fn ngsolve_case(s: &mut String, c: &CaseComparison) {
                 l.cg_s, l.cg_iterations
             )),
             sec(ng.and_then(|l| l.cholesky_s)),
+            match (ng, best) {
+                (Some(l), Some(b)) if b.solve_s > 0.0 => format!("{:.2}×", l.cg_s / b.solve_s),
+                _ => "–".into(),
+            },
         );
     }
     if let Some(note) = &c.ngsolve_note {
@@ -549,7 +553,7 @@ mod tests {
         };
         let mut s = String::new();
         ngsolve_case(&mut s, &c);
-        assert!(s.contains("| 16³ | 14739 | 5.600e-5 | 0.100 | 0.050 (Jacobi, 44; CG alone 0.045) | 3.500 | 5.610e-5 | 0.300 | 0.060 (45) | 0.700 |"), "{s}");
+        assert!(s.contains("| 16³ | 14739 | 5.600e-5 | 0.100 | 0.050 (Jacobi, 44; CG alone 0.045) | 3.500 | 5.610e-5 | 0.300 | 0.060 (45) | 0.700 | 1.20× |"), "{s}");
         assert!(
             s.contains("solve 1.25× at L2 = 5.60e-5; whole (assembly + solve) none"),
             "{s}"
