@@ -393,10 +393,12 @@ pub fn preconditioners(case: Case) -> Vec<PreconditionerKind> {
             PreconditionerKind::Jacobi,
             PreconditionerKind::BlockJacobi { block_size: 3 },
             PreconditionerKind::Ssor { omega: 1.0 },
+            PreconditionerKind::Ic0,
         ],
         Case::Darcy => vec![
             PreconditionerKind::Jacobi,
             PreconditionerKind::Ssor { omega: 1.0 },
+            PreconditionerKind::Ic0,
         ],
     }
 }

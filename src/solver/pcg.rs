@@ -78,6 +78,8 @@ pub enum PreconditionerKind {
         /// Relaxation factor ω (1 = symmetric Gauss–Seidel).
         omega: f64,
     },
+    /// Incomplete Cholesky without fill, IC(0), diagonally shifted on breakdown.
+    Ic0,
 }
 
 impl PreconditionerKind {
@@ -89,6 +91,7 @@ impl PreconditionerKind {
                 format!("block Jacobi ({block_size}×{block_size})")
             }
             PreconditionerKind::Ssor { omega } => format!("SSOR (ω = {omega})"),
+            PreconditionerKind::Ic0 => "IC(0)".into(),
         }
     }
 }
@@ -298,6 +301,150 @@ impl Preconditioner for Ssor {
     }
 }
 
+/// Incomplete Cholesky factorization without fill, M = L Lᵀ with L on the pattern of the lower
+/// triangle of K (Meijerink & van der Vorst 1977; Saad §10.3.2), computed left-looking column
+/// by column:
+///
+/// ```text
+///     L_jj = sqrt(K_jj (1 + α) − Σ_{k<j} L_jk²),   L_ij = (K_ij − Σ_{k<j} L_ik L_jk) / L_jj,
+/// ```
+///
+/// updates outside the pattern dropped. IC(0) exists for M-matrices; for others (Q1
+/// elasticity) a pivot may be ≤ 0: the factorization is restarted with the diagonal shift
+/// α = 1e-3, 1e-2, 0.1, 1 (Manteuffel 1980) and fails with an error beyond.
+#[derive(Debug, Clone)]
+pub struct Ic0 {
+    /// L in CSC form, diagonal first in every column.
+    l: CscMatrix,
+    /// The diagonal shift α that succeeded.
+    pub shift: f64,
+}
+
+const NONE: usize = usize::MAX;
+
+impl Ic0 {
+    /// Factorize the symmetric `a` (full storage, sorted rows).
+    pub fn new(a: &CscMatrix) -> Result<Self> {
+        let n = a.n;
+        // Lower triangle (rows ≥ j) of every column; the diagonal must be present.
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            let s = a.col_ptr[j]
+                + a.row_idx[a.col_ptr[j]..a.col_ptr[j + 1]].partition_point(|&i| i < j);
+            if s == a.col_ptr[j + 1] || a.row_idx[s] != j {
+                return Err(Error::numerical(
+                    "IC(0) preconditioner",
+                    format!("diagonal entry {j} missing from the pattern"),
+                ));
+            }
+            row_idx.extend_from_slice(&a.row_idx[s..a.col_ptr[j + 1]]);
+            values.extend_from_slice(&a.values[s..a.col_ptr[j + 1]]);
+            col_ptr.push(row_idx.len());
+        }
+        let lower = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let mut last = String::new();
+        for shift in [0.0, 1e-3, 1e-2, 0.1, 1.0] {
+            match Self::factor(&lower, shift) {
+                Ok(l) => return Ok(Ic0 { l, shift }),
+                Err(e) => last = e,
+            }
+        }
+        Err(Error::numerical(
+            "IC(0) preconditioner",
+            format!("breakdown even with diagonal shift 1: {last}"),
+        ))
+    }
+
+    fn factor(lower: &CscMatrix, shift: f64) -> std::result::Result<CscMatrix, String> {
+        let n = lower.n;
+        let mut l = lower.clone();
+        for j in 0..n {
+            l.values[l.col_ptr[j]] *= 1.0 + shift;
+        }
+        let mut w = vec![0.0; n];
+        let mut mark = vec![NONE; n];
+        // head[j]: columns k < j whose next unused entry is in row j; next_in[k]: the list link;
+        // first[k]: position of that entry in column k.
+        let mut head = vec![NONE; n];
+        let mut next_in = vec![NONE; n];
+        let mut first = vec![0usize; n];
+        for j in 0..n {
+            let (s, e) = (l.col_ptr[j], l.col_ptr[j + 1]);
+            for p in s..e {
+                w[l.row_idx[p]] = l.values[p];
+                mark[l.row_idx[p]] = j;
+            }
+            let mut k = head[j];
+            while k != NONE {
+                let k_next = next_in[k];
+                let p = first[k];
+                let ljk = l.values[p];
+                for q in p..l.col_ptr[k + 1] {
+                    let i = l.row_idx[q];
+                    if mark[i] == j {
+                        w[i] -= l.values[q] * ljk;
+                    }
+                }
+                if p + 1 < l.col_ptr[k + 1] {
+                    first[k] = p + 1;
+                    let r = l.row_idx[p + 1];
+                    next_in[k] = head[r];
+                    head[r] = k;
+                }
+                k = k_next;
+            }
+            let d = w[j];
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(format!("pivot {j} = {d:e} with shift {shift}"));
+            }
+            let ljj = d.sqrt();
+            l.values[s] = ljj;
+            for p in s + 1..e {
+                l.values[p] = w[l.row_idx[p]] / ljj;
+            }
+            if s + 1 < e {
+                first[j] = s + 1;
+                let r = l.row_idx[s + 1];
+                next_in[j] = head[r];
+                head[r] = j;
+            }
+        }
+        Ok(l)
+    }
+}
+
+impl Preconditioner for Ic0 {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        let l = &self.l;
+        z.copy_from_slice(r);
+        // L y = r, column-oriented.
+        for j in 0..l.n {
+            let s = l.col_ptr[j];
+            let yj = z[j] / l.values[s];
+            z[j] = yj;
+            for p in s + 1..l.col_ptr[j + 1] {
+                z[l.row_idx[p]] -= l.values[p] * yj;
+            }
+        }
+        // Lᵀ z = y: row i of Lᵀ is column i of L.
+        for i in (0..l.n).rev() {
+            let s = l.col_ptr[i];
+            let mut v = z[i];
+            for p in s + 1..l.col_ptr[i + 1] {
+                v -= l.values[p] * z[l.row_idx[p]];
+            }
+            z[i] = v / l.values[s];
+        }
+    }
+}
+
 /// Build the preconditioner of `kind` for the symmetric matrix `a`; `groups` (one id per
 /// unknown, e.g. the vertex) refines the block Jacobi blocks, see [`BlockJacobi::with_groups`].
 pub fn build_preconditioner(
@@ -312,6 +459,7 @@ pub fn build_preconditioner(
             None => Box::new(BlockJacobi::new(a, block_size)?),
         },
         PreconditionerKind::Ssor { omega } => Box::new(Ssor::new(a, omega)?),
+        PreconditionerKind::Ic0 => Box::new(Ic0::new(a)?),
     })
 }
 
@@ -741,7 +889,8 @@ mod tests {
     /// drift from it by round-off only, ~1e-15 cond), and the error ‖x − x*‖ ≤ cond(K) · rel_tol ·
     /// ‖x*‖ with cond(K) ≤ 12/(2 − 2 cos(π/(m+1)))·(1.6/0.7) ≈ 480 for m = 10, 3 components.
     /// Iteration counts: block Jacobi (the exact 3×3 point block C ⊗ 6) needs fewer iterations
-    /// than point Jacobi, whose M ignores C; SSOR fewer than both.
+    /// than point Jacobi, whose M ignores C; SSOR and IC(0) (which contain the block and the
+    /// neighbour couplings) fewer than block Jacobi.
     #[test]
     fn solves_a_laplacian_with_known_solution() {
         let (m, comps) = (10, 3);
@@ -758,6 +907,7 @@ mod tests {
             PreconditionerKind::Jacobi,
             PreconditionerKind::BlockJacobi { block_size: 3 },
             PreconditionerKind::Ssor { omega: 1.0 },
+            PreconditionerKind::Ic0,
         ] {
             let pre = build_preconditioner(&a, kind, None).unwrap();
             let mut x = vec![0.0; a.n];
@@ -775,7 +925,15 @@ mod tests {
             assert!(err < 480.0 * 1e-10, "{kind:?}: error {err:e}");
             its.push(info.iterations);
         }
-        eprintln!("PCG iterations on the 10³×3 Laplacian (Jacobi, block Jacobi, SSOR): {its:?}");
+        eprintln!(
+            "PCG iterations on the 10³×3 Laplacian (Jacobi, block Jacobi, SSOR, IC(0)): {its:?}"
+        );
+        assert!(
+            its[3] < its[1],
+            "IC(0) {} vs block Jacobi {}",
+            its[3],
+            its[1]
+        );
         assert!(
             its[1] < its[0],
             "block Jacobi {} vs Jacobi {}",
@@ -788,6 +946,40 @@ mod tests {
             its[2],
             its[1]
         );
+    }
+
+    /// IC(0) of a tridiagonal matrix has no dropped fill: it is the exact Cholesky factor, and
+    /// PCG converges in one iteration (to round-off).
+    #[test]
+    fn ic0_of_a_tridiagonal_matrix_is_exact() {
+        // 1D Laplacian 20 × 20 (tridiagonal).
+        let n: usize = 20;
+        let mut col_ptr = vec![0];
+        let (mut row_idx, mut values) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in j.saturating_sub(1)..(j + 2).min(n) {
+                row_idx.push(i);
+                values.push(if i == j { 2.0 } else { -1.0 });
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let ic = Ic0::new(&a).unwrap();
+        assert_eq!(ic.shift, 0.0, "an M-matrix needs no shift");
+        let mut b = vec![0.0; n];
+        a.mul_vec(&exact(n), &mut b);
+        let mut x = vec![0.0; n];
+        let params = PcgParams {
+            rel_tol: 1e-12,
+            max_iterations: 5,
+        };
+        let info = pcg(&a, &b, &mut x, &ic, &params).unwrap();
+        assert_eq!(info.iterations, 1);
     }
 
     /// Too few iterations: an error naming the residual, not a panic or a silent result.
