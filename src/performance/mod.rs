@@ -24,7 +24,8 @@ use std::time::Instant;
 pub struct PerformanceOptions {
     /// Output folder.
     pub out_dir: PathBuf,
-    /// The ~2 min variant: levels 0–1, two Buckley–Leverett levels, very short runs.
+    /// The ~2 min variant: levels 0–1, two Buckley–Leverett levels, very short runs, the two
+    /// smallest levels of the NGSolve and two-phase work–precision studies.
     pub quick: bool,
 }
 
