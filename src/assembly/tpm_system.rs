@@ -185,6 +185,11 @@ pub struct TpmSystem<'a> {
 /// every assembly.
 pub const MECHANICS_CACHE_BYTES: usize = 2 << 30;
 
+/// The values of per-cell results in cell order, or the error of the first failing cell.
+fn first_error<T>(per_cell: Vec<Result<T>>) -> Result<Vec<T>> {
+    per_cell.into_iter().collect()
+}
+
 /// Vertices of the boundary faces carrying `tag` (via the per-corner boundary pieces).
 fn tag_vertices(geometry: &BoxGeometry, tag: u32, n_vertices: usize) -> Vec<usize> {
     let mut mark = vec![false; n_vertices];
@@ -218,10 +223,15 @@ impl<'a> TpmSystem<'a> {
         }
         let pattern = BlockPattern::new(mesh, dofs.block);
         let needs_quadrature = dofs.u.is_some();
+        // Per-cell set-up in parallel; collected in cell order, the first failing cell in
+        // cell order reported (independent of the number of threads).
         let quadrature = if needs_quadrature {
-            (0..mesh.cells.len())
-                .map(|c| cell_quadrature(mesh, c, 2))
-                .collect::<Result<Vec<_>>>()?
+            first_error(
+                (0..mesh.cells.len())
+                    .into_par_iter()
+                    .map(|c| cell_quadrature(mesh, c, 2))
+                    .collect(),
+            )?
         } else {
             Vec::new()
         };
@@ -229,6 +239,7 @@ impl<'a> TpmSystem<'a> {
             && mesh.cells.len().saturating_mul(MechanicsElement::BYTES) <= MECHANICS_CACHE_BYTES
         {
             (0..mesh.cells.len())
+                .into_par_iter()
                 .map(|c| {
                     let lame = problem.materials[mesh.material[c] as usize].lame;
                     MechanicsElement::new(&quadrature[c], lame.mu_pa, lame.lambda_pa)
@@ -238,9 +249,12 @@ impl<'a> TpmSystem<'a> {
             Vec::new()
         };
         let scv_quadrature = if problem.sources.is_some() {
-            (0..mesh.cells.len())
-                .map(|c| scv_quadrature(mesh, c))
-                .collect::<Result<Vec<_>>>()?
+            first_error(
+                (0..mesh.cells.len())
+                    .into_par_iter()
+                    .map(|c| scv_quadrature(mesh, c))
+                    .collect(),
+            )?
         } else {
             Vec::new()
         };

@@ -268,24 +268,36 @@ impl BoxGeometry {
     /// Precompute scv volumes, box volumes, interior and boundary scvfs of `mesh`.
     /// Errors: an inverted/degenerate cell (named), or a boundary face out of range.
     pub fn new(mesh: &HexMesh) -> Result<Self> {
+        use rayon::prelude::*;
         let nc = mesh.cells.len();
+        // Per-cell geometry in parallel (pure functions of the cell's corners, collected in
+        // cell order); the box volumes are then summed serially in cell order and the first
+        // bad cell in cell order is reported, so nothing depends on the number of threads.
+        let per_cell: Vec<Result<([f64; 8], [Scvf; 12])>> = (0..nc)
+            .into_par_iter()
+            .map(|c| {
+                let x = mesh.cell_coords(c);
+                let det = q1::min_corner_det_j(&x);
+                if det.is_nan() || det <= 0.0 {
+                    return Err(Error::Mesh {
+                        message: format!(
+                            "cell {c} is inverted or degenerate (min det J = {det:e} m³)"
+                        ),
+                    });
+                }
+                Ok((scv_volumes(&x), cell_scvfs(&x, c)?))
+            })
+            .collect();
+        let mut box_volume = vec![0.0; mesh.vertices.len()];
         let mut scv_volume = Vec::with_capacity(nc);
         let mut scvf = Vec::with_capacity(nc);
-        let mut box_volume = vec![0.0; mesh.vertices.len()];
-        for c in 0..nc {
-            let x = mesh.cell_coords(c);
-            let det = q1::min_corner_det_j(&x);
-            if det.is_nan() || det <= 0.0 {
-                return Err(Error::Mesh {
-                    message: format!("cell {c} is inverted or degenerate (min det J = {det:e} m³)"),
-                });
-            }
-            let v = scv_volumes(&x);
+        for (c, cell) in per_cell.into_iter().enumerate() {
+            let (v, f) = cell?;
             for k in 0..8 {
                 box_volume[mesh.cells[c][k]] += v[k];
             }
             scv_volume.push(v);
-            scvf.push(cell_scvfs(&x, c)?);
+            scvf.push(f);
         }
         let mut boundary_scvf = Vec::with_capacity(4 * mesh.boundary_faces.len());
         for bf in &mesh.boundary_faces {
