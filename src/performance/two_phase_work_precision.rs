@@ -8,13 +8,12 @@
 
 use crate::error::Result;
 use crate::mesh::structured_box;
-use crate::verification::mms::{run_mms_on, two_phase_setup_dim, CementModel, Stepping};
+use crate::verification::mms::{
+    run_mms_on, two_phase_setup_dim, CementModel, Stepping, MMS_DT_S as DT_S,
+    MMS_T_END_S as T_END_S,
+};
 use manufactured::{Dimension, TimeLaw};
 use serde::Serialize;
-
-/// Step [s] and final time [s] of the verification case.
-const DT_S: f64 = 0.5;
-const T_END_S: f64 = 1.0;
 
 /// One level.
 #[derive(Debug, Clone, Serialize)]

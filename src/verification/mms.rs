@@ -515,8 +515,8 @@ pub const BALANCE_NOTE: &str = "per step and phase: |storage + deformation + out
 
 /// Time stepping of the spatial MMS studies: fields linear in t (`TimeLaw::Linear`), so
 /// implicit Euler is exact in time; two steps of 0.5 s to t = 1 s.
-const MMS_DT_S: f64 = 0.5;
-const MMS_T_END_S: f64 = 1.0;
+pub const MMS_DT_S: f64 = 0.5;
+pub const MMS_T_END_S: f64 = 1.0;
 
 /// `mms-biot`: gates u L2 ≥ 1.8 and p L2 ≥ 1.8 (Q1 u, box p: second order, §6.3).
 pub fn biot(quick: bool) -> Result<CaseReport> {
