@@ -151,6 +151,17 @@ impl Cpr {
         })
     }
 
+    /// The pressure stage in use.
+    pub fn pressure_stage(&self) -> PressureStage {
+        self.stage
+    }
+
+    /// Use `stage` from the next [`Self::factor`] on (e.g. the exact stage when GMRES does not
+    /// converge with ILU(0) even after a fresh set-up).
+    pub fn set_pressure_stage(&mut self, stage: PressureStage) {
+        self.stage = stage;
+    }
+
     /// Set up both stages from the values of `a` (same pattern as at construction), whose
     /// rows carry the scale `row_scale` (A = D_r J D_x, `row_scale` = D_r).
     pub fn factor(&mut self, a: &CscMatrix, row_scale: &[f64]) -> Result<()> {

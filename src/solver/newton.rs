@@ -16,7 +16,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use super::block_preconditioner::BlockPreconditioner;
-use super::cpr::Cpr;
+use super::cpr::{Cpr, PressureStage};
 use super::csc_matrix::CscMatrix;
 use super::gmres::{gmres, GmresInfo, GmresParams};
 use super::sparse_lu::SparseLu;
@@ -393,13 +393,23 @@ impl Newton {
     }
 
     /// GMRES with the CPR preconditioner, refactorized at the start of a solve, when GMRES
-    /// degrades and when it fails; the monolithic LU is the last resort.
+    /// degrades and when it fails; when it fails with a fresh set-up, the CPR switches to its
+    /// exact pressure stage for good; the monolithic LU is the last resort.
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let n = rhs.len();
         let params = self.krylov_params();
-        for attempt in 0..2 {
+        for attempt in 0..3 {
             if self.lu_row_scale.is_empty() || self.refactor_next || attempt > 0 {
                 let cpr = self.cpr.as_mut().expect("CPR preconditioner");
+                if attempt == 2 {
+                    // GMRES failed even with a fresh ILU(0) pressure stage (a long, thin
+                    // domain, where ILU(0) of the pressure Laplacian is weak): use the exact
+                    // pressure stage from now on, before the monolithic LU.
+                    if cpr.pressure_stage() == PressureStage::Direct {
+                        break;
+                    }
+                    cpr.set_pressure_stage(PressureStage::Direct);
+                }
                 if cpr.factor(&self.jac, &self.row_scale).is_err() {
                     break;
                 }
