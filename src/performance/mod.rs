@@ -66,7 +66,7 @@ impl Plan {
                 buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
                 cylinder_levels: vec![0, 1, 2],
                 lu_max_dofs: 50_000,
-                newton_max_dofs: 50_000,
+                newton_max_dofs: 120_000,
                 run_volume_m3: 2e-7,
                 ngsolve: ngsolve_work_precision::NgsolvePlan::new(false),
                 two_phase_levels: vec![8, 16, 32, 64],
