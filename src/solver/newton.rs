@@ -196,6 +196,14 @@ impl From<NewtonError> for Error {
     }
 }
 
+/// The a posteriori error estimate may end the iteration only when the residual is also this
+/// fraction of its tolerance: the update test protects the volume balance (a run's balance
+/// closes to about the residual tolerance per step), and stopping on the estimate at a
+/// residual just below tolerance left balance defects of 1.3e-10 and 1.8e-10 in two stress
+/// cases (gate 1e-10); in the quadratic regime where the estimate saves an iteration the
+/// residual is far smaller (1e-14 to 1e-16 on the benchmark).
+const ESTIMATE_RESIDUAL_FACTOR: f64 = 1e-2;
+
 /// Reusable Newton solver state (Jacobian storage, LU with its symbolic analysis, work vectors).
 #[derive(Debug)]
 pub struct Newton {
@@ -554,7 +562,8 @@ impl Newton {
             if res_inf <= self.params.residual_tol
                 && (info.iterations == 0
                     || update_inf <= self.params.update_tol
-                    || error_estimate <= self.params.update_tol)
+                    || (error_estimate <= self.params.update_tol
+                        && res_inf <= ESTIMATE_RESIDUAL_FACTOR * self.params.residual_tol))
             {
                 info.residual_norm = res_inf;
                 info.update_norm = if info.iterations == 0 {
