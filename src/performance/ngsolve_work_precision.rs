@@ -40,7 +40,6 @@ use crate::solver::pcg::{
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::Command;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -642,22 +641,13 @@ fn run_ngsolve(
         path: params.clone(),
         source: e,
     })?;
-    let script = crate::verification::crosscheck::reference_dir().join("ngsolve_work_precision.py");
-    let status = Command::new(python)
-        .arg(&script)
-        .arg(&params)
-        .arg(&out)
-        .env("OMP_NUM_THREADS", "1")
-        .env("OPENBLAS_NUM_THREADS", "1")
-        .env("MKL_NUM_THREADS", "1")
-        .output()
-        .map_err(|e| Error::numerical("NGSolve reference run", e.to_string()))?;
-    if !status.status.success() {
-        return Err(Error::numerical(
-            "NGSolve reference run",
-            String::from_utf8_lossy(&status.stderr).to_string(),
-        ));
-    }
+    super::work_precision::run_reference_script(
+        python,
+        "ngsolve_work_precision.py",
+        &params,
+        &out,
+        "NGSolve reference run",
+    )?;
     crate::verification::crosscheck::read_reference(
         dir,
         &format!("ngsolve_wp_{}.json", case.name()),

@@ -67,6 +67,35 @@ fn l1_error(
     Ok(e)
 }
 
+/// Run the reference script `script` (in verification/reference/) as `python script PARAMS OUT`
+/// on one thread (OpenMP, OpenBLAS and MKL pinned to 1); a failure names `what` and carries the
+/// script's standard error.
+pub fn run_reference_script(
+    python: &Path,
+    script: &str,
+    params: &Path,
+    out: &Path,
+    what: &str,
+) -> Result<()> {
+    let script = crate::verification::crosscheck::reference_dir().join(script);
+    let status = Command::new(python)
+        .arg(&script)
+        .arg(params)
+        .arg(out)
+        .env("OMP_NUM_THREADS", "1")
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("MKL_NUM_THREADS", "1")
+        .output()
+        .map_err(|e| Error::numerical(what, e.to_string()))?;
+    if !status.status.success() {
+        return Err(Error::numerical(
+            what,
+            String::from_utf8_lossy(&status.stderr).to_string(),
+        ));
+    }
+    Ok(())
+}
+
 /// Run FiPy at `levels` in `dir`: the cross-check's parameters with these levels, one thread.
 fn run_fipy(python: &Path, levels: &[usize], dir: &Path) -> Result<serde_json::Value> {
     bl_case::write_inputs(dir)?;
@@ -81,22 +110,13 @@ fn run_fipy(python: &Path, levels: &[usize], dir: &Path) -> Result<serde_json::V
     v["levels"] = serde_json::json!(levels);
     std::fs::write(&params, v.to_string()).map_err(io)?;
     let out = dir.join("fipy_work_precision.json");
-    let script = crate::verification::crosscheck::reference_dir().join("fipy_buckley_leverett.py");
-    let status = Command::new(python)
-        .arg(&script)
-        .arg(&params)
-        .arg(&out)
-        .env("OMP_NUM_THREADS", "1")
-        .env("OPENBLAS_NUM_THREADS", "1")
-        .env("MKL_NUM_THREADS", "1")
-        .output()
-        .map_err(|e| Error::numerical("FiPy reference run", e.to_string()))?;
-    if !status.status.success() {
-        return Err(Error::numerical(
-            "FiPy reference run",
-            String::from_utf8_lossy(&status.stderr).to_string(),
-        ));
-    }
+    run_reference_script(
+        python,
+        "fipy_buckley_leverett.py",
+        &params,
+        &out,
+        "FiPy reference run",
+    )?;
     crate::verification::crosscheck::read_reference(dir, "fipy_work_precision.json")
 }
 
