@@ -262,6 +262,11 @@ impl BlockIlu0 {
     /// x = (L U)⁻¹ b with the last factorization.
     pub fn solve(&self, b: &[f64], x: &mut [f64]) {
         x.copy_from_slice(b);
+        self.solve_in_place(x);
+    }
+
+    /// x ← (L U)⁻¹ x with the last factorization.
+    pub fn solve_in_place(&self, x: &mut [f64]) {
         match self.bs {
             1 => self.sweeps::<1>(x),
             2 => self.sweeps::<2>(x),

@@ -159,7 +159,7 @@ impl BlockPreconditioner {
             self.a11.fill(jac);
             self.scale11 = self.g1.iter().map(|&i| row_scale[i]).collect();
             let c11: Vec<f64> = self.g1.iter().map(|&i| var_scale[i]).collect();
-            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11, false);
+            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11);
             if self.chol11.is_none() {
                 self.lu11.factor(&self.a11.m)?;
             }
@@ -175,11 +175,14 @@ impl BlockPreconditioner {
         Ok(())
     }
 
-    /// Load the current coupling block A₁₂ and flow block A₂₂ from the scaled matrix (before
+    /// Load the current coupling block A₁₂ and (with CPR) flow block A₂₂ from the scaled matrix (before
     /// applying).
     pub fn update_coupling(&mut self, jac: &CscMatrix) {
         self.a12.fill(jac);
-        self.a22_now.fill(jac);
+        if self.cpr22.is_some() {
+            // Only the inner flow solve of `apply_inner` uses the current flow block.
+            self.a22_now.fill(jac);
+        }
     }
 
     /// True when the flow block is preconditioned by CPR (then [`Self::apply_inner`] applies).

@@ -192,10 +192,7 @@ impl Cpr {
             })
             .collect();
         match self.stage {
-            PressureStage::Ilu0 => {
-                let rp = dp.clone();
-                self.pressure_ilu.solve(&rp, &mut dp);
-            }
+            PressureStage::Ilu0 => self.pressure_ilu.solve_in_place(&mut dp),
             PressureStage::Direct => self.lu.solve_in_place(&mut dp)?,
         }
         // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
