@@ -1046,7 +1046,7 @@ mod tests {
         };
         let t: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
         let mut y_ref = t.clone();
-        SymmetricSolve::new(&a, &r, &c, false)
+        SymmetricSolve::new(&a, &r, &c)
             .unwrap()
             .solve(&mut y_ref, &r)
             .unwrap();

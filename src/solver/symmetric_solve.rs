@@ -8,9 +8,8 @@
 //!     z_f = w_f / K_ff,   K_free z = w − K_{·f} z_f,   w = R⁻¹ t,   y = C⁻¹ z.
 //! ```
 //!
-//! Used for the elasticity block (K exactly symmetric: checked to 1e-10 relative); with
-//! `symmetrize`, the symmetric part ½(K + Kᵀ) of a nearly symmetric matrix can serve as a
-//! preconditioner (not for CPR's pressure system, whose symmetric part is indefinite across
+//! Used for the elasticity block (K exactly symmetric: checked to 1e-10 relative; not for
+//! CPR's pressure system, which is not symmetric and whose symmetric part is indefinite across
 //! cement fronts, see `cpr.rs`). A Cholesky factorization keeps the fill of the vertex graph,
 //! far below that of an LU with partial pivoting.
 
@@ -31,16 +30,10 @@ pub struct SymmetricSolve {
 }
 
 impl SymmetricSolve {
-    /// Build from the scaled matrix `a` with its row and column scales. Without `symmetrize`,
-    /// None when K is not symmetric to 1e-10 relative; with it, ½(K + Kᵀ) of the free part is
-    /// used. None also when a transposed entry is missing from the pattern or the (symmetric
-    /// part of the) matrix is not positive definite.
-    pub fn new(
-        a: &CscMatrix,
-        row_scale: &[f64],
-        col_scale: &[f64],
-        symmetrize: bool,
-    ) -> Option<Self> {
+    /// Build from the scaled matrix `a` with its row and column scales. None when K is not
+    /// symmetric to 1e-10 relative, when a transposed entry is missing from the pattern or when
+    /// the matrix is not positive definite.
+    pub fn new(a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> Option<Self> {
         let n = a.n;
         let k = |i: usize, j: usize, v: f64| v / (row_scale[i] * col_scale[j]);
         let mut off_diag = vec![false; n];
@@ -82,12 +75,12 @@ impl SymmetricSolve {
                 }
                 let t = a.position(j, i)?;
                 let vt = k(j, i, a.values[t]);
-                if !symmetrize && (v - vt).abs() > 1e-10 * max_abs {
+                if (v - vt).abs() > 1e-10 * max_abs {
                     return None;
                 }
                 if i >= j {
                     row_idx.push(i);
-                    values.push(if symmetrize { 0.5 * (v + vt) } else { v });
+                    values.push(v);
                 }
             }
             col_ptr.push(row_idx.len());
@@ -172,28 +165,16 @@ mod tests {
         let mut lu = SparseLu::new();
         lu.factor(&a).unwrap();
         lu.solve_in_place(&mut y_lu).unwrap();
-        let sym = SymmetricSolve::new(&a, &r, &c, false).expect("symmetric after unscaling");
+        let sym = SymmetricSolve::new(&a, &r, &c).expect("symmetric after unscaling");
         let mut y = t.clone();
         sym.solve(&mut y, &r).unwrap();
         for (u, v) in y.iter().zip(&y_lu) {
             assert!((u - v).abs() < 1e-12 * n as f64 * n as f64, "{u} vs {v}");
         }
-        // A non-symmetric K is refused unless symmetrized; symmetrized, it solves with the
-        // symmetric part, which differs from A⁻¹ t (so the answer must differ from the LU's).
+        // A non-symmetric K is refused.
         let mut b = a.clone();
         let p = b.position(2, 3).unwrap();
         b.values[p] *= 1.5;
-        assert!(SymmetricSolve::new(&b, &r, &c, false).is_none());
-        let half = SymmetricSolve::new(&b, &r, &c, true).expect("SPD symmetric part");
-        let mut yb = t.clone();
-        half.solve(&mut yb, &r).unwrap();
-        let mut yb_lu = t.clone();
-        lu.factor(&b).unwrap();
-        lu.solve_in_place(&mut yb_lu).unwrap();
-        let diff = yb
-            .iter()
-            .zip(&yb_lu)
-            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
-        assert!(diff > 1e-6, "symmetric part used: {diff}");
+        assert!(SymmetricSolve::new(&b, &r, &c).is_none());
     }
 }
