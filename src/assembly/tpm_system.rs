@@ -49,6 +49,27 @@ pub struct PhaseRates {
     pub source: f64,
 }
 
+impl PhaseRates {
+    /// Relative volume-balance defect `|storage + deformation + outflow − injection − source|`
+    /// over the sum of the magnitudes of those terms (Δt cancels); 0 when every term vanishes,
+    /// +∞ for a non-zero (or NaN) defect without any volume term.
+    pub fn relative_defect(&self) -> f64 {
+        let defect = self.storage + self.deformation + self.outflow - self.injection - self.source;
+        let scale = self.storage.abs()
+            + self.deformation.abs()
+            + self.outflow.abs()
+            + self.injection.abs()
+            + self.source.abs();
+        if scale > 0.0 {
+            defect.abs() / scale
+        } else if defect == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// A quadrature point inside one sub-control volume (for volume sources): position [m] and
 /// weight × det J [m³].
 #[derive(Debug, Clone, Copy, Default)]
@@ -939,6 +960,15 @@ impl NonlinearSystem for TpmSystem<'_> {
         jacobian: Option<&mut CscMatrix>,
     ) -> Result<()> {
         self.assemble(x, r, jacobian)
+    }
+
+    /// The largest relative volume-balance defect over the phases, at the last evaluated state.
+    fn balance_defect(&self) -> f64 {
+        let phases = if self.dofs.s.is_some() { 2 } else { 1 };
+        self.rates[..phases]
+            .iter()
+            .map(PhaseRates::relative_defect)
+            .fold(0.0, f64::max)
     }
 
     fn jacobian_pattern(&self) -> CscMatrix {

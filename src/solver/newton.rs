@@ -1,5 +1,6 @@
 //! Damped Newton method on a scaled monolithic system, with a residual-based backtracking line
-//! search and a problem-supplied step limit (used for saturation updates).
+//! search (non-monotone: a trial is compared with the largest residual of the last few
+//! iterates) and a problem-supplied step limit (used for saturation updates).
 //!
 //! Scaling: the system supplies a reference magnitude per unknown (`D_x`, e.g. a reference
 //! pressure for p, 1 for s); at the first Jacobian of each solve Newton sets the row scale
@@ -61,6 +62,12 @@ pub trait NonlinearSystem {
     fn flow_blocks(&self) -> Option<(usize, usize)> {
         None
     }
+    /// Relative conservation defect of the state last evaluated (for a system of balance
+    /// equations: |net volume change − sources| over the sum of the magnitudes of its terms),
+    /// an extra convergence test (`NewtonParams::balance_tol`). Default 0: no such test.
+    fn balance_defect(&self) -> f64 {
+        0.0
+    }
     /// Optional split of the unknowns into two groups (true = group 1, e.g. mechanics) for the
     /// block preconditioner of the lagged strategy. Default: no split.
     fn block_split(&self) -> Option<Vec<bool>> {
@@ -80,6 +87,25 @@ pub struct NewtonParams {
     pub max_iterations: u32,
     /// Maximum step halvings in the line search.
     pub max_backtracks: u32,
+    /// Tolerance on the system's relative conservation defect
+    /// ([`NonlinearSystem::balance_defect`]), tested with the residual and update: the row
+    /// scaling measures each equation against its largest terms, which for a mobile resident
+    /// fluid can exceed the step's volume changes by 10⁵, so scaled residuals of 10⁻¹⁵ still
+    /// left per-step balance defects of 3e-10 (Buckley–Leverett, viscosity ratio 1000) and
+    /// of 5.7e-9 in the air of the foam benchmark. Default 1e-10, the per-step balance the
+    /// runs promise: the benchmark's air balance sits at a round-off floor of 3e-11 to 7e-11
+    /// per step, so 1e-11 forced iterations down to round-off (rigid run 84 → 97 steps). Not
+    /// required once the update is below round-off ([`ROUNDOFF_UPDATE`]), where further
+    /// iterations cannot change the state.
+    pub balance_tol: f64,
+    /// Accepted iterates the (non-monotone) line search compares with: a trial point passes
+    /// the Armijo test `‖r(x + α dx)‖ ≤ (1 − 10⁻⁴ α) max(‖r‖ of the last M iterates)`
+    /// (Grippo, Lampariello & Lucidi, SIAM J. Numer. Anal. 23, 1986). M = 1 is the monotone
+    /// test. Default 3: on the foam benchmark the monotone test repeatedly cut full steps to
+    /// α = 1/4 where the residual rose only briefly at the cement front (rigid run, without
+    /// the balance test: 91 steps with 11 rejected, 837 iterations; with M = 3, 63 steps,
+    /// none rejected, 511 iterations; M = 5 and 10 no better).
+    pub line_search_memory: u32,
     /// Linear solves: `cpr` (default: GMRES preconditioned by the two-stage CPR preconditioner
     /// of the flow unknowns, inside the mechanics/flow block preconditioner for coupled
     /// systems; refreshed only when GMRES needs more than `refactor_krylov_iterations`),
@@ -113,6 +139,8 @@ impl Default for NewtonParams {
             update_tol: 1e-8,
             max_iterations: 20,
             max_backtracks: 10,
+            line_search_memory: 3,
+            balance_tol: 1e-10,
             linear_solver: LinearSolverChoice::Cpr,
             refactor_krylov_iterations: 8,
             krylov_rel_tol: 1e-7,
@@ -203,6 +231,10 @@ impl From<NewtonError> for Error {
 /// cases (gate 1e-10); in the quadratic regime where the estimate saves an iteration the
 /// residual is far smaller (1e-14 to 1e-16 on the benchmark).
 const ESTIMATE_RESIDUAL_FACTOR: f64 = 1e-2;
+
+/// A scaled update below which the state no longer changes but by round-off (a few ulps of
+/// unknowns of order one): the balance test is then waived, as iterating cannot help.
+pub const ROUNDOFF_UPDATE: f64 = 1e-13;
 
 /// Reusable Newton solver state (Jacobian storage, LU with its symbolic analysis, work vectors).
 #[derive(Debug)]
@@ -553,13 +585,18 @@ impl Newton {
         let mut update_inf = f64::INFINITY;
         // Estimated scaled distance of the current iterate from the solution (see below).
         let mut error_estimate = f64::INFINITY;
+        // Scaled residual 2-norms of the accepted iterates (the non-monotone line search).
+        let mut history: Vec<f64> = vec![res_2];
         loop {
             // The update test is kept even when the residual is far below its tolerance: the
             // row scaling measures each equation against its largest terms, and small terms
             // (the volume balance of a low-permeability, short step) still move in the next
             // iteration (measured in `equal-order`: 9e-10 balance defect after one iteration
             // with a scaled residual of 4e-18).
+            let balanced = system.balance_defect() <= self.params.balance_tol
+                || (info.iterations > 0 && update_inf <= ROUNDOFF_UPDATE);
             if res_inf <= self.params.residual_tol
+                && balanced
                 && (info.iterations == 0
                     || update_inf <= self.params.update_tol
                     || (error_estimate <= self.params.update_tol
@@ -613,7 +650,11 @@ impl Newton {
                 info.assembly_seconds += clock.elapsed().as_secs_f64();
                 info.evaluations += 1;
                 let trial_2 = norm2_scaled(&r_trial, &self.row_scale);
-                if trial_2.is_finite() && trial_2 <= (1.0 - 1e-4 * alpha) * res_2 {
+                let memory = self.params.line_search_memory.max(1) as usize;
+                let reference = history[history.len().saturating_sub(memory)..]
+                    .iter()
+                    .fold(res_2, |m, &v| m.max(v));
+                if trial_2.is_finite() && trial_2 <= (1.0 - 1e-4 * alpha) * reference {
                     accepted = true;
                     break;
                 }
@@ -655,6 +696,7 @@ impl Newton {
             std::mem::swap(&mut r, &mut r_trial);
             res_inf = norm_inf_scaled(&r, &self.row_scale);
             res_2 = norm2_scaled(&r, &self.row_scale);
+            history.push(res_2);
             if self.trace {
                 // Where the largest scaled update and residual are (dof index and value).
                 let argmax = |v: &[f64], w: &[f64]| {
@@ -673,8 +715,8 @@ impl Newton {
                     x[iu], alpha * dx[iu], x[ir]
                 );
                 eprintln!(
-                    "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), LU {} GMRES {}",
-                    info.factorizations, info.krylov_iterations
+                    "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), balance {:.2e}, LU {} GMRES {}",
+                    system.balance_defect(), info.factorizations, info.krylov_iterations
                 );
             }
         }
@@ -738,6 +780,134 @@ mod tests {
             assert!((a - b).abs() < 1e-9 * b.abs());
         }
         assert!(info.iterations < 20);
+    }
+
+    /// r = (atan x₀, 3 (x₁ − 1)) from (1.4, 0): Newton on atan overshoots from |x| > 1.39,
+    /// so its residual grows by about 1 % per full step (|atan| 0.9505 → 0.9551 → 0.9671)
+    /// while the linear part is solved in the first step (‖r‖ 3.147 → 0.9551).
+    struct AtanAndLine;
+
+    impl NonlinearSystem for AtanAndLine {
+        fn len(&self) -> usize {
+            2
+        }
+        fn evaluate(
+            &mut self,
+            x: &[f64],
+            r: &mut [f64],
+            jac: Option<&mut CscMatrix>,
+        ) -> Result<()> {
+            r[0] = x[0].atan();
+            r[1] = 3.0 * (x[1] - 1.0);
+            if let Some(j) = jac {
+                j.values[0] = 1.0 / (1.0 + x[0] * x[0]);
+                j.values[1] = 3.0;
+            }
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> CscMatrix {
+            CscMatrix {
+                n: 2,
+                col_ptr: vec![0, 1, 2],
+                row_idx: vec![0, 1],
+                values: vec![0.0; 2],
+            }
+        }
+        fn variable_scale(&self) -> Vec<f64> {
+            vec![1.0; 2]
+        }
+    }
+
+    #[test]
+    fn non_monotone_line_search_accepts_a_rise_below_the_recent_maximum() {
+        // Two iterations: the second full step raises ‖r‖ from 0.9551 to 0.9671, below the
+        // initial 3.147. The monotone test (memory 1) halves it once; memory 3 accepts it.
+        let backtracks = |memory| {
+            let params = NewtonParams {
+                max_iterations: 2,
+                line_search_memory: memory,
+                linear_solver: LinearSolverChoice::Direct,
+                ..Default::default()
+            };
+            let mut newton = Newton::new(&AtanAndLine, params);
+            let mut x = vec![1.4, 0.0];
+            assert!(newton.solve(&mut AtanAndLine, &mut x).is_err());
+            newton.totals.backtracks
+        };
+        assert_eq!(backtracks(1), 1);
+        assert_eq!(backtracks(3), 0);
+        // Given enough iterations both reach the root (0, 1).
+        for memory in [1, 3] {
+            let params = NewtonParams {
+                line_search_memory: memory,
+                linear_solver: LinearSolverChoice::Direct,
+                ..Default::default()
+            };
+            let mut newton = Newton::new(&AtanAndLine, params);
+            let mut x = vec![1.4, 0.0];
+            newton.solve(&mut AtanAndLine, &mut x).unwrap();
+            assert!(x[0].abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10, "{x:?}");
+        }
+    }
+
+    /// The cubics with a conservation defect 10⁶ × ‖r‖_∞ (a balance whose terms are far
+    /// smaller than the equations' own, as for a mobile resident fluid).
+    struct CubicWithBalance {
+        cubic: Cubic,
+        last_residual: f64,
+    }
+
+    impl NonlinearSystem for CubicWithBalance {
+        fn len(&self) -> usize {
+            self.cubic.len()
+        }
+        fn evaluate(
+            &mut self,
+            x: &[f64],
+            r: &mut [f64],
+            jac: Option<&mut CscMatrix>,
+        ) -> Result<()> {
+            self.cubic.evaluate(x, r, jac)?;
+            self.last_residual = r.iter().fold(0.0, |m, v| m.max(v.abs()));
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> CscMatrix {
+            self.cubic.jacobian_pattern()
+        }
+        fn variable_scale(&self) -> Vec<f64> {
+            self.cubic.variable_scale()
+        }
+        fn balance_defect(&self) -> f64 {
+            1e6 * self.last_residual
+        }
+    }
+
+    #[test]
+    fn iterates_until_the_balance_closes() {
+        let solve = |balance_tol| {
+            let mut sys = CubicWithBalance {
+                cubic: Cubic {
+                    b: [0.5f64, -2.0, 10.0].iter().map(|x| x.powi(3) + x).collect(),
+                },
+                last_residual: f64::INFINITY,
+            };
+            let params = NewtonParams {
+                balance_tol,
+                linear_solver: LinearSolverChoice::Direct,
+                ..Default::default()
+            };
+            let mut newton = Newton::new(&sys, params);
+            let mut x = vec![0.0; 3];
+            let info = newton.solve(&mut sys, &mut x).unwrap();
+            (info.iterations, sys.balance_defect())
+        };
+        // Residual and update tests alone stop at ‖r‖ ≈ 2.5e-13 (defect 2.5e-7); the balance
+        // test takes the one more (quadratic) iteration that closes it.
+        let (plain, plain_defect) = solve(f64::INFINITY);
+        let (balanced, defect) = solve(1e-10);
+        assert!(plain_defect > 1e-10, "{plain_defect:e}");
+        assert!(defect <= 1e-10, "{defect:e}");
+        assert_eq!(balanced, plain + 1);
     }
 
     #[test]

@@ -57,18 +57,15 @@ impl BalanceMonitor {
         let dt = if sys.dt_s.is_finite() { sys.dt_s } else { 1.0 };
         for r in &sys.rates[..phases] {
             let defect = r.storage + r.deformation + r.outflow - r.injection - r.source;
+            self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max((dt * defect).abs());
+            self.max_relative_defect = self.max_relative_defect.max(r.relative_defect());
             let scale = r.storage.abs()
                 + r.deformation.abs()
                 + r.outflow.abs()
                 + r.injection.abs()
                 + r.source.abs();
-            self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max((dt * defect).abs());
             if scale > 0.0 {
-                self.max_relative_defect = self.max_relative_defect.max(defect.abs() / scale);
                 self.checked += 1;
-            } else if defect != 0.0 {
-                // No volume term at all but a non-zero (or NaN) defect.
-                self.max_relative_defect = f64::INFINITY;
             }
         }
     }
