@@ -20,7 +20,12 @@ pub struct TimeStepParams {
     pub growth: f64,
     /// Shrink factor after a failed step.
     pub shrink: f64,
-    /// Newton iterations at or below which a step counts as easy.
+    /// Newton iterations at or below which a step counts as easy. Default 10: with the
+    /// residual, update and per-step balance tests a step at the largest dt of the foam
+    /// benchmark takes 7–10 iterations without any failure, and a threshold of 6 held dt
+    /// below its maximum (rigid run 84 steps, 712 iterations; 60 steps, 520 iterations at 10;
+    /// 12 gave more rejected steps). The predictor x + (h/h_prev)(x − x_prev) was measured and
+    /// not adopted: 9 (pressure) and 35 (pressure and saturation) rejected steps instead of 2.
     pub easy_iterations: u32,
     /// Consecutive failed attempts of one step before giving up.
     pub max_retries: u32,
@@ -34,7 +39,7 @@ impl Default for TimeStepParams {
             dt_max_s: 0.1,
             growth: 1.5,
             shrink: 0.5,
-            easy_iterations: 6,
+            easy_iterations: 10,
             max_retries: 12,
         }
     }
