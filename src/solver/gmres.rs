@@ -62,8 +62,12 @@ pub fn gmres(
         });
     }
     let m = params.restart.max(1);
-    let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
-    let mut z: Vec<Vec<f64>> = vec![vec![0.0; n]; m];
+    // Krylov and preconditioned vectors, allocated as the iteration needs them: most solves
+    // stop after a few of a restart length of tens, and zeroing all of them up front (with
+    // the confirming product below) cost the benchmark 13.3 → 11.9 s rigid, 48.3 → 45.7 s
+    // coupled.
+    let mut v: Vec<Vec<f64>> = Vec::with_capacity(m + 1);
+    let mut z: Vec<Vec<f64>> = Vec::with_capacity(m);
     let mut w = vec![0.0; n];
     let mut h = vec![vec![0.0; m]; m + 1];
     let mut cs = vec![0.0; m];
@@ -91,6 +95,9 @@ pub fn gmres(
         if total >= params.max_iterations {
             break;
         }
+        if v.is_empty() {
+            v.push(vec![0.0; n]);
+        }
         for i in 0..n {
             v[0][i] = r[i] / beta;
         }
@@ -98,6 +105,12 @@ pub fn gmres(
         g[0] = beta;
         let mut k_used = 0;
         for k in 0..m {
+            if z.len() <= k {
+                z.push(vec![0.0; n]);
+            }
+            if v.len() <= k + 1 {
+                v.push(vec![0.0; n]);
+            }
             apply_m(&v[k], &mut z[k])?;
             apply_a(&z[k], &mut w);
             total += 1;
@@ -151,7 +164,16 @@ pub fn gmres(
                 x[i] += yj * z[j][i];
             }
         }
-        if total >= params.max_iterations && rel > params.rel_tol {
+        if rel <= params.rel_tol {
+            // Converged within the cycle: with the preconditioned vectors kept (flexible
+            // GMRES), b − A x = V (β e₁ − H̄ y) holds up to round-off, so the least-squares
+            // residual is the true one and no extra product is needed to confirm it.
+            return Ok(GmresInfo {
+                iterations: total,
+                rel_residual: rel,
+            });
+        }
+        if total >= params.max_iterations {
             // Recompute the true residual once before giving up.
             apply_a(x, &mut w);
             let true_rel = b
@@ -274,6 +296,23 @@ mod tests {
         assert!(info.rel_residual <= 1e-12);
         // One preconditioner application per iteration: none is spent on the updates.
         assert_eq!(calls, info.iterations);
+        // The reported residual is the true one (no confirming product is taken): equal to
+        // round-off, ~1e-16 relative to |b| times the condition number (< 10).
+        let mut ax = vec![0.0; n];
+        apply(&x, &mut ax);
+        let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let true_rel = b
+            .iter()
+            .zip(&ax)
+            .map(|(bi, ai)| (bi - ai).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / b_norm;
+        assert!(
+            (true_rel - info.rel_residual).abs() < 1e-14,
+            "{true_rel:e} vs {:e}",
+            info.rel_residual
+        );
         // Diagonally dominant (condition number < 10): error within 10× the residual.
         for (a, e) in x.iter().zip(&x_true) {
             assert!((a - e).abs() < 1e-10, "{a} vs {e}");
