@@ -184,6 +184,10 @@ pub struct TpmSystem<'a> {
     /// The constant momentum/deformation operators per cell (empty when over the memory
     /// budget [`MECHANICS_CACHE_BYTES`]: then computed at each assembly).
     mechanics: Vec<MechanicsElement>,
+    /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
+    /// order), constant in a run: an assembly starts from them instead of zeros and scatters
+    /// only the fluid rows. `None` without displacement unknowns or without the cache.
+    momentum_jacobian: Option<Vec<f64>>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
     is_fixed: Vec<bool>,
@@ -332,6 +336,17 @@ impl<'a> TpmSystem<'a> {
                 }
             }
         }
+        let momentum_jacobian = match dofs.u {
+            Some(uo) if !mechanics.is_empty() => Some(momentum_jacobian_values(
+                &pattern,
+                &mesh.cells,
+                &mechanics,
+                dofs.block,
+                uo,
+                dofs.p,
+            )),
+            _ => None,
+        };
         let x_old = vec![0.0; dofs.len()];
         Ok(TpmSystem {
             mesh,
@@ -342,6 +357,7 @@ impl<'a> TpmSystem<'a> {
             pattern,
             quadrature,
             mechanics,
+            momentum_jacobian,
             scv_quadrature,
             fixed,
             is_fixed,
@@ -391,15 +407,17 @@ impl<'a> TpmSystem<'a> {
         ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
     }
 
-    /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)².
-    /// `acc` receives the cell's share of the phase rates and its closure-call count (summed
-    /// over cells in cell order by [`Self::assemble`]).
+    /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)²; with
+    /// `constant_momentum` its momentum rows are left out (the assembly starts from
+    /// [`Self::momentum_jacobian`]). `acc` receives the cell's share of the phase rates and
+    /// its closure-call count (summed over cells in cell order by [`Self::assemble`]).
     fn cell_terms(
         &self,
         c: usize,
         x: &[f64],
         rl: &mut [f64],
         mut jl: Option<&mut [f64]>,
+        constant_momentum: bool,
         acc: &mut CellAccumulator,
     ) -> Result<()> {
         let bs = self.dofs.block;
@@ -502,7 +520,7 @@ impl<'a> TpmSystem<'a> {
             }
             if jl.is_some() {
                 for a in 0..8 {
-                    for k in 0..3 {
+                    for k in (0..3).filter(|_| !constant_momentum) {
                         let i = 3 * a + k;
                         for b in 0..8 {
                             for m in 0..3 {
@@ -668,9 +686,25 @@ impl<'a> TpmSystem<'a> {
         let bs = self.dofs.block;
         let nl = 8 * bs;
         r.iter_mut().for_each(|v| *v = 0.0);
-        if let Some(j) = jac.as_deref_mut() {
-            j.values.iter_mut().for_each(|v| *v = 0.0);
-        }
+        // The momentum rows' Jacobian is constant: start from it (bitwise the sum the cells
+        // would scatter, in the same cell order) and scatter the fluid rows only.
+        let constant_momentum = match (jac.as_deref_mut(), &self.momentum_jacobian) {
+            (Some(j), Some(m)) if m.len() == j.values.len() => {
+                j.values.copy_from_slice(m);
+                true
+            }
+            (Some(j), _) => {
+                j.values.iter_mut().for_each(|v| *v = 0.0);
+                false
+            }
+            (None, _) => false,
+        };
+        // Row offsets within a vertex block that the scatter adds to the Jacobian.
+        let jacobian_rows: Vec<usize> = (0..bs)
+            .filter(|&ci| {
+                !(constant_momentum && self.dofs.u.is_some_and(|u| (u..u + 3).contains(&ci)))
+            })
+            .collect();
         let want_j = jac.is_some();
         let n_cells = self.mesh.cells.len();
         let batch = assembly_batch_cells(nl, want_j).min(n_cells.max(1));
@@ -682,6 +716,7 @@ impl<'a> TpmSystem<'a> {
         let mut rates = [PhaseRates::default(); 2];
         let mut closure_calls = 0u64;
         let n_parts = rayon::current_num_threads().clamp(1, self.dofs.n_vertices.max(1));
+        let jacobian_rows = &jacobian_rows[..];
         for start in (0..n_cells).step_by(batch) {
             let m = batch.min(n_cells - start);
             let this = &*self;
@@ -694,12 +729,19 @@ impl<'a> TpmSystem<'a> {
                     rl.iter_mut().for_each(|v| *v = 0.0);
                     *acc = CellAccumulator::default();
                     let jl = if want_j {
-                        jl.iter_mut().for_each(|v| *v = 0.0);
+                        // Only the rows the scatter reads (the momentum rows stay unwritten
+                        // when they come from the constant values).
+                        for a in 0..8 {
+                            for &ci in jacobian_rows {
+                                let row = (a * bs + ci) * nl;
+                                jl[row..row + nl].iter_mut().for_each(|v| *v = 0.0);
+                            }
+                        }
                         Some(jl)
                     } else {
                         None
                     };
-                    this.cell_terms(start + k, x, rl, jl, acc)
+                    this.cell_terms(start + k, x, rl, jl, constant_momentum, acc)
                 })
                 .collect();
             for res in results {
@@ -720,6 +762,7 @@ impl<'a> TpmSystem<'a> {
                 cells,
                 slots,
                 bs,
+                jacobian_rows,
                 &rl_buf[..m * nl],
                 want_j.then_some(&jl_buf[..m * nlj]),
                 r,
@@ -778,6 +821,44 @@ fn assembly_batch_cells(nl: usize, want_j: bool) -> usize {
     ((4 << 20) / per_cell_bytes).clamp(64, 8192)
 }
 
+/// The Jacobian values of the momentum rows alone: K (displacement columns) and C (pressure
+/// columns) of every cell added in cell order, each entry receiving the same additions in the
+/// same order as the full scatter of [`scatter_batch`] gives it, so an assembly that starts
+/// from these values is bitwise the one that scatters them.
+fn momentum_jacobian_values(
+    pattern: &BlockPattern,
+    cells: &[[usize; 8]],
+    mechanics: &[MechanicsElement],
+    bs: usize,
+    uo: usize,
+    po: usize,
+) -> Vec<f64> {
+    let m = &pattern.matrix;
+    let mut values = vec![0.0; m.values.len()];
+    for (e, (cell, me)) in cells.iter().zip(mechanics).enumerate() {
+        for b in 0..8 {
+            for cj in 0..bs {
+                let col = cell[b] * bs + cj;
+                for a in 0..8 {
+                    let pos = m.col_ptr[col] + pattern.cell_slot[e][a][b] as usize * bs;
+                    for k in 0..3 {
+                        let i = 3 * a + k;
+                        let v = if (uo..uo + 3).contains(&cj) {
+                            me.k[i * NU + 3 * b + (cj - uo)]
+                        } else if cj == po {
+                            me.c[i * 8 + b]
+                        } else {
+                            continue;
+                        };
+                        values[pos + uo + k] += v;
+                    }
+                }
+            }
+        }
+    }
+    values
+}
+
 /// Add the element residuals `rl` (nl per cell) and Jacobians `jl` (row-major nl², per cell)
 /// of a batch of cells into `r` and `jac`, in parallel over `n_parts` contiguous vertex
 /// ranges. A range owns the residual rows and the Jacobian columns (CSC: contiguous values)
@@ -788,6 +869,7 @@ fn scatter_batch(
     cells: &[[usize; 8]],
     slots: &[[[u32; 8]; 8]],
     bs: usize,
+    jacobian_rows: &[usize],
     rl: &[f64],
     jl: Option<&[f64]>,
     r: &mut [f64],
@@ -850,7 +932,7 @@ fn scatter_batch(
                         let base = col_ptr[col] - offset;
                         for a in 0..8 {
                             let pos = base + slots[e][a][b] as usize * bs;
-                            for ci in 0..bs {
+                            for &ci in jacobian_rows {
                                 values[pos + ci] += jl[(a * bs + ci) * nl + b * bs + cj];
                             }
                         }
