@@ -186,7 +186,8 @@ pub struct TpmSystem<'a> {
     mechanics: Vec<MechanicsElement>,
     /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
     /// order), constant in a run: an assembly starts from them instead of zeros and scatters
-    /// only the fluid rows. `None` without displacement unknowns or without the cache.
+    /// only the fluid rows. `None` without displacement unknowns, without the element cache
+    /// or beyond [`MECHANICS_CACHE_BYTES`].
     momentum_jacobian: Option<Vec<f64>>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
@@ -336,8 +337,11 @@ impl<'a> TpmSystem<'a> {
                 }
             }
         }
+        // Within the same memory budget as the element operators (8 bytes per Jacobian entry:
+        // 16 MB for the benchmark, about 0.9 GB at cylinder level 2).
+        let within_budget = pattern.matrix.values.len().saturating_mul(8) <= MECHANICS_CACHE_BYTES;
         let momentum_jacobian = match dofs.u {
-            Some(uo) if !mechanics.is_empty() => Some(momentum_jacobian_values(
+            Some(uo) if !mechanics.is_empty() && within_budget => Some(momentum_jacobian_values(
                 &pattern,
                 &mesh.cells,
                 &mechanics,
