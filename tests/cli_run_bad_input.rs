@@ -245,6 +245,13 @@ fn zero_or_negative_physical_values_are_named_with_the_expected_range() {
         ),
         ("newton.residual_tol=-1", "newton.residual_tol", "-1", "> 0"),
         (
+            "newton.line_search_memory=0",
+            "newton.line_search_memory",
+            "0",
+            "at least 1",
+        ),
+        ("newton.balance_tol=0", "newton.balance_tol", "0", "> 0"),
+        (
             "output.checkpoint_interval_s=-1",
             "output.checkpoint_interval_s",
             "-1",

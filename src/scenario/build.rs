@@ -256,6 +256,20 @@ pub fn validate_newton(p: &crate::solver::newton::NewtonParams) -> Result<()> {
             "at least 1 iteration",
         ));
     }
+    if p.line_search_memory == 0 {
+        return Err(Error::invalid(
+            "newton.line_search_memory",
+            p.line_search_memory,
+            "at least 1 iterate (1 = monotone line search)",
+        ));
+    }
+    if p.balance_tol.is_nan() || p.balance_tol <= 0.0 {
+        return Err(Error::invalid(
+            "newton.balance_tol",
+            p.balance_tol,
+            "a relative volume-balance tolerance > 0 (inf: no balance test)",
+        ));
+    }
     Ok(())
 }
 
