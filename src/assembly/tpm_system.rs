@@ -135,6 +135,26 @@ fn phase_state(phases: &Phases, ph: usize, s_up: f64) -> (&FluidLaw, f64, f64, f
     }
 }
 
+/// [`phase_state`] of one phase at one vertex's saturation (kr, dkr/ds, s^β, ds^β/ds), computed
+/// once per vertex and assembly instead of at each of the up to 36 faces upwinded on it.
+#[derive(Debug, Clone, Copy)]
+struct PhaseAtVertex<'a> {
+    law: &'a FluidLaw,
+    kr: f64,
+    dkr: f64,
+    sb: f64,
+    dsb: f64,
+}
+
+/// What one assembly computed once for all cells.
+#[derive(Debug, Clone, Copy)]
+struct AssemblyPass<'p> {
+    /// The momentum rows' Jacobian comes from [`TpmSystem::momentum_jacobian`].
+    constant_momentum: bool,
+    /// Per vertex, both phases' state (empty for one fluid: computed per face).
+    vertex_phases: &'p [[PhaseAtVertex<'p>; 2]],
+}
+
 /// A Dirichlet-constrained unknown.
 #[derive(Debug, Clone)]
 struct FixedDof {
@@ -412,7 +432,7 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)²; with
-    /// `constant_momentum` its momentum rows are left out (the assembly starts from
+    /// `pass.constant_momentum` its momentum rows are left out (the assembly starts from
     /// [`Self::momentum_jacobian`]). `acc` receives the cell's share of the phase rates and
     /// its closure-call count (summed over cells in cell order by [`Self::assemble`]).
     fn cell_terms(
@@ -421,9 +441,13 @@ impl<'a> TpmSystem<'a> {
         x: &[f64],
         rl: &mut [f64],
         mut jl: Option<&mut [f64]>,
-        constant_momentum: bool,
+        pass: &AssemblyPass<'_>,
         acc: &mut CellAccumulator,
     ) -> Result<()> {
+        let AssemblyPass {
+            constant_momentum,
+            vertex_phases,
+        } = *pass;
         let bs = self.dofs.block;
         let nl = 8 * bs;
         let cell = self.mesh.cells[c];
@@ -605,7 +629,14 @@ impl<'a> TpmSystem<'a> {
             let up = if ft >= 0.0 { i } else { j };
             let n_phases = if two_phase { 2 } else { 1 };
             for ph in 0..n_phases {
-                let (law, kr, dkr, sb, dsb) = phase_state(&self.problem.physics.phases, ph, s[up]);
+                let (law, kr, dkr, sb, dsb) = match vertex_phases.get(cell[up]) {
+                    // The same function of the same saturation, evaluated once per vertex.
+                    Some(v) => {
+                        let st = v[ph];
+                        (st.law, st.kr, st.dkr, st.sb, st.dsb)
+                    }
+                    None => phase_state(&self.problem.physics.phases, ph, s[up]),
+                };
                 let row = if ph == 0 { po } else { so.expect("two-phase") };
                 let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
                     (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
@@ -721,6 +752,31 @@ impl<'a> TpmSystem<'a> {
         let mut closure_calls = 0u64;
         let n_parts = rayon::current_num_threads().clamp(1, self.dofs.n_vertices.max(1));
         let jacobian_rows = &jacobian_rows[..];
+        // Relative permeabilities per vertex (two-phase only; empty: computed per face).
+        let phases = &self.problem.physics.phases;
+        let vertex_phases: Vec<[PhaseAtVertex; 2]> = match self.dofs.s {
+            Some(so) => (0..self.dofs.n_vertices)
+                .into_par_iter()
+                .map(|v| {
+                    let at = |ph| {
+                        let (law, kr, dkr, sb, dsb) = phase_state(phases, ph, x[v * bs + so]);
+                        PhaseAtVertex {
+                            law,
+                            kr,
+                            dkr,
+                            sb,
+                            dsb,
+                        }
+                    };
+                    [at(0), at(1)]
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let pass = AssemblyPass {
+            constant_momentum,
+            vertex_phases: &vertex_phases,
+        };
         for start in (0..n_cells).step_by(batch) {
             let m = batch.min(n_cells - start);
             let this = &*self;
@@ -745,7 +801,7 @@ impl<'a> TpmSystem<'a> {
                     } else {
                         None
                     };
-                    this.cell_terms(start + k, x, rl, jl, constant_momentum, acc)
+                    this.cell_terms(start + k, x, rl, jl, &pass, acc)
                 })
                 .collect();
             for res in results {
