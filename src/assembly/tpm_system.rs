@@ -50,16 +50,26 @@ pub struct PhaseRates {
 }
 
 impl PhaseRates {
+    /// `storage + deformation + outflow − injection − source` (zero when the balance closes).
+    pub fn defect(&self) -> f64 {
+        self.storage + self.deformation + self.outflow - self.injection - self.source
+    }
+
+    /// The sum of the magnitudes of the balance's terms (the scale of [`Self::defect`]).
+    pub fn volume_scale(&self) -> f64 {
+        self.storage.abs()
+            + self.deformation.abs()
+            + self.outflow.abs()
+            + self.injection.abs()
+            + self.source.abs()
+    }
+
     /// Relative volume-balance defect `|storage + deformation + outflow − injection − source|`
     /// over the sum of the magnitudes of those terms (Δt cancels); 0 when every term vanishes,
     /// +∞ for a non-zero (or NaN) defect without any volume term.
     pub fn relative_defect(&self) -> f64 {
-        let defect = self.storage + self.deformation + self.outflow - self.injection - self.source;
-        let scale = self.storage.abs()
-            + self.deformation.abs()
-            + self.outflow.abs()
-            + self.injection.abs()
-            + self.source.abs();
+        let defect = self.defect();
+        let scale = self.volume_scale();
         if scale > 0.0 {
             defect.abs() / scale
         } else if defect == 0.0 {

@@ -56,15 +56,9 @@ impl BalanceMonitor {
     pub fn record(&mut self, sys: &TpmSystem<'_>, phases: usize) {
         let dt = if sys.dt_s.is_finite() { sys.dt_s } else { 1.0 };
         for r in &sys.rates[..phases] {
-            let defect = r.storage + r.deformation + r.outflow - r.injection - r.source;
-            self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max((dt * defect).abs());
+            self.max_absolute_defect_m3 = self.max_absolute_defect_m3.max((dt * r.defect()).abs());
             self.max_relative_defect = self.max_relative_defect.max(r.relative_defect());
-            let scale = r.storage.abs()
-                + r.deformation.abs()
-                + r.outflow.abs()
-                + r.injection.abs()
-                + r.source.abs();
-            if scale > 0.0 {
+            if r.volume_scale() > 0.0 {
                 self.checked += 1;
             }
         }
