@@ -11,8 +11,9 @@ use std::path::Path;
 use std::time::Instant;
 use vertebrox::verification::crosscheck::{reference_dir, reference_runs, write_inputs};
 
-/// Run-to-run tolerance, relative to the largest magnitude of each numeric array (or to the
-/// scalar itself). All reference solves are direct (sparse Cholesky in NGSolve, SuperLU via
+/// Run-to-run tolerance, relative to the largest magnitude of each numeric array (a nested one,
+/// such as a vector field with one [x, y, z] per vertex, counting as one array) or to the
+/// scalar itself. All reference solves are direct (sparse Cholesky in NGSolve, SuperLU via
 /// scipy in FiPy) with fixed sweep counts, so repeated runs differ only by round-off
 /// (threaded BLAS summation order, ~1e-14); 1e-9 leaves room for library round-off changes
 /// while still catching any change of the problem (those show at 1e-3 and above).
@@ -21,6 +22,29 @@ const REL_TOL: f64 = 1e-9;
 /// Keys that legitimately differ between runs.
 fn ignored(key: &str) -> bool {
     key.contains("wall_seconds")
+}
+
+/// The leaves of two numeric arrays (nested to any depth, of equal shape) as pairs, or None
+/// when either holds anything but numbers or their shapes differ.
+fn numeric_pairs(fresh: &Value, committed: &Value) -> Option<Vec<(f64, f64)>> {
+    fn walk(a: &Value, b: &Value, out: &mut Vec<(f64, f64)>) -> Option<()> {
+        match (a, b) {
+            (Value::Array(a), Value::Array(b)) if a.len() == b.len() => {
+                for (x, y) in a.iter().zip(b) {
+                    walk(x, y, out)?;
+                }
+                Some(())
+            }
+            (Value::Number(x), Value::Number(y)) => {
+                out.push((x.as_f64()?, y.as_f64()?));
+                Some(())
+            }
+            _ => None,
+        }
+    }
+    let mut out = Vec::new();
+    walk(fresh, committed, &mut out)?;
+    Some(out)
 }
 
 fn compare(path: &str, fresh: &Value, committed: &Value, failures: &mut Vec<String>) {
@@ -47,11 +71,11 @@ fn compare(path: &str, fresh: &Value, committed: &Value, failures: &mut Vec<Stri
                 ));
                 return;
             }
-            let nums: Option<Vec<(f64, f64)>> = a
-                .iter()
-                .zip(b)
-                .map(|(x, y)| Some((x.as_f64()?, y.as_f64()?)))
-                .collect();
+            // A numeric array, or an array of numeric arrays (a vector field: one [x, y, z]
+            // per vertex), is compared as one field against its largest magnitude: a
+            // vertex's components that vanish by symmetry are round-off (1e-16 against a
+            // field of 1e-3 in the Biot reference) and carry no scale of their own.
+            let nums = numeric_pairs(fresh, committed);
             match nums {
                 Some(pairs) => {
                     let scale = pairs.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
@@ -116,4 +140,31 @@ fn regenerated_references_equal_the_committed_ones() {
         compare(run.output, &fresh, &committed, &mut failures);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The comparison itself: a vector field whose symmetry zeros differ by round-off passes, a
+/// change of 1e-6 relative to the field fails, and a change of shape is reported.
+#[test]
+fn comparison_scales_a_vector_field_by_its_largest_magnitude() {
+    let committed = serde_json::json!({"u_m": [[1e-3, 0.0, 0.0], [0.0, 1.1e-16, 2e-3]]});
+    let round_off = serde_json::json!({"u_m": [[1e-3, 0.0, 3e-17], [0.0, -5e-17, 2e-3]]});
+    let changed = serde_json::json!({"u_m": [[1e-3, 0.0, 0.0], [0.0, 2e-9, 2e-3]]});
+    let reshaped = serde_json::json!({"u_m": [[1e-3, 0.0], [0.0, 0.0, 2e-3]]});
+    let failures = |fresh: &Value| {
+        let mut f = Vec::new();
+        compare("t", fresh, &committed, &mut f);
+        f
+    };
+    assert!(
+        failures(&round_off).is_empty(),
+        "{:?}",
+        failures(&round_off)
+    );
+    // 2e-9 against a field of 2e-3: 1e-6 relative, far above REL_TOL.
+    assert_eq!(failures(&changed).len(), 1, "{:?}", failures(&changed));
+    let f = failures(&reshaped);
+    assert!(
+        f.iter().any(|m| m.contains("length 2 != committed 3")),
+        "{f:?}"
+    );
 }
