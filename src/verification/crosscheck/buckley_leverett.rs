@@ -294,17 +294,7 @@ fn matched_difference(vx: &[f64], fipy: &[f64]) -> f64 {
 pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
     let _ = quick; // the three levels are cheap; quick and full runs are the same
     let reference = super::read_reference(dir, OUTPUT)?;
-    let ref_levels = reference
-        .get("levels")
-        .and_then(|v| v.as_array())
-        .ok_or_else(|| Error::invalid(format!("{OUTPUT}: levels"), "missing", "an array"))?;
-    if ref_levels.len() != LEVELS.len() {
-        return Err(Error::invalid(
-            format!("{OUTPUT}: levels"),
-            ref_levels.len(),
-            format!("{} levels (regenerate the reference)", LEVELS.len()),
-        ));
-    }
+    let ref_levels = super::reference_levels(&reference, OUTPUT, LEVELS.len())?;
     let bl = exact()?;
     let mut levels = Vec::new();
     let mut failures = Vec::new();

@@ -25,7 +25,6 @@ use crate::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem,
 };
-use crate::solver::newton::{Newton, NewtonParams};
 use crate::verification::report::observed_order;
 use crate::verification::{CaseReport, LevelReport};
 use std::collections::BTreeMap;
@@ -144,17 +143,7 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, Vec<f64>, f64)> {
         pressure_scale_pa: P_IN_PA,
     };
     let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
-    let mut newton = Newton::new(
-        &sys,
-        NewtonParams {
-            residual_tol: 1e-13,
-            ..NewtonParams::default()
-        },
-    );
-    let mut x = sys.initial_state();
-    sys.dt_s = f64::INFINITY;
-    sys.impose_dirichlet(&mut x, 0.0);
-    newton.solve(&mut sys, &mut x)?;
+    let x = super::solve_steady(&mut sys)?;
     let wall = t0.elapsed().as_secs_f64();
     let p = (0..m.vertices.len())
         .map(|v| x[sys.dofs.index(v, Field::Pressure).expect("pressure")])
@@ -165,17 +154,7 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, Vec<f64>, f64)> {
 /// Compare vertebrox with the committed NGSolve output in `dir`.
 pub fn run(dir: &Path) -> Result<CaseReport> {
     let reference = super::read_reference(dir, OUTPUT)?;
-    let ref_levels = reference
-        .get("levels")
-        .and_then(|v| v.as_array())
-        .ok_or_else(|| Error::invalid(format!("{OUTPUT}: levels"), "missing", "an array"))?;
-    if ref_levels.len() != LEVELS.len() {
-        return Err(Error::invalid(
-            format!("{OUTPUT}: levels"),
-            ref_levels.len(),
-            format!("{} levels (regenerate the reference)", LEVELS.len()),
-        ));
-    }
+    let ref_levels = super::reference_levels(&reference, OUTPUT, LEVELS.len())?;
     let mut levels = Vec::new();
     let mut failures = Vec::new();
     let (mut l2_pts, mut max_pts) = (Vec::new(), Vec::new());

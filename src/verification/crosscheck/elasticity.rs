@@ -26,7 +26,6 @@ use crate::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem, VolumeSources,
 };
-use crate::solver::newton::{Newton, NewtonParams};
 use crate::verification::{CaseReport, LevelReport};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -163,18 +162,7 @@ pub fn solve() -> Result<(Vec<[f64; 3]>, f64, usize)> {
         pressure_scale_pa: 1e3,
     };
     let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
-    let mut newton = Newton::new(
-        &sys,
-        NewtonParams {
-            residual_tol: 1e-13,
-            ..NewtonParams::default()
-        },
-    );
-    let mut x = sys.initial_state();
-    sys.dt_s = f64::INFINITY;
-    sys.time_s = 0.0;
-    sys.impose_dirichlet(&mut x, 0.0);
-    newton.solve(&mut sys, &mut x)?;
+    let x = super::solve_steady(&mut sys)?;
     let wall = t0.elapsed().as_secs_f64();
     let u = (0..m.vertices.len())
         .map(|v| {

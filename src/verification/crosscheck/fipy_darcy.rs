@@ -24,7 +24,6 @@ use crate::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem,
 };
-use crate::solver::newton::{Newton, NewtonParams};
 use crate::verification::report::observed_order;
 use crate::verification::{CaseReport, LevelReport};
 use std::collections::BTreeMap;
@@ -127,17 +126,7 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, f64)> {
         pressure_scale_pa: P_IN_PA,
     };
     let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
-    let mut newton = Newton::new(
-        &sys,
-        NewtonParams {
-            residual_tol: 1e-13,
-            ..NewtonParams::default()
-        },
-    );
-    let mut x = sys.initial_state();
-    sys.dt_s = f64::INFINITY;
-    sys.impose_dirichlet(&mut x, 0.0);
-    newton.solve(&mut sys, &mut x)?;
+    let x = super::solve_steady(&mut sys)?;
     let wall = t0.elapsed().as_secs_f64();
     // Stations: vertices i (y = z = 0) of the structured column.
     let p = (0..=n)
@@ -149,17 +138,7 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, f64)> {
 /// Compare vertebrox and the committed FiPy output with the exact solution and each other.
 pub fn run(dir: &Path) -> Result<CaseReport> {
     let reference = super::read_reference(dir, OUTPUT)?;
-    let ref_levels = reference
-        .get("levels")
-        .and_then(|v| v.as_array())
-        .ok_or_else(|| Error::invalid(format!("{OUTPUT}: levels"), "missing", "an array"))?;
-    if ref_levels.len() != LEVELS.len() {
-        return Err(Error::invalid(
-            format!("{OUTPUT}: levels"),
-            ref_levels.len(),
-            format!("{} levels (regenerate the reference)", LEVELS.len()),
-        ));
-    }
+    let ref_levels = super::reference_levels(&reference, OUTPUT, LEVELS.len())?;
     let mut levels = Vec::new();
     let (mut pv, mut pf, mut pd) = (Vec::new(), Vec::new(), Vec::new());
     let (mut ref_wall_total, mut vx_wall_total) = (0.0, 0.0);

@@ -18,7 +18,9 @@ pub mod fipy_darcy;
 pub mod readme;
 
 use super::CaseReport;
+use crate::assembly::tpm_system::TpmSystem;
 use crate::error::{Error, Result};
+use crate::solver::newton::{Newton, NewtonParams};
 use std::path::{Path, PathBuf};
 
 /// Names of the cross-check cases.
@@ -104,6 +106,46 @@ pub(crate) fn write_json(dir: &Path, name: &str, value: &serde_json::Value) -> R
     let text = serde_json::to_string_pretty(value)
         .map_err(|e| Error::numerical("crosscheck inputs", e.to_string()))?;
     crate::io::write_atomic(&dir.join(name), text.as_bytes())
+}
+
+/// The `levels` array of the reference output `file` (read into `reference`), which must
+/// hold `expected` levels (the ones vertebrox runs); the error names the file.
+pub(crate) fn reference_levels<'a>(
+    reference: &'a serde_json::Value,
+    file: &str,
+    expected: usize,
+) -> Result<&'a Vec<serde_json::Value>> {
+    let levels = reference
+        .get("levels")
+        .and_then(|v| v.as_array())
+        .ok_or_else(|| Error::invalid(format!("{file}: levels"), "missing", "an array"))?;
+    if levels.len() != expected {
+        return Err(Error::invalid(
+            format!("{file}: levels"),
+            levels.len(),
+            format!("{expected} levels (regenerate the reference)"),
+        ));
+    }
+    Ok(levels)
+}
+
+/// The steady state (dt = ∞, t = 0) of `sys` from its initial state with the Dirichlet
+/// values imposed, by Newton to a scaled residual of 1e-13 (the cross-checks compare with
+/// reference solutions to about 1e-12).
+pub(crate) fn solve_steady(sys: &mut TpmSystem<'_>) -> Result<Vec<f64>> {
+    let mut newton = Newton::new(
+        &*sys,
+        NewtonParams {
+            residual_tol: 1e-13,
+            ..NewtonParams::default()
+        },
+    );
+    let mut x = sys.initial_state();
+    sys.dt_s = f64::INFINITY;
+    sys.time_s = 0.0;
+    sys.impose_dirichlet(&mut x, 0.0);
+    newton.solve(sys, &mut x)?;
+    Ok(x)
 }
 
 /// `value[key]` as f64; the error names the reference file and key.
