@@ -159,7 +159,8 @@ struct PhaseAtVertex<'a> {
 /// What one assembly computed once for all cells.
 #[derive(Debug, Clone, Copy)]
 struct AssemblyPass<'p> {
-    /// The momentum rows' Jacobian comes from [`TpmSystem::momentum_jacobian`].
+    /// The momentum rows' Jacobian comes from [`TpmSystem::momentum_jacobian`] and the
+    /// displacement columns of the balance rows from [`TpmSystem::deformation_jacobian`].
     constant_momentum: bool,
     /// Per vertex, both phases' state (empty for one fluid: computed per face).
     vertex_phases: &'p [[PhaseAtVertex<'p>; 2]],
@@ -219,6 +220,13 @@ pub struct TpmSystem<'a> {
     /// only the fluid rows. `None` without displacement unknowns, without the element cache
     /// or beyond [`MECHANICS_CACHE_BYTES`].
     momentum_jacobian: Option<Vec<f64>>,
+    /// The displacement columns of the balance rows (the deformation term) with the
+    /// momentum rows' constants: entry (row (a, β), column u_b) is s^β_a / Δt · G, where
+    /// G = Σ_cells ∫ N_a ∂N_b/∂x_m is constant and s^β_a the lumped saturation of the row's
+    /// vertex, so an assembly sets these entries from the row factors in one pass instead of
+    /// computing and scattering them cell by cell. Present exactly when `momentum_jacobian`
+    /// is.
+    deformation_jacobian: Option<DeformationJacobian>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
     is_fixed: Vec<bool>,
@@ -381,6 +389,16 @@ impl<'a> TpmSystem<'a> {
             )),
             _ => None,
         };
+        let deformation_jacobian = match (dofs.u, &momentum_jacobian) {
+            (Some(uo), Some(_)) => Some(DeformationJacobian::new(
+                &pattern,
+                &mesh.cells,
+                &mechanics,
+                &dofs,
+                uo,
+            )),
+            _ => None,
+        };
         let x_old = vec![0.0; dofs.len()];
         Ok(TpmSystem {
             mesh,
@@ -392,6 +410,7 @@ impl<'a> TpmSystem<'a> {
             quadrature,
             mechanics,
             momentum_jacobian,
+            deformation_jacobian,
             scv_quadrature,
             fixed,
             is_fixed,
@@ -569,7 +588,7 @@ impl<'a> TpmSystem<'a> {
                     }
                     for ph in 0..n_phases {
                         let (row, sb, dsb) = phase_sat(a, ph);
-                        for j in 0..NU {
+                        for j in (0..NU).filter(|_| !constant_momentum) {
                             let b = j / 3;
                             let m = j % 3;
                             jadd!(a * bs + row, b * bs + uo + m, sb * me.d(a, j) * inv_dt);
@@ -732,10 +751,16 @@ impl<'a> TpmSystem<'a> {
         let nl = 8 * bs;
         r.iter_mut().for_each(|v| *v = 0.0);
         // The momentum rows' Jacobian is constant: start from it (bitwise the sum the cells
-        // would scatter, in the same cell order) and scatter the fluid rows only.
+        // would scatter, in the same cell order), set the balance rows' displacement columns
+        // from their constant factors (the cell-by-cell sums up to round-off: the vertex
+        // factor s^β/Δt multiplies the summed G once) and scatter the balance rows' flow
+        // columns only.
         let constant_momentum = match (jac.as_deref_mut(), &self.momentum_jacobian) {
             (Some(j), Some(m)) if m.len() == j.values.len() => {
-                j.values.copy_from_slice(m);
+                match &self.deformation_jacobian {
+                    Some(d) => d.start(m, x, self.dt_s, &self.dofs, &mut j.values),
+                    None => j.values.copy_from_slice(m),
+                }
                 true
             }
             (Some(j), _) => {
@@ -744,11 +769,14 @@ impl<'a> TpmSystem<'a> {
             }
             (None, _) => false,
         };
-        // Row offsets within a vertex block that the scatter adds to the Jacobian.
+        // Row and column offsets within a vertex block that the scatter adds to the Jacobian
+        // (with the constant parts, the balance rows' flow columns alone).
+        let is_u = |c: usize| self.dofs.u.is_some_and(|u| (u..u + 3).contains(&c));
         let jacobian_rows: Vec<usize> = (0..bs)
-            .filter(|&ci| {
-                !(constant_momentum && self.dofs.u.is_some_and(|u| (u..u + 3).contains(&ci)))
-            })
+            .filter(|&ci| !(constant_momentum && is_u(ci)))
+            .collect();
+        let jacobian_cols: Vec<usize> = (0..bs)
+            .filter(|&cj| !(constant_momentum && is_u(cj)))
             .collect();
         let want_j = jac.is_some();
         let n_cells = self.mesh.cells.len();
@@ -762,6 +790,7 @@ impl<'a> TpmSystem<'a> {
         let mut closure_calls = 0u64;
         let n_parts = rayon::current_num_threads().clamp(1, self.dofs.n_vertices.max(1));
         let jacobian_rows = &jacobian_rows[..];
+        let jacobian_cols = &jacobian_cols[..];
         // Relative permeabilities per vertex (two-phase only; empty: computed per face).
         let phases = &self.problem.physics.phases;
         let vertex_phases: Vec<[PhaseAtVertex; 2]> = match self.dofs.s {
@@ -832,7 +861,7 @@ impl<'a> TpmSystem<'a> {
                 cells,
                 slots,
                 bs,
-                jacobian_rows,
+                (jacobian_rows, jacobian_cols),
                 &rl_buf[..m * nl],
                 want_j.then_some(&jl_buf[..m * nlj]),
                 r,
@@ -929,6 +958,89 @@ fn momentum_jacobian_values(
     values
 }
 
+/// The constant factors of the deformation term's Jacobian (see
+/// [`TpmSystem::deformation_jacobian`]): for every entry of the balance rows in a
+/// displacement column, its position in the Jacobian values, its row and G.
+#[derive(Debug, Clone)]
+struct DeformationJacobian {
+    position: Vec<usize>,
+    row: Vec<u32>,
+    g: Vec<f64>,
+}
+
+impl DeformationJacobian {
+    fn new(
+        pattern: &BlockPattern,
+        cells: &[[usize; 8]],
+        mechanics: &[MechanicsElement],
+        dofs: &DofMap,
+        uo: usize,
+    ) -> Self {
+        let m = &pattern.matrix;
+        let bs = dofs.block;
+        let rows: Vec<usize> = std::iter::once(dofs.p).chain(dofs.s).collect();
+        let mut sum = vec![0.0; m.values.len()];
+        for (e, (cell, me)) in cells.iter().zip(mechanics).enumerate() {
+            for a in 0..8 {
+                for j in 0..NU {
+                    let (b, k) = (j / 3, j % 3);
+                    let col = cell[b] * bs + uo + k;
+                    let pos = m.col_ptr[col] + pattern.cell_slot[e][a][b] as usize * bs;
+                    for &row in &rows {
+                        sum[pos + row] += me.d(a, j);
+                    }
+                }
+            }
+        }
+        let (mut position, mut row, mut g) = (Vec::new(), Vec::new(), Vec::new());
+        for col in (0..m.n).filter(|c| (uo..uo + 3).contains(&(c % bs))) {
+            for k in m.col_ptr[col]..m.col_ptr[col + 1] {
+                let r = m.row_idx[k];
+                if rows.contains(&(r % bs)) && sum[k] != 0.0 {
+                    position.push(k);
+                    row.push(r as u32);
+                    g.push(sum[k]);
+                }
+            }
+        }
+        DeformationJacobian { position, row, g }
+    }
+
+    /// Start the Jacobian `values` of an assembly at state `x` with step `dt_s`: the
+    /// constant momentum rows `constant` everywhere, then these entries as s^β of the row's
+    /// vertex (first fluid 1 − s, or 1 with one fluid; second fluid s) times G / Δt. One
+    /// pass, in parallel over contiguous ranges of the values (assignments only, so the
+    /// result does not depend on the number of threads).
+    fn start(&self, constant: &[f64], x: &[f64], dt_s: f64, dofs: &DofMap, values: &mut [f64]) {
+        let inv_dt = if dt_s.is_finite() { 1.0 / dt_s } else { 0.0 };
+        let bs = dofs.block;
+        let chunk = values
+            .len()
+            .div_ceil(4 * rayon::current_num_threads())
+            .max(1 << 14);
+        values
+            .par_chunks_mut(chunk)
+            .zip(constant.par_chunks(chunk))
+            .enumerate()
+            .for_each(|(t, (v, c))| {
+                v.copy_from_slice(c);
+                let (lo, hi) = (t * chunk, t * chunk + v.len());
+                let first = self.position.partition_point(|&p| p < lo);
+                let last = self.position.partition_point(|&p| p < hi);
+                for k in first..last {
+                    let row = self.row[k] as usize;
+                    let base = row - row % bs;
+                    let sb = match dofs.s {
+                        Some(so) if row % bs == dofs.p => 1.0 - x[base + so],
+                        Some(so) => x[base + so],
+                        None => 1.0,
+                    };
+                    v[self.position[k] - lo] = sb * self.g[k] * inv_dt;
+                }
+            });
+    }
+}
+
 /// Add the element residuals `rl` (nl per cell) and Jacobians `jl` (row-major nl², per cell)
 /// of a batch of cells into `r` and `jac`, in parallel over `n_parts` contiguous vertex
 /// ranges. A range owns the residual rows and the Jacobian columns (CSC: contiguous values)
@@ -939,7 +1051,7 @@ fn scatter_batch(
     cells: &[[usize; 8]],
     slots: &[[[u32; 8]; 8]],
     bs: usize,
-    jacobian_rows: &[usize],
+    (jacobian_rows, jacobian_cols): (&[usize], &[usize]),
     rl: &[f64],
     jl: Option<&[f64]>,
     r: &mut [f64],
@@ -997,7 +1109,7 @@ fn scatter_batch(
                     if !(lo..hi).contains(&cell[b]) {
                         continue;
                     }
-                    for cj in 0..bs {
+                    for &cj in jacobian_cols {
                         let col = cell[b] * bs + cj;
                         let base = col_ptr[col] - offset;
                         for a in 0..8 {
