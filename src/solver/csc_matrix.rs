@@ -2,6 +2,8 @@
 //!
 //! The pattern is built once per mesh and physics choice; assembly only overwrites `values`.
 
+use rayon::prelude::*;
+
 /// A square sparse matrix with sorted row indices in every column.
 #[derive(Debug, Clone)]
 pub struct CscMatrix {
@@ -40,13 +42,39 @@ impl CscMatrix {
         }
     }
 
-    /// Scale row i by `row[i]` and column j by `col[j]`: A ← diag(row) A diag(col).
+    /// Scale row i by `row[i]` and column j by `col[j]`: A ← diag(row) A diag(col). Runs over
+    /// contiguous column ranges on the threads of the current pool; every entry gets the
+    /// same product as in a serial loop, so the result does not depend on the thread count.
     pub fn scale(&mut self, row: &[f64], col: &[f64]) {
-        for (j, &cj) in col.iter().enumerate() {
-            for k in self.col_ptr[j]..self.col_ptr[j + 1] {
-                self.values[k] *= row[self.row_idx[k]] * cj;
-            }
+        // Ranges of about 64k entries: the task overhead (microseconds) stays small.
+        let nnz = self.nnz();
+        let parts = (nnz / (1 << 16)).clamp(1, 4 * rayon::current_num_threads());
+        let mut ranges = Vec::with_capacity(parts);
+        let mut rest = &mut self.values[..];
+        let mut first_col = 0;
+        for t in 1..=parts {
+            let last_col = if t == parts {
+                self.n
+            } else {
+                let target = nnz * t / parts;
+                self.col_ptr.partition_point(|&p| p < target).min(self.n)
+            };
+            let len = self.col_ptr[last_col.max(first_col)] - self.col_ptr[first_col];
+            let (head, tail) = rest.split_at_mut(len);
+            ranges.push((first_col, last_col.max(first_col), head));
+            rest = tail;
+            first_col = last_col.max(first_col);
         }
+        let (col_ptr, row_idx) = (&self.col_ptr, &self.row_idx);
+        ranges.into_par_iter().for_each(|(c0, c1, values)| {
+            let offset = col_ptr[c0];
+            for j in c0..c1 {
+                let cj = col[j];
+                for k in col_ptr[j]..col_ptr[j + 1] {
+                    values[k - offset] *= row[row_idx[k]] * cj;
+                }
+            }
+        });
     }
 
     /// Replace row `row` by the identity row (Dirichlet condition), keeping the pattern.
@@ -54,5 +82,59 @@ impl CscMatrix {
     /// to precompute them when this is done repeatedly.
     pub fn row_positions(&self, row: usize) -> Vec<usize> {
         (0..self.n).filter_map(|c| self.position(row, c)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scaling over column ranges gives every entry the serial product, bitwise, on one
+    /// thread and on three (a matrix of 300 000 entries, so it is split into several ranges).
+    #[test]
+    fn scale_equals_the_serial_product_on_any_thread_count() {
+        let n = 3000;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for j in 0..n {
+            // 100 rows per column, some columns shorter, so the ranges are uneven.
+            let len = if j % 7 == 0 { 37 } else { 100 };
+            row_idx.extend((0..len).map(|k| (j * 13 + k * 29) % n));
+            let start = *col_ptr.last().unwrap();
+            row_idx[start..].sort_unstable();
+            col_ptr.push(row_idx.len());
+        }
+        let values: Vec<f64> = (0..row_idx.len())
+            .map(|k| ((k * 7919) % 1000) as f64 * 0.37 - 150.0)
+            .collect();
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let row: Vec<f64> = (0..n).map(|i| 1.0 / (1.0 + i as f64)).collect();
+        let col: Vec<f64> = (0..n).map(|j| (j as f64 * 0.01).exp()).collect();
+        let mut expected = a.values.clone();
+        for j in 0..n {
+            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                expected[k] *= row[a.row_idx[k]] * col[j];
+            }
+        }
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut b = a.clone();
+            pool.install(|| b.scale(&row, &col));
+            assert!(
+                b.values
+                    .iter()
+                    .zip(&expected)
+                    .all(|(u, v)| u.to_bits() == v.to_bits()),
+                "{threads} threads"
+            );
+        }
     }
 }
