@@ -116,9 +116,9 @@ mod tests {
         let row: Vec<f64> = (0..n).map(|i| 1.0 / (1.0 + i as f64)).collect();
         let col: Vec<f64> = (0..n).map(|j| (j as f64 * 0.01).exp()).collect();
         let mut expected = a.values.clone();
-        for j in 0..n {
+        for (j, cj) in col.iter().enumerate() {
             for k in a.col_ptr[j]..a.col_ptr[j + 1] {
-                expected[k] *= row[a.row_idx[k]] * col[j];
+                expected[k] *= row[a.row_idx[k]] * cj;
             }
         }
         for threads in [1, 3] {
