@@ -187,6 +187,85 @@ fn check_with(
     eprintln!("{label}: worst scaled error {worst:.2e}");
 }
 
+/// The cached constant parts (element operators, the momentum rows' Jacobian, the deformation
+/// term's displacement columns set from s^β/Δt times their summed operator) against the
+/// path of meshes beyond the cache budget, which computes and scatters everything per cell:
+/// the same residual and Jacobian at a random state, up to round-off (the deformation
+/// entries sum s^β·G/Δt per cell on one path and multiply the summed G on the other: a few
+/// ulps of the row's largest entry, so 1e-12 of it).
+#[test]
+fn cached_and_recomputed_mechanics_assemble_the_same_system() {
+    for (two_phase, stabilization) in [
+        (true, PressureStabilization::Off),
+        (false, PressureStabilization::Off),
+        (true, PressureStabilization::STANDARD),
+    ] {
+        let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
+        perturb_interior(&mut mesh, 0.2, 11);
+        let geom = BoxGeometry::new(&mesh).unwrap();
+        let prob = problem(Mechanics::Coupled, two_phase, None);
+        let assemble = |cache_mechanics: bool| {
+            let options = AssemblyOptions {
+                pressure_stabilization: stabilization,
+                cache_mechanics,
+                ..AssemblyOptions::default()
+            };
+            let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
+            let n = sys.len();
+            let bs = sys.dofs.block;
+            let mut rng = SplitMix64::new(5);
+            let mut x = vec![0.0; n];
+            let mut x_old = vec![0.0; n];
+            for v in 0..sys.dofs.n_vertices {
+                x[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+                x_old[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+                if let Some(s) = sys.dofs.s {
+                    x[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
+                    x_old[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
+                }
+                for k in 0..3 {
+                    let u = sys.dofs.u.unwrap() + k;
+                    x[v * bs + u] = 1e-6 * rng.next_symmetric();
+                    x_old[v * bs + u] = 1e-6 * rng.next_symmetric();
+                }
+            }
+            sys.x_old = x_old;
+            sys.dt_s = 0.1;
+            sys.time_s = 1.0;
+            let mut jac = sys.jacobian_pattern();
+            let mut r = vec![0.0; n];
+            sys.evaluate(&x, &mut r, Some(&mut jac)).unwrap();
+            (r, jac)
+        };
+        let (r1, j1) = assemble(true);
+        let (r2, j2) = assemble(false);
+        let label = format!("two_phase={two_phase} {stabilization:?}");
+        // The residuals are computed the same way on both paths: bitwise equal.
+        assert_eq!(r1, r2, "{label}: residuals differ");
+        let mut row_max = vec![0.0f64; j1.n];
+        for j in 0..j1.n {
+            for k in j1.col_ptr[j]..j1.col_ptr[j + 1] {
+                row_max[j1.row_idx[k]] = row_max[j1.row_idx[k]].max(j1.values[k].abs());
+            }
+        }
+        let mut differing = 0;
+        for j in 0..j1.n {
+            for k in j1.col_ptr[j]..j1.col_ptr[j + 1] {
+                let i = j1.row_idx[k];
+                let d = (j1.values[k] - j2.values[k]).abs();
+                assert!(
+                    d <= 1e-12 * row_max[i],
+                    "{label}: J[{i}][{j}] cached {:e} vs recomputed {:e}",
+                    j1.values[k],
+                    j2.values[k]
+                );
+                differing += usize::from(d > 0.0);
+            }
+        }
+        eprintln!("{label}: {differing} entries differ by round-off");
+    }
+}
+
 fn models() -> Vec<Option<Arc<dyn Upscaling>>> {
     vec![
         None,

@@ -186,6 +186,12 @@ pub struct AssemblyOptions {
     /// Pressure stabilisation of the equal-order u–p pair (coupled mechanics only; default
     /// off), see [`super::stabilization`].
     pub pressure_stabilization: super::stabilization::PressureStabilization,
+    /// Keep the constant element operators of the momentum balance and the constant parts
+    /// of the Jacobian (momentum rows, the deformation term's displacement columns) in
+    /// memory, within [`MECHANICS_CACHE_BYTES`] (default true). False recomputes them at
+    /// every assembly, as meshes beyond that budget do; the two give the same system up to
+    /// round-off (`tests/assembly_jacobian.rs`).
+    pub cache_mechanics: bool,
 }
 
 impl Default for AssemblyOptions {
@@ -194,6 +200,7 @@ impl Default for AssemblyOptions {
             closure: ClosureParams::default(),
             max_saturation_change: 0.2,
             pressure_stabilization: Default::default(),
+            cache_mechanics: true,
         }
     }
 }
@@ -300,6 +307,7 @@ impl<'a> TpmSystem<'a> {
             Vec::new()
         };
         let mechanics = if needs_quadrature
+            && options.cache_mechanics
             && mesh.cells.len().saturating_mul(MechanicsElement::BYTES) <= MECHANICS_CACHE_BYTES
         {
             (0..mesh.cells.len())
