@@ -100,6 +100,39 @@ fn check(mechanics: Mechanics, two_phase: bool, upscaling: Option<Arc<dyn Upscal
     );
 }
 
+/// A random admissible state `x` (returned) and old state (set in `sys`, with dt = 0.1 s,
+/// t = 1 s): pressures of a few MPa over millimetres, as near the benchmark's inlet (Darcy
+/// shear rates ~10–100 1/s, deep in the cement's shear-thinning range, λ_rh = 1.38 s, so the
+/// closure's derivatives matter); saturations inside (0.05, 0.95); micrometre displacements.
+/// The old pressure is random only with `old_pressure` (zero otherwise).
+fn random_state(sys: &mut TpmSystem<'_>, seed: u64, old_pressure: bool) -> Vec<f64> {
+    let n = sys.len();
+    let bs = sys.dofs.block;
+    let mut rng = SplitMix64::new(seed);
+    let mut x = vec![0.0; n];
+    let mut x_old = vec![0.0; n];
+    for v in 0..sys.dofs.n_vertices {
+        x[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+        if old_pressure {
+            x_old[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
+        }
+        if let Some(s) = sys.dofs.s {
+            x[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
+            x_old[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
+        }
+        if let Some(u) = sys.dofs.u {
+            for k in 0..3 {
+                x[v * bs + u + k] = 1e-6 * rng.next_symmetric();
+                x_old[v * bs + u + k] = 1e-6 * rng.next_symmetric();
+            }
+        }
+    }
+    sys.x_old = x_old;
+    sys.dt_s = 0.1;
+    sys.time_s = 1.0;
+    x
+}
+
 fn check_with(
     mechanics: Mechanics,
     two_phase: bool,
@@ -121,34 +154,9 @@ fn check_with(
     };
     let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
     let n = sys.len();
-    let bs = sys.dofs.block;
-    let mut rng = SplitMix64::new(seed);
-    let mut x = vec![0.0; n];
-    let mut x_old = vec![0.0; n];
-    for v in 0..sys.dofs.n_vertices {
-        // Pressures of a few MPa over millimetres, as near the benchmark's inlet: Darcy shear
-        // rates ~10–100 1/s, deep in the cement's shear-thinning range (λ_rh = 1.38 s), so the
-        // closure's derivatives matter; saturations inside (0.05, 0.95); micrometre displacements.
-        x[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
-        if stabilization.is_active() {
-            // The stabilisation acts on p − p_old: a random old pressure as well (drawn only
-            // here so that the other cases keep their random states).
-            x_old[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
-        }
-        if let Some(s) = sys.dofs.s {
-            x[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
-            x_old[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
-        }
-        if let Some(u) = sys.dofs.u {
-            for k in 0..3 {
-                x[v * bs + u + k] = 1e-6 * rng.next_symmetric();
-                x_old[v * bs + u + k] = 1e-6 * rng.next_symmetric();
-            }
-        }
-    }
-    sys.x_old = x_old;
-    sys.dt_s = 0.1;
-    sys.time_s = 1.0;
+    // The stabilisation acts on p − p_old: a random old pressure as well (drawn only then,
+    // so that the other cases keep their random states).
+    let x = random_state(&mut sys, seed, stabilization.is_active());
     let mut jac = sys.jacobian_pattern();
     let mut r0 = vec![0.0; n];
     sys.evaluate(&x, &mut r0, Some(&mut jac)).unwrap();
@@ -211,29 +219,9 @@ fn cached_and_recomputed_mechanics_assemble_the_same_system() {
                 ..AssemblyOptions::default()
             };
             let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
-            let n = sys.len();
-            let bs = sys.dofs.block;
-            let mut rng = SplitMix64::new(5);
-            let mut x = vec![0.0; n];
-            let mut x_old = vec![0.0; n];
-            for v in 0..sys.dofs.n_vertices {
-                x[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
-                x_old[v * bs + sys.dofs.p] = 5e6 * (1.0 + rng.next_symmetric());
-                if let Some(s) = sys.dofs.s {
-                    x[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
-                    x_old[v * bs + s] = 0.5 + 0.45 * rng.next_symmetric();
-                }
-                for k in 0..3 {
-                    let u = sys.dofs.u.unwrap() + k;
-                    x[v * bs + u] = 1e-6 * rng.next_symmetric();
-                    x_old[v * bs + u] = 1e-6 * rng.next_symmetric();
-                }
-            }
-            sys.x_old = x_old;
-            sys.dt_s = 0.1;
-            sys.time_s = 1.0;
+            let x = random_state(&mut sys, 5, true);
             let mut jac = sys.jacobian_pattern();
-            let mut r = vec![0.0; n];
+            let mut r = vec![0.0; sys.len()];
             sys.evaluate(&x, &mut r, Some(&mut jac)).unwrap();
             (r, jac)
         };

@@ -777,14 +777,13 @@ impl<'a> TpmSystem<'a> {
             }
             (None, _) => false,
         };
-        // Row and column offsets within a vertex block that the scatter adds to the Jacobian
-        // (with the constant parts, the balance rows' flow columns alone).
-        let is_u = |c: usize| self.dofs.u.is_some_and(|u| (u..u + 3).contains(&c));
-        let jacobian_rows: Vec<usize> = (0..bs)
-            .filter(|&ci| !(constant_momentum && is_u(ci)))
-            .collect();
-        let jacobian_cols: Vec<usize> = (0..bs)
-            .filter(|&cj| !(constant_momentum && is_u(cj)))
+        // Offsets within a vertex block whose rows and columns the scatter adds to the
+        // Jacobian: all, or with the constant parts the flow unknowns alone (the momentum rows
+        // and the balance rows' displacement columns are set above).
+        let jacobian_offsets: Vec<usize> = (0..bs)
+            .filter(|&c| {
+                !(constant_momentum && self.dofs.u.is_some_and(|u| (u..u + 3).contains(&c)))
+            })
             .collect();
         let want_j = jac.is_some();
         let n_cells = self.mesh.cells.len();
@@ -797,8 +796,7 @@ impl<'a> TpmSystem<'a> {
         let mut rates = [PhaseRates::default(); 2];
         let mut closure_calls = 0u64;
         let n_parts = rayon::current_num_threads().clamp(1, self.dofs.n_vertices.max(1));
-        let jacobian_rows = &jacobian_rows[..];
-        let jacobian_cols = &jacobian_cols[..];
+        let jacobian_offsets = &jacobian_offsets[..];
         // Relative permeabilities per vertex (two-phase only; empty: computed per face).
         let phases = &self.problem.physics.phases;
         let vertex_phases: Vec<[PhaseAtVertex; 2]> = match self.dofs.s {
@@ -839,7 +837,7 @@ impl<'a> TpmSystem<'a> {
                         // Only the rows the scatter reads (the momentum rows stay unwritten
                         // when they come from the constant values).
                         for a in 0..8 {
-                            for &ci in jacobian_rows {
+                            for &ci in jacobian_offsets {
                                 let row = (a * bs + ci) * nl;
                                 jl[row..row + nl].iter_mut().for_each(|v| *v = 0.0);
                             }
@@ -869,7 +867,7 @@ impl<'a> TpmSystem<'a> {
                 cells,
                 slots,
                 bs,
-                (jacobian_rows, jacobian_cols),
+                jacobian_offsets,
                 &rl_buf[..m * nl],
                 want_j.then_some(&jl_buf[..m * nlj]),
                 r,
@@ -1053,13 +1051,14 @@ impl DeformationJacobian {
 /// of a batch of cells into `r` and `jac`, in parallel over `n_parts` contiguous vertex
 /// ranges. A range owns the residual rows and the Jacobian columns (CSC: contiguous values)
 /// of its vertices and visits the cells in their order, so every entry receives its
-/// contributions in cell order whatever `n_parts` is.
+/// contributions in cell order whatever `n_parts` is. Only the Jacobian entries whose row and
+/// column offsets within their vertex blocks are both in `jacobian_offsets` are added.
 #[allow(clippy::too_many_arguments)]
 fn scatter_batch(
     cells: &[[usize; 8]],
     slots: &[[[u32; 8]; 8]],
     bs: usize,
-    (jacobian_rows, jacobian_cols): (&[usize], &[usize]),
+    jacobian_offsets: &[usize],
     rl: &[f64],
     jl: Option<&[f64]>,
     r: &mut [f64],
@@ -1117,12 +1116,12 @@ fn scatter_batch(
                     if !(lo..hi).contains(&cell[b]) {
                         continue;
                     }
-                    for &cj in jacobian_cols {
+                    for &cj in jacobian_offsets {
                         let col = cell[b] * bs + cj;
                         let base = col_ptr[col] - offset;
                         for a in 0..8 {
                             let pos = base + slots[e][a][b] as usize * bs;
-                            for &ci in jacobian_rows {
+                            for &ci in jacobian_offsets {
                                 values[pos + ci] += jl[(a * bs + ci) * nl + b * bs + cj];
                             }
                         }

@@ -57,13 +57,15 @@ impl CscMatrix {
                 self.n
             } else {
                 let target = nnz * t / parts;
-                self.col_ptr.partition_point(|&p| p < target).min(self.n)
+                self.col_ptr
+                    .partition_point(|&p| p < target)
+                    .clamp(first_col, self.n)
             };
-            let len = self.col_ptr[last_col.max(first_col)] - self.col_ptr[first_col];
+            let len = self.col_ptr[last_col] - self.col_ptr[first_col];
             let (head, tail) = rest.split_at_mut(len);
-            ranges.push((first_col, last_col.max(first_col), head));
+            ranges.push((first_col, last_col, head));
             rest = tail;
-            first_col = last_col.max(first_col);
+            first_col = last_col;
         }
         let (col_ptr, row_idx) = (&self.col_ptr, &self.row_idx);
         ranges.into_par_iter().for_each(|(c0, c1, values)| {
