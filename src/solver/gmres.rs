@@ -8,6 +8,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+use super::vector::{axpy, dot, norm2 as norm};
 use crate::error::{Error, Result};
 
 /// GMRES parameters.
@@ -51,8 +52,6 @@ pub fn gmres(
     mut apply_a: impl FnMut(&[f64], &mut [f64]),
     mut apply_m: impl FnMut(&[f64], &mut [f64]) -> Result<()>,
 ) -> Result<GmresInfo> {
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let norm = |a: &[f64]| dot(a, a).sqrt();
     x.iter_mut().for_each(|v| *v = 0.0);
     let b_norm = norm(b);
     if b_norm == 0.0 {
@@ -116,9 +115,7 @@ pub fn gmres(
             total += 1;
             for j in 0..=k {
                 h[j][k] = dot(&w, &v[j]);
-                for i in 0..n {
-                    w[i] -= h[j][k] * v[j][i];
-                }
+                axpy(-h[j][k], &v[j], &mut w);
             }
             h[k + 1][k] = norm(&w);
             if h[k + 1][k] > 0.0 {
@@ -159,10 +156,8 @@ pub fn gmres(
             }
             y[i] = s / h[i][i];
         }
-        for (j, yj) in y.iter().enumerate() {
-            for i in 0..n {
-                x[i] += yj * z[j][i];
-            }
+        for (yj, zj) in y.iter().zip(&z) {
+            axpy(*yj, zj, x);
         }
         if rel <= params.rel_tol {
             // Converged within the cycle: with the preconditioned vectors kept (flexible

@@ -11,3 +11,4 @@ pub mod pcg;
 pub mod sparse_cholesky;
 pub mod sparse_lu;
 pub mod symmetric_solve;
+pub mod vector;

@@ -27,6 +27,7 @@
 
 use super::block_ilu::invert_small;
 use super::csc_matrix::CscMatrix;
+use super::vector::dot;
 use crate::error::{Error, Result};
 
 /// Stopping parameters of [`pcg`].
@@ -486,10 +487,6 @@ fn symmetric_mul_vec32(a: &CscMatrix, idx: &[u32], x: &[f64], y: &mut [f64]) {
             .map(|(v, &i)| v * x[i as usize])
             .sum();
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Solve K x = b by PCG from the initial guess in `x` (K symmetric positive definite in full
