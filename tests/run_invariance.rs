@@ -6,17 +6,20 @@
 //! - a rigid skeleton gives the same force as the coupled one to 1e-6 relative (skeleton
 //!   displacements of ~1e-10 m change the pore space by ~1e-8 relative).
 //!
-//! Both use a shortened injection (0.04 ml at 0.4 ml/s, four steps) with fixed steps of 0.025 s, so that
-//! all runs take the same step sequence and differ only by what is being tested (adaptive
-//! steps would add a time-discretization difference of ~1e-4 relative between runs).
+//! Both use a shortened injection (0.04 ml at 0.4 ml/s) in eight fixed steps of 0.0125 s, so
+//! that all runs take the same step sequence and differ only by what is being tested (adaptive
+//! steps would add a time-discretization difference of ~1e-4 relative between runs). The
+//! runs must not reject a step: a retried step halves dt for the rest of a run without growth
+//! (at 0.025 s the rigid run rejected its first step and the coupled one did not, so the two
+//! integrated different step sequences and their forces differed by 3e-4).
 
 mod common;
 
 fn run_with(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::Summary {
     let settings = [
         "injection.volume_m3=4.0e-8",
-        "time.dt_initial_s=0.025",
-        "time.dt_max_s=0.025",
+        "time.dt_initial_s=0.0125",
+        "time.dt_max_s=0.0125",
         "time.growth=1.0",
     ];
     common::run_benchmark(&settings, overrides, &format!("invariance-{tag}")).unwrap()
@@ -46,6 +49,11 @@ fn si_and_mm_g_s_give_the_same_force() {
     );
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert_eq!(si.time_steps, mm.time_steps, "same step sequence");
+    assert_eq!(
+        (si.rejected_steps, mm.rejected_steps),
+        (0, 0),
+        "fixed steps"
+    );
     assert!(
         rel(mm.final_injection_force_n, si.final_injection_force_n) <= 1e-8,
         "{} vs {}",
@@ -71,6 +79,11 @@ fn rigid_skeleton_gives_the_same_force() {
     );
     assert_eq!(rigid.max_displacement_m, 0.0);
     assert_eq!(rigid.time_steps, coupled.time_steps, "same step sequence");
+    assert_eq!(
+        (rigid.rejected_steps, coupled.rejected_steps),
+        (0, 0),
+        "fixed steps"
+    );
     // Displacements of the stiff Al foam stay below the elastic estimate p_max H/(2μ_L + λ_L)
     // (a pore pressure of p_max loading the 30 mm body, μ_L = 28.2 GPa, λ_L = 54.7 GPa).
     let bound = coupled.max_inlet_pressure_pa * 0.030 / (2.0 * 28.2e9 + 54.7e9);

@@ -107,8 +107,9 @@ pub struct NewtonParams {
     /// none rejected, 511 iterations; M = 5 and 10 no better).
     pub line_search_memory: u32,
     /// Linear solves: `cpr` (default: GMRES preconditioned by the two-stage CPR preconditioner
-    /// of the flow unknowns, inside the mechanics/flow block preconditioner for coupled
-    /// systems; refreshed only when GMRES needs more than `refactor_krylov_iterations`),
+    /// of the flow unknowns, refreshed only when GMRES needs more than
+    /// `refactor_krylov_iterations`; inside the mechanics/flow block preconditioner for
+    /// coupled systems, where it is refreshed at every Newton iteration),
     /// `lagged-lu` (the same with a sparse LU of the flow unknowns instead of CPR) or `direct`
     /// (a new LU of the whole system every iteration).
     pub linear_solver: LinearSolverChoice,
@@ -503,13 +504,12 @@ impl Newton {
             // Inner flow solves (CPR) to a relative 1e-5, so that the outer iterations are
             // governed by the weak mechanics/flow coupling (measured on the shortened
             // benchmark, 286 Newton iterations: linear-solver time 41 s at 1e-1, 28 s at
-            // 1e-2, 24 s at 1e-3, 22 s from 1e-4 to 1e-7); their largest count decides whether
-            // the CPR is refreshed, as the GMRES count does without inner solves.
+            // 1e-2, 24 s at 1e-3, 22 s from 1e-4 to 1e-7).
             let inner = GmresParams {
                 rel_tol: 1e-5,
                 ..params
             };
-            let (mut inner_total, mut inner_max) = (0usize, 0usize);
+            let mut inner_total = 0usize;
             let result = gmres(
                 n,
                 rhs,
@@ -517,9 +517,7 @@ impl Newton {
                 &params,
                 |v, out| jac.mul_vec(v, out),
                 |v, out| {
-                    let k = block.apply_inner(v, out, row_scale, &inner)?;
-                    inner_total += k;
-                    inner_max = inner_max.max(k);
+                    inner_total += block.apply_inner(v, out, row_scale, &inner)?;
                     Ok(())
                 },
             );
@@ -527,9 +525,17 @@ impl Newton {
                 info.krylov_iterations += inner_total as u32;
                 if block.has_cpr() {
                     info.krylov_iterations += g.iterations as u32;
-                    if inner_max > self.params.refactor_krylov_iterations {
-                        self.refactor_next = true;
-                    }
+                    // The CPR of the flow block is rebuilt for every Newton iteration. Reusing
+                    // it until an inner solve needs more than `refactor_krylov_iterations`
+                    // (as the uncoupled CPR strategy does) lets a stale CPR stall inner solves
+                    // at their iteration limit, and then the outer iteration needs 3 to 17
+                    // steps, each with an elasticity solve: on the foam benchmark 39 of 496
+                    // linear solves did. Rebuilt every time: outer 2 in every solve, GMRES
+                    // iterations 13 686 → 8 101 for 334 → 494 set-ups, Newton iterations
+                    // 478 → 475, the force unchanged to the last digit. Shortened runs
+                    // (4e-7 m³) of the vertebra and Cannella scenes: 8 to 25 % fewer GMRES
+                    // iterations, the same Newton iterations and forces.
+                    self.refactor_next = true;
                 } else {
                     self.record_krylov(g, info);
                 }
