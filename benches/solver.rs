@@ -7,24 +7,11 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
+use vertebrox::performance::scaling::benchmark_state;
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::solver::cpr::Cpr;
 use vertebrox::solver::newton::NonlinearSystem;
 use vertebrox::solver::sparse_lu::SparseLu;
-
-/// A benchmark state: pressure of a radial injection profile, a cement cloud near the inlet.
-fn state(sys: &TpmSystem<'_>) -> Vec<f64> {
-    let mut x = sys.initial_state();
-    let bs = sys.dofs.block;
-    for (v, xv) in sys.mesh.vertices.iter().enumerate() {
-        let r = (xv[0].powi(2) + xv[1].powi(2) + (xv[2] - 0.015).powi(2)).sqrt();
-        x[v * bs + sys.dofs.p] = 1e6 * (-r / 0.005).exp();
-        if let Some(s) = sys.dofs.s {
-            x[v * bs + s] = 1.0 - (-r / 0.004).exp();
-        }
-    }
-    x
-}
 
 fn bench_assembly(c: &mut Criterion) {
     for (label, overrides) in [
@@ -52,7 +39,7 @@ fn bench_assembly(c: &mut Criterion) {
         let b = build(&sc, None).unwrap();
         let mut sys =
             TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
-        let x = state(&sys);
+        let x = benchmark_state(&sys);
         sys.x_old = sys.initial_state();
         sys.dt_s = 0.01;
         let mut r = vec![0.0; sys.len()];
@@ -75,7 +62,7 @@ fn bench_lu(c: &mut Criterion) {
     let b = build(&sc, None).unwrap();
     let mut sys =
         TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
-    let x = state(&sys);
+    let x = benchmark_state(&sys);
     sys.x_old = sys.initial_state();
     sys.dt_s = 0.01;
     let mut r = vec![0.0; sys.len()];

@@ -4,29 +4,26 @@
 
 use std::path::Path;
 use vertebrox::assembly::tpm_system::{AssemblyOptions, PhaseRates, TpmSystem};
+use vertebrox::performance::scaling::benchmark_state;
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::simulation::{self, Progress, RunOptions};
 use vertebrox::solver::newton::NonlinearSystem;
 
-/// A non-trivial state: a radial pressure profile and a cement cloud around the cannula tip
-/// (every face sees a gradient, both upwind directions occur, saturations lie inside (0, 1)),
-/// a small displacement field so the deformation terms are non-zero.
+/// A non-trivial state: the benchmark state (a radial pressure profile and a cement cloud
+/// around the cannula tip: every face sees a gradient, both upwind directions occur,
+/// saturations lie inside (0, 1)) with a small displacement field so the deformation terms are
+/// non-zero.
 fn state(sys: &TpmSystem<'_>) -> Vec<f64> {
-    let mut x = sys.initial_state();
+    let mut x = benchmark_state(sys);
     let bs = sys.dofs.block;
+    let Some(u) = sys.dofs.u else { return x };
     for (v, xv) in sys.mesh.vertices.iter().enumerate() {
         if sys.is_fixed(v * bs + sys.dofs.p) {
             continue;
         }
         let r = (xv[0].powi(2) + xv[1].powi(2) + (xv[2] - 0.015).powi(2)).sqrt();
-        x[v * bs + sys.dofs.p] = 1e6 * (-r / 0.005).exp();
-        if let Some(s) = sys.dofs.s {
-            x[v * bs + s] = 1.0 - 0.9 * (-r / 0.004).exp();
-        }
-        if let Some(u) = sys.dofs.u {
-            for k in 0..3 {
-                x[v * bs + u + k] = 1e-8 * xv[k] / (r + 1e-3);
-            }
+        for k in 0..3 {
+            x[v * bs + u + k] = 1e-8 * xv[k] / (r + 1e-3);
         }
     }
     x
