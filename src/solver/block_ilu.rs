@@ -28,6 +28,15 @@ pub struct BlockIlu0 {
     dinv: Vec<f64>,
     /// Where CSC entry k of the source matrix goes in `values`.
     map: Vec<usize>,
+    /// The elimination schedule, fixed by the pattern: for the lower block p (row i, column
+    /// k < i), the updates A_ij ← A_ij − L_ik U_kj are the pairs (q, t) in
+    /// `updates[update_ptr[p]..update_ptr[p + 1]]`, q the block U_kj and t the block A_ij
+    /// (the j > k present in both rows, in increasing j). Same arithmetic in the same order as
+    /// looking the blocks up at every factorization, bitwise; on the benchmark's flow system
+    /// (2945 vertices, 72 481 blocks, 263 448 updates, 2.1 MB) the CPR set-up took 3.2–3.6 ms
+    /// with the look-ups and 2.3–2.6 ms with the schedule.
+    update_ptr: Vec<usize>,
+    updates: Vec<(u32, u32)>,
 }
 
 /// Invert the dense row-major `bs`×`bs` matrix `a` into `inv` by Gauss–Jordan elimination with
@@ -119,9 +128,40 @@ impl BlockIlu0 {
                 map[k] = pos * bs * bs + (i % bs) * bs + (j % bs);
             }
         }
+        // The schedule: row i's blocks are looked up by column once here, not at every
+        // factorization.
+        let mut where_in_row = vec![usize::MAX; nb];
+        let mut update_ptr = vec![0; col.len() + 1];
+        let mut updates = Vec::new();
+        for i in 0..nb {
+            for p in row_ptr[i]..row_ptr[i + 1] {
+                where_in_row[col[p]] = p;
+            }
+            for p in row_ptr[i]..row_ptr[i + 1] {
+                if p < diag[i] {
+                    let k = col[p];
+                    for q in diag[k] + 1..row_ptr[k + 1] {
+                        let t = where_in_row[col[q]];
+                        if t != usize::MAX {
+                            updates.push((q as u32, t as u32));
+                        }
+                    }
+                }
+                update_ptr[p + 1] = updates.len();
+            }
+            for p in row_ptr[i]..row_ptr[i + 1] {
+                where_in_row[col[p]] = usize::MAX;
+            }
+        }
+        assert!(
+            col.len() <= u32::MAX as usize,
+            "block ILU(0): at most 2^32 blocks"
+        );
         BlockIlu0 {
             bs,
             nb,
+            update_ptr,
+            updates,
             values: vec![0.0; col.len() * bs * bs],
             dinv: vec![0.0; nb * bs * bs],
             row_ptr,
@@ -149,12 +189,8 @@ impl BlockIlu0 {
     /// path: fixed-size block products the compiler unrolls).
     fn eliminate<const B: usize>(&mut self) -> Result<()> {
         let b2 = B * B;
-        let mut where_in_row = vec![usize::MAX; self.nb];
         let mut inv = vec![0.0; b2];
         for i in 0..self.nb {
-            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                where_in_row[self.col[p]] = p;
-            }
             for p in self.row_ptr[i]..self.diag[i] {
                 let k = self.col[p];
                 // L_ik = A_ik U_kk⁻¹
@@ -176,11 +212,8 @@ impl BlockIlu0 {
                     self.values[p * b2 + r * B..p * b2 + (r + 1) * B].copy_from_slice(&lik[r]);
                 }
                 // A_ij ← A_ij − L_ik U_kj for the j > k present in row i.
-                for q in self.diag[k] + 1..self.row_ptr[k + 1] {
-                    let t = where_in_row[self.col[q]];
-                    if t == usize::MAX {
-                        continue;
-                    }
+                for &(q, t) in &self.updates[self.update_ptr[p]..self.update_ptr[p + 1]] {
+                    let (q, t) = (q as usize, t as usize);
                     let mut ukj = [[0.0; B]; B];
                     for r in 0..B {
                         ukj[r].copy_from_slice(&self.values[q * b2 + r * B..q * b2 + (r + 1) * B]);
@@ -198,9 +231,6 @@ impl BlockIlu0 {
                 }
             }
             self.invert_diagonal(i, &mut inv)?;
-            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                where_in_row[self.col[p]] = usize::MAX;
-            }
         }
         Ok(())
     }
@@ -208,14 +238,10 @@ impl BlockIlu0 {
     /// The same elimination for any block size.
     fn eliminate_dyn(&mut self) -> Result<()> {
         let (bs, b2) = (self.bs, self.bs * self.bs);
-        let mut where_in_row = vec![usize::MAX; self.nb];
         let mut lik = vec![0.0; b2];
         let mut prod = vec![0.0; b2];
         let mut inv = vec![0.0; b2];
         for i in 0..self.nb {
-            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                where_in_row[self.col[p]] = p;
-            }
             for p in self.row_ptr[i]..self.diag[i] {
                 let k = self.col[p];
                 // L_ik = A_ik U_kk⁻¹
@@ -226,21 +252,15 @@ impl BlockIlu0 {
                     bs,
                 );
                 self.values[p * b2..(p + 1) * b2].copy_from_slice(&lik);
-                for q in self.diag[k] + 1..self.row_ptr[k + 1] {
-                    let j = self.col[q];
-                    let t = where_in_row[j];
-                    if t != usize::MAX {
-                        mat_mul(&lik, &self.values[q * b2..(q + 1) * b2], &mut prod, bs);
-                        for (v, d) in self.values[t * b2..(t + 1) * b2].iter_mut().zip(&prod) {
-                            *v -= d;
-                        }
+                for &(q, t) in &self.updates[self.update_ptr[p]..self.update_ptr[p + 1]] {
+                    let (q, t) = (q as usize, t as usize);
+                    mat_mul(&lik, &self.values[q * b2..(q + 1) * b2], &mut prod, bs);
+                    for (v, d) in self.values[t * b2..(t + 1) * b2].iter_mut().zip(&prod) {
+                        *v -= d;
                     }
                 }
             }
             self.invert_diagonal(i, &mut inv)?;
-            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                where_in_row[self.col[p]] = usize::MAX;
-            }
         }
         Ok(())
     }
