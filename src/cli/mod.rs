@@ -3,6 +3,7 @@
 //! [`crate::error::Error::exit_code`] (2 for bad input, like clap's own usage errors).
 
 use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 pub mod fit_rheology;
@@ -48,6 +49,13 @@ enum Command {
     Paper(paper::Args),
     /// Measure the performance report: work against error, scaling, physics options.
     Performance(performance::Args),
+}
+
+/// The output folder of a report command: `--out` when given, else `quick_default` with
+/// `--quick` and `default` without.
+fn report_dir(out: Option<&Path>, quick: bool, default: &str, quick_default: &str) -> PathBuf {
+    out.map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(if quick { quick_default } else { default }))
 }
 
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.

@@ -34,13 +34,12 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    let out_dir = args.out.clone().unwrap_or_else(|| {
-        if args.quick {
-            PathBuf::from("results/paper-quick")
-        } else {
-            PathBuf::from("paper")
-        }
-    });
+    let out_dir = super::report_dir(
+        args.out.as_deref(),
+        args.quick,
+        "paper",
+        "results/paper-quick",
+    );
     let outcome = run_paper(&PaperOptions {
         out_dir,
         quick: args.quick,

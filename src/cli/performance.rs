@@ -37,13 +37,12 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run_cli(args: &Args) -> Result<()> {
-    let out_dir = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from(if args.quick {
-            "results/performance-quick"
-        } else {
-            "results/performance"
-        })
-    });
+    let out_dir = super::report_dir(
+        args.out.as_deref(),
+        args.quick,
+        "results/performance",
+        "results/performance-quick",
+    );
     let report = run(
         &PerformanceOptions {
             out_dir: out_dir.clone(),
