@@ -10,7 +10,7 @@
 //! that all runs take the same step sequence and differ only by what is being tested (adaptive
 //! steps would add a time-discretization difference of ~1e-4 relative between runs). The
 //! runs must not reject a step: a retried step halves dt for the rest of a run without growth
-//! (at 0.025 s the rigid run rejected its first step and the coupled one did not, so the two
+//! (at 0.025 s the rigid run rejected a step and the coupled one did not, so the two
 //! integrated different step sequences and their forces differed by 3e-4).
 
 mod common;

@@ -129,7 +129,11 @@ impl BlockIlu0 {
             }
         }
         // The schedule: row i's blocks are looked up by column once here, not at every
-        // factorization.
+        // factorization (block indices stored as u32).
+        assert!(
+            col.len() <= u32::MAX as usize,
+            "block ILU(0): at most 2^32 blocks"
+        );
         let mut where_in_row = vec![usize::MAX; nb];
         let mut update_ptr = vec![0; col.len() + 1];
         let mut updates = Vec::new();
@@ -153,10 +157,6 @@ impl BlockIlu0 {
                 where_in_row[col[p]] = usize::MAX;
             }
         }
-        assert!(
-            col.len() <= u32::MAX as usize,
-            "block ILU(0): at most 2^32 blocks"
-        );
         BlockIlu0 {
             bs,
             nb,

@@ -205,8 +205,8 @@ pub fn solve(n: usize) -> Result<ColumnRun> {
     let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
     // The saturation update limit (0.2 per iteration) needs more than the default 20 iterations
     // where the front enters a fresh cell at CFL 1, and the codes are compared at the same dt.
-    // Where even 150 do not suffice (the first step from 800 cells on: cement entering boxes
-    // of zero cement mobility), the step is retried in halves and dt grows back to the common
+    // Where even 150 do not suffice (at 800 cells the first step: cement entering boxes of
+    // zero cement mobility), the step is retried in halves and dt grows back to the common
     // step after the next easy step (growth 2). With growth 1 dt stayed halved for the rest of
     // the run: 960 instead of 481 steps at 800 cells (5805 instead of 5329 Newton iterations).
     let mut newton = Newton::new(
