@@ -163,6 +163,10 @@ impl BlockPreconditioner {
             if self.chol11.is_none() {
                 self.lu11.factor(&self.a11.m)?;
             }
+            // A₁₂ (the pressure terms of the momentum rows, with their constant row scales) is
+            // constant with A₁₁; a changed A₁₂ would only weaken the preconditioner, never the
+            // solution, which the outer GMRES takes from the true Jacobian.
+            self.a12.fill(jac);
             self.factorizations[0] += 1;
         }
         self.a22.fill(jac);
@@ -175,10 +179,9 @@ impl BlockPreconditioner {
         Ok(())
     }
 
-    /// Load the current coupling block A₁₂ and (with CPR) flow block A₂₂ from the scaled matrix (before
-    /// applying).
+    /// Load the current flow block A₂₂ (with CPR: the operator of the inner solves) from the
+    /// scaled matrix before applying. A₁₂ is loaded with the mechanics factorization.
     pub fn update_coupling(&mut self, jac: &CscMatrix) {
-        self.a12.fill(jac);
         if self.cpr22.is_some() {
             // Only the inner flow solve of `apply_inner` uses the current flow block.
             self.a22_now.fill(jac);
