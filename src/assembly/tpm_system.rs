@@ -564,14 +564,7 @@ impl<'a> TpmSystem<'a> {
             // box that holds only one fluid from gaining the other through skeleton motion
             // (with the interpolated s^β_h a soft skeleton drove s out of [0, 1]).
             let div = me.divergence(&du);
-            // (row, s^β at vertex a, ds^β/ds)
-            let phase_sat = |a: usize, ph: usize| -> (usize, f64, f64) {
-                match (so, ph) {
-                    (Some(_), 0) => (po, 1.0 - s[a], -1.0),
-                    (Some(so), _) => (so, s[a], 1.0),
-                    (None, _) => (po, 1.0, 0.0),
-                }
-            };
+            let phase_sat = |a: usize, ph: usize| phase_saturation(&self.dofs, ph, s[a]);
             let n_phases = if so.is_some() { 2 } else { 1 };
             for ph in 0..n_phases {
                 for a in 0..8 {
@@ -964,6 +957,18 @@ fn momentum_jacobian_values(
     values
 }
 
+/// Phase `ph`'s balance (0: the first fluid, cement, tested with δp; 1: marrow, tested with
+/// δs) at a vertex whose marrow saturation is `s` (unused with one fluid): its row offset in
+/// the vertex block, its saturation s^β (1 − s, s, or 1 with one fluid) and ds^β/ds.
+#[inline]
+fn phase_saturation(dofs: &DofMap, ph: usize, s: f64) -> (usize, f64, f64) {
+    match (dofs.s, ph) {
+        (Some(_), 0) => (dofs.p, 1.0 - s, -1.0),
+        (Some(so), _) => (so, s, 1.0),
+        (None, _) => (dofs.p, 1.0, 0.0),
+    }
+}
+
 /// The constant factors of the deformation term's Jacobian (see
 /// [`TpmSystem::deformation_jacobian`]): for every entry of the balance rows in a
 /// displacement column, its position in the Jacobian values, its row and G.
@@ -1014,7 +1019,7 @@ impl DeformationJacobian {
 
     /// Start the Jacobian `values` of an assembly at state `x` with step `dt_s`: the
     /// constant momentum rows `constant` everywhere, then these entries as s^β of the row's
-    /// vertex (first fluid 1 − s, or 1 with one fluid; second fluid s) times G / Δt. One
+    /// vertex ([`phase_saturation`]) times G / Δt. One
     /// pass, in parallel over contiguous ranges of the values (assignments only, so the
     /// result does not depend on the number of threads).
     fn start(&self, constant: &[f64], x: &[f64], dt_s: f64, dofs: &DofMap, values: &mut [f64]) {
@@ -1036,11 +1041,9 @@ impl DeformationJacobian {
                 for k in first..last {
                     let row = self.row[k] as usize;
                     let base = row - row % bs;
-                    let sb = match dofs.s {
-                        Some(so) if row % bs == dofs.p => 1.0 - x[base + so],
-                        Some(so) => x[base + so],
-                        None => 1.0,
-                    };
+                    let ph = usize::from(row % bs != dofs.p);
+                    let s = dofs.s.map_or(1.0, |so| x[base + so]);
+                    let (_, sb, _) = phase_saturation(dofs, ph, s);
                     v[self.position[k] - lo] = sb * self.g[k] * inv_dt;
                 }
             });
