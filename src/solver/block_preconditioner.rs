@@ -181,7 +181,7 @@ impl BlockPreconditioner {
 
     /// Load the current flow block A₂₂ (with CPR: the operator of the inner solves) from the
     /// scaled matrix before applying. A₁₂ is loaded with the mechanics factorization.
-    pub fn update_coupling(&mut self, jac: &CscMatrix) {
+    pub fn update_flow_block(&mut self, jac: &CscMatrix) {
         if self.cpr22.is_some() {
             // Only the inner flow solve of `apply_inner` uses the current flow block.
             self.a22_now.fill(jac);

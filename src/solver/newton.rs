@@ -497,7 +497,7 @@ impl Newton {
                 info.factorizations += 1;
                 self.refactor_next = false;
             }
-            block.update_coupling(&self.jac);
+            block.update_flow_block(&self.jac);
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
             let row_scale = &self.row_scale;
