@@ -18,6 +18,7 @@
 //! single CPR application per outer iteration made the outer count, and with it the number of
 //! elasticity solves (the dominant cost), follow the CPR's own convergence.
 
+use super::block_csr::BlockCsr;
 use super::cpr::Cpr;
 use super::csc_matrix::CscMatrix;
 use super::gmres::{gmres, GmresParams};
@@ -49,8 +50,9 @@ pub struct BlockPreconditioner {
     g2: Vec<usize>,
     a11: SubMatrix,
     a22: SubMatrix,
-    /// The flow block of the current Jacobian (the operator of the inner GMRES).
-    a22_now: SubMatrix,
+    /// The flow block of the current Jacobian in block rows (with CPR: the operator of the
+    /// inner GMRES), loaded through `a22.source`.
+    a22_now: Option<BlockCsr>,
     a12: SubMatrix,
     lu11: SparseLu,
     /// Cholesky of the unscaled mechanics block when it is symmetric (with its Dirichlet rows
@@ -116,10 +118,13 @@ impl BlockPreconditioner {
         }
         let a11 = extract(global, |i| group[i], &g1, &local, g1.len());
         let a22 = extract(global, |i| !group[i], &g2, &local, g2.len());
-        let a22_now = a22.clone();
         // A₁₂: rows of group 1, columns of group 2 (not square: n = number of columns).
         let a12 = extract(global, |i| group[i], &g2, &local, g1.len());
         let cpr22 = flow_cpr.and_then(|(bs, p)| Cpr::new(&a22.m, bs, p).ok());
+        // Cpr::new checked that the block size fits.
+        let a22_now = flow_cpr
+            .filter(|_| cpr22.is_some())
+            .map(|(bs, _)| BlockCsr::new(&a22.m, bs));
         BlockPreconditioner {
             group,
             local,
@@ -182,9 +187,9 @@ impl BlockPreconditioner {
     /// Load the current flow block A₂₂ (with CPR: the operator of the inner solves) from the
     /// scaled matrix before applying. A₁₂ is loaded with the mechanics factorization.
     pub fn update_flow_block(&mut self, jac: &CscMatrix) {
-        if self.cpr22.is_some() {
+        if let Some(now) = &mut self.a22_now {
             // Only the inner flow solve of `apply_inner` uses the current flow block.
-            self.a22_now.fill(jac);
+            now.fill_gathered(&jac.values, &self.a22.source);
         }
     }
 
@@ -218,7 +223,7 @@ impl BlockPreconditioner {
             .collect();
         let mut y2 = vec![0.0; n2];
         let mut scaled = vec![0.0; n2];
-        let a22 = &self.a22_now.m;
+        let a22 = self.a22_now.as_ref().expect("current flow block with CPR");
         let result = gmres(
             n2,
             &v2,

@@ -34,6 +34,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+use super::block_csr::BlockCsr;
 use super::block_ilu::BlockIlu0;
 use super::csc_matrix::CscMatrix;
 use super::sparse_lu::SparseLu;
@@ -56,8 +57,8 @@ pub struct Cpr {
     p: usize,
     nv: usize,
     /// Values of the flow matrix at the last factorization (the operator the preconditioner
-    /// belongs to).
-    a: CscMatrix,
+    /// belongs to), in block rows for the partial product of every application.
+    a: BlockCsr,
     /// Row scale of A at the last factorization (R sums the rows divided by it).
     row_scale: Vec<f64>,
     /// Pressure matrix with the vertex-graph pattern.
@@ -141,7 +142,7 @@ impl Cpr {
             bs,
             p,
             nv,
-            a: pattern.clone(),
+            a: BlockCsr::new(pattern, bs),
             row_scale: vec![1.0; pattern.n],
             app,
             app_sources,
@@ -165,7 +166,7 @@ impl Cpr {
     /// Set up both stages from the values of `a` (same pattern as at construction), whose
     /// rows carry the scale `row_scale` (A = D_r J D_x, `row_scale` = D_r).
     pub fn factor(&mut self, a: &CscMatrix, row_scale: &[f64]) -> Result<()> {
-        self.a.values.copy_from_slice(&a.values);
+        self.a.fill(a);
         self.row_scale.copy_from_slice(row_scale);
         self.app.values.iter_mut().for_each(|x| *x = 0.0);
         for &(k, pos) in &self.app_sources {
@@ -197,12 +198,7 @@ impl Cpr {
         }
         // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
         let mut r2 = v.to_vec();
-        for w in 0..self.nv {
-            let j = w * bs + self.p;
-            for k in self.a.col_ptr[j]..self.a.col_ptr[j + 1] {
-                r2[self.a.row_idx[k]] -= self.a.values[k] * dp[w];
-            }
-        }
+        self.a.sub_mul_offset_column(self.p, &dp, &mut r2);
         // Stage 2: x₂ = ILU⁻¹ r₂; out = x₁ + x₂.
         self.ilu.solve(&r2, out);
         for w in 0..self.nv {

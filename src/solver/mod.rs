@@ -1,6 +1,7 @@
 //! Linear and nonlinear solvers: sparse LU (faer), block ILU(0), the CPR and mechanics/flow
 //! block preconditioners, GMRES and a damped Newton method.
 
+pub mod block_csr;
 pub mod block_ilu;
 pub mod block_preconditioner;
 pub mod cpr;

@@ -16,6 +16,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+use super::block_csr::BlockCsr;
 use super::block_preconditioner::BlockPreconditioner;
 use super::cpr::{Cpr, PressureStage};
 use super::csc_matrix::CscMatrix;
@@ -256,6 +257,9 @@ pub struct Newton {
     block: Option<BlockPreconditioner>,
     /// CPR preconditioner (uncoupled flow systems, `linear_solver = cpr`).
     cpr: Option<Cpr>,
+    /// The scaled Jacobian in block rows, the operator of GMRES with CPR (refilled at every
+    /// linear solve; its product gathers per block row instead of scattering per entry).
+    jac_blocks: Option<BlockCsr>,
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
     /// time in assembly and in linear solves, GMRES iterations, backtracks).
     pub totals: NewtonInfo,
@@ -288,6 +292,10 @@ impl Newton {
             (None, Some((bs, p))) => Cpr::new(&system.jacobian_pattern(), bs, p).ok(),
             _ => None,
         };
+        let jac_blocks = match (&cpr, flow) {
+            (Some(_), Some((bs, _))) => Some(BlockCsr::new(&system.jacobian_pattern(), bs)),
+            _ => None,
+        };
         Newton {
             params,
             jac: system.jacobian_pattern(),
@@ -299,6 +307,7 @@ impl Newton {
             refactor_next: false,
             block,
             cpr,
+            jac_blocks,
             totals: NewtonInfo::default(),
         }
     }
@@ -439,6 +448,8 @@ impl Newton {
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let n = rhs.len();
         let params = self.krylov_params();
+        let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
+        jac_blocks.fill(&self.jac);
         for attempt in 0..3 {
             if self.lu_row_scale.is_empty() || self.refactor_next || attempt > 0 {
                 let cpr = self.cpr.as_mut().expect("CPR preconditioner");
@@ -460,7 +471,7 @@ impl Newton {
             }
             let ratio = self.lagged_ratio();
             let cpr = self.cpr.as_ref().expect("CPR preconditioner");
-            let jac = &self.jac;
+            let jac = self.jac_blocks.as_ref().expect("block rows with CPR");
             let mut scaled = vec![0.0; n];
             let result = gmres(
                 n,

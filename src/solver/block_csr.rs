@@ -1,0 +1,297 @@
+//! Square sparse matrix in block compressed-row form (BSR): dense `bs`×`bs` blocks on the
+//! vertex graph of a [`CscMatrix`] whose unknowns are interleaved per vertex, for the products
+//! of the Krylov solvers.
+//!
+//! The CSC product scatters every entry into `y[row]` through an 8-byte row index; the block
+//! rows here gather, with one 4-byte column index per block and the block's rows summed in
+//! registers. Per Krylov iteration this is the flow matrix's product with a vector and CPR's
+//! partial product with a pressure correction. Entries absent from the CSC pattern are zero
+//! in their blocks. The sums run over the columns in the same increasing order as the CSC
+//! product, so for finite vectors the results are bitwise equal to it.
+
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
+use super::csc_matrix::CscMatrix;
+
+/// A square block-CSR matrix with the block pattern of a CSC matrix, refilled from matrices
+/// of that pattern.
+#[derive(Debug, Clone)]
+pub struct BlockCsr {
+    bs: usize,
+    nb: usize,
+    row_ptr: Vec<usize>,
+    col: Vec<u32>,
+    /// Block values, row-major `bs`×`bs` per block.
+    values: Vec<f64>,
+    /// Where CSC entry k of the source pattern goes in `values`.
+    map: Vec<u32>,
+}
+
+impl BlockCsr {
+    /// The block pattern of `pattern` (n = nb·bs unknowns, interleaved per vertex) with
+    /// zero values. Panics when `bs` does not divide n (a programming error: the dof map
+    /// fixes both) or when the values do not fit 32-bit positions.
+    pub fn new(pattern: &CscMatrix, bs: usize) -> Self {
+        assert!(
+            bs > 0 && pattern.n % bs == 0,
+            "matrix size is a multiple of the block"
+        );
+        let nb = pattern.n / bs;
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        for j in 0..pattern.n {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                rows[pattern.row_idx[k] / bs].push(j / bs);
+            }
+        }
+        let mut row_ptr = vec![0];
+        let mut col = Vec::new();
+        for r in rows.iter_mut() {
+            r.sort_unstable();
+            r.dedup();
+            col.extend(r.iter().map(|&c| c as u32));
+            row_ptr.push(col.len());
+        }
+        let b2 = bs * bs;
+        assert!(
+            col.len() * b2 <= u32::MAX as usize,
+            "block CSR: at most 2^32 values"
+        );
+        let mut map = vec![0u32; pattern.nnz()];
+        for j in 0..pattern.n {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
+                let (bi, bj) = (i / bs, (j / bs) as u32);
+                let pos = row_ptr[bi]
+                    + col[row_ptr[bi]..row_ptr[bi + 1]]
+                        .binary_search(&bj)
+                        .expect("block in pattern");
+                map[k] = (pos * b2 + (i % bs) * bs + (j % bs)) as u32;
+            }
+        }
+        BlockCsr {
+            bs,
+            nb,
+            values: vec![0.0; col.len() * b2],
+            row_ptr,
+            col,
+            map,
+        }
+    }
+
+    /// Block size.
+    pub fn block_size(&self) -> usize {
+        self.bs
+    }
+
+    /// Unknowns (rows and columns).
+    pub fn n(&self) -> usize {
+        self.nb * self.bs
+    }
+
+    /// Take the values of `a` (the pattern given at construction).
+    pub fn fill(&mut self, a: &CscMatrix) {
+        debug_assert_eq!(a.nnz(), self.map.len(), "pattern of the construction");
+        for (&pos, &v) in self.map.iter().zip(&a.values) {
+            self.values[pos as usize] = v;
+        }
+    }
+
+    /// Take the values of a sub-matrix of a larger matrix: entry k of the construction pattern
+    /// is `global[source[k]]`.
+    pub fn fill_gathered(&mut self, global: &[f64], source: &[usize]) {
+        debug_assert_eq!(source.len(), self.map.len(), "pattern of the construction");
+        for (&pos, &s) in self.map.iter().zip(source) {
+            self.values[pos as usize] = global[s];
+        }
+    }
+
+    /// y = A x.
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        match self.bs {
+            1 => self.mul_vec_fixed::<1>(x, y),
+            2 => self.mul_vec_fixed::<2>(x, y),
+            3 => self.mul_vec_fixed::<3>(x, y),
+            4 => self.mul_vec_fixed::<4>(x, y),
+            5 => self.mul_vec_fixed::<5>(x, y),
+            _ => self.mul_vec_dyn(x, y),
+        }
+    }
+
+    fn mul_vec_fixed<const B: usize>(&self, x: &[f64], y: &mut [f64]) {
+        let b2 = B * B;
+        for i in 0..self.nb {
+            let mut acc = [0.0; B];
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[p] as usize;
+                let blk = &self.values[p * b2..(p + 1) * b2];
+                let xj = &x[j * B..(j + 1) * B];
+                for r in 0..B {
+                    for c in 0..B {
+                        acc[r] += blk[r * B + c] * xj[c];
+                    }
+                }
+            }
+            y[i * B..(i + 1) * B].copy_from_slice(&acc);
+        }
+    }
+
+    fn mul_vec_dyn(&self, x: &[f64], y: &mut [f64]) {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        for i in 0..self.nb {
+            let yi = &mut y[i * bs..(i + 1) * bs];
+            yi.iter_mut().for_each(|v| *v = 0.0);
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[p] as usize;
+                for r in 0..bs {
+                    for c in 0..bs {
+                        yi[r] += self.values[p * b2 + r * bs + c] * x[j * bs + c];
+                    }
+                }
+            }
+        }
+    }
+
+    /// y ← y − A C z, where C injects the per-vertex values `z` (length nb) at offset `c` of
+    /// each block (CPR's product of A with a pressure correction: only those columns act).
+    pub fn sub_mul_offset_column(&self, c: usize, z: &[f64], y: &mut [f64]) {
+        assert!(c < self.bs, "column offset inside the block");
+        match self.bs {
+            1 => self.sub_mul_fixed::<1>(c, z, y),
+            2 => self.sub_mul_fixed::<2>(c, z, y),
+            3 => self.sub_mul_fixed::<3>(c, z, y),
+            4 => self.sub_mul_fixed::<4>(c, z, y),
+            5 => self.sub_mul_fixed::<5>(c, z, y),
+            _ => self.sub_mul_dyn(c, z, y),
+        }
+    }
+
+    fn sub_mul_fixed<const B: usize>(&self, c: usize, z: &[f64], y: &mut [f64]) {
+        let b2 = B * B;
+        for i in 0..self.nb {
+            let mut acc = [0.0; B];
+            acc.copy_from_slice(&y[i * B..(i + 1) * B]);
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let zj = z[self.col[p] as usize];
+                let blk = &self.values[p * b2..(p + 1) * b2];
+                for r in 0..B {
+                    acc[r] -= blk[r * B + c] * zj;
+                }
+            }
+            y[i * B..(i + 1) * B].copy_from_slice(&acc);
+        }
+    }
+
+    fn sub_mul_dyn(&self, c: usize, z: &[f64], y: &mut [f64]) {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        for i in 0..self.nb {
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let zj = z[self.col[p] as usize];
+                for r in 0..bs {
+                    y[i * bs + r] -= self.values[p * b2 + r * bs + c] * zj;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A matrix with an irregular pattern that leaves holes inside blocks: n = nb · bs.
+    fn irregular(nb: usize, bs: usize) -> CscMatrix {
+        let n = nb * bs;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for j in 0..n {
+            let mut rows: Vec<usize> = (0..n)
+                .filter(|&i| i == j || (i * 7 + j * 3) % 5 == 0 || (i + 2 * j) % 11 == 1)
+                .collect();
+            rows.dedup();
+            row_idx.extend(rows);
+            col_ptr.push(row_idx.len());
+        }
+        let values = (0..row_idx.len())
+            .map(|k| ((k * 7919) % 1000) as f64 * 0.013 - 6.1)
+            .collect();
+        CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        }
+    }
+
+    /// The product equals the CSC product bitwise (the same sums in the same order; the
+    /// blocks' holes add exact zeros), for the fixed block sizes and the general one.
+    #[test]
+    fn product_equals_the_csc_product_bitwise() {
+        for bs in 1..=6 {
+            let a = irregular(13, bs);
+            let mut b = BlockCsr::new(&a, bs);
+            b.fill(&a);
+            let x: Vec<f64> = (0..a.n).map(|i| (i as f64 * 0.37).sin() + 0.1).collect();
+            let (mut y_csc, mut y_bsr) = (vec![0.0; a.n], vec![f64::NAN; a.n]);
+            a.mul_vec(&x, &mut y_csc);
+            b.mul_vec(&x, &mut y_bsr);
+            assert!(
+                y_csc
+                    .iter()
+                    .zip(&y_bsr)
+                    .all(|(u, v)| u.to_bits() == v.to_bits()),
+                "bs {bs}"
+            );
+        }
+    }
+
+    /// The partial product with the offset columns equals y − A (C z) computed with the CSC
+    /// product of the injected vector, bitwise.
+    #[test]
+    fn offset_column_product_equals_the_csc_product_bitwise() {
+        for bs in 1..=6 {
+            let a = irregular(11, bs);
+            let mut b = BlockCsr::new(&a, bs);
+            b.fill(&a);
+            for c in 0..bs {
+                let z: Vec<f64> = (0..11).map(|w| (w as f64 * 0.71).cos()).collect();
+                let y0: Vec<f64> = (0..a.n).map(|i| i as f64 * 0.5 - 3.0).collect();
+                let mut expected = y0.clone();
+                for (w, &zw) in z.iter().enumerate() {
+                    let j = w * bs + c;
+                    for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                        expected[a.row_idx[k]] -= a.values[k] * zw;
+                    }
+                }
+                let mut y = y0.clone();
+                b.sub_mul_offset_column(c, &z, &mut y);
+                assert!(
+                    y.iter()
+                        .zip(&expected)
+                        .all(|(u, v)| u.to_bits() == v.to_bits()),
+                    "bs {bs}, offset {c}"
+                );
+            }
+        }
+    }
+
+    /// A refill replaces every stored value (no trace of the previous matrix).
+    #[test]
+    fn refill_replaces_the_values() {
+        let mut a = irregular(9, 2);
+        let mut b = BlockCsr::new(&a, 2);
+        b.fill(&a);
+        a.values.iter_mut().for_each(|v| *v *= -3.0);
+        b.fill(&a);
+        let x = vec![1.0; a.n];
+        // The gathered fill from a "global" vector holding the values in reverse order.
+        let mut c = BlockCsr::new(&a, 2);
+        let global: Vec<f64> = a.values.iter().rev().copied().collect();
+        let source: Vec<usize> = (0..a.nnz()).map(|k| a.nnz() - 1 - k).collect();
+        c.fill_gathered(&global, &source);
+        assert_eq!(c.values, b.values);
+        let (mut y1, mut y2) = (vec![0.0; a.n], vec![0.0; a.n]);
+        a.mul_vec(&x, &mut y1);
+        b.mul_vec(&x, &mut y2);
+        assert_eq!(y1, y2);
+    }
+}
