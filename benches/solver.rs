@@ -81,12 +81,18 @@ fn bench_lu(c: &mut Criterion) {
             lu.solve_in_place(black_box(&mut rhs)).unwrap()
         })
     });
-    // CPR on the unscaled Jacobian with unit row scale (the set-up cost does not depend on it).
+    // CPR on the unscaled Jacobian with unit row scale (the set-up cost does not depend on it);
+    // the set-up includes loading the Jacobian into block rows, as in Newton.
     let ones = vec![1.0; n];
     let mut cpr = Cpr::new(&jac, 2, 0).unwrap();
-    cpr.factor(&jac, &ones).unwrap();
+    let mut blocks = cpr.block_pattern().clone();
+    blocks.fill(&jac);
+    cpr.factor(&blocks, &ones).unwrap();
     c.bench_function(&format!("cpr_setup_rigid_two_phase_{n}_dofs"), |bch| {
-        bch.iter(|| cpr.factor(black_box(&jac), &ones).unwrap())
+        bch.iter(|| {
+            blocks.fill(black_box(&jac));
+            cpr.factor(&blocks, &ones).unwrap()
+        })
     });
     let mut out = vec![0.0; n];
     c.bench_function(&format!("cpr_apply_rigid_two_phase_{n}_dofs"), |bch| {

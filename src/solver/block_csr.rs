@@ -28,16 +28,17 @@ pub struct BlockCsr {
 }
 
 impl BlockCsr {
-    /// The block pattern of `pattern` (n = nb·bs unknowns, interleaved per vertex) with
-    /// zero values. Panics when `bs` does not divide n (a programming error: the dof map
-    /// fixes both) or when the values do not fit 32-bit positions.
+    /// The block pattern of `pattern` (n = nb·bs unknowns, interleaved per vertex), always
+    /// with the diagonal blocks, with zero values. Panics when `bs` does not divide n (a
+    /// programming error: the dof map fixes both) or when the values do not fit 32-bit
+    /// positions.
     pub fn new(pattern: &CscMatrix, bs: usize) -> Self {
         assert!(
             bs > 0 && pattern.n % bs == 0,
             "matrix size is a multiple of the block"
         );
         let nb = pattern.n / bs;
-        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        let mut rows: Vec<Vec<usize>> = (0..nb).map(|i| vec![i]).collect();
         for j in 0..pattern.n {
             for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
                 rows[pattern.row_idx[k] / bs].push(j / bs);
@@ -60,11 +61,7 @@ impl BlockCsr {
         for j in 0..pattern.n {
             for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
                 let i = pattern.row_idx[k];
-                let (bi, bj) = (i / bs, (j / bs) as u32);
-                let pos = row_ptr[bi]
-                    + col[row_ptr[bi]..row_ptr[bi + 1]]
-                        .binary_search(&bj)
-                        .expect("block in pattern");
+                let pos = Self::find(&row_ptr, &col, i / bs, j / bs).expect("block in pattern");
                 map[k] = (pos * b2 + (i % bs) * bs + (j % bs)) as u32;
             }
         }
@@ -76,6 +73,44 @@ impl BlockCsr {
             col,
             map,
         }
+    }
+
+    fn find(row_ptr: &[usize], col: &[u32], i: usize, j: usize) -> Option<usize> {
+        let range = row_ptr[i]..row_ptr[i + 1];
+        col[range.clone()]
+            .binary_search(&(j as u32))
+            .ok()
+            .map(|k| range.start + k)
+    }
+
+    /// Index of block (i, j) in the block order, if present.
+    pub fn block_position(&self, i: usize, j: usize) -> Option<usize> {
+        Self::find(&self.row_ptr, &self.col, i, j)
+    }
+
+    /// Start of each block row in the block order (length nb + 1).
+    pub fn row_ptr(&self) -> &[usize] {
+        &self.row_ptr
+    }
+
+    /// Block column of each block.
+    pub fn col(&self) -> &[u32] {
+        &self.col
+    }
+
+    /// Block values, row-major `bs`×`bs` per block, in the block order.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Where entry k of the construction pattern (CSC order) lies in [`Self::values`].
+    pub fn map(&self) -> &[u32] {
+        &self.map
+    }
+
+    /// True when `other` has the same blocks (then values can be copied across).
+    pub fn same_pattern(&self, other: &BlockCsr) -> bool {
+        self.bs == other.bs && self.row_ptr == other.row_ptr && self.col == other.col
     }
 
     /// Block size.
@@ -150,44 +185,83 @@ impl BlockCsr {
             }
         }
     }
+}
 
-    /// y ← y − A C z, where C injects the per-vertex values `z` (length nb) at offset `c` of
-    /// each block (CPR's product of A with a pressure correction: only those columns act).
-    pub fn sub_mul_offset_column(&self, c: usize, z: &[f64], y: &mut [f64]) {
-        assert!(c < self.bs, "column offset inside the block");
-        match self.bs {
-            1 => self.sub_mul_fixed::<1>(c, z, y),
-            2 => self.sub_mul_fixed::<2>(c, z, y),
-            3 => self.sub_mul_fixed::<3>(c, z, y),
-            4 => self.sub_mul_fixed::<4>(c, z, y),
-            5 => self.sub_mul_fixed::<5>(c, z, y),
-            _ => self.sub_mul_dyn(c, z, y),
+/// Column `c` of every block of a [`BlockCsr`] pattern: the product with vectors that vanish
+/// outside offset `c` of each block (CPR's product with a pressure correction) reads `bs`
+/// values per block instead of `bs²`.
+#[derive(Debug, Clone)]
+pub struct BlockColumn {
+    bs: usize,
+    c: usize,
+    row_ptr: Vec<usize>,
+    col: Vec<u32>,
+    /// `bs` values per block: rows 0..bs of the block's column `c`.
+    values: Vec<f64>,
+}
+
+impl BlockColumn {
+    /// Column `c` of the blocks of `pattern`, zero.
+    pub fn new(pattern: &BlockCsr, c: usize) -> Self {
+        assert!(c < pattern.bs, "column offset inside the block");
+        BlockColumn {
+            bs: pattern.bs,
+            c,
+            row_ptr: pattern.row_ptr.clone(),
+            col: pattern.col.clone(),
+            values: vec![0.0; pattern.col.len() * pattern.bs],
         }
     }
 
-    fn sub_mul_fixed<const B: usize>(&self, c: usize, z: &[f64], y: &mut [f64]) {
-        let b2 = B * B;
-        for i in 0..self.nb {
+    /// Take the values of `a` (the pattern given at construction).
+    pub fn fill(&mut self, a: &BlockCsr) {
+        debug_assert!(
+            a.bs == self.bs && a.row_ptr == self.row_ptr && a.col == self.col,
+            "pattern of the construction"
+        );
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        for (pb, out) in self.values.chunks_exact_mut(bs).enumerate() {
+            for (r, o) in out.iter_mut().enumerate() {
+                *o = a.values[pb * b2 + r * bs + self.c];
+            }
+        }
+    }
+
+    /// y ← y − A C z, where C injects the per-vertex values `z` (length nb) at offset `c` of
+    /// each block (only those columns of A act).
+    pub fn sub_mul(&self, z: &[f64], y: &mut [f64]) {
+        match self.bs {
+            1 => self.sub_mul_fixed::<1>(z, y),
+            2 => self.sub_mul_fixed::<2>(z, y),
+            3 => self.sub_mul_fixed::<3>(z, y),
+            4 => self.sub_mul_fixed::<4>(z, y),
+            5 => self.sub_mul_fixed::<5>(z, y),
+            _ => self.sub_mul_dyn(z, y),
+        }
+    }
+
+    fn sub_mul_fixed<const B: usize>(&self, z: &[f64], y: &mut [f64]) {
+        for i in 0..self.row_ptr.len() - 1 {
             let mut acc = [0.0; B];
             acc.copy_from_slice(&y[i * B..(i + 1) * B]);
             for p in self.row_ptr[i]..self.row_ptr[i + 1] {
                 let zj = z[self.col[p] as usize];
-                let blk = &self.values[p * b2..(p + 1) * b2];
+                let v = &self.values[p * B..(p + 1) * B];
                 for r in 0..B {
-                    acc[r] -= blk[r * B + c] * zj;
+                    acc[r] -= v[r] * zj;
                 }
             }
             y[i * B..(i + 1) * B].copy_from_slice(&acc);
         }
     }
 
-    fn sub_mul_dyn(&self, c: usize, z: &[f64], y: &mut [f64]) {
-        let (bs, b2) = (self.bs, self.bs * self.bs);
-        for i in 0..self.nb {
+    fn sub_mul_dyn(&self, z: &[f64], y: &mut [f64]) {
+        let bs = self.bs;
+        for i in 0..self.row_ptr.len() - 1 {
             for p in self.row_ptr[i]..self.row_ptr[i + 1] {
                 let zj = z[self.col[p] as usize];
                 for r in 0..bs {
-                    y[i * bs + r] -= self.values[p * b2 + r * bs + c] * zj;
+                    y[i * bs + r] -= self.values[p * bs + r] * zj;
                 }
             }
         }
@@ -262,8 +336,10 @@ mod tests {
                         expected[a.row_idx[k]] -= a.values[k] * zw;
                     }
                 }
+                let mut column = BlockColumn::new(&b, c);
+                column.fill(&b);
                 let mut y = y0.clone();
-                b.sub_mul_offset_column(c, &z, &mut y);
+                column.sub_mul(&z, &mut y);
                 assert!(
                     y.iter()
                         .zip(&expected)

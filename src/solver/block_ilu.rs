@@ -11,6 +11,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+use super::block_csr::BlockCsr;
 use super::csc_matrix::CscMatrix;
 use crate::error::{Error, Result};
 
@@ -20,14 +21,15 @@ pub struct BlockIlu0 {
     bs: usize,
     nb: usize,
     row_ptr: Vec<usize>,
-    col: Vec<usize>,
+    col: Vec<u32>,
     diag: Vec<usize>,
     /// Block values, row-major bs×bs per block.
     values: Vec<f64>,
     /// Inverses of the factored diagonal blocks.
     dinv: Vec<f64>,
-    /// Where CSC entry k of the source matrix goes in `values`.
-    map: Vec<usize>,
+    /// Where CSC entry k of the source matrix goes in `values` (empty when built from
+    /// blocks).
+    map: Vec<u32>,
     /// The elimination schedule, fixed by the pattern: for the lower block p (row i, column
     /// k < i), the updates A_ij ← A_ij − L_ik U_kj are the pairs (q, t) in
     /// `updates[update_ptr[p]..update_ptr[p + 1]]`, q the block U_kj and t the block A_ij
@@ -88,46 +90,23 @@ pub fn invert_small(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
 impl BlockIlu0 {
     /// The block pattern of `pattern` (n = nb·bs unknowns, interleaved per vertex).
     pub fn new(pattern: &CscMatrix, bs: usize) -> Self {
-        assert!(
-            bs > 0 && pattern.n % bs == 0,
-            "matrix size is a multiple of the block"
-        );
-        let nb = pattern.n / bs;
-        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nb];
-        for j in 0..pattern.n {
-            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                rows[pattern.row_idx[k] / bs].push(j / bs);
-            }
-        }
-        for i in 0..nb {
-            rows[i].push(i); // the diagonal block is always present
-        }
-        let mut row_ptr = vec![0];
-        let mut col = Vec::new();
-        let mut diag = vec![0; nb];
-        for (i, r) in rows.iter_mut().enumerate() {
-            r.sort_unstable();
-            r.dedup();
-            for &c in r.iter() {
-                if c == i {
-                    diag[i] = col.len();
-                }
-                col.push(c);
-            }
-            row_ptr.push(col.len());
-        }
-        let mut map = vec![0; pattern.nnz()];
-        for j in 0..pattern.n {
-            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                let i = pattern.row_idx[k];
-                let (bi, bj) = (i / bs, j / bs);
-                let pos = row_ptr[bi]
-                    + col[row_ptr[bi]..row_ptr[bi + 1]]
-                        .binary_search(&bj)
-                        .expect("block in pattern");
-                map[k] = pos * bs * bs + (i % bs) * bs + (j % bs);
-            }
-        }
+        let blocks = BlockCsr::new(pattern, bs);
+        let mut ilu = Self::from_blocks(&blocks);
+        ilu.map = blocks.map().to_vec();
+        ilu
+    }
+
+    /// The block pattern of `blocks`, to be factorized by [`Self::factor_blocks`] from
+    /// matrices of that pattern.
+    pub fn from_blocks(blocks: &BlockCsr) -> Self {
+        let bs = blocks.block_size();
+        let nb = blocks.n() / bs;
+        let row_ptr = blocks.row_ptr().to_vec();
+        let col = blocks.col().to_vec();
+        // BlockCsr always holds the diagonal blocks.
+        let diag: Vec<usize> = (0..nb)
+            .map(|i| blocks.block_position(i, i).expect("diagonal block"))
+            .collect();
         // The schedule: row i's blocks are looked up by column once here, not at every
         // factorization (block indices stored as u32).
         assert!(
@@ -135,17 +114,18 @@ impl BlockIlu0 {
             "block ILU(0): at most 2^32 blocks"
         );
         let mut where_in_row = vec![usize::MAX; nb];
+        let col_of = |p: usize| col[p] as usize;
         let mut update_ptr = vec![0; col.len() + 1];
         let mut updates = Vec::new();
         for i in 0..nb {
             for p in row_ptr[i]..row_ptr[i + 1] {
-                where_in_row[col[p]] = p;
+                where_in_row[col_of(p)] = p;
             }
             for p in row_ptr[i]..row_ptr[i + 1] {
                 if p < diag[i] {
-                    let k = col[p];
+                    let k = col_of(p);
                     for q in diag[k] + 1..row_ptr[k + 1] {
-                        let t = where_in_row[col[q]];
+                        let t = where_in_row[col_of(q)];
                         if t != usize::MAX {
                             updates.push((q as u32, t as u32));
                         }
@@ -154,7 +134,7 @@ impl BlockIlu0 {
                 update_ptr[p + 1] = updates.len();
             }
             for p in row_ptr[i]..row_ptr[i + 1] {
-                where_in_row[col[p]] = usize::MAX;
+                where_in_row[col_of(p)] = usize::MAX;
             }
         }
         BlockIlu0 {
@@ -167,16 +147,37 @@ impl BlockIlu0 {
             row_ptr,
             col,
             diag,
-            map,
+            map: Vec::new(),
         }
     }
 
-    /// Factorize the values of `a` (same pattern as at construction).
+    /// Factorize the values of `a` (same pattern as at construction by [`Self::new`]).
     pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
+        assert_eq!(
+            self.map.len(),
+            a.nnz(),
+            "block ILU(0): the CSC pattern of the construction"
+        );
         self.values.iter_mut().for_each(|v| *v = 0.0);
-        for (k, &pos) in self.map.iter().enumerate() {
-            self.values[pos] += a.values[k];
+        for (&pos, &v) in self.map.iter().zip(&a.values) {
+            self.values[pos as usize] += v;
         }
+        self.eliminate_any()
+    }
+
+    /// Factorize the values of `a` (the block pattern of [`Self::from_blocks`]): a copy of
+    /// its blocks, whose holes are exact zeros.
+    pub fn factor_blocks(&mut self, a: &BlockCsr) -> Result<()> {
+        assert_eq!(
+            self.values.len(),
+            a.values().len(),
+            "block ILU(0): the block pattern of the construction"
+        );
+        self.values.copy_from_slice(a.values());
+        self.eliminate_any()
+    }
+
+    fn eliminate_any(&mut self) -> Result<()> {
         match self.bs {
             1 => self.eliminate::<1>(),
             2 => self.eliminate::<2>(),
@@ -192,7 +193,7 @@ impl BlockIlu0 {
         let mut inv = vec![0.0; b2];
         for i in 0..self.nb {
             for p in self.row_ptr[i]..self.diag[i] {
-                let k = self.col[p];
+                let k = self.col[p] as usize;
                 // L_ik = A_ik U_kk⁻¹
                 let mut lik = [[0.0; B]; B];
                 {
@@ -243,7 +244,7 @@ impl BlockIlu0 {
         let mut inv = vec![0.0; b2];
         for i in 0..self.nb {
             for p in self.row_ptr[i]..self.diag[i] {
-                let k = self.col[p];
+                let k = self.col[p] as usize;
                 // L_ik = A_ik U_kk⁻¹
                 mat_mul(
                     &self.values[p * b2..(p + 1) * b2],
@@ -303,7 +304,7 @@ impl BlockIlu0 {
             let mut acc = [0.0; B];
             acc.copy_from_slice(&x[i * B..(i + 1) * B]);
             for p in self.row_ptr[i]..self.diag[i] {
-                let k = self.col[p];
+                let k = self.col[p] as usize;
                 let blk = &self.values[p * b2..(p + 1) * b2];
                 for r in 0..B {
                     for c in 0..B {
@@ -318,7 +319,7 @@ impl BlockIlu0 {
             let mut acc = [0.0; B];
             acc.copy_from_slice(&x[i * B..(i + 1) * B]);
             for p in self.diag[i] + 1..self.row_ptr[i + 1] {
-                let j = self.col[p];
+                let j = self.col[p] as usize;
                 let blk = &self.values[p * b2..(p + 1) * b2];
                 for r in 0..B {
                     for c in 0..B {
@@ -344,7 +345,7 @@ impl BlockIlu0 {
         for i in 0..self.nb {
             acc.copy_from_slice(&x[i * bs..(i + 1) * bs]);
             for p in self.row_ptr[i]..self.diag[i] {
-                let k = self.col[p];
+                let k = self.col[p] as usize;
                 let blk = &self.values[p * b2..(p + 1) * b2];
                 for r in 0..bs {
                     for c in 0..bs {
@@ -357,7 +358,7 @@ impl BlockIlu0 {
         for i in (0..self.nb).rev() {
             acc.copy_from_slice(&x[i * bs..(i + 1) * bs]);
             for p in self.diag[i] + 1..self.row_ptr[i + 1] {
-                let j = self.col[p];
+                let j = self.col[p] as usize;
                 let blk = &self.values[p * b2..(p + 1) * b2];
                 for r in 0..bs {
                     for c in 0..bs {

@@ -122,9 +122,7 @@ impl BlockPreconditioner {
         let a12 = extract(global, |i| group[i], &g2, &local, g1.len());
         let cpr22 = flow_cpr.and_then(|(bs, p)| Cpr::new(&a22.m, bs, p).ok());
         // Cpr::new checked that the block size fits.
-        let a22_now = flow_cpr
-            .filter(|_| cpr22.is_some())
-            .map(|(bs, _)| BlockCsr::new(&a22.m, bs));
+        let a22_now = cpr22.as_ref().map(|c| c.block_pattern().clone());
         BlockPreconditioner {
             group,
             local,
@@ -174,11 +172,16 @@ impl BlockPreconditioner {
             self.a12.fill(jac);
             self.factorizations[0] += 1;
         }
-        self.a22.fill(jac);
         self.scale22 = self.g2.iter().map(|&i| row_scale[i]).collect();
-        match &mut self.cpr22 {
-            Some(cpr) => cpr.factor(&self.a22.m, &self.scale22)?,
-            None => self.lu22.factor(&self.a22.m)?,
+        match (&mut self.cpr22, &mut self.a22_now) {
+            (Some(cpr), Some(now)) => {
+                now.fill_gathered(&jac.values, &self.a22.source);
+                cpr.factor(now, &self.scale22)?
+            }
+            _ => {
+                self.a22.fill(jac);
+                self.lu22.factor(&self.a22.m)?
+            }
         }
         self.factorizations[1] += 1;
         Ok(())

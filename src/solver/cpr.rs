@@ -34,7 +34,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use super::block_csr::BlockCsr;
+use super::block_csr::{BlockColumn, BlockCsr};
 use super::block_ilu::BlockIlu0;
 use super::csc_matrix::CscMatrix;
 use super::sparse_lu::SparseLu;
@@ -56,15 +56,17 @@ pub struct Cpr {
     bs: usize,
     p: usize,
     nv: usize,
-    /// Values of the flow matrix at the last factorization (the operator the preconditioner
-    /// belongs to), in block rows for the partial product of every application.
-    a: BlockCsr,
+    /// The pressure columns of the flow matrix at the last factorization (the operator the
+    /// preconditioner belongs to), in block rows, for the partial product of every
+    /// application.
+    a_p: BlockColumn,
     /// Row scale of A at the last factorization (R sums the rows divided by it).
     row_scale: Vec<f64>,
     /// Pressure matrix with the vertex-graph pattern.
     app: CscMatrix,
-    /// For each entry k of A in a pressure column: (k, entry of A_pp).
-    app_sources: Vec<(usize, usize)>,
+    /// For each block of A (block order): its entry of A_pp (`u32::MAX`: none, the block has no
+    /// pressure-column entry). A_pp(v, w) sums the block's pressure column over its rows.
+    app_slot: Vec<u32>,
     /// How A_pp is solved.
     stage: PressureStage,
     /// ILU(0) of A_pp (`PressureStage::Ilu0`).
@@ -72,6 +74,8 @@ pub struct Cpr {
     /// LU of A_pp (`PressureStage::Direct`).
     lu: SparseLu,
     ilu: BlockIlu0,
+    /// The block pattern of the matrices it factorizes.
+    blocks: BlockCsr,
     /// Factorizations so far.
     pub factorizations: usize,
 }
@@ -123,18 +127,21 @@ impl Cpr {
             col_ptr,
             row_idx,
         };
-        let mut app_sources = Vec::new();
-        for w in 0..nv {
-            let j = w * bs + p;
-            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                let v = pattern.row_idx[k] / bs;
-                let pos = app.col_ptr[w]
-                    + app.row_idx[app.col_ptr[w]..app.col_ptr[w + 1]]
-                        .binary_search(&v)
-                        .expect("vertex in pattern");
-                app_sources.push((k, pos));
-            }
-        }
+        let blocks = BlockCsr::new(pattern, bs);
+        let app_slot = (0..nv)
+            .flat_map(|v| {
+                let row = blocks.row_ptr()[v]..blocks.row_ptr()[v + 1];
+                let (app, cols) = (&app, blocks.col());
+                row.map(move |pb| {
+                    let w = cols[pb] as usize;
+                    let range = app.col_ptr[w]..app.col_ptr[w + 1];
+                    match app.row_idx[range.clone()].binary_search(&v) {
+                        Ok(k) => (range.start + k) as u32,
+                        Err(_) => u32::MAX,
+                    }
+                })
+            })
+            .collect();
         let pressure_ilu = BlockIlu0::new(&app, 1);
         Ok(Cpr {
             stage,
@@ -142,12 +149,13 @@ impl Cpr {
             bs,
             p,
             nv,
-            a: BlockCsr::new(pattern, bs),
+            a_p: BlockColumn::new(&blocks, p),
             row_scale: vec![1.0; pattern.n],
             app,
-            app_sources,
+            app_slot,
             lu: SparseLu::new(),
-            ilu: BlockIlu0::new(pattern, bs),
+            ilu: BlockIlu0::from_blocks(&blocks),
+            blocks,
             factorizations: 0,
         })
     }
@@ -163,20 +171,43 @@ impl Cpr {
         self.stage = stage;
     }
 
-    /// Set up both stages from the values of `a` (same pattern as at construction), whose
-    /// rows carry the scale `row_scale` (A = D_r J D_x, `row_scale` = D_r).
-    pub fn factor(&mut self, a: &CscMatrix, row_scale: &[f64]) -> Result<()> {
-        self.a.fill(a);
+    /// The block pattern [`Self::factor`] expects (fill a copy from the matrix to factorize).
+    pub fn block_pattern(&self) -> &BlockCsr {
+        &self.blocks
+    }
+
+    /// Set up both stages from the values of `a` (the block pattern of
+    /// [`Self::block_pattern`]), whose rows carry the scale `row_scale` (A = D_r J D_x,
+    /// `row_scale` = D_r).
+    pub fn factor(&mut self, a: &BlockCsr, row_scale: &[f64]) -> Result<()> {
+        if !a.same_pattern(&self.blocks) {
+            return Err(Error::numerical(
+                "CPR",
+                "the matrix does not have the block pattern of the construction",
+            ));
+        }
+        self.a_p.fill(a);
         self.row_scale.copy_from_slice(row_scale);
         self.app.values.iter_mut().for_each(|x| *x = 0.0);
-        for &(k, pos) in &self.app_sources {
-            self.app.values[pos] += a.values[k] / row_scale[a.row_idx[k]];
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        let values = a.values();
+        for v in 0..self.nv {
+            for pb in a.row_ptr()[v]..a.row_ptr()[v + 1] {
+                let slot = self.app_slot[pb];
+                if slot == u32::MAX {
+                    continue;
+                }
+                let target = &mut self.app.values[slot as usize];
+                for r in 0..bs {
+                    *target += values[pb * b2 + r * bs + self.p] / row_scale[v * bs + r];
+                }
+            }
         }
         match self.stage {
             PressureStage::Ilu0 => self.pressure_ilu.factor(&self.app)?,
             PressureStage::Direct => self.lu.factor(&self.app)?,
         }
-        self.ilu.factor(a)?;
+        self.ilu.factor_blocks(a)?;
         self.factorizations += 1;
         Ok(())
     }
@@ -198,7 +229,7 @@ impl Cpr {
         }
         // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
         let mut r2 = v.to_vec();
-        self.a.sub_mul_offset_column(self.p, &dp, &mut r2);
+        self.a_p.sub_mul(&dp, &mut r2);
         // Stage 2: x₂ = ILU⁻¹ r₂; out = x₁ + x₂.
         self.ilu.solve(&r2, out);
         for w in 0..self.nv {
@@ -272,7 +303,9 @@ mod tests {
         // Both pressure stages: in 1D A_pp is tridiagonal, so its ILU(0) is exact too.
         for stage in [PressureStage::Ilu0, PressureStage::Direct] {
             let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
-            cpr.factor(&a, &vec![1.0; n]).unwrap();
+            let mut blocks = cpr.block_pattern().clone();
+            blocks.fill(&a);
+            cpr.factor(&blocks, &vec![1.0; n]).unwrap();
             let mut x = vec![0.0; n];
             let params = GmresParams {
                 rel_tol: 1e-12,

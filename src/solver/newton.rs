@@ -292,10 +292,7 @@ impl Newton {
             (None, Some((bs, p))) => Cpr::new(&system.jacobian_pattern(), bs, p).ok(),
             _ => None,
         };
-        let jac_blocks = match (&cpr, flow) {
-            (Some(_), Some((bs, _))) => Some(BlockCsr::new(&system.jacobian_pattern(), bs)),
-            _ => None,
-        };
+        let jac_blocks = cpr.as_ref().map(|c| c.block_pattern().clone());
         Newton {
             params,
             jac: system.jacobian_pattern(),
@@ -462,7 +459,8 @@ impl Newton {
                     }
                     cpr.set_pressure_stage(PressureStage::Direct);
                 }
-                if cpr.factor(&self.jac, &self.row_scale).is_err() {
+                let jac_blocks = self.jac_blocks.as_ref().expect("block rows with CPR");
+                if cpr.factor(jac_blocks, &self.row_scale).is_err() {
                     break;
                 }
                 self.lu_row_scale.clone_from(&self.row_scale);
