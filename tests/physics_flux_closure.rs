@@ -479,3 +479,77 @@ fn closure_on_non_monotone_model_returns_a_root_or_a_named_error() {
     }
     eprintln!("non-monotone example: {roots} roots, {errors} errors");
 }
+
+/// The tabulated average viscosity with its log-space evaluation hidden: the closure then
+/// takes the safeguarded iteration on the same viscosity function.
+#[derive(Debug)]
+struct WithoutLogSpace(vertebrox::physics::average_viscosity::AverageViscosityTable);
+
+impl Upscaling for WithoutLogSpace {
+    fn name(&self) -> &'static str {
+        "average-viscosity (safeguarded closure only)"
+    }
+    fn effective_viscosity(&self, fluid: &Carreau, state: &PoreState) -> EffectiveViscosity {
+        self.0.effective_viscosity(fluid, state)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The log-space Newton of the tabulated average viscosity (variants A and B) returns the
+    /// root of the safeguarded iteration on the same table: both stop at |q μ/(k_r K |∇p|) − 1|
+    /// ≤ 1e-13, and near the root Δq/q ≈ rel / (1 + d ln μ/d ln w) with 1 + d ln μ/d ln w ≥ n
+    /// (≥ 0.3 for the cement), so the fluxes agree to (1e-13 + 1e-13)/0.3 < 1e-12; the
+    /// viscosity is evaluated at those fluxes by the same formula (1e-10). The derivatives are
+    /// compared as logarithmic derivatives (d ln μ/d ln G, d ln μ/d ln k_r, d ln μ/d ln n^β): the
+    /// table's slope d ln μ/d ln w is a difference of Hermite terms of size |ln μ| ≈ 8, so it
+    /// carries an absolute round-off of about 1e-16 · 8 / h ≈ 2.2e-14 (h = ln 10 / 64 ≈ 0.036,
+    /// the node spacing in ln w), amplified by at most 1/n ≈ 3.3 through the implicit
+    /// function: a relative comparison fails on the Newtonian plateau, where the slope is
+    /// ~1e-5; 1e-12 absolute on the logarithmic derivatives leaves a factor 14. From a guess of 0.5–2
+    /// times the root, as the assembly passes the last evaluation's flux, the log-space
+    /// iteration needs at most 6 steps.
+    #[test]
+    fn log_space_closure_equals_the_safeguarded_iteration(
+        log_kr in -6.0f64..0.0, nb in 1e-3f64..1.0, log_k in -12.0f64..-8.0,
+        log_w in -8.0f64..1.5, variant_b in any::<bool>(), guess_factor in 0.5f64..2.0,
+    ) {
+        use vertebrox::physics::average_viscosity::{AverageViscosity, AverageViscosityTable, Variant};
+        let f = cement();
+        let variant = if variant_b { Variant::B } else { Variant::A };
+        let table = || AverageViscosityTable::new(AverageViscosity::new(0.32e-3, variant).unwrap(), &f).unwrap();
+        let fast = law(f, table());
+        let safe = law(f, WithoutLogSpace(table()));
+        // The gradient whose root lies at the seepage velocity w (inside the table, which
+        // spans 5.8e-9 … 58 m/s for this cement): |∇p| = w n^β μ(w) / (k_r K).
+        let (k_r, k) = (10f64.powf(log_kr), 10f64.powf(log_k));
+        let w = 10f64.powf(log_w);
+        let mu_w = table().effective_viscosity(&f, &PoreState {
+            seepage_velocity_m_per_s: w, phase_fraction: nb, k_r, permeability_m2: k, grad_p_pa_per_m: 1.0,
+        }).mu_pa_s;
+        let inp = input(k_r, nb, k, w * nb * mu_w / (k_r * k));
+        let p = ClosureParams::default();
+        let a = safe.closure(&inp, &p).unwrap();
+        let b = fast.closure_with_guess(&inp, &p, a.darcy_flux_m_per_s * guess_factor).unwrap();
+        let c = fast.closure(&inp, &p).unwrap();
+        for out in [&b, &c] {
+            let r = |x: f64, y: f64| (x - y).abs() / y.abs().max(f64::MIN_POSITIVE);
+            prop_assert!(r(out.darcy_flux_m_per_s, a.darcy_flux_m_per_s) < 1e-12,
+                "flux {} vs {}", out.darcy_flux_m_per_s, a.darcy_flux_m_per_s);
+            prop_assert!(r(out.mu_pa_s, a.mu_pa_s) < 1e-10);
+            let to_log = |d: f64, v: f64| d * v / a.mu_pa_s;
+            for (x, y, v) in [
+                (out.d_mu_d_grad_p, a.d_mu_d_grad_p, inp.grad_p_pa_per_m),
+                (out.d_mu_d_kr, a.d_mu_d_kr, inp.k_r),
+                (out.d_mu_d_phase_fraction, a.d_mu_d_phase_fraction, nb),
+            ] {
+                prop_assert!((to_log(x, v) - to_log(y, v)).abs() <= 1e-12, "{x} vs {y}");
+            }
+        }
+        // The log-space evaluation applies at the root (inside the table), so `fast` took it.
+        let ln_w = (a.darcy_flux_m_per_s / nb).ln();
+        prop_assert!(table().ln_viscosity_at_ln_seepage(&f, ln_w).is_some());
+        prop_assert!(b.iterations <= 6, "{} log-space iterations from a guess within a factor 2", b.iterations);
+    }
+}

@@ -106,6 +106,10 @@ impl Default for ClosureParams {
     }
 }
 
+/// Iterations of the log-space Newton (see `closure_with_guess`) before the safeguarded
+/// iteration takes over; from a flux guess of the last evaluation it needs two or three.
+const LOG_SPACE_ITERATIONS: u32 = 12;
+
 /// Largest change of y = ln|q| per step while the root is not yet bracketed.
 const MAX_UNBRACKETED_STEP: f64 = 10.0;
 
@@ -229,6 +233,34 @@ impl FluidLaw {
         } else {
             ln_target - mu0.ln()
         };
+        // Log-space Newton where the model offers ln μ(ln w) (the tabulated average viscosity):
+        // F(y) = y + ln μ(y − ln n^β) − ln(k_r K |∇p|) = ln(1 + rel), F' = 1 + d ln μ/d ln w
+        // (> 0 on a single-valued flux map), without exp or ln per iteration. It stops at the
+        // same relative tolerance; outside the table, on a non-increasing branch or without
+        // convergence in `LOG_SPACE_ITERATIONS` it hands over to the safeguarded iteration
+        // below from its last iterate.
+        let ln_nb = input.phase_fraction.ln();
+        for it in 1..=LOG_SPACE_ITERATIONS.min(params.max_iterations) {
+            let Some([ln_mu, slope]) = model.ln_viscosity_at_ln_seepage(fluid, y - ln_nb) else {
+                break;
+            };
+            let f = y + ln_mu - ln_target;
+            if f.abs() <= 0.5 * params.rel_tol {
+                // |rel| = |e^F − 1| ≤ 1.01 |F| here; the exact test on the returned state.
+                let q = y.exp();
+                let e = Self::eval(model, fluid, q, input);
+                let rel = q * e.mu_pa_s / target - 1.0;
+                if rel.abs() <= params.rel_tol {
+                    return finish(self, input, q, &e, it);
+                }
+                break;
+            }
+            let d = 1.0 + slope;
+            if !(d > 0.0 && d.is_finite()) {
+                break;
+            }
+            y -= f / d;
+        }
         for it in 1..=params.max_iterations {
             let q = y.exp();
             let e = Self::eval(model, fluid, q, input);

@@ -52,6 +52,17 @@ pub trait Upscaling: Send + Sync + std::fmt::Debug {
     /// Must stay finite in the degenerate limits k_r → 0, n^β → 0, |w| → 0, and must return
     /// exactly the constant viscosity (derivatives zero) for a Newtonian `fluid`.
     fn effective_viscosity(&self, fluid: &Carreau, state: &PoreState) -> EffectiveViscosity;
+
+    /// [ln μ_eff, d ln μ_eff / d ln w] at ln w (w the seepage velocity [m/s]), for models whose
+    /// viscosity depends on the state through w alone and evaluates in log space without
+    /// transcendental functions (the tabulated average viscosity, variants A and B): the flux
+    /// closure then iterates on ln|q| with no exp or ln per iteration. None (the default):
+    /// not available for this model, fluid or w, and the closure uses
+    /// [`Self::effective_viscosity`].
+    fn ln_viscosity_at_ln_seepage(&self, fluid: &Carreau, ln_w: f64) -> Option<[f64; 2]> {
+        let _ = (fluid, ln_w);
+        None
+    }
 }
 
 /// Choice of upscaling model, as written in scenario files and selected on the command line.
