@@ -125,7 +125,11 @@ impl BlockCsr {
 
     /// Take the values of `a` (the pattern given at construction).
     pub fn fill(&mut self, a: &CscMatrix) {
-        debug_assert_eq!(a.nnz(), self.map.len(), "pattern of the construction");
+        assert_eq!(
+            a.nnz(),
+            self.map.len(),
+            "block CSR: pattern of the construction"
+        );
         for (&pos, &v) in self.map.iter().zip(&a.values) {
             self.values[pos as usize] = v;
         }
@@ -134,7 +138,11 @@ impl BlockCsr {
     /// Take the values of a sub-matrix of a larger matrix: entry k of the construction pattern
     /// is `global[source[k]]`.
     pub fn fill_gathered(&mut self, global: &[f64], source: &[usize]) {
-        debug_assert_eq!(source.len(), self.map.len(), "pattern of the construction");
+        assert_eq!(
+            source.len(),
+            self.map.len(),
+            "block CSR: pattern of the construction"
+        );
         for (&pos, &s) in self.map.iter().zip(source) {
             self.values[pos as usize] = global[s];
         }
@@ -215,10 +223,12 @@ impl BlockColumn {
 
     /// Take the values of `a` (the pattern given at construction).
     pub fn fill(&mut self, a: &BlockCsr) {
-        debug_assert!(
-            a.bs == self.bs && a.row_ptr == self.row_ptr && a.col == self.col,
-            "pattern of the construction"
+        assert_eq!(
+            a.values.len(),
+            self.values.len() * self.bs,
+            "block column: pattern of the construction"
         );
+        debug_assert!(a.bs == self.bs && a.row_ptr == self.row_ptr && a.col == self.col);
         let (bs, b2) = (self.bs, self.bs * self.bs);
         for (pb, out) in self.values.chunks_exact_mut(bs).enumerate() {
             for (r, o) in out.iter_mut().enumerate() {

@@ -150,7 +150,8 @@ impl BlockPreconditioner {
     /// Refactorize the flow block (and the mechanics block if `both` or never done) from the
     /// current scaled matrix `jac` whose row and column scales are `row_scale`, `var_scale`.
     /// The mechanics block goes through a Cholesky factorization when it is symmetric after
-    /// unscaling (linear elasticity), through a sparse LU otherwise.
+    /// unscaling (linear elasticity), through a sparse LU otherwise. With CPR the flow block
+    /// is loaded in block rows, which is also the operator of the inner solves.
     pub fn refactor(
         &mut self,
         jac: &CscMatrix,
@@ -188,7 +189,8 @@ impl BlockPreconditioner {
     }
 
     /// Load the current flow block A₂₂ (with CPR: the operator of the inner solves) from the
-    /// scaled matrix before applying. A₁₂ is loaded with the mechanics factorization.
+    /// scaled matrix before applying, unless [`Self::refactor`] just did. A₁₂ is loaded with
+    /// the mechanics factorization.
     pub fn update_flow_block(&mut self, jac: &CscMatrix) {
         if let Some(now) = &mut self.a22_now {
             // Only the inner flow solve of `apply_inner` uses the current flow block.

@@ -502,11 +502,13 @@ impl Newton {
         for attempt in 0..3 {
             let block = self.block.as_mut().expect("block preconditioner");
             if block.is_empty() || self.refactor_next || attempt > 0 {
+                // Loads the current flow block as well.
                 block.refactor(&self.jac, &self.row_scale, &self.var_scale, attempt > 1)?;
                 info.factorizations += 1;
                 self.refactor_next = false;
+            } else {
+                block.update_flow_block(&self.jac);
             }
-            block.update_flow_block(&self.jac);
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
             let row_scale = &self.row_scale;
