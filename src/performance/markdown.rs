@@ -413,6 +413,9 @@ pub fn render(r: &PerformanceReport) -> String {
             gib(x.peak_rss_bytes as f64)
         );
     }
+    for (level, mech, why) in &r.scaling_skipped {
+        let _ = writeln!(s, "\nLevel {level} {mech}: {why}.");
+    }
     for x in r.scaling.iter().filter(|x| x.newton_note.is_some()) {
         let _ = writeln!(
             s,

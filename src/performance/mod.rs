@@ -34,7 +34,8 @@ pub struct PerformanceOptions {
 pub struct Plan {
     /// Buckley–Leverett cell counts.
     pub buckley_leverett_cells: Vec<usize>,
-    /// Cylinder levels.
+    /// Cylinder levels. A level is not attempted for a mechanics whose peak memory, estimated
+    /// as 8 times (the cells' ratio) the previous level's, exceeds 90 % of the machine's.
     pub cylinder_levels: Vec<u32>,
     /// Largest system factorized by the monolithic LU [unknowns].
     pub lu_max_dofs: usize,
@@ -64,7 +65,7 @@ impl Plan {
         } else {
             Plan {
                 buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
-                cylinder_levels: vec![0, 1, 2],
+                cylinder_levels: vec![0, 1, 2, 3],
                 lu_max_dofs: 50_000,
                 newton_max_dofs: 120_000,
                 run_volume_m3: 2e-7,
@@ -94,6 +95,8 @@ pub struct PerformanceReport {
     pub two_phase_work_precision: Vec<two_phase_work_precision::TwoPhaseRow>,
     /// Cylinder scaling rows.
     pub scaling: Vec<scaling::ScalingRow>,
+    /// (level, mechanics, why) of the cylinder measurements not attempted (memory).
+    pub scaling_skipped: Vec<(u32, String, String)>,
     /// Direct-LU extrapolation to 24 GiB (EXTRAPOLATION of the measured growth).
     pub lu_extrapolation: Vec<scaling::LuExtrapolation>,
     /// Physics options of the default scenario.
@@ -133,9 +136,18 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         plan.two_phase_levels
     ));
     let two_phase_work_precision = two_phase_work_precision::measure(&plan.two_phase_levels)?;
-    let mut scaling_rows = Vec::new();
+    let mut scaling_rows: Vec<scaling::ScalingRow> = Vec::new();
+    let mut scaling_skipped = Vec::new();
     for &level in &plan.cylinder_levels {
         for mech in ["rigid", "coupled"] {
+            let previous = scaling_rows
+                .iter()
+                .find(|r| r.level + 1 == level && r.mechanics == mech);
+            if let Some(why) = previous.and_then(|p| scaling::memory_guard(p, &machine)) {
+                log(&format!("cylinder level {level}, {mech}: {why}"));
+                scaling_skipped.push((level, mech.to_string(), why));
+                continue;
+            }
             log(&format!("cylinder level {level}, {mech}"));
             scaling_rows.push(scaling::measure(
                 level,
@@ -165,6 +177,7 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         ngsolve_work_precision,
         two_phase_work_precision,
         scaling: scaling_rows,
+        scaling_skipped,
         lu_extrapolation,
         variants: variant_rows,
         report_wall_s: t0.elapsed().as_secs_f64(),

@@ -12,7 +12,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 /// One (level, mechanics) measurement.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct ScalingRow {
     /// Cylinder refinement level (`mesh.level`).
     pub level: u32,
@@ -113,6 +113,25 @@ pub struct LuExtrapolation {
     pub dofs_at_24_gib: f64,
     /// Extrapolated factorization time at that size [s] (EXTRAPOLATION).
     pub factor_s_at_24_gib: f64,
+}
+
+/// Why the next level (8 times the cells) of the measurement `previous` is not attempted on
+/// `machine`, if it is not: its peak memory, estimated as 8 times `previous`'s, above 90 % of
+/// the machine's memory (None when `previous`'s peak was not reset before it and so bounds
+/// nothing).
+pub fn memory_guard(previous: &ScalingRow, machine: &super::machine::Machine) -> Option<String> {
+    let estimate = 8.0 * previous.peak_rss_bytes as f64;
+    let limit = 0.9 * machine.memory_total_bytes as f64;
+    let gib = |b: f64| b / (1u64 << 30) as f64;
+    (previous.peak_rss_reset && machine.memory_total_bytes > 0 && estimate > limit).then(|| {
+        format!(
+            "not attempted: estimated peak memory {:.0} GiB (8 × level {}'s {:.1} GiB) above 90 % of the machine's {:.1} GiB",
+            gib(estimate),
+            previous.level,
+            gib(previous.peak_rss_bytes as f64),
+            gib(machine.memory_total_bytes as f64)
+        )
+    })
 }
 
 /// A benchmark state: radial pressure profile and a cement cloud around the cannula tip
@@ -375,5 +394,35 @@ mod tests {
             .collect();
         let (b, a) = loglog_fit(&pts);
         assert!((b - 1.5).abs() < 1e-12 && (a - 3f64.ln()).abs() < 1e-12);
+    }
+
+    /// The next level is skipped exactly when 8 times the measured peak exceeds 90 % of the
+    /// machine's memory, and never on a peak that was not reset before its row.
+    #[test]
+    fn memory_guard_skips_levels_beyond_the_machine() {
+        let gib = 1u64 << 30;
+        let machine = crate::performance::machine::Machine {
+            cpu_model: String::new(),
+            logical_cpus: 2,
+            rayon_threads: 2,
+            memory_total_bytes: 24 * gib,
+            load_average_1min: 0.0,
+            date_utc: String::new(),
+            triad_bandwidth_bytes_per_s: 0.0,
+        };
+        let row = |peak: u64, reset: bool| ScalingRow {
+            level: 2,
+            mechanics: "coupled".into(),
+            peak_rss_bytes: peak,
+            peak_rss_reset: reset,
+            ..ScalingRow::default()
+        };
+        // 8 × 2.5 GiB = 20 GiB < 21.6 GiB: attempted.
+        assert_eq!(memory_guard(&row(5 * gib / 2, true), &machine), None);
+        // 8 × 8 GiB = 64 GiB: skipped, and the note says why.
+        let why = memory_guard(&row(8 * gib, true), &machine).expect("skipped");
+        assert!(why.contains("64 GiB") && why.contains("level 2"), "{why}");
+        // A peak that was not reset bounds nothing.
+        assert_eq!(memory_guard(&row(8 * gib, false), &machine), None);
     }
 }
