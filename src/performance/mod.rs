@@ -35,7 +35,8 @@ pub struct Plan {
     /// Buckley–Leverett cell counts.
     pub buckley_leverett_cells: Vec<usize>,
     /// Cylinder levels. A level is not attempted for a mechanics whose peak memory, estimated
-    /// as 8 times (the cells' ratio) the previous level's, exceeds 90 % of the machine's.
+    /// from the last level measured without the monolithic LU as 8 times (the cells' ratio)
+    /// per level, exceeds 90 % of the machine's.
     pub cylinder_levels: Vec<u32>,
     /// Largest system factorized by the monolithic LU [unknowns].
     pub lu_max_dofs: usize,
@@ -140,10 +141,13 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
     let mut scaling_skipped = Vec::new();
     for &level in &plan.cylinder_levels {
         for mech in ["rigid", "coupled"] {
+            // The last level of this mechanics measured without the monolithic LU (whose fill
+            // dominates the peak where it runs, and which is capped by size anyway).
             let previous = scaling_rows
                 .iter()
-                .find(|r| r.level + 1 == level && r.mechanics == mech);
-            if let Some(why) = previous.and_then(|p| scaling::memory_guard(p, &machine)) {
+                .rev()
+                .find(|r| r.mechanics == mech && r.lu_factor_s.is_none());
+            if let Some(why) = previous.and_then(|p| scaling::memory_guard(p, level, &machine)) {
                 log(&format!("cylinder level {level}, {mech}: {why}"));
                 scaling_skipped.push((level, mech.to_string(), why));
                 continue;

@@ -115,17 +115,22 @@ pub struct LuExtrapolation {
     pub factor_s_at_24_gib: f64,
 }
 
-/// Why the next level (8 times the cells) of the measurement `previous` is not attempted on
-/// `machine`, if it is not: its peak memory, estimated as 8 times `previous`'s, above 90 % of
-/// the machine's memory (None when `previous`'s peak was not reset before it and so bounds
-/// nothing).
-pub fn memory_guard(previous: &ScalingRow, machine: &super::machine::Machine) -> Option<String> {
-    let estimate = 8.0 * previous.peak_rss_bytes as f64;
+/// Why `level` (8 times the cells per level) is not attempted on `machine` after the
+/// measurement `previous` of a lower level, if it is not: its peak memory, estimated as
+/// 8^(level − previous level) times `previous`'s, above 90 % of the machine's memory (None
+/// when `previous`'s peak was not reset before it and so bounds nothing).
+pub fn memory_guard(
+    previous: &ScalingRow,
+    level: u32,
+    machine: &super::machine::Machine,
+) -> Option<String> {
+    let factor = 8f64.powi(level.saturating_sub(previous.level) as i32);
+    let estimate = factor * previous.peak_rss_bytes as f64;
     let limit = 0.9 * machine.memory_total_bytes as f64;
     let gib = |b: f64| b / (1u64 << 30) as f64;
     (previous.peak_rss_reset && machine.memory_total_bytes > 0 && estimate > limit).then(|| {
         format!(
-            "not attempted: estimated peak memory {:.0} GiB (8 × level {}'s {:.1} GiB) above 90 % of the machine's {:.1} GiB",
+            "not attempted: estimated peak memory {:.0} GiB ({factor} × level {}'s {:.1} GiB without the monolithic LU) above 90 % of the machine's {:.1} GiB",
             gib(estimate),
             previous.level,
             gib(previous.peak_rss_bytes as f64),
@@ -396,7 +401,7 @@ mod tests {
         assert!((b - 1.5).abs() < 1e-12 && (a - 3f64.ln()).abs() < 1e-12);
     }
 
-    /// The next level is skipped exactly when 8 times the measured peak exceeds 90 % of the
+    /// A level is skipped exactly when 8 times per level the measured peak exceeds 90 % of the
     /// machine's memory, and never on a peak that was not reset before its row.
     #[test]
     fn memory_guard_skips_levels_beyond_the_machine() {
@@ -417,12 +422,14 @@ mod tests {
             peak_rss_reset: reset,
             ..ScalingRow::default()
         };
-        // 8 × 2.5 GiB = 20 GiB < 21.6 GiB: attempted.
-        assert_eq!(memory_guard(&row(5 * gib / 2, true), &machine), None);
+        // Level 3 after level 2: 8 × 2.5 GiB = 20 GiB < 21.6 GiB: attempted.
+        assert_eq!(memory_guard(&row(5 * gib / 2, true), 3, &machine), None);
+        // Level 4 after level 2: 64 × 2.5 GiB = 160 GiB: skipped.
+        assert!(memory_guard(&row(5 * gib / 2, true), 4, &machine).is_some());
         // 8 × 8 GiB = 64 GiB: skipped, and the note says why.
-        let why = memory_guard(&row(8 * gib, true), &machine).expect("skipped");
+        let why = memory_guard(&row(8 * gib, true), 3, &machine).expect("skipped");
         assert!(why.contains("64 GiB") && why.contains("level 2"), "{why}");
         // A peak that was not reset bounds nothing.
-        assert_eq!(memory_guard(&row(8 * gib, false), &machine), None);
+        assert_eq!(memory_guard(&row(8 * gib, false), 3, &machine), None);
     }
 }
