@@ -85,7 +85,7 @@ fn bench_lu(c: &mut Criterion) {
     // the set-up includes loading the Jacobian into block rows, as in Newton.
     let ones = vec![1.0; n];
     let mut cpr = Cpr::new(&jac, 2, 0).unwrap();
-    let mut blocks = cpr.block_pattern().clone();
+    let mut blocks = vertebrox::solver::block_csr::BlockCsr::new(&jac, 2);
     blocks.fill(&jac);
     cpr.factor(&blocks, &ones).unwrap();
     c.bench_function(&format!("cpr_setup_rigid_two_phase_{n}_dofs"), |bch| {

@@ -63,7 +63,7 @@ fn cpr_gmres_matches_lu_on_a_benchmark_jacobian() {
     lu.solve_in_place(&mut y_lu).unwrap();
 
     let mut cpr = Cpr::new(&jac, 2, 0).unwrap();
-    let mut blocks = cpr.block_pattern().clone();
+    let mut blocks = vertebrox::solver::block_csr::BlockCsr::new(&jac, 2);
     blocks.fill(&jac);
     cpr.factor(&blocks, &rs).unwrap();
     let mut y = vec![0.0; n];

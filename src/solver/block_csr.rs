@@ -108,11 +108,6 @@ impl BlockCsr {
         &self.map
     }
 
-    /// True when `other` has the same blocks (then values can be copied across).
-    pub fn same_pattern(&self, other: &BlockCsr) -> bool {
-        self.bs == other.bs && self.row_ptr == other.row_ptr && self.col == other.col
-    }
-
     /// Block size.
     pub fn block_size(&self) -> usize {
         self.bs
@@ -221,6 +216,11 @@ impl BlockColumn {
         }
     }
 
+    /// True when `a` has the blocks of the construction.
+    pub fn matches(&self, a: &BlockCsr) -> bool {
+        a.bs == self.bs && a.row_ptr == self.row_ptr && a.col == self.col
+    }
+
     /// Take the values of `a` (the pattern given at construction).
     pub fn fill(&mut self, a: &BlockCsr) {
         assert_eq!(
@@ -228,7 +228,7 @@ impl BlockColumn {
             self.values.len() * self.bs,
             "block column: pattern of the construction"
         );
-        debug_assert!(a.bs == self.bs && a.row_ptr == self.row_ptr && a.col == self.col);
+        debug_assert!(self.matches(a));
         let (bs, b2) = (self.bs, self.bs * self.bs);
         for (pb, out) in self.values.chunks_exact_mut(bs).enumerate() {
             for (r, o) in out.iter_mut().enumerate() {

@@ -122,7 +122,9 @@ impl BlockPreconditioner {
         let a12 = extract(global, |i| group[i], &g2, &local, g1.len());
         let cpr22 = flow_cpr.and_then(|(bs, p)| Cpr::new(&a22.m, bs, p).ok());
         // Cpr::new checked that the block size fits.
-        let a22_now = cpr22.as_ref().map(|c| c.block_pattern().clone());
+        let a22_now = flow_cpr
+            .filter(|_| cpr22.is_some())
+            .map(|(bs, _)| BlockCsr::new(&a22.m, bs));
         BlockPreconditioner {
             group,
             local,

@@ -74,8 +74,6 @@ pub struct Cpr {
     /// LU of A_pp (`PressureStage::Direct`).
     lu: SparseLu,
     ilu: BlockIlu0,
-    /// The block pattern of the matrices it factorizes.
-    blocks: BlockCsr,
     /// Factorizations so far.
     pub factorizations: usize,
 }
@@ -155,7 +153,6 @@ impl Cpr {
             app_slot,
             lu: SparseLu::new(),
             ilu: BlockIlu0::from_blocks(&blocks),
-            blocks,
             factorizations: 0,
         })
     }
@@ -171,16 +168,11 @@ impl Cpr {
         self.stage = stage;
     }
 
-    /// The block pattern [`Self::factor`] expects (fill a copy from the matrix to factorize).
-    pub fn block_pattern(&self) -> &BlockCsr {
-        &self.blocks
-    }
-
-    /// Set up both stages from the values of `a` (the block pattern of
-    /// [`Self::block_pattern`]), whose rows carry the scale `row_scale` (A = D_r J D_x,
-    /// `row_scale` = D_r).
+    /// Set up both stages from the values of `a`, in block rows of the construction's pattern
+    /// (`BlockCsr::new(pattern, bs)`), whose rows carry the scale `row_scale`
+    /// (A = D_r J D_x, `row_scale` = D_r).
     pub fn factor(&mut self, a: &BlockCsr, row_scale: &[f64]) -> Result<()> {
-        if !a.same_pattern(&self.blocks) {
+        if !self.a_p.matches(a) {
             return Err(Error::numerical(
                 "CPR",
                 "the matrix does not have the block pattern of the construction",
@@ -303,7 +295,7 @@ mod tests {
         // Both pressure stages: in 1D A_pp is tridiagonal, so its ILU(0) is exact too.
         for stage in [PressureStage::Ilu0, PressureStage::Direct] {
             let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
-            let mut blocks = cpr.block_pattern().clone();
+            let mut blocks = BlockCsr::new(&a, bs);
             blocks.fill(&a);
             cpr.factor(&blocks, &vec![1.0; n]).unwrap();
             let mut x = vec![0.0; n];

@@ -292,7 +292,11 @@ impl Newton {
             (None, Some((bs, p))) => Cpr::new(&system.jacobian_pattern(), bs, p).ok(),
             _ => None,
         };
-        let jac_blocks = cpr.as_ref().map(|c| c.block_pattern().clone());
+        // The CPR's operator, in the block rows its factorization takes.
+        let jac_blocks = match (&cpr, flow) {
+            (Some(_), Some((bs, _))) => Some(BlockCsr::new(&system.jacobian_pattern(), bs)),
+            _ => None,
+        };
         Newton {
             params,
             jac: system.jacobian_pattern(),
