@@ -498,18 +498,23 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     /// The log-space Newton of the tabulated average viscosity (variants A and B) returns the
-    /// root of the safeguarded iteration on the same table: both stop at |q μ/(k_r K |∇p|) − 1|
-    /// ≤ 1e-13, and near the root Δq/q ≈ rel / (1 + d ln μ/d ln w) with 1 + d ln μ/d ln w ≥ n
-    /// (≥ 0.3 for the cement), so the fluxes agree to (1e-13 + 1e-13)/0.3 < 1e-12; the
-    /// viscosity is evaluated at those fluxes by the same formula (1e-10). The derivatives are
-    /// compared as logarithmic derivatives (d ln μ/d ln G, d ln μ/d ln k_r, d ln μ/d ln n^β): the
-    /// table's slope d ln μ/d ln w is a difference of Hermite terms of size |ln μ| ≈ 8, so it
-    /// carries an absolute round-off of about 1e-16 · 8 / h ≈ 2.2e-14 (h = ln 10 / 64 ≈ 0.036,
-    /// the node spacing in ln w), amplified by at most 1/n ≈ 3.3 through the implicit
-    /// function: a relative comparison fails on the Newtonian plateau, where the slope is
-    /// ~1e-5; 1e-12 absolute on the logarithmic derivatives leaves a factor 14. From a guess of 0.5–2
-    /// times the root, as the assembly passes the last evaluation's flux, the log-space
-    /// iteration needs at most 6 steps.
+    /// root of the safeguarded iteration on the same table. Both stop at
+    /// |q μ/(k_r K |∇p|) − 1| ≤ 1e-13, and near the root Δ ln q = Δ ln(q μ) / (1 + s) with
+    /// s = d ln μ/d ln w the table's slope at the root, so the fluxes agree to
+    /// (2e-13 + rounding)/(1 + s). 1 + s is not bounded below by the cement's n = 0.3: the
+    /// average viscosity of variant A falls faster than the power law, down to 1 + s = 0.226 at
+    /// w ≈ 0.69 m/s (scanned on this table), which is why the bound is taken at the root. The
+    /// viscosity is evaluated at those fluxes by the same formula (1e-10).
+    ///
+    /// The derivatives are compared as logarithmic derivatives L (d ln μ/d ln G, d ln μ/d ln k_r,
+    /// d ln μ/d ln n^β), each ±s/(1 + s), so |ΔL| ≤ |Δs|/(1 + s)². Δs has two parts: the change
+    /// of s between the two roots, |s'| |Δ ln q| (s' = d s/d ln w, differenced on the table),
+    /// and the rounding of the table's Hermite slope, a four-term sum of terms up to
+    /// 1.5 · ln μ_0 ≈ 11.4 divided by the node spacing h = ln 10 / 64, so at most
+    /// 4 u · 2 · 11.4 / h ≈ 2.8e-13 (u = 2^-53) in each of the two evaluations. A relative
+    /// comparison would fail on the Newtonian plateau, where the derivatives are ~1e-5. From a
+    /// guess of 0.5–2 times the root, as the assembly passes the last evaluation's flux, the
+    /// log-space iteration needs at most 6 steps.
     #[test]
     fn log_space_closure_equals_the_safeguarded_iteration(
         log_kr in -6.0f64..0.0, nb in 1e-3f64..1.0, log_k in -12.0f64..-8.0,
@@ -533,22 +538,31 @@ proptest! {
         let a = safe.closure(&inp, &p).unwrap();
         let b = fast.closure_with_guess(&inp, &p, a.darcy_flux_m_per_s * guess_factor).unwrap();
         let c = fast.closure(&inp, &p).unwrap();
+        // The table's slope s at the root and its rate of change s' on either side of it.
+        let ln_w = (a.darcy_flux_m_per_s / nb).ln();
+        let slope = |x: f64| table().ln_viscosity_at_ln_seepage(&f, x).map(|[_, s]| s);
+        let s = slope(ln_w).unwrap();
+        let dx = 1e-4;
+        let s_prime = ((slope(ln_w + dx).unwrap() - s) / dx).abs().max(((s - slope(ln_w - dx).unwrap()) / dx).abs());
+        let u = 0.5 * f64::EPSILON;
+        let slope_rounding = 4.0 * u * 2.0 * 1.5 * 1930f64.ln() / (std::f64::consts::LN_10 / 64.0);
         for out in [&b, &c] {
             let r = |x: f64, y: f64| (x - y).abs() / y.abs().max(f64::MIN_POSITIVE);
-            prop_assert!(r(out.darcy_flux_m_per_s, a.darcy_flux_m_per_s) < 1e-12,
-                "flux {} vs {}", out.darcy_flux_m_per_s, a.darcy_flux_m_per_s);
+            let dlnq = r(out.darcy_flux_m_per_s, a.darcy_flux_m_per_s);
+            prop_assert!(dlnq <= (2e-13 + 8.0 * u) / (1.0 + s),
+                "flux {} vs {} (1 + s = {})", out.darcy_flux_m_per_s, a.darcy_flux_m_per_s, 1.0 + s);
             prop_assert!(r(out.mu_pa_s, a.mu_pa_s) < 1e-10);
             let to_log = |d: f64, v: f64| d * v / a.mu_pa_s;
+            let tol = (s_prime * dlnq + 2.0 * slope_rounding) / (1.0 + s).powi(2);
             for (x, y, v) in [
                 (out.d_mu_d_grad_p, a.d_mu_d_grad_p, inp.grad_p_pa_per_m),
                 (out.d_mu_d_kr, a.d_mu_d_kr, inp.k_r),
                 (out.d_mu_d_phase_fraction, a.d_mu_d_phase_fraction, nb),
             ] {
-                prop_assert!((to_log(x, v) - to_log(y, v)).abs() <= 1e-12, "{x} vs {y}");
+                prop_assert!((to_log(x, v) - to_log(y, v)).abs() <= tol, "{x} vs {y} (tolerance {tol:e})");
             }
         }
         // The log-space evaluation applies at the root (inside the table), so `fast` took it.
-        let ln_w = (a.darcy_flux_m_per_s / nb).ln();
         prop_assert!(table().ln_viscosity_at_ln_seepage(&f, ln_w).is_some());
         prop_assert!(b.iterations <= 6, "{} log-space iterations from a guess within a factor 2", b.iterations);
     }
