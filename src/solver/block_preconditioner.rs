@@ -22,6 +22,7 @@ use super::block_csr::BlockCsr;
 use super::cpr::Cpr;
 use super::csc_matrix::CscMatrix;
 use super::gmres::{gmres, GmresParams};
+use super::sparse_cholesky::Precision;
 use super::sparse_lu::SparseLu;
 use super::symmetric_solve::SymmetricSolve;
 use crate::error::Result;
@@ -56,7 +57,8 @@ pub struct BlockPreconditioner {
     a12: SubMatrix,
     lu11: SparseLu,
     /// Cholesky of the unscaled mechanics block when it is symmetric (with its Dirichlet rows
-    /// and columns eliminated), used instead of `lu11`.
+    /// and columns eliminated), used instead of `lu11`; its factor in single precision
+    /// (double when that fails), see [`super::sparse_cholesky`].
     chol11: Option<SymmetricSolve>,
     lu22: SparseLu,
     /// CPR instead of the LU of the flow block, when chosen.
@@ -165,7 +167,9 @@ impl BlockPreconditioner {
             self.a11.fill(jac);
             self.scale11 = self.g1.iter().map(|&i| row_scale[i]).collect();
             let c11: Vec<f64> = self.g1.iter().map(|&i| var_scale[i]).collect();
-            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11);
+            // In single precision: the factor only preconditions, and its solves (two or more
+            // per Newton iteration, memory bound) stream half the bytes.
+            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11, Precision::Single);
             if self.chol11.is_none() {
                 self.lu11.factor(&self.a11.m)?;
             }

@@ -1043,10 +1043,15 @@ mod tests {
         };
         let t: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
         let mut y_ref = t.clone();
-        SymmetricSolve::new(&a, &r, &c)
-            .unwrap()
-            .solve(&mut y_ref, &r)
-            .unwrap();
+        SymmetricSolve::new(
+            &a,
+            &r,
+            &c,
+            crate::solver::sparse_cholesky::Precision::Double,
+        )
+        .unwrap()
+        .solve(&mut y_ref, &r)
+        .unwrap();
         let red = ReducedSpd::new(&unscaled(&a, &r, &c), None).unwrap();
         assert_eq!(red.fixed_count(), 1);
         let tk: Vec<f64> = t.iter().zip(&r).map(|(v, ri)| v / ri).collect();

@@ -14,7 +14,7 @@
 //! far below that of an LU with partial pivoting.
 
 use super::csc_matrix::CscMatrix;
-use super::sparse_cholesky::SparseCholesky;
+use super::sparse_cholesky::{Precision, SparseCholesky};
 use crate::error::Result;
 
 /// The factorized symmetric part with the Dirichlet elimination.
@@ -30,10 +30,17 @@ pub struct SymmetricSolve {
 }
 
 impl SymmetricSolve {
-    /// Build from the scaled matrix `a` with its row and column scales. None when K is not
-    /// symmetric to 1e-10 relative, when a transposed entry is missing from the pattern or when
-    /// the matrix is not positive definite.
-    pub fn new(a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> Option<Self> {
+    /// Build from the scaled matrix `a` with its row and column scales, keeping the factor in
+    /// `precision` ([`Precision::Single`] for a preconditioner: when the single-precision
+    /// factorization fails, the double-precision one is used). None when K is not symmetric to
+    /// 1e-10 relative, when a transposed entry is missing from the pattern or when the matrix
+    /// is not positive definite.
+    pub fn new(
+        a: &CscMatrix,
+        row_scale: &[f64],
+        col_scale: &[f64],
+        precision: Precision,
+    ) -> Option<Self> {
         let n = a.n;
         let k = |i: usize, j: usize, v: f64| v / (row_scale[i] * col_scale[j]);
         let mut off_diag = vec![false; n];
@@ -91,7 +98,9 @@ impl SymmetricSolve {
             row_idx,
             values,
         };
-        let chol = SparseCholesky::factor(&lower).ok()?;
+        let chol = SparseCholesky::factor_with(&lower, precision)
+            .or_else(|_| SparseCholesky::factor(&lower))
+            .ok()?;
         Some(SymmetricSolve {
             chol,
             col_scale: col_scale.to_vec(),
@@ -100,6 +109,11 @@ impl SymmetricSolve {
                 .collect(),
             fixed_cols,
         })
+    }
+
+    /// Precision of the stored factor.
+    pub fn precision(&self) -> Precision {
+        self.chol.precision()
     }
 
     /// Solve (R K C) y = t for the row scale `row_scale` (t overwritten by y).
@@ -165,16 +179,28 @@ mod tests {
         let mut lu = SparseLu::new();
         lu.factor(&a).unwrap();
         lu.solve_in_place(&mut y_lu).unwrap();
-        let sym = SymmetricSolve::new(&a, &r, &c).expect("symmetric after unscaling");
+        let sym =
+            SymmetricSolve::new(&a, &r, &c, Precision::Double).expect("symmetric after unscaling");
         let mut y = t.clone();
         sym.solve(&mut y, &r).unwrap();
         for (u, v) in y.iter().zip(&y_lu) {
             assert!((u - v).abs() < 1e-12 * n as f64 * n as f64, "{u} vs {v}");
         }
+        // The single-precision factor: the same solution to cond · 2⁻²³ with cond ≤ 4 n² (the
+        // free part is a Laplacian with a Dirichlet end), relative to max |y|.
+        let single = SymmetricSolve::new(&a, &r, &c, Precision::Single).unwrap();
+        assert_eq!(single.precision(), Precision::Single);
+        let mut y32 = t.clone();
+        single.solve(&mut y32, &r).unwrap();
+        let scale = y_lu.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol = 4.0 * (n * n) as f64 * f64::from(f32::EPSILON) * scale;
+        for (u, v) in y32.iter().zip(&y_lu) {
+            assert!((u - v).abs() < tol, "{u} vs {v} (tolerance {tol:e})");
+        }
         // A non-symmetric K is refused.
         let mut b = a.clone();
         let p = b.position(2, 3).unwrap();
         b.values[p] *= 1.5;
-        assert!(SymmetricSolve::new(&b, &r, &c).is_none());
+        assert!(SymmetricSolve::new(&b, &r, &c, Precision::Double).is_none());
     }
 }
