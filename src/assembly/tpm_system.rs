@@ -120,33 +120,51 @@ fn scv_quadrature(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
     Ok(out)
 }
 
-/// Fluid `ph` (0: cement or the single fluid, 1: marrow) at the upwind saturation `s_up`
-/// (marrow saturation): its law, k_r, dk_r/ds, its own saturation s^β and ds^β/ds.
+/// Both fluids (0: cement or the single fluid, 1: marrow; with one fluid the second entry
+/// repeats the first) at the marrow saturation `s` of a vertex: law, k_r, dk_r/ds, the fluid's
+/// own saturation s^β and ds^β/ds. The two relative permeabilities come from one
+/// [`BrooksCorey::evaluate`](crate::physics::brooks_corey::BrooksCorey::evaluate).
 #[inline]
-fn phase_state(phases: &Phases, ph: usize, s_up: f64) -> (&FluidLaw, f64, f64, f64, f64) {
+fn phase_states(phases: &Phases, s: f64) -> [PhaseAtVertex<'_>; 2] {
     match phases {
-        Phases::Single { fluid } => (fluid, 1.0, 0.0, 1.0, 0.0),
+        Phases::Single { fluid } => {
+            let one = PhaseAtVertex {
+                law: fluid,
+                kr: 1.0,
+                dkr: 0.0,
+                sb: 1.0,
+                dsb: 0.0,
+            };
+            [one, one]
+        }
         Phases::Two {
             cement,
-            relative_permeability: bc,
-            ..
-        } if ph == 0 => (
-            cement,
-            bc.kr_cement(s_up),
-            bc.d_kr_cement(s_up),
-            1.0 - s_up,
-            -1.0,
-        ),
-        Phases::Two {
             marrow,
             relative_permeability: bc,
-            ..
-        } => (marrow, bc.kr_marrow(s_up), bc.d_kr_marrow(s_up), s_up, 1.0),
+        } => {
+            let k = bc.evaluate(s);
+            [
+                PhaseAtVertex {
+                    law: cement,
+                    kr: k.cement,
+                    dkr: k.d_cement,
+                    sb: 1.0 - s,
+                    dsb: -1.0,
+                },
+                PhaseAtVertex {
+                    law: marrow,
+                    kr: k.marrow,
+                    dkr: k.d_marrow,
+                    sb: s,
+                    dsb: 1.0,
+                },
+            ]
+        }
     }
 }
 
-/// [`phase_state`] of one phase at one vertex's saturation (kr, dkr/ds, s^β, ds^β/ds), computed
-/// once per vertex and assembly instead of at each of the up to 36 faces upwinded on it.
+/// One fluid's state at one vertex's saturation (see [`phase_states`]), computed once per
+/// vertex and assembly instead of at each of the up to 36 faces upwinded on it.
 #[derive(Debug, Clone, Copy)]
 struct PhaseAtVertex<'a> {
     law: &'a FluidLaw,
@@ -659,13 +677,16 @@ impl<'a> TpmSystem<'a> {
             let up = if ft >= 0.0 { i } else { j };
             let n_phases = if two_phase { 2 } else { 1 };
             for ph in 0..n_phases {
-                let (law, kr, dkr, sb, dsb) = match vertex_phases.get(cell[up]) {
+                let PhaseAtVertex {
+                    law,
+                    kr,
+                    dkr,
+                    sb,
+                    dsb,
+                } = match vertex_phases.get(cell[up]) {
                     // The same function of the same saturation, evaluated once per vertex.
-                    Some(v) => {
-                        let st = v[ph];
-                        (st.law, st.kr, st.dkr, st.sb, st.dsb)
-                    }
-                    None => phase_state(&self.problem.physics.phases, ph, s[up]),
+                    Some(v) => v[ph],
+                    None => phase_states(&self.problem.physics.phases, s[up])[ph],
                 };
                 let row = if ph == 0 { po } else { so.expect("two-phase") };
                 let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
@@ -795,19 +816,7 @@ impl<'a> TpmSystem<'a> {
         let vertex_phases: Vec<[PhaseAtVertex; 2]> = match self.dofs.s {
             Some(so) => (0..self.dofs.n_vertices)
                 .into_par_iter()
-                .map(|v| {
-                    let at = |ph| {
-                        let (law, kr, dkr, sb, dsb) = phase_state(phases, ph, x[v * bs + so]);
-                        PhaseAtVertex {
-                            law,
-                            kr,
-                            dkr,
-                            sb,
-                            dsb,
-                        }
-                    };
-                    [at(0), at(1)]
-                })
+                .map(|v| phase_states(phases, x[v * bs + so]))
                 .collect(),
             None => Vec::new(),
         };
@@ -1188,7 +1197,8 @@ impl TpmSystem<'_> {
                     f.local[1] as usize
                 };
                 for ph in 0..(1 + usize::from(two)) {
-                    let (law, kr, _, sb, _) = phase_state(&self.problem.physics.phases, ph, s[up]);
+                    let PhaseAtVertex { law, kr, sb, .. } =
+                        phase_states(&self.problem.physics.phases, s[up])[ph];
                     let mu = if law.is_newtonian() {
                         law.carreau.mu_0_pa_s
                     } else {

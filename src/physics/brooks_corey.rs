@@ -22,6 +22,20 @@
 
 use crate::error::{Error, Result};
 
+/// Both relative permeabilities and their derivatives at one saturation
+/// ([`BrooksCorey::evaluate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelativePermeabilities {
+    /// k_r^C [-].
+    pub cement: f64,
+    /// dk_r^C/ds [-].
+    pub d_cement: f64,
+    /// k_r^M [-].
+    pub marrow: f64,
+    /// dk_r^M/ds [-].
+    pub d_marrow: f64,
+}
+
 /// Brooks–Corey relative-permeability law. Construct with [`BrooksCorey::new`] (validated).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -85,6 +99,36 @@ impl BrooksCorey {
     #[inline]
     pub fn kr_marrow(&self, s_m: f64) -> f64 {
         s_m.clamp(0.0, 1.0).powf(self.b())
+    }
+
+    /// All four of [`kr_cement`](Self::kr_cement), [`d_kr_cement`](Self::d_kr_cement),
+    /// [`kr_marrow`](Self::kr_marrow) and [`d_kr_marrow`](Self::d_kr_marrow) at `s_m`, with one
+    /// power instead of five: s^(a−1) = s^(2/λ), and since b − 1 = (a − 1) + 2,
+    /// s^(b−1) = s^(a−1) s², s^a = s^(a−1) s, s^b = s^(b−1) s. Equal to the four functions up
+    /// to the rounding of those products (a few ulp).
+    #[inline]
+    pub fn evaluate(&self, s_m: f64) -> RelativePermeabilities {
+        let inside = (0.0..=1.0).contains(&s_m);
+        let s = s_m.clamp(0.0, 1.0);
+        let (a, b) = (self.a(), self.b());
+        let s_a1 = s.powf(a - 1.0);
+        let s_a = s_a1 * s;
+        let s_b1 = s_a1 * s * s;
+        let one_m = 1.0 - s;
+        let (d_cement, d_marrow) = if inside {
+            (
+                -2.0 * one_m * (1.0 - s_a) - a * one_m * one_m * s_a1,
+                b * s_b1,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        RelativePermeabilities {
+            cement: one_m * one_m * (1.0 - s_a),
+            d_cement,
+            marrow: s_b1 * s,
+            d_marrow,
+        }
     }
 
     /// dk_r^M/ds [-]; zero outside [0, 1].
@@ -157,6 +201,23 @@ mod tests {
             }
             prop_assert!(bc.kr_cement(lo) >= bc.kr_cement(hi));
             prop_assert!(bc.kr_marrow(lo) <= bc.kr_marrow(hi));
+        }
+
+        #[test]
+        fn evaluate_equals_the_four_functions(lambda in 0.1f64..10.0, s in prop_oneof![-0.5f64..1.5, Just(0.0), Just(1.0)]) {
+            // The same formulas with s^a, s^(a−1), s^b, s^(b−1) from one power and products:
+            // each differs from its own powf by a few roundings (≤ 4 ulp relative); the terms
+            // are at most b ≤ 23 (λ ≥ 0.1) in size, so 1e-14 of max(1, |value|) covers them.
+            let bc = BrooksCorey::new(lambda).unwrap();
+            let e = bc.evaluate(s);
+            for (x, y) in [
+                (e.cement, bc.kr_cement(s)),
+                (e.d_cement, bc.d_kr_cement(s)),
+                (e.marrow, bc.kr_marrow(s)),
+                (e.d_marrow, bc.d_kr_marrow(s)),
+            ] {
+                prop_assert!((x - y).abs() <= 1e-14 * y.abs().max(1.0), "{x} vs {y} at s = {s}, lambda = {lambda}");
+            }
         }
 
         #[test]
