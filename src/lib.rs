@@ -19,7 +19,10 @@
 //! | the run driver: force, volume balance, outputs | [`simulation`] |
 //! | file output (VTU, PVD, atomic writes) | [`io`] |
 //! | verification cases (MMS, Buckley–Leverett, Terzaghi, cross-checks) | [`verification`] |
-//! | command line | [`cli`] |
+//! | command line | [`cli`]; printing that survives a closed pipe: [`console`] |
+
+#[macro_use]
+pub mod console;
 
 pub mod assembly;
 pub mod cli;

@@ -95,9 +95,9 @@ pub fn run(args: &Args) -> Result<()> {
             "iterations": fit.info.iterations,
             "residual": fit.info.residual,
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!(
+        outln!(
             "lambda_rh = {:.10} s, n_rh = {:.10} (mu0 {} Pa s, mu_inf {} Pa s; {} Newton iterations, \
              max |ln dp residual| {:.1e})",
             fit.fluid.lambda_s,

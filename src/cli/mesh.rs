@@ -195,29 +195,34 @@ pub fn run(args: &Args) -> Result<()> {
             "tags": tags,
             "seconds": {"mesh": t_mesh, "geometry": t_geom, "write": t_write},
         });
-        println!("{j}");
+        outln!("{j}");
     } else {
         let (lo, hi) = mesh.bounding_box();
-        println!("mesh: {what}");
-        println!(
+        outln!("mesh: {what}");
+        outln!(
             "  {} cells, {} vertices, volume {volume:.6e} m³, min det J {min_det_j:.3e} m³",
             mesh.cells.len(),
             mesh.vertices.len()
         );
-        println!(
+        outln!(
             "  bounding box [{:.4e}, {:.4e}, {:.4e}] – [{:.4e}, {:.4e}, {:.4e}] m",
-            lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
+            lo[0],
+            lo[1],
+            lo[2],
+            hi[0],
+            hi[1],
+            hi[2]
         );
         for (t, name) in mesh.tag_names.iter().enumerate() {
-            println!(
+            outln!(
                 "  tag {name:<14} {:>8} faces, area {:.6e} m²",
                 counts[t],
                 geom.tag_area(t as u32)
             );
         }
-        println!("  time: mesh {t_mesh:.3} s, geometry {t_geom:.3} s");
+        outln!("  time: mesh {t_mesh:.3} s, geometry {t_geom:.3} s");
         if let Some(path) = &output.out {
-            println!("  written to {}", path.display());
+            outln!("  written to {}", path.display());
         }
     }
     Ok(())

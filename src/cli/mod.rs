@@ -76,7 +76,7 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            logln!("error: {e}");
             ExitCode::from(e.exit_code())
         }
     }

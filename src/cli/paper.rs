@@ -48,9 +48,9 @@ pub fn run(args: &Args) -> Result<()> {
         verbose: true,
     })?;
     for s in &outcome.findings.statements {
-        eprintln!("{:?}: {}", s.verdict, s.finding);
+        logln!("{:?}: {}", s.verdict, s.finding);
     }
-    eprintln!(
+    logln!(
         "vertebrox paper: {} runs, report in {}",
         outcome.runs.len(),
         outcome.out_dir.join("REPORT.md").display()

@@ -48,7 +48,7 @@ pub fn run_cli(args: &Args) -> Result<()> {
             out_dir: out_dir.clone(),
             quick: args.quick,
         },
-        &mut |line| eprintln!("vertebrox performance: {line}"),
+        &mut |line| logln!("vertebrox performance: {line}"),
     )?;
     if let Some(file) = &args.readme {
         let io = |e: std::io::Error| Error::Io {
@@ -67,7 +67,7 @@ pub fn run_cli(args: &Args) -> Result<()> {
         let new = markdown::splice(&text, &section, &file.display().to_string())?;
         crate::io::write_atomic(file, new.as_bytes())?;
     }
-    eprintln!(
+    logln!(
         "vertebrox performance: report in {} ({:.0} s)",
         out_dir.join("performance.md").display(),
         report.report_wall_s

@@ -84,7 +84,7 @@ pub fn run(args: &Args) -> Result<()> {
         Progress::Lines
     };
     if let Some(dir) = &args.resume {
-        eprintln!("vertebrox run: resuming {}", dir.display());
+        logln!("vertebrox run: resuming {}", dir.display());
         let summary = simulation::resume(dir, progress)?;
         print_summary(&summary, dir);
         return Ok(());
@@ -96,7 +96,7 @@ pub fn run(args: &Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-    eprintln!(
+    logln!(
         "vertebrox run: {} ({}), mechanics {:?}, phases {:?}, mesh {:?}, output {}",
         sc.name,
         loaded.origin,
@@ -106,7 +106,7 @@ pub fn run(args: &Args) -> Result<()> {
         out_dir.display()
     );
     if let Ok(stale) = simulation::checkpoint::find(&out_dir) {
-        eprintln!(
+        logln!(
             "note: {} holds a checkpoint of an interrupted run of {}; this run starts afresh (continue the old one with --resume {})",
             stale.display(),
             out_dir.display(),
@@ -131,7 +131,7 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 fn print_summary(summary: &Summary, out_dir: &Path) {
-    println!(
+    outln!(
         "status {}: {} cells, {} dofs, {} steps ({} rejected), {} Newton iterations, {:.2} s wall",
         summary.status,
         summary.cells,
@@ -141,7 +141,7 @@ fn print_summary(summary: &Summary, out_dir: &Path) {
         summary.newton_iterations,
         summary.wall_seconds
     );
-    println!(
+    outln!(
         "t_end {:.3} s: injection force {:.4} N (max {:.4} N) = plunger {:.4e} m² × (p_inlet {:.5e} Pa + device {:.5e} Pa)",
         summary.t_end_s,
         summary.final_injection_force_n,
@@ -150,7 +150,7 @@ fn print_summary(summary: &Summary, out_dir: &Path) {
         summary.final_inlet_pressure_pa,
         summary.device_pressure_pa
     );
-    println!(
+    outln!(
         "cement: injected {:.6e} m³, in domain {:.6e} m³, outflow {:.3e} m³, balance error {:.2e}; max |u| {:.3e} m; s in [{:.3e}, {:.6}]",
         summary.injected_volume_m3,
         summary.cement_volume_in_domain_m3,
@@ -160,5 +160,5 @@ fn print_summary(summary: &Summary, out_dir: &Path) {
         summary.min_saturation,
         summary.max_saturation
     );
-    println!("results in {}", out_dir.display());
+    outln!("results in {}", out_dir.display());
 }

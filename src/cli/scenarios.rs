@@ -18,7 +18,7 @@ pub fn run(args: &Args) -> Result<()> {
             let names: Vec<&str> = builtin::BUILTIN.iter().map(|(n, _)| *n).collect();
             Error::invalid("--show", name, format!("one of {}", names.join(", ")))
         })?;
-        print!("{text}");
+        out!("{text}");
         return Ok(());
     }
     for (name, _) in builtin::BUILTIN {
@@ -28,7 +28,7 @@ pub fn run(args: &Args) -> Result<()> {
         } else {
             ""
         };
-        println!("{name:30} {}{default}", sc.description);
+        outln!("{name:30} {}{default}", sc.description);
     }
     Ok(())
 }

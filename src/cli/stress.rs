@@ -41,8 +41,8 @@ pub fn run(args: &Args) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join("stress"));
     let report = stress::run_matrix(args.quick, &out, !args.quiet)?;
-    print!("{}", stress::markdown_table(&report));
-    println!("report in {}", out.join("stress.json").display());
+    out!("{}", stress::markdown_table(&report));
+    outln!("report in {}", out.join("stress.json").display());
     if report.failed > 0 {
         let names: Vec<&str> = report
             .runs

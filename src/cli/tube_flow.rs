@@ -116,9 +116,9 @@ pub fn run(args: &Args) -> Result<()> {
             "wall_shear_stress_pa": flow.wall_shear_stress_pa,
             "area_mean_viscosity_pa_s": flow.area_mean_viscosity_pa_s,
         });
-        println!("{v}");
+        outln!("{v}");
     } else if args.flow_rate.is_some() {
-        println!(
+        outln!(
             "pressure drop {:.6e} Pa ({:.6} bar) at flow rate {:.6e} m^3/s \
              (wall shear rate {:.6e} 1/s, mean velocity {:.6e} m/s)",
             flow.pressure_drop_pa,
@@ -128,7 +128,7 @@ pub fn run(args: &Args) -> Result<()> {
             flow.mean_velocity_m_per_s
         );
     } else {
-        println!(
+        outln!(
             "flow rate {:.6e} m^3/s ({:.6e} ml/s) at pressure drop {:.6e} Pa \
              (wall shear rate {:.6e} 1/s, mean velocity {:.6e} m/s)",
             flow.flow_rate_m3_per_s,

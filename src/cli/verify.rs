@@ -51,14 +51,14 @@ pub fn run(args: &Args) -> Result<()> {
                 )
             })
             .collect();
-        println!(
+        outln!(
             "{:40} {}  {}",
             case,
             if report.pass { "pass" } else { "FAIL" },
             orders.join(", ")
         );
         for f in &report.failures {
-            println!("    {f}");
+            outln!("    {f}");
         }
         if !report.pass {
             failed.push(case.to_string());

@@ -127,14 +127,14 @@ pub fn run_one(spec: &RunSpec, dir: &Path, options: &PaperOptions) -> Result<Opt
         )?;
         std::fs::write(&marker, spec_text(spec)).map_err(|e| io_err(&marker, e))?;
         if options.verbose {
-            eprintln!(
+            logln!(
                 "vertebrox paper: {} done in {:.1} s",
                 spec.id,
                 wall.elapsed().as_secs_f64()
             );
         }
     } else if options.verbose {
-        eprintln!("vertebrox paper: {} reused", spec.id);
+        logln!("vertebrox paper: {} reused", spec.id);
     }
     let built = build(
         &loaded.scenario,

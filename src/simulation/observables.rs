@@ -401,7 +401,7 @@ impl<'a> Observer<'a> {
         }
         match self.progress {
             Progress::Quiet => {}
-            Progress::Lines => eprintln!(
+            Progress::Lines => logln!(
                 "step {:4}  t = {:.4e} s  dt = {:.3e} s  newton = {:2}  force = {:.4e} N",
                 step.step,
                 step.time_s,
@@ -413,7 +413,7 @@ impl<'a> Observer<'a> {
                 let frac = (step.time_s / self.built.t_end_s).clamp(0.0, 1.0);
                 let w = 30;
                 let filled = (frac * w as f64).round() as usize;
-                eprint!(
+                log!(
                     "\r[{}{}] t = {:.3} / {:.3} s  dt = {:.2e} s  newton = {:2}  F = {:.3e} N ",
                     "#".repeat(filled),
                     " ".repeat(w - filled),
@@ -440,7 +440,7 @@ impl<'a> Observer<'a> {
         let info_lu = totals.lu_factorizations;
         let wall_seconds = totals.wall_seconds;
         if self.progress == Progress::Bar {
-            eprintln!();
+            logln!();
         }
         let units = self.built.units;
         let (l, l3, pa) = (

@@ -731,11 +731,11 @@ impl Newton {
                 };
                 let inv_scale: Vec<f64> = self.var_scale.iter().map(|s| 1.0 / s).collect();
                 let (iu, ir) = (argmax(&dx, &inv_scale), argmax(&r, &self.row_scale));
-                eprintln!(
+                logln!(
                     "    largest update at dof {iu} (x {:.4e}, dx {:.3e}); largest residual at dof {ir} (x {:.4e})",
                     x[iu], alpha * dx[iu], x[ir]
                 );
-                eprintln!(
+                logln!(
                     "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), balance {:.2e}, LU {} GMRES {}",
                     system.balance_defect(), info.factorizations, info.krylov_iterations
                 );

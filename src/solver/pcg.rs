@@ -922,7 +922,7 @@ mod tests {
             assert!(err < 480.0 * 1e-10, "{kind:?}: error {err:e}");
             its.push(info.iterations);
         }
-        eprintln!(
+        logln!(
             "PCG iterations on the 10³×3 Laplacian (Jacobi, block Jacobi, SSOR, IC(0)): {its:?}"
         );
         assert!(

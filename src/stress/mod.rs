@@ -681,7 +681,7 @@ pub fn run_matrix(quick: bool, out: &Path, log: bool) -> Result<StressReport> {
     for (i, c) in cases.iter().enumerate() {
         let r = run_case(c, &runs_dir);
         if log {
-            eprintln!(
+            logln!(
                 "[{:2}/{}] {:40} {:16} {:4} steps {:7.2} s  {}",
                 i + 1,
                 cases.len(),
