@@ -50,6 +50,8 @@ pub struct BlockPreconditioner {
     g1: Vec<usize>,
     g2: Vec<usize>,
     a11: SubMatrix,
+    /// The flow block's map from its entries to the global ones; its CSC matrix only without
+    /// CPR (with CPR emptied after set-up: `a22_now` holds the values).
     a22: SubMatrix,
     /// The flow block of the current Jacobian in block rows (with CPR: the operator of the
     /// inner GMRES), loaded through `a22.source`.
@@ -119,7 +121,7 @@ impl BlockPreconditioner {
             }
         }
         let a11 = extract(global, |i| group[i], &g1, &local, g1.len());
-        let a22 = extract(global, |i| !group[i], &g2, &local, g2.len());
+        let mut a22 = extract(global, |i| !group[i], &g2, &local, g2.len());
         // A₁₂: rows of group 1, columns of group 2 (not square: n = number of columns).
         let a12 = extract(global, |i| group[i], &g2, &local, g1.len());
         let cpr22 = flow_cpr.and_then(|(bs, p)| Cpr::new(&a22.m, bs, p).ok());
@@ -127,6 +129,17 @@ impl BlockPreconditioner {
         let a22_now = flow_cpr
             .filter(|_| cpr22.is_some())
             .map(|(bs, _)| BlockCsr::new(&a22.m, bs));
+        if a22_now.is_some() {
+            // With CPR the flow block lives in `a22_now` (loaded through `a22.source`) and the
+            // CPR's own copies: the CSC sub-matrix is not needed past this point (its values
+            // and row indices are 16 bytes per entry: 0.29 GB at cylinder level 2, 2.3 GB at level 3).
+            a22.m = CscMatrix {
+                n: a22.m.n,
+                col_ptr: Vec::new(),
+                row_idx: Vec::new(),
+                values: Vec::new(),
+            };
+        }
         BlockPreconditioner {
             group,
             local,
