@@ -42,6 +42,28 @@ impl CscMatrix {
         }
     }
 
+    /// The row indices narrowed to 32 bits (None when the matrix has 2³² rows or more), for
+    /// [`Self::mul_vec_narrow`].
+    pub fn narrow_rows(&self) -> Option<Vec<u32>> {
+        u32::try_from(self.n)
+            .is_ok()
+            .then(|| self.row_idx.iter().map(|&i| i as u32).collect())
+    }
+
+    /// y = A x with the row indices `rows32` of [`Self::narrow_rows`]: the product streams 12
+    /// instead of 16 bytes per entry (it is bound by that traffic) and sums in the same order
+    /// as [`Self::mul_vec`], so the result is bitwise the same.
+    pub fn mul_vec_narrow(&self, rows32: &[u32], x: &[f64], y: &mut [f64]) {
+        debug_assert_eq!(rows32.len(), self.row_idx.len());
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (col, &xc) in x.iter().enumerate() {
+            let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
+            for (&r, &v) in rows32[s..e].iter().zip(&self.values[s..e]) {
+                y[r as usize] += v * xc;
+            }
+        }
+    }
+
     /// Scale row i by `row[i]` and column j by `col[j]`: A ← diag(row) A diag(col). Runs over
     /// contiguous column ranges on the threads of the current pool; every entry gets the
     /// same product as in a serial loop, so the result does not depend on the thread count.
@@ -90,6 +112,37 @@ impl CscMatrix {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The product with 32-bit row indices is bitwise the product with the usize ones (the
+    /// same additions in the same order), on a matrix with repeated rows per column range.
+    #[test]
+    fn narrow_product_is_bitwise_the_product() {
+        let n = 500;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for j in 0..n {
+            let mut rows: Vec<usize> = (0..(j % 9 + 1)).map(|k| (j * 31 + k * 17) % n).collect();
+            rows.sort_unstable();
+            rows.dedup();
+            row_idx.extend(rows);
+            col_ptr.push(row_idx.len());
+        }
+        let values: Vec<f64> = (0..row_idx.len())
+            .map(|k| (k as f64 * 0.731).sin())
+            .collect();
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.113).cos() * 1e3).collect();
+        let (mut y, mut y32) = (vec![0.0; n], vec![1.0; n]);
+        a.mul_vec(&x, &mut y);
+        a.mul_vec_narrow(&a.narrow_rows().unwrap(), &x, &mut y32);
+        assert!(y.iter().zip(&y32).all(|(p, q)| p.to_bits() == q.to_bits()));
+        assert!(y.iter().any(|v| *v != 0.0));
+    }
 
     /// The scaling over column ranges gives every entry the serial product, bitwise, on one
     /// thread and on three (a matrix of 300 000 entries, so it is split into several ranges).

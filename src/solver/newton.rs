@@ -260,6 +260,9 @@ pub struct Newton {
     /// The scaled Jacobian in block rows, the operator of GMRES with CPR (refilled at every
     /// linear solve; its product gathers per block row instead of scattering per entry).
     jac_blocks: Option<BlockCsr>,
+    /// `jac`'s row indices in 32 bits for the GMRES products on the CSC matrix
+    /// ([`CscMatrix::mul_vec_narrow`]; None beyond 2³² unknowns).
+    jac_rows32: Option<Vec<u32>>,
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
     /// time in assembly and in linear solves, GMRES iterations, backtracks).
     pub totals: NewtonInfo,
@@ -275,6 +278,15 @@ fn norm2_scaled(v: &[f64], s: &[f64]) -> f64 {
         .map(|(a, b)| (a * b) * (a * b))
         .sum::<f64>()
         .sqrt()
+}
+
+/// y = J x on the CSC matrix, with its 32-bit row indices when there are (bitwise the same
+/// product, less memory traffic).
+fn csc_product(jac: &CscMatrix, rows32: Option<&[u32]>, x: &[f64], y: &mut [f64]) {
+    match rows32 {
+        Some(r) => jac.mul_vec_narrow(r, x, y),
+        None => jac.mul_vec(x, y),
+    }
 }
 
 impl Newton {
@@ -297,9 +309,11 @@ impl Newton {
             (Some(_), Some((bs, _))) => Some(BlockCsr::new(&system.jacobian_pattern(), bs)),
             _ => None,
         };
+        let jac = system.jacobian_pattern();
+        let jac_rows32 = jac.narrow_rows();
         Newton {
             params,
-            jac: system.jacobian_pattern(),
+            jac,
             lu: SparseLu::new(),
             row_scale: vec![1.0; var_scale.len()],
             var_scale,
@@ -309,6 +323,7 @@ impl Newton {
             block,
             cpr,
             jac_blocks,
+            jac_rows32,
             totals: NewtonInfo::default(),
         }
     }
@@ -370,13 +385,14 @@ impl Newton {
         let params = self.krylov_params();
         let ratio = self.lagged_ratio();
         let jac = &self.jac;
+        let rows32 = self.jac_rows32.as_deref();
         let lu = &self.lu;
         let result = gmres(
             n,
             rhs,
             dy,
             &params,
-            |v, out| jac.mul_vec(v, out),
+            |v, out| csc_product(jac, rows32, v, out),
             |v, out| {
                 for i in 0..n {
                     out[i] = v[i] * ratio[i];
@@ -515,6 +531,7 @@ impl Newton {
             }
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
+            let rows32 = self.jac_rows32.as_deref();
             let row_scale = &self.row_scale;
             // Inner flow solves (CPR) to a relative 1e-5, so that the outer iterations are
             // governed by the weak mechanics/flow coupling (measured on the shortened
@@ -530,7 +547,7 @@ impl Newton {
                 rhs,
                 dy,
                 &params,
-                |v, out| jac.mul_vec(v, out),
+                |v, out| csc_product(jac, rows32, v, out),
                 |v, out| {
                     inner_total += block.apply_inner(v, out, row_scale, &inner)?;
                     Ok(())
