@@ -499,7 +499,8 @@ proptest! {
 
     /// The log-space Newton of the tabulated average viscosity (variants A and B) returns the
     /// root of the safeguarded iteration on the same table. Both stop at
-    /// |q μ/(k_r K |∇p|) − 1| ≤ 1e-13, and near the root Δ ln q = Δ ln(q μ) / (1 + s) with
+    /// |q μ/(k_r K |∇p|) − 1| ≤ 1e-13 (the safeguarded one also when its bracket has shrunk to
+    /// 4ε |ln q|, a root within about 2e-14), and near the root Δ ln q = Δ ln(q μ) / (1 + s) with
     /// s = d ln μ/d ln w the table's slope at the root, so the fluxes agree to
     /// (2e-13 + rounding)/(1 + s). 1 + s is not bounded below by the cement's n = 0.3: the
     /// average viscosity of variant A falls faster than the power law, down to 1 + s = 0.226 at
@@ -541,7 +542,10 @@ proptest! {
         // The table's slope s at the root and its rate of change s' on either side of it.
         let ln_w = (a.darcy_flux_m_per_s / nb).ln();
         let slope = |x: f64| table().ln_viscosity_at_ln_seepage(&f, x).map(|[_, s]| s);
-        let s = slope(ln_w).unwrap();
+        // The log-space evaluation applies at the root (inside the table), so `fast` took it.
+        let s = slope(ln_w);
+        prop_assert!(s.is_some(), "root w = {:e} m/s outside the table", ln_w.exp());
+        let s = s.unwrap();
         let dx = 1e-4;
         let s_prime = ((slope(ln_w + dx).unwrap() - s) / dx).abs().max(((s - slope(ln_w - dx).unwrap()) / dx).abs());
         let u = 0.5 * f64::EPSILON;
@@ -552,18 +556,18 @@ proptest! {
             prop_assert!(dlnq <= (2e-13 + 8.0 * u) / (1.0 + s),
                 "flux {} vs {} (1 + s = {})", out.darcy_flux_m_per_s, a.darcy_flux_m_per_s, 1.0 + s);
             prop_assert!(r(out.mu_pa_s, a.mu_pa_s) < 1e-10);
-            let to_log = |d: f64, v: f64| d * v / a.mu_pa_s;
+            // Each closure's logarithmic derivative, with its own viscosity.
+            let to_log = |d: f64, v: f64, mu: f64| d * v / mu;
             let tol = (s_prime * dlnq + 2.0 * slope_rounding) / (1.0 + s).powi(2);
             for (x, y, v) in [
                 (out.d_mu_d_grad_p, a.d_mu_d_grad_p, inp.grad_p_pa_per_m),
                 (out.d_mu_d_kr, a.d_mu_d_kr, inp.k_r),
                 (out.d_mu_d_phase_fraction, a.d_mu_d_phase_fraction, nb),
             ] {
-                prop_assert!((to_log(x, v) - to_log(y, v)).abs() <= tol, "{x} vs {y} (tolerance {tol:e})");
+                let (lx, ly) = (to_log(x, v, out.mu_pa_s), to_log(y, v, a.mu_pa_s));
+                prop_assert!((lx - ly).abs() <= tol, "{lx} vs {ly} (tolerance {tol:e})");
             }
         }
-        // The log-space evaluation applies at the root (inside the table), so `fast` took it.
-        prop_assert!(table().ln_viscosity_at_ln_seepage(&f, ln_w).is_some());
         prop_assert!(b.iterations <= 6, "{} log-space iterations from a guess within a factor 2", b.iterations);
     }
 }

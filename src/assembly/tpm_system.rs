@@ -1196,9 +1196,10 @@ impl TpmSystem<'_> {
                 } else {
                     f.local[1] as usize
                 };
-                for ph in 0..(1 + usize::from(two)) {
-                    let PhaseAtVertex { law, kr, sb, .. } =
-                        phase_states(&self.problem.physics.phases, s[up])[ph];
+                let states = phase_states(&self.problem.physics.phases, s[up]);
+                for (ph, &PhaseAtVertex { law, kr, sb, .. }) in
+                    states[..1 + usize::from(two)].iter().enumerate()
+                {
                     let mu = if law.is_newtonian() {
                         law.carreau.mu_0_pa_s
                     } else {

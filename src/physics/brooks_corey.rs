@@ -104,8 +104,9 @@ impl BrooksCorey {
     /// All four of [`kr_cement`](Self::kr_cement), [`d_kr_cement`](Self::d_kr_cement),
     /// [`kr_marrow`](Self::kr_marrow) and [`d_kr_marrow`](Self::d_kr_marrow) at `s_m`, with one
     /// power instead of five: s^(a−1) = s^(2/λ), and since b − 1 = (a − 1) + 2,
-    /// s^(b−1) = s^(a−1) s², s^a = s^(a−1) s, s^b = s^(b−1) s. Equal to the four functions up
-    /// to the rounding of those products (a few ulp).
+    /// s^(b−1) = s^(a−1) s², s^a = s^(a−1) s, s^b = s^(b−1) s. The powers equal those of the
+    /// four functions to a few ulp, so the values agree to a few ulp absolute (relatively
+    /// less near s = 1, where 1 − s^a cancels).
     #[inline]
     pub fn evaluate(&self, s_m: f64) -> RelativePermeabilities {
         let inside = (0.0..=1.0).contains(&s_m);
@@ -204,7 +205,7 @@ mod tests {
         }
 
         #[test]
-        fn evaluate_equals_the_four_functions(lambda in 0.1f64..10.0, s in prop_oneof![-0.5f64..1.5, Just(0.0), Just(1.0)]) {
+        fn evaluate_equals_the_four_functions(lambda in 0.1f64..10.0, s in prop_oneof![-0.5f64..1.5, Just(0.0), Just(1.0), Just(-0.0), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]) {
             // The same formulas with s^a, s^(a−1), s^b, s^(b−1) from one power and products:
             // each differs from its own powf by a few roundings (≤ 4 ulp relative); the terms
             // are at most b ≤ 23 (λ ≥ 0.1) in size, so 1e-14 of max(1, |value|) covers them.

@@ -181,8 +181,14 @@ impl BlockPreconditioner {
             self.scale11 = self.g1.iter().map(|&i| row_scale[i]).collect();
             let c11: Vec<f64> = self.g1.iter().map(|&i| var_scale[i]).collect();
             // In single precision: the factor only preconditions, and its solves (two or more
-            // per Newton iteration, memory bound) stream half the bytes.
-            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11, Precision::Single);
+            // per Newton iteration, memory bound) stream half the bytes. A refactorization of
+            // both blocks is a retry after a failed solve: then in double precision.
+            let precision = if both {
+                Precision::Double
+            } else {
+                Precision::Single
+            };
+            self.chol11 = SymmetricSolve::new(&self.a11.m, &self.scale11, &c11, precision);
             if self.chol11.is_none() {
                 self.lu11.factor(&self.a11.m)?;
             }

@@ -43,7 +43,7 @@ impl CscMatrix {
     }
 
     /// The row indices narrowed to 32 bits (None when the matrix has 2³² rows or more), for
-    /// [`Self::mul_vec_narrow`].
+    /// [`Self::mul_vec_narrow`]; a copy of 4 bytes per entry next to the usize indices.
     pub fn narrow_rows(&self) -> Option<Vec<u32>> {
         u32::try_from(self.n)
             .is_ok()
@@ -54,7 +54,11 @@ impl CscMatrix {
     /// instead of 16 bytes per entry (it is bound by that traffic) and sums in the same order
     /// as [`Self::mul_vec`], so the result is bitwise the same.
     pub fn mul_vec_narrow(&self, rows32: &[u32], x: &[f64], y: &mut [f64]) {
-        debug_assert_eq!(rows32.len(), self.row_idx.len());
+        assert_eq!(
+            rows32.len(),
+            self.row_idx.len(),
+            "32-bit rows of another pattern"
+        );
         y.iter_mut().for_each(|v| *v = 0.0);
         for (col, &xc) in x.iter().enumerate() {
             let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
