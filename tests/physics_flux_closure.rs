@@ -514,8 +514,8 @@ proptest! {
     /// 1.5 · ln μ_0 ≈ 11.4 divided by the node spacing h = ln 10 / 64, so at most
     /// 4 u · 2 · 11.4 / h ≈ 2.8e-13 (u = 2^-53) in each of the two evaluations. A relative
     /// comparison would fail on the Newtonian plateau, where the derivatives are ~1e-5. From a
-    /// guess of 0.5–2 times the root, as the assembly passes the last evaluation's flux, the
-    /// log-space iteration needs at most 6 steps.
+    /// guess of 0.5–2 times the root (as a caller of `closure_with_guess` holding the previous
+    /// iterate's flux would pass), the log-space iteration needs at most 6 steps.
     #[test]
     fn log_space_closure_equals_the_safeguarded_iteration(
         log_kr in -6.0f64..0.0, nb in 1e-3f64..1.0, log_k in -12.0f64..-8.0,

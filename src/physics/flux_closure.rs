@@ -107,7 +107,8 @@ impl Default for ClosureParams {
 }
 
 /// Iterations of the log-space Newton (see `closure_with_guess`) before the safeguarded
-/// iteration takes over; from a flux guess of the last evaluation it needs two or three.
+/// iteration takes over (from a guess within a factor 2 of the root it needs at most six; the
+/// assembly starts from the Newtonian flux, see `closure`).
 const LOG_SPACE_ITERATIONS: u32 = 12;
 
 /// Largest change of y = ln|q| per step while the root is not yet bracketed.

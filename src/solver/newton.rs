@@ -293,23 +293,25 @@ impl Newton {
     /// A solver for `system` (takes its pattern and variable scale).
     pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
         let var_scale = system.variable_scale();
+        // The pattern, built once (the set-ups below read it; on the benchmark it has 1.8 M
+        // entries).
+        let jac = system.jacobian_pattern();
         let flow = system
             .flow_blocks()
             .filter(|&(bs, _)| bs >= 2 && params.linear_solver == LinearSolverChoice::Cpr);
         let block = system
             .block_split()
             .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
-            .map(|g| BlockPreconditioner::new(&system.jacobian_pattern(), g, flow));
+            .map(|g| BlockPreconditioner::new(&jac, g, flow));
         let cpr = match (&block, flow) {
-            (None, Some((bs, p))) => Cpr::new(&system.jacobian_pattern(), bs, p).ok(),
+            (None, Some((bs, p))) => Cpr::new(&jac, bs, p).ok(),
             _ => None,
         };
         // The CPR's operator, in the block rows its factorization takes.
         let jac_blocks = match (&cpr, flow) {
-            (Some(_), Some((bs, _))) => Some(BlockCsr::new(&system.jacobian_pattern(), bs)),
+            (Some(_), Some((bs, _))) => Some(BlockCsr::new(&jac, bs)),
             _ => None,
         };
-        let jac = system.jacobian_pattern();
         let jac_rows32 = jac.narrow_rows();
         Newton {
             params,

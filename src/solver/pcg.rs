@@ -476,7 +476,7 @@ pub fn symmetric_mul_vec(a: &CscMatrix, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// [`symmetric_mul_vec`] with 32-bit row indices (`idx` = `a.row_idx` narrowed): 12 instead of
+/// [`symmetric_mul_vec`] with 32-bit row indices (`idx` = [`CscMatrix::narrow_rows`]): 12 instead of
 /// 16 bytes per stored entry, the memory traffic that bounds the product.
 fn symmetric_mul_vec32(a: &CscMatrix, idx: &[u32], x: &[f64], y: &mut [f64]) {
     for (j, yj) in y.iter_mut().enumerate() {
@@ -522,9 +522,7 @@ pub fn pcg(
         x.iter_mut().for_each(|v| *v = 0.0);
         return Ok(PcgInfo::default());
     }
-    let idx32: Option<Vec<u32>> = u32::try_from(n)
-        .is_ok()
-        .then(|| a.row_idx.iter().map(|&i| i as u32).collect());
+    let idx32 = a.narrow_rows();
     let matvec = |v: &[f64], out: &mut [f64]| match &idx32 {
         Some(idx) => symmetric_mul_vec32(a, idx, v, out),
         None => symmetric_mul_vec(a, v, out),
