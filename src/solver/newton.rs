@@ -107,6 +107,17 @@ pub struct NewtonParams {
     /// the balance test: 91 steps with 11 rejected, 837 iterations; with M = 3, 63 steps,
     /// none rejected, 511 iterations; M = 5 and 10 no better).
     pub line_search_memory: u32,
+    /// Watchdog steps (Chamberlain, Powell, Lemaréchal & Pedersen, Math. Programming Study 16,
+    /// 1982; Nocedal & Wright, *Numerical Optimization*, §15.6): when a full step fails the
+    /// line-search test, up to this many consecutive full steps are taken anyway; if none of
+    /// the points reached passes the test against the reference of the last point that did,
+    /// Newton returns to that point and backtracks along its step as usual. The converged
+    /// state must still satisfy every tolerance; only the path changes. At a saturation front
+    /// the full step from a box of vanishing cement mobility overshoots to the far, convex
+    /// side of the root, where the residual is briefly larger although Newton then converges
+    /// monotonically; backtracking instead crawls at steps of 1/4–1/8. Default 0 (off: the
+    /// verified path of the scenarios); the Buckley–Leverett column runs use 2.
+    pub watchdog_steps: u32,
     /// Linear solves: `cpr` (default: GMRES preconditioned by the two-stage CPR preconditioner
     /// of the flow unknowns, refreshed only when GMRES needs more than
     /// `refactor_krylov_iterations`; inside the mechanics/flow block preconditioner for
@@ -142,6 +153,7 @@ impl Default for NewtonParams {
             max_iterations: 20,
             max_backtracks: 10,
             line_search_memory: 3,
+            watchdog_steps: 0,
             balance_tol: 1e-10,
             linear_solver: LinearSolverChoice::Cpr,
             refactor_krylov_iterations: 8,
@@ -173,6 +185,8 @@ pub struct NewtonInfo {
     pub factorizations: u32,
     /// GMRES iterations in this solve (lagged-lu strategy).
     pub krylov_iterations: u32,
+    /// Returns to the start of unsuccessful watchdog steps.
+    pub watchdog_returns: u32,
 }
 
 impl NewtonInfo {
@@ -186,7 +200,18 @@ impl NewtonInfo {
         self.linear_solver_seconds += other.linear_solver_seconds;
         self.factorizations += other.factorizations;
         self.krylov_iterations += other.krylov_iterations;
+        self.watchdog_returns += other.watchdog_returns;
     }
+}
+
+/// Where pending watchdog steps started: the point, its step and the line-search reference.
+struct Watchdog {
+    x: Vec<f64>,
+    dx: Vec<f64>,
+    alpha_max: f64,
+    dx_scaled_inf: f64,
+    reference: f64,
+    steps: u32,
 }
 
 /// Newton failure, with how far it got.
@@ -627,6 +652,8 @@ impl Newton {
         let mut error_estimate = f64::INFINITY;
         // Scaled residual 2-norms of the accepted iterates (the non-monotone line search).
         let mut history: Vec<f64> = vec![res_2];
+        // Pending watchdog steps (see `NewtonParams::watchdog_steps`).
+        let mut watchdog: Option<Watchdog> = None;
         loop {
             // The update test is kept even when the residual is far below its tolerance: the
             // row scaling measures each equation against its largest terms, and small terms
@@ -671,17 +698,27 @@ impl Newton {
             for i in 0..n {
                 dx[i] *= self.var_scale[i];
             }
-            let dx_scaled_inf = dx
+            let mut dx_scaled_inf = dx
                 .iter()
                 .zip(&self.var_scale)
                 .fold(0.0f64, |m, (d, s)| m.max((d / s).abs()));
-            let alpha_max = system.max_step(x, &dx).clamp(1e-12, 1.0);
+            let mut alpha_max = system.max_step(x, &dx).clamp(1e-12, 1.0);
             if alpha_max < 1.0 {
                 info.limited_steps += 1;
             }
             let mut alpha = alpha_max;
             let mut accepted = false;
-            for _ in 0..=self.params.max_backtracks {
+            let memory = self.params.line_search_memory.max(1) as usize;
+            // The line search's reference: while watchdog steps are pending, the reference
+            // of the point they started from.
+            let mut reference = match &watchdog {
+                Some(w) => w.reference,
+                None => history[history.len().saturating_sub(memory)..]
+                    .iter()
+                    .fold(res_2, |m, &v| m.max(v)),
+            };
+            let mut relaxed = false;
+            for attempt in 0..=self.params.max_backtracks {
                 system.trial_point(x, &dx, alpha, &mut x_trial);
                 let clock = std::time::Instant::now();
                 system
@@ -690,13 +727,40 @@ impl Newton {
                 info.assembly_seconds += clock.elapsed().as_secs_f64();
                 info.evaluations += 1;
                 let trial_2 = norm2_scaled(&r_trial, &self.row_scale);
-                let memory = self.params.line_search_memory.max(1) as usize;
-                let reference = history[history.len().saturating_sub(memory)..]
-                    .iter()
-                    .fold(res_2, |m, &v| m.max(v));
                 if trial_2.is_finite() && trial_2 <= (1.0 - 1e-4 * alpha) * reference {
                     accepted = true;
+                    watchdog = None;
                     break;
+                }
+                if attempt == 0 && trial_2.is_finite() {
+                    let steps_taken = watchdog.as_ref().map_or(0, |w| w.steps);
+                    if steps_taken < self.params.watchdog_steps {
+                        // A watchdog step: take the full step anyway, remembering where the
+                        // steps started.
+                        let w = watchdog.get_or_insert_with(|| Watchdog {
+                            x: x.to_vec(),
+                            dx: dx.clone(),
+                            alpha_max,
+                            dx_scaled_inf,
+                            reference,
+                            steps: 0,
+                        });
+                        w.steps += 1;
+                        accepted = true;
+                        relaxed = true;
+                        break;
+                    }
+                    if let Some(w) = watchdog.take() {
+                        // No point since the watchdog started passed the test: back to its
+                        // start, backtracking along its step (whose full length failed).
+                        x.copy_from_slice(&w.x);
+                        dx.copy_from_slice(&w.dx);
+                        dx_scaled_inf = w.dx_scaled_inf;
+                        alpha_max = w.alpha_max;
+                        alpha = w.alpha_max;
+                        reference = w.reference;
+                        info.watchdog_returns += 1;
+                    }
                 }
                 // Near convergence round-off can stall the decrease: accept a full, tiny step.
                 let step_small = alpha * dx_scaled_inf <= self.params.update_tol;
@@ -736,7 +800,9 @@ impl Newton {
             std::mem::swap(&mut r, &mut r_trial);
             res_inf = norm_inf_scaled(&r, &self.row_scale);
             res_2 = norm2_scaled(&r, &self.row_scale);
-            history.push(res_2);
+            // A watchdog step's point enters the non-monotone reference with the reference it
+            // was allowed under, so that it never raises the reference.
+            history.push(if relaxed { reference.min(res_2) } else { res_2 });
             if self.trace {
                 // Where the largest scaled update and residual are (dof index and value).
                 let argmax = |v: &[f64], w: &[f64]| {
@@ -888,6 +954,90 @@ mod tests {
             newton.solve(&mut AtanAndLine, &mut x).unwrap();
             assert!(x[0].abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10, "{x:?}");
         }
+    }
+
+    /// One scalar equation r(x), dr/dx for the watchdog tests.
+    struct Scalar(fn(f64) -> (f64, f64));
+
+    impl NonlinearSystem for Scalar {
+        fn len(&self) -> usize {
+            1
+        }
+        fn evaluate(
+            &mut self,
+            x: &[f64],
+            r: &mut [f64],
+            jac: Option<&mut CscMatrix>,
+        ) -> Result<()> {
+            let (f, d) = (self.0)(x[0]);
+            r[0] = f;
+            if let Some(j) = jac {
+                j.values[0] = d;
+            }
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> CscMatrix {
+            CscMatrix {
+                n: 1,
+                col_ptr: vec![0, 1],
+                row_idx: vec![0],
+                values: vec![0.0],
+            }
+        }
+        fn variable_scale(&self) -> Vec<f64> {
+            vec![1.0]
+        }
+    }
+
+    /// Solve `r` from `x0` with `watchdog_steps`: (root, backtracks, watchdog returns).
+    fn watchdog_run(r: fn(f64) -> (f64, f64), x0: f64, watchdog_steps: u32) -> (f64, u32, u32) {
+        let params = NewtonParams {
+            watchdog_steps,
+            max_iterations: 50,
+            linear_solver: LinearSolverChoice::Direct,
+            ..Default::default()
+        };
+        let mut newton = Newton::new(&Scalar(r), params);
+        let mut x = vec![x0];
+        newton.solve(&mut Scalar(r), &mut x).unwrap();
+        (
+            x[0],
+            newton.totals.backtracks,
+            newton.totals.watchdog_returns,
+        )
+    }
+
+    #[test]
+    fn watchdog_steps_cross_a_residual_rise_that_backtracking_cuts() {
+        // r = 10 x³ + x − 1 from 0 (a box of zero mobility receiving inflow in miniature):
+        // Newton goes 0 → 1 → 0.677 → 0.489 → root 0.3930, with |r| 1 → 10 → 2.79 → 0.657: two
+        // points above the start's |r| = 1, then monotone convergence from the convex side.
+        let cubic = |x: f64| (10.0 * x.powi(3) + x - 1.0, 30.0 * x * x + 1.0);
+        let root = 0.393_002_74; // the real root of 10 x³ + x − 1
+                                 // Plain backtracking halves the first step once (x = 1/2, |r| = 0.75).
+        let (x, backtracks, returns) = watchdog_run(cubic, 0.0, 0);
+        assert!((x - root).abs() < 1e-7, "{x}");
+        assert_eq!((backtracks, returns), (1, 0));
+        // Two watchdog steps reach 0.489, which passes against the start: no halving.
+        let (x, backtracks, returns) = watchdog_run(cubic, 0.0, 2);
+        assert!((x - root).abs() < 1e-7, "{x}");
+        assert_eq!((backtracks, returns), (0, 0));
+        // One is not enough: back to 0, and the halving of plain backtracking.
+        let (x, backtracks, returns) = watchdog_run(cubic, 0.0, 1);
+        assert!((x - root).abs() < 1e-7, "{x}");
+        assert_eq!((backtracks, returns), (1, 1));
+    }
+
+    #[test]
+    fn watchdog_returns_when_its_full_steps_diverge() {
+        // Full Newton steps on atan diverge from 1.5: 1.5 → −1.69 → 2.32 → −5.11 → 32.3 with
+        // |r| 0.983 → 1.04 → 1.16 → 1.38 → 1.54. After three watchdog steps the fourth full
+        // step fails too; Newton returns to 1.5 and halves (x = −0.097), then converges to 0.
+        let atan = |x: f64| (x.atan(), 1.0 / (1.0 + x * x));
+        let (x, backtracks, returns) = watchdog_run(atan, 1.5, 3);
+        assert!(x.abs() < 1e-9, "{x}");
+        assert_eq!(returns, 1);
+        assert!(backtracks >= 1);
     }
 
     /// The cubics with a conservation defect 10⁶ × ‖r‖_∞ (a balance whose terms are far

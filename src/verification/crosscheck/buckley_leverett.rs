@@ -145,10 +145,27 @@ pub struct ColumnRun {
     pub steps: usize,
     /// Newton iterations over all steps.
     pub newton_iterations: u64,
+    /// Residual/Jacobian evaluations over all steps (line-search trials included).
+    pub evaluations: u64,
+    /// Line-search step halvings over all steps.
+    pub backtracks: u64,
 }
+
+/// Watchdog steps of the column runs ([`NewtonParams::watchdog_steps`]). Where the front
+/// enters a fresh box, Newton's residual stays above that of the step's start for up to four
+/// or five iterations before it converges (the full step from a box of zero cement mobility
+/// lands on the convex side of the root); backtracking there cut the steps to 1/4–1/8 and
+/// took 10–26 iterations per step at 1600 cells instead of 7–10. Measured on the first 200
+/// cells' run: 5 watchdog steps still returned 14 times, 8 never (nor at 400–1600 cells).
+pub const WATCHDOG_STEPS: u32 = 8;
 
 /// vertebrox's run on `n` cells.
 pub fn solve(n: usize) -> Result<ColumnRun> {
+    solve_with(n, WATCHDOG_STEPS)
+}
+
+/// [`solve`] with `watchdog_steps` watchdog steps (0: plain backtracking).
+pub fn solve_with(n: usize, watchdog_steps: u32) -> Result<ColumnRun> {
     let bl = exact()?;
     let (t_end, dt) = times(&bl, n);
     let m = column(n, LENGTH_M, WIDTH_M)?;
@@ -215,6 +232,7 @@ pub fn solve(n: usize) -> Result<ColumnRun> {
             max_iterations: 150,
             residual_tol: 1e-12,
             update_tol: 1e-11,
+            watchdog_steps,
             ..NewtonParams::default()
         },
     );
@@ -246,6 +264,8 @@ pub fn solve(n: usize) -> Result<ColumnRun> {
         dofs: sys.dofs.len(),
         steps: info.steps,
         newton_iterations: info.newton_iterations,
+        evaluations: newton.totals.evaluations.into(),
+        backtracks: newton.totals.backtracks.into(),
     })
 }
 
@@ -328,6 +348,7 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
             dofs,
             steps,
             newton_iterations: newton_its,
+            ..
         } = solve(n)?;
         let fp_steps = rl.get("steps").and_then(|v| v.as_u64()).unwrap_or(0);
         if steps as u64 != fp_steps {
