@@ -254,8 +254,10 @@ pub fn block_triangular_pcg(
     let mut jdx = vec![0.0; n];
     for sel in groups {
         // Right-hand side of this group: t − J dx with the earlier groups' dx (this group's
-        // and the later groups' dx are still zero).
-        j.mul_vec(dx, &mut jdx);
+        // and the later groups' dx are still zero; before the first group all of dx is).
+        if dx.iter().any(|&v| v != 0.0) {
+            j.mul_vec(dx, &mut jdx);
+        }
         let rhs: Vec<f64> = t.iter().zip(&jdx).map(|(a, b)| a - b).collect();
         let t0 = Instant::now();
         let red = ReducedSpd::new(j, Some(sel))?;
