@@ -8,7 +8,7 @@
 //! both codes. vertebrox: rigid, two-phase, Newtonian; `column(N, L, 0.01)`, injection
 //! Q = v_t A on `x_min` with marrow saturation 0 there (Dirichlet inflow node), p = 0 and
 //! s = 1 on `x_max` (fully upwind, so the outflow values do not act upstream before
-//! breakthrough).
+//! breakthrough); Newton with [`WATCHDOG_STEPS`] watchdog steps.
 //!
 //! Errors: L1 against exact averages over each code's control volumes (vertebrox: dual cells
 //! around the vertices, halved at the ends; FiPy: its cells). Monotone first-order schemes
