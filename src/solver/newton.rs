@@ -108,15 +108,17 @@ pub struct NewtonParams {
     /// none rejected, 511 iterations; M = 5 and 10 no better).
     pub line_search_memory: u32,
     /// Watchdog steps (Chamberlain, Powell, Lemaréchal & Pedersen, Math. Programming Study 16,
-    /// 1982; Nocedal & Wright, *Numerical Optimization*, §15.6): when a full step fails the
-    /// line-search test, up to this many consecutive full steps are taken anyway; if none of
-    /// the points reached passes the test against the reference of the last point that did,
-    /// Newton returns to that point and backtracks along its step as usual. The converged
-    /// state must still satisfy every tolerance; only the path changes. At a saturation front
+    /// 1982; Nocedal & Wright, *Numerical Optimization*, §15.6): when a full step (the longest
+    /// the step limit admits) fails the line-search test, up to this many consecutive full
+    /// steps are taken anyway. If none of the points reached passes the test against the
+    /// line-search reference of the point where they started, or a full step is not finite,
+    /// Newton returns to that point, drops the abandoned points from the non-monotone window
+    /// and halves its step as plain backtracking would. The converged state must still satisfy
+    /// every tolerance; only the path changes. At a saturation front
     /// the full step from a box of vanishing cement mobility overshoots to the far, convex
     /// side of the root, where the residual is briefly larger although Newton then converges
     /// monotonically; backtracking instead crawls at steps of 1/4–1/8. Default 0 (off: the
-    /// verified path of the scenarios); the Buckley–Leverett column runs use 2.
+    /// verified path of the scenarios); the Buckley–Leverett column runs use 8.
     pub watchdog_steps: u32,
     /// Linear solves: `cpr` (default: GMRES preconditioned by the two-stage CPR preconditioner
     /// of the flow unknowns, refreshed only when GMRES needs more than
@@ -211,6 +213,10 @@ struct Watchdog {
     alpha_max: f64,
     dx_scaled_inf: f64,
     reference: f64,
+    /// The start's scaled residual ∞-norm (reported if the line search fails after a return).
+    res_inf: f64,
+    /// Length of the non-monotone window's history at the start.
+    history_len: usize,
     steps: u32,
 }
 
@@ -717,7 +723,7 @@ impl Newton {
                     .iter()
                     .fold(res_2, |m, &v| m.max(v)),
             };
-            let mut relaxed = false;
+            let (mut relaxed, mut returned) = (false, false);
             for attempt in 0..=self.params.max_backtracks {
                 system.trial_point(x, &dx, alpha, &mut x_trial);
                 let clock = std::time::Instant::now();
@@ -732,9 +738,15 @@ impl Newton {
                     watchdog = None;
                     break;
                 }
-                if attempt == 0 && trial_2.is_finite() {
+                // Near convergence round-off can stall the decrease: accept a full, tiny step.
+                let step_small = alpha * dx_scaled_inf <= self.params.update_tol;
+                if trial_2.is_finite() && step_small {
+                    accepted = true;
+                    break;
+                }
+                if attempt == 0 {
                     let steps_taken = watchdog.as_ref().map_or(0, |w| w.steps);
-                    if steps_taken < self.params.watchdog_steps {
+                    if trial_2.is_finite() && steps_taken < self.params.watchdog_steps {
                         // A watchdog step: take the full step anyway, remembering where the
                         // steps started.
                         let w = watchdog.get_or_insert_with(|| Watchdog {
@@ -743,6 +755,8 @@ impl Newton {
                             alpha_max,
                             dx_scaled_inf,
                             reference,
+                            res_inf,
+                            history_len: history.len(),
                             steps: 0,
                         });
                         w.steps += 1;
@@ -751,22 +765,29 @@ impl Newton {
                         break;
                     }
                     if let Some(w) = watchdog.take() {
-                        // No point since the watchdog started passed the test: back to its
-                        // start, backtracking along its step (whose full length failed).
+                        // No point since the watchdog started passed the test (or this full
+                        // step is not finite): back to its start, where the full step failed,
+                        // and on with the halvings from there; the abandoned points leave the
+                        // non-monotone window.
                         x.copy_from_slice(&w.x);
                         dx.copy_from_slice(&w.dx);
+                        if alpha_max < 1.0 {
+                            info.limited_steps -= 1;
+                        }
+                        if w.alpha_max < 1.0 {
+                            info.limited_steps += 1;
+                        }
                         dx_scaled_inf = w.dx_scaled_inf;
                         alpha_max = w.alpha_max;
-                        alpha = w.alpha_max;
                         reference = w.reference;
+                        res_inf = w.res_inf;
+                        history.truncate(w.history_len);
                         info.watchdog_returns += 1;
+                        returned = true;
+                        alpha = w.alpha_max * 0.5;
+                        info.backtracks += 1;
+                        continue;
                     }
-                }
-                // Near convergence round-off can stall the decrease: accept a full, tiny step.
-                let step_small = alpha * dx_scaled_inf <= self.params.update_tol;
-                if trial_2.is_finite() && step_small {
-                    accepted = true;
-                    break;
                 }
                 alpha *= 0.5;
                 info.backtracks += 1;
@@ -820,8 +841,13 @@ impl Newton {
                     "    largest update at dof {iu} (x {:.4e}, dx {:.3e}); largest residual at dof {ir} (x {:.4e})",
                     x[iu], alpha * dx[iu], x[ir]
                 );
+                let watchdog_note = match (relaxed, returned) {
+                    (true, _) => ", watchdog step",
+                    (_, true) => ", after a watchdog return",
+                    _ => "",
+                };
                 logln!(
-                    "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), balance {:.2e}, LU {} GMRES {}",
+                    "  newton {it:2}: residual {res_inf:.3e} (l2 {res_2:.3e}), update {update_inf:.3e}, step {alpha:.3e} (limit {alpha_max:.3e}), balance {:.2e}, LU {} GMRES {}{watchdog_note}",
                     system.balance_defect(), info.factorizations, info.krylov_iterations
                 );
             }
@@ -1036,8 +1062,19 @@ mod tests {
         let atan = |x: f64| (x.atan(), 1.0 / (1.0 + x * x));
         let (x, backtracks, returns) = watchdog_run(atan, 1.5, 3);
         assert!(x.abs() < 1e-9, "{x}");
-        assert_eq!(returns, 1);
-        assert!(backtracks >= 1);
+        assert_eq!((backtracks, returns), (1, 1));
+        // The same with an inadmissible region |x| > 10 (a residual of NaN there) and a budget
+        // of five: the fourth full step lands at 32.3, and the non-finite trial returns too.
+        let guarded = |x: f64| {
+            if x.abs() > 10.0 {
+                (f64::NAN, f64::NAN)
+            } else {
+                (x.atan(), 1.0 / (1.0 + x * x))
+            }
+        };
+        let (x, backtracks, returns) = watchdog_run(guarded, 1.5, 5);
+        assert!(x.abs() < 1e-9, "{x}");
+        assert_eq!((backtracks, returns), (1, 1));
     }
 
     /// The cubics with a conservation defect 10⁶ × ‖r‖_∞ (a balance whose terms are far
