@@ -267,6 +267,10 @@ pub struct TpmSystem<'a> {
     pub rates: [PhaseRates; 2],
     /// Number of rheology-closure evaluations so far (0 for Newtonian fluids).
     pub closure_calls: u64,
+    /// Element residual and Jacobian buffers of one assembly batch, kept between evaluations
+    /// (allocating and zeroing them anew took 2 % of the samples of a Buckley–Leverett column
+    /// run at 1600 cells). Each cell zeroes the parts the scatter reads before it writes them.
+    element_buffers: (Vec<f64>, Vec<f64>),
 }
 
 /// Memory budget of the cached element operators of the momentum balance [bytes]: 6 KiB per
@@ -447,6 +451,7 @@ impl<'a> TpmSystem<'a> {
             x_old,
             rates: [PhaseRates::default(); 2],
             closure_calls: 0,
+            element_buffers: (Vec::new(), Vec::new()),
         })
     }
 
@@ -804,8 +809,9 @@ impl<'a> TpmSystem<'a> {
         let batch = assembly_batch_cells(nl, want_j).min(n_cells.max(1));
         // Length of one cell's Jacobian buffer (1 when unused: chunks must not be empty).
         let nlj = if want_j { nl * nl } else { 1 };
-        let mut rl_buf = vec![0.0; batch * nl];
-        let mut jl_buf = vec![0.0; batch * nlj];
+        let (mut rl_buf, mut jl_buf) = std::mem::take(&mut self.element_buffers);
+        rl_buf.resize(batch * nl, 0.0);
+        jl_buf.resize(batch * nlj, 0.0);
         let mut accs = vec![CellAccumulator::default(); batch];
         let mut rates = [PhaseRates::default(); 2];
         let mut closure_calls = 0u64;
@@ -851,8 +857,9 @@ impl<'a> TpmSystem<'a> {
                     this.cell_terms(start + k, x, rl, jl, &pass, acc)
                 })
                 .collect();
-            for res in results {
-                res?;
+            if let Some(e) = results.into_iter().find_map(|r| r.err()) {
+                self.element_buffers = (rl_buf, jl_buf);
+                return Err(e);
             }
             for acc in &accs[..m] {
                 for ph in 0..2 {
@@ -877,6 +884,7 @@ impl<'a> TpmSystem<'a> {
                 n_parts,
             );
         }
+        self.element_buffers = (rl_buf, jl_buf);
         self.rates = rates;
         self.closure_calls += closure_calls;
         // Injection of the first fluid through inlet tags.
