@@ -476,16 +476,65 @@ pub fn symmetric_mul_vec(a: &CscMatrix, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// [`symmetric_mul_vec`] with 32-bit row indices (`idx` = [`CscMatrix::narrow_rows`]): 12 instead of
-/// 16 bytes per stored entry, the memory traffic that bounds the product.
-fn symmetric_mul_vec32(a: &CscMatrix, idx: &[u32], x: &[f64], y: &mut [f64]) {
-    for (j, yj) in y.iter_mut().enumerate() {
-        let (s, e) = (a.col_ptr[j], a.col_ptr[j + 1]);
-        *yj = a.values[s..e]
-            .iter()
-            .zip(&idx[s..e])
-            .map(|(v, &i)| v * x[i as usize])
-            .sum();
+/// The strict upper triangle of a symmetric matrix (CSC, 32-bit row indices) and its
+/// diagonal. The product y = K x reads each off-diagonal pair once, half the bytes of the full
+/// storage, which bound the product: column j gathers Σ_{i<j} K_ij x_i into y_j and scatters
+/// K_ij x_j into y_i.
+struct UpperTriangle {
+    col_ptr: Vec<usize>,
+    rows: Vec<u32>,
+    values: Vec<f64>,
+    diag: Vec<f64>,
+}
+
+impl UpperTriangle {
+    /// From full storage (the lower triangle is not read); None when the row indices do not
+    /// fit 32 bits.
+    fn new(a: &CscMatrix) -> Option<Self> {
+        if a.n > u32::MAX as usize {
+            return None;
+        }
+        let mut col_ptr = Vec::with_capacity(a.n + 1);
+        col_ptr.push(0);
+        let bound = a.nnz().div_ceil(2);
+        let mut rows = Vec::with_capacity(bound);
+        let mut values = Vec::with_capacity(bound);
+        let mut diag = vec![0.0; a.n];
+        for j in 0..a.n {
+            for p in a.col_ptr[j]..a.col_ptr[j + 1] {
+                let i = a.row_idx[p];
+                if i < j {
+                    rows.push(i as u32);
+                    values.push(a.values[p]);
+                } else if i == j {
+                    diag[j] = a.values[p];
+                }
+            }
+            col_ptr.push(rows.len());
+        }
+        Some(UpperTriangle {
+            col_ptr,
+            rows,
+            values,
+            diag,
+        })
+    }
+
+    fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        for (yj, (d, xj)) in y.iter_mut().zip(self.diag.iter().zip(x)) {
+            *yj = d * xj;
+        }
+        for j in 0..self.diag.len() {
+            let (s, e) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            let xj = x[j];
+            let mut acc = 0.0;
+            for (v, &i) in self.values[s..e].iter().zip(&self.rows[s..e]) {
+                let i = i as usize;
+                acc += v * x[i];
+                y[i] += v * xj;
+            }
+            y[j] += acc;
+        }
     }
 }
 
@@ -522,9 +571,9 @@ pub fn pcg(
         x.iter_mut().for_each(|v| *v = 0.0);
         return Ok(PcgInfo::default());
     }
-    let idx32 = a.narrow_rows();
-    let matvec = |v: &[f64], out: &mut [f64]| match &idx32 {
-        Some(idx) => symmetric_mul_vec32(a, idx, v, out),
+    let upper = UpperTriangle::new(a);
+    let matvec = |v: &[f64], out: &mut [f64]| match &upper {
+        Some(u) => u.mul_vec(v, out),
         None => symmetric_mul_vec(a, v, out),
     };
     let mut r = vec![0.0; n];
@@ -889,6 +938,40 @@ mod tests {
     /// Iteration counts: block Jacobi (the exact 3×3 point block C ⊗ 6) needs fewer iterations
     /// than point Jacobi, whose M ignores C; SSOR and IC(0) (which contain the block and the
     /// neighbour couplings) fewer than block Jacobi.
+    #[test]
+    fn upper_triangle_product_equals_the_full_product() {
+        // The upper-triangle product adds the same terms as the full one in another order:
+        // each y_i may differ by the rounding of its sum, at most n_terms · ε · Σ_j |K_ij x_j|
+        // (the standard bound for recursive summation).
+        let mut a = laplacian(5, 3);
+        // Drop one diagonal entry's value (a zero diagonal must not break the product).
+        let j0 = 7;
+        for p in a.col_ptr[j0]..a.col_ptr[j0 + 1] {
+            if a.row_idx[p] == j0 {
+                a.values[p] = 0.0;
+            }
+        }
+        let x: Vec<f64> = (0..a.n)
+            .map(|i| ((i * 37 % 101) as f64 - 50.0) / 17.0)
+            .collect();
+        let mut full = vec![0.0; a.n];
+        symmetric_mul_vec(&a, &x, &mut full);
+        let upper = UpperTriangle::new(&a).unwrap();
+        let mut y = vec![f64::NAN; a.n];
+        upper.mul_vec(&x, &mut y);
+        for j in 0..a.n {
+            let (s, e) = (a.col_ptr[j], a.col_ptr[j + 1]);
+            let abs_sum: f64 = (s..e).map(|p| (a.values[p] * x[a.row_idx[p]]).abs()).sum();
+            let bound = (e - s) as f64 * f64::EPSILON * abs_sum;
+            assert!(
+                (y[j] - full[j]).abs() <= bound,
+                "row {j}: {} vs {} (bound {bound:e})",
+                y[j],
+                full[j]
+            );
+        }
+    }
+
     #[test]
     fn solves_a_laplacian_with_known_solution() {
         let (m, comps) = (10, 3);
