@@ -507,7 +507,7 @@ impl UpperTriangle {
                     rows.push(i as u32);
                     values.push(a.values[p]);
                 } else if i == j {
-                    diag[j] = a.values[p];
+                    diag[j] += a.values[p];
                 }
             }
             col_ptr.push(rows.len());
@@ -539,7 +539,8 @@ impl UpperTriangle {
 }
 
 /// Solve K x = b by PCG from the initial guess in `x` (K symmetric positive definite in full
-/// CSC storage, M = `pre`). Errors: dimension mismatch; breakdown (pᵀKp ≤ 0 or rᵀM⁻¹r ≤ 0:
+/// CSC storage, M = `pre`; the product reads the diagonal and the strict upper triangle only,
+/// see `UpperTriangle`). Errors: dimension mismatch; breakdown (pᵀKp ≤ 0 or rᵀM⁻¹r ≤ 0:
 /// K or M not SPD, or non-finite values); no convergence within `max_iterations`.
 pub fn pcg(
     a: &CscMatrix,
@@ -931,26 +932,30 @@ mod tests {
         r.sqrt() / dot(b, b).sqrt()
     }
 
-    /// PCG reaches the tolerance on a 3D Laplacian with a known solution x* (b = K x*
-    /// constructed first): the true residual is below rel_tol (the recursive residual may
-    /// drift from it by round-off only, ~1e-15 cond), and the error ‖x − x*‖ ≤ cond(K) · rel_tol ·
-    /// ‖x*‖ with cond(K) ≤ 12/(2 − 2 cos(π/(m+1)))·(1.6/0.7) ≈ 480 for m = 10, 3 components.
-    /// Iteration counts: block Jacobi (the exact 3×3 point block C ⊗ 6) needs fewer iterations
-    /// than point Jacobi, whose M ignores C; SSOR and IC(0) (which contain the block and the
-    /// neighbour couplings) fewer than block Jacobi.
     #[test]
     fn upper_triangle_product_equals_the_full_product() {
         // The upper-triangle product adds the same terms as the full one in another order:
         // each y_i may differ by the rounding of its sum, at most n_terms · ε · Σ_j |K_ij x_j|
         // (the standard bound for recursive summation).
         let mut a = laplacian(5, 3);
-        // Drop one diagonal entry's value (a zero diagonal must not break the product).
-        let j0 = 7;
-        for p in a.col_ptr[j0]..a.col_ptr[j0 + 1] {
-            if a.row_idx[p] == j0 {
+        // A zero diagonal value (column 7), a diagonal missing from the pattern (column 11) and
+        // a column with its rows in reverse order (column 20) must not break the product.
+        for p in a.col_ptr[7]..a.col_ptr[8] {
+            if a.row_idx[p] == 7 {
                 a.values[p] = 0.0;
             }
         }
+        let d = (a.col_ptr[11]..a.col_ptr[12])
+            .find(|&p| a.row_idx[p] == 11)
+            .unwrap();
+        a.row_idx.remove(d);
+        a.values.remove(d);
+        for c in &mut a.col_ptr[12..] {
+            *c -= 1;
+        }
+        let (s, e) = (a.col_ptr[20], a.col_ptr[21]);
+        a.row_idx[s..e].reverse();
+        a.values[s..e].reverse();
         let x: Vec<f64> = (0..a.n)
             .map(|i| ((i * 37 % 101) as f64 - 50.0) / 17.0)
             .collect();
@@ -972,6 +977,13 @@ mod tests {
         }
     }
 
+    /// PCG reaches the tolerance on a 3D Laplacian with a known solution x* (b = K x*
+    /// constructed first): the true residual is below rel_tol (the recursive residual may
+    /// drift from it by round-off only, ~1e-15 cond), and the error ‖x − x*‖ ≤ cond(K) · rel_tol ·
+    /// ‖x*‖ with cond(K) ≤ 12/(2 − 2 cos(π/(m+1)))·(1.6/0.7) ≈ 480 for m = 10, 3 components.
+    /// Iteration counts: block Jacobi (the exact 3×3 point block C ⊗ 6) needs fewer iterations
+    /// than point Jacobi, whose M ignores C; SSOR and IC(0) (which contain the block and the
+    /// neighbour couplings) fewer than block Jacobi.
     #[test]
     fn solves_a_laplacian_with_known_solution() {
         let (m, comps) = (10, 3);
