@@ -20,7 +20,7 @@ use crate::error::{Error, Result};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Side};
+use faer::Side;
 
 /// Floating-point format of the stored factor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,20 +130,15 @@ impl SparseCholesky {
                 })
             }
             Factor::Single(l) => {
-                let n = rhs.len();
                 let mut single: Vec<f32> = rhs.iter().map(|&v| v as f32).collect();
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    l.solve_in_place(MatMut::from_column_major_slice_mut(&mut single, n, 1));
-                }))
-                .map_err(|_| Error::numerical("sparse Cholesky", "triangular solve panicked"))?;
+                guarded_solve(
+                    "sparse Cholesky",
+                    "solution is not finite (single precision)",
+                    &mut single,
+                    |m| l.solve_in_place(m),
+                )?;
                 for (x, &y) in rhs.iter_mut().zip(&single) {
                     *x = f64::from(y);
-                }
-                if rhs.iter().any(|v| !v.is_finite()) {
-                    return Err(Error::numerical(
-                        "sparse Cholesky",
-                        "solution is not finite (single precision)",
-                    ));
                 }
                 Ok(())
             }

@@ -84,18 +84,18 @@ impl SparseLu {
 
 /// Run a factorization's in-place triangular solve on `rhs` as one column, turning a panic
 /// inside it or a non-finite solution into [`Error::Numerical`] (`context`, `not_finite`).
-pub(crate) fn guarded_solve(
+pub(crate) fn guarded_solve<T: Copy + Into<f64>>(
     context: &'static str,
     not_finite: &'static str,
-    rhs: &mut [f64],
-    solve: impl FnOnce(MatMut<'_, f64>),
+    rhs: &mut [T],
+    solve: impl FnOnce(MatMut<'_, T>),
 ) -> Result<()> {
     let n = rhs.len();
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         solve(MatMut::from_column_major_slice_mut(rhs, n, 1));
     }))
     .map_err(|_| Error::numerical(context, "triangular solve panicked"))?;
-    if rhs.iter().any(|v| !v.is_finite()) {
+    if rhs.iter().any(|&v| !v.into().is_finite()) {
         return Err(Error::numerical(context, not_finite));
     }
     Ok(())

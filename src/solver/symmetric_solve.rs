@@ -98,9 +98,12 @@ impl SymmetricSolve {
             row_idx,
             values,
         };
-        let chol = SparseCholesky::factor_with(&lower, precision)
-            .or_else(|_| SparseCholesky::factor(&lower))
-            .ok()?;
+        let chol = match SparseCholesky::factor_with(&lower, precision) {
+            Ok(c) => c,
+            // A failed double-precision factorization would fail again.
+            Err(_) if precision == Precision::Single => SparseCholesky::factor(&lower).ok()?,
+            Err(_) => return None,
+        };
         Some(SymmetricSolve {
             chol,
             col_scale: col_scale.to_vec(),
