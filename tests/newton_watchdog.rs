@@ -1,6 +1,7 @@
 //! The Newton watchdog on the Buckley–Leverett column of the FiPy cross-check: the same
 //! converged answer as plain backtracking, with fewer evaluations.
 
+use vertebrox::time::adaptive_euler::Predictor;
 use vertebrox::verification::crosscheck::buckley_leverett::{solve_with, WATCHDOG_STEPS};
 
 /// Both runs take the same time steps and converge every step to the same tolerances (scaled
@@ -10,8 +11,8 @@ use vertebrox::verification::crosscheck::buckley_leverett::{solve_with, WATCHDOG
 /// measured evaluation counts are printed).
 #[test]
 fn watchdog_gives_the_same_column_with_fewer_evaluations() {
-    let plain = solve_with(100, 0).unwrap();
-    let watchdog = solve_with(100, WATCHDOG_STEPS).unwrap();
+    let plain = solve_with(100, 0, Predictor::None).unwrap();
+    let watchdog = solve_with(100, WATCHDOG_STEPS, Predictor::None).unwrap();
     eprintln!(
         "plain: {} steps, {} iterations, {} evaluations, {} backtracks, {:.3} s",
         plain.steps,

@@ -4,7 +4,7 @@
 
 use crate::assembly::tpm_system::TpmSystem;
 use crate::error::{Error, Result};
-use crate::solver::newton::{Newton, NewtonInfo};
+use crate::solver::newton::{Newton, NewtonInfo, NonlinearSystem};
 
 /// Step-size control parameters [s].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -24,11 +24,34 @@ pub struct TimeStepParams {
     /// residual, update and per-step balance tests a step at the largest dt of the foam
     /// benchmark takes 7–10 iterations without any failure, and a threshold of 6 held dt
     /// below its maximum (rigid run 84 steps, 712 iterations; 60 steps, 520 iterations at 10;
-    /// 12 gave more rejected steps). The predictor x + (h/h_prev)(x − x_prev) was measured and
-    /// not adopted: 9 (pressure) and 35 (pressure and saturation) rejected steps instead of 2.
+    /// 12 gave more rejected steps).
     pub easy_iterations: u32,
     /// Consecutive failed attempts of one step before giving up.
     pub max_retries: u32,
+    /// Newton's first guess of a step (scenario key `time.predictor`): `none` (default, the
+    /// state at the start of the step) or `linear` (see [`Predictor::Linear`]).
+    pub predictor: Predictor,
+}
+
+/// Newton's first guess of a time step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Predictor {
+    /// The state at the start of the step. The default: on the foam benchmark the linear
+    /// predictor was measured and not adopted (coupled run: 149 rejected steps instead of 2,
+    /// 1381 instead of 475 Newton iterations; retrying a failed predicted step from the start
+    /// state: 18 rejected steps, 498 iterations); earlier, with plain extrapolation, 9
+    /// (pressure only) and 35 (pressure and saturation) rejected steps instead of 2.
+    #[default]
+    None,
+    /// Linear extrapolation of the last two accepted states, x + (h/h_prev)(x − x_prev), taken
+    /// as a Newton update would be ([`NonlinearSystem::trial_point`]: saturations stay inside
+    /// (0, 1)), then the Dirichlet values of the new time. The first step of an integration
+    /// (and of each checkpoint segment of a run, so that a resumed run repeats an
+    /// uninterrupted one) starts from the state. Used by the Buckley–Leverett column runs,
+    /// where it saves a quarter of the Newton iterations at 400 cells (1532 instead of 2012):
+    /// away from the front the profile moves smoothly.
+    Linear,
 }
 
 impl Default for TimeStepParams {
@@ -41,6 +64,7 @@ impl Default for TimeStepParams {
             shrink: 0.5,
             easy_iterations: 10,
             max_retries: 12,
+            predictor: Predictor::None,
         }
     }
 }
@@ -128,6 +152,12 @@ pub fn integrate(
     let mut t = t_start;
     let mut dt = params.dt_initial_s.min(params.dt_max_s);
     let mut trial = x.clone();
+    // The last accepted state before `x` and its step (linear predictor only).
+    let mut previous: Option<(Vec<f64>, f64)> = None;
+    let mut slope = match params.predictor {
+        Predictor::None => Vec::new(),
+        Predictor::Linear => vec![0.0; x.len()],
+    };
     let eps = 1e-12 * (t_end - t_start).abs().max(f64::MIN_POSITIVE);
     while t < t_end - eps {
         let next_stop = stops
@@ -145,7 +175,15 @@ pub fn integrate(
             system.x_old.copy_from_slice(x);
             system.time_s = t + h;
             system.dt_s = h;
-            trial.copy_from_slice(x);
+            match &previous {
+                Some((x_previous, h_previous)) => {
+                    for ((d, a), b) in slope.iter_mut().zip(x.iter()).zip(x_previous) {
+                        *d = a - b;
+                    }
+                    system.trial_point(x, &slope, h / h_previous, &mut trial);
+                }
+                None => trial.copy_from_slice(x),
+            }
             system.impose_dirichlet(&mut trial, t + h);
             match newton.solve(system, &mut trial) {
                 Ok(ni) => {
@@ -157,6 +195,16 @@ pub fn integrate(
                         t + h
                     };
                     std::mem::swap(x, &mut trial);
+                    if params.predictor == Predictor::Linear {
+                        // `trial` holds the state at the start of the step now.
+                        match &mut previous {
+                            Some((x_previous, h_previous)) => {
+                                x_previous.copy_from_slice(&trial);
+                                *h_previous = h;
+                            }
+                            None => previous = Some((trial.clone(), h)),
+                        }
+                    }
                     let step = StepInfo {
                         step: info.steps,
                         time_s: t,

@@ -8,7 +8,8 @@
 //! both codes. vertebrox: rigid, two-phase, Newtonian; `column(N, L, 0.01)`, injection
 //! Q = v_t A on `x_min` with marrow saturation 0 there (Dirichlet inflow node), p = 0 and
 //! s = 1 on `x_max` (fully upwind, so the outflow values do not act upstream before
-//! breakthrough); Newton with [`WATCHDOG_STEPS`] watchdog steps.
+//! breakthrough); Newton with [`WATCHDOG_STEPS`] watchdog steps, from the linear
+//! [`PREDICTOR`].
 //!
 //! Errors: L1 against exact averages over each code's control volumes (vertebrox: dual cells
 //! around the vertices, halved at the ends; FiPy: its cells). Monotone first-order schemes
@@ -36,7 +37,7 @@ use crate::problem::{
     Problem,
 };
 use crate::solver::newton::{Newton, NewtonParams};
-use crate::time::adaptive_euler::{integrate, TimeStepParams};
+use crate::time::adaptive_euler::{integrate, Predictor, TimeStepParams};
 use crate::verification::report::observed_order;
 use crate::verification::{CaseReport, LevelReport};
 use manufactured::{BuckleyLeverett, BuckleyLeverettParams};
@@ -159,13 +160,18 @@ pub struct ColumnRun {
 /// cells' run: 5 watchdog steps still returned 14 times, 8 never (nor at 400–1600 cells).
 pub const WATCHDOG_STEPS: u32 = 8;
 
+/// Newton's first guess of each step in the column runs ([`Predictor::Linear`]): at 400 cells
+/// 1532 instead of 2012 Newton iterations, at 800 cells 3192 instead of 3771 (with the
+/// watchdog steps; the same 240 and 480 steps).
+pub const PREDICTOR: Predictor = Predictor::Linear;
+
 /// vertebrox's run on `n` cells.
 pub fn solve(n: usize) -> Result<ColumnRun> {
-    solve_with(n, WATCHDOG_STEPS)
+    solve_with(n, WATCHDOG_STEPS, PREDICTOR)
 }
 
-/// [`solve`] with `watchdog_steps` watchdog steps (0: plain backtracking).
-pub fn solve_with(n: usize, watchdog_steps: u32) -> Result<ColumnRun> {
+/// [`solve`] with `watchdog_steps` watchdog steps (0: plain backtracking) and `predictor`.
+pub fn solve_with(n: usize, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
     let bl = exact()?;
     let (t_end, dt) = times(&bl, n);
     let m = column(n, LENGTH_M, WIDTH_M)?;
@@ -241,6 +247,7 @@ pub fn solve_with(n: usize, watchdog_steps: u32) -> Result<ColumnRun> {
         dt_initial_s: dt,
         dt_max_s: dt,
         growth: 2.0,
+        predictor,
         ..TimeStepParams::default()
     };
     let info = integrate(
