@@ -61,7 +61,33 @@ fn report_dir(out: Option<&Path>, quick: bool, default: &str, quick_default: &st
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match &cli.command {
+    // The command runs on a worker of rayon's pool, not beside it. From outside, every
+    // parallel loop (assembly, scatter) hands its work to both workers and the calling thread
+    // waits; afterwards both workers spin for work (sched_yield) while the caller goes on with
+    // serial work (the linear solves): three runnable threads on two cores. Inside the pool
+    // the caller is one of the two workers and takes part in each loop; one worker is left
+    // to spin, on the other core. Measured: Buckley–Leverett at 400 cells 3.73–3.78 → 3.08–3.28 s.
+    // The pool's size follows RAYON_NUM_THREADS or the logical CPUs, as before; its stack
+    // (8 MiB) matches a main thread's.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .stack_size(8 << 20)
+        .thread_name(|i| format!("vertebrox-{i}"))
+        .build();
+    let result = match pool {
+        Ok(pool) => pool.install(|| dispatch(&cli)),
+        Err(_) => dispatch(&cli),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            logln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn dispatch(cli: &Cli) -> crate::error::Result<()> {
+    match &cli.command {
         Command::Rheology(a) => rheology::run(a),
         Command::TubeFlow(a) => tube_flow::run(a),
         Command::FitRheology(a) => fit_rheology::run(a),
@@ -72,12 +98,5 @@ pub fn main() -> ExitCode {
         Command::Verify(a) => verify::run(a),
         Command::Paper(a) => paper::run(a),
         Command::Performance(a) => performance::run_cli(a),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            logln!("error: {e}");
-            ExitCode::from(e.exit_code())
-        }
     }
 }
