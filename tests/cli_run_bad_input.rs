@@ -252,6 +252,18 @@ fn zero_or_negative_physical_values_are_named_with_the_expected_range() {
         ),
         ("newton.balance_tol=0", "newton.balance_tol", "0", "> 0"),
         (
+            "newton.krylov_rel_tol=0",
+            "newton.krylov_rel_tol",
+            "0",
+            "(0, 1)",
+        ),
+        (
+            "newton.krylov_forcing_max=-1e-3",
+            "newton.krylov_forcing_max",
+            "-0.001",
+            "[0, 1)",
+        ),
+        (
             "output.checkpoint_interval_s=-1",
             "output.checkpoint_interval_s",
             "-1",

@@ -132,3 +132,35 @@ fn every_linear_solver_gives_the_same_force() {
         }
     }
 }
+
+/// The adaptive forcing of the coupled outer GMRES (`newton.krylov_forcing_max`, default
+/// 1e-4) against the fixed tolerance (0: always `krylov_rel_tol` = 1e-7) on the shortened
+/// coupled run: Newton still converges every step to a scaled residual ≤ 1e-10, so the forces
+/// agree to ~1e-9 relative (1e-8 asserted, as above, on the same step sequence), and the
+/// early, inexact solves need fewer GMRES iterations (one outer iteration instead of two).
+#[test]
+fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
+    let fixed = short_run(
+        &["mechanics=coupled", "newton.krylov_forcing_max=0"],
+        "coupled-fixed-forcing",
+    );
+    let adaptive = short_run(&["mechanics=coupled"], "coupled-adaptive-forcing");
+    assert_eq!(fixed.rejected_steps, 0);
+    assert_eq!(adaptive.rejected_steps, 0);
+    assert_eq!(adaptive.time_steps, fixed.time_steps, "same steps");
+    let rel = (adaptive.final_injection_force_n - fixed.final_injection_force_n).abs()
+        / fixed.final_injection_force_n;
+    let (k_fixed, k_adaptive) = (
+        fixed.solver_work.krylov_iterations,
+        adaptive.solver_work.krylov_iterations,
+    );
+    eprintln!(
+        "adaptive forcing: force rel {rel:.2e}; Newton {} vs {}; GMRES {k_adaptive} vs {k_fixed}; wall {:.2} s vs {:.2} s",
+        adaptive.newton_iterations, fixed.newton_iterations, adaptive.wall_seconds, fixed.wall_seconds
+    );
+    assert!(rel <= 1e-8, "rel {rel:.2e}");
+    assert!(
+        k_adaptive < k_fixed,
+        "{k_adaptive} GMRES iterations with the adaptive forcing, {k_fixed} with the fixed one"
+    );
+}

@@ -263,6 +263,20 @@ pub fn validate_newton(p: &crate::solver::newton::NewtonParams) -> Result<()> {
             "at least 1 iterate (1 = monotone line search)",
         ));
     }
+    if !(p.krylov_rel_tol > 0.0 && p.krylov_rel_tol < 1.0) {
+        return Err(Error::invalid(
+            "newton.krylov_rel_tol",
+            p.krylov_rel_tol,
+            "a relative GMRES tolerance in (0, 1)",
+        ));
+    }
+    if !(p.krylov_forcing_max >= 0.0 && p.krylov_forcing_max < 1.0) {
+        return Err(Error::invalid(
+            "newton.krylov_forcing_max",
+            p.krylov_forcing_max,
+            "a largest relative GMRES tolerance in [0, 1) (0: always newton.krylov_rel_tol)",
+        ));
+    }
     if p.balance_tol.is_nan() || p.balance_tol <= 0.0 {
         return Err(Error::invalid(
             "newton.balance_tol",

@@ -131,6 +131,26 @@ pub struct NewtonParams {
     pub refactor_krylov_iterations: usize,
     /// GMRES relative tolerance (lagged-lu): the inexact-Newton forcing term.
     pub krylov_rel_tol: f64,
+    /// Largest forcing term of the outer GMRES of coupled systems (mechanics/flow block
+    /// preconditioner; 0: always `krylov_rel_tol`). Iteration k solves to the relative
+    /// tolerance max(`krylov_rel_tol`, η_k), η_k = min(this, 0.9 (‖r_k‖/‖r_{k−1}‖)²), with
+    /// η_k ≥ 0.9 η_{k−1}² (before the minimum) where that exceeds 0.1 (Eisenstat & Walker, SIAM J. Sci. Comput. 17, 1996,
+    /// choice 2; scaled residual 2-norms; the first iteration of a solve uses this maximum).
+    /// While Newton's residual falls slowly the direction need not be exact; in the quadratic
+    /// phase η_k reaches `krylov_rel_tol` again. Each outer iteration pays one elasticity
+    /// solve and an inner CPR-GMRES; one outer iteration already reaches 1e-4 on the
+    /// benchmark scenes, two are needed for 1e-7. Default 1e-4 (1e-2 and 1e-3 measured the
+    /// same): coupled foam benchmark 475 → 492 Newton iterations, linear solves 12.3 → 7.9 s,
+    /// the force changed by 4e-8 relative (the tighter-tolerance run with its own time steps
+    /// differs from both by 5e-7); shortened (4e-7 m³) vertebra-marrow 1752 → 920 GMRES
+    /// iterations and the same force, Cannella 2302 → 1247 with 153 instead of 144 Newton
+    /// iterations. Used only with the CPR flow stage (`linear_solver = cpr`), rebuilt for
+    /// every Newton iteration, not with a lagged flow LU (`lagged-lu`: a stale LU then passed
+    /// the loose test in one GMRES iteration with poor directions, and the shortened coupled
+    /// run rejected a step), nor for the uncoupled CPR and lagged-LU solves: with a forcing of
+    /// up to 1e-2 the rigid benchmark took 3403 Newton iterations and 110 rejected steps (519
+    /// and 2 without).
+    pub krylov_forcing_max: f64,
 }
 
 /// How Newton solves its linear systems.
@@ -160,6 +180,7 @@ impl Default for NewtonParams {
             linear_solver: LinearSolverChoice::Cpr,
             refactor_krylov_iterations: 8,
             krylov_rel_tol: 1e-7,
+            krylov_forcing_max: 1e-4,
         }
     }
 }
@@ -297,6 +318,9 @@ pub struct Newton {
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
     /// time in assembly and in linear solves, GMRES iterations, backtracks).
     pub totals: NewtonInfo,
+    /// Forcing term of the current outer GMRES of a coupled system
+    /// ([`NewtonParams::krylov_forcing_max`]).
+    forcing: f64,
 }
 
 fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
@@ -358,6 +382,7 @@ impl Newton {
             jac_blocks,
             jac_rows32,
             totals: NewtonInfo::default(),
+            forcing: 0.0,
         }
     }
 
@@ -551,7 +576,19 @@ impl Newton {
     /// GMRES degrades, both blocks if it fails, and falls back to the monolithic LU last.
     fn block_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let n = rhs.len();
-        let params = self.krylov_params();
+        let mut params = self.krylov_params();
+        if self
+            .block
+            .as_ref()
+            .is_some_and(BlockPreconditioner::has_cpr)
+        {
+            // The adaptive forcing term, never below the fixed tolerance; only with the CPR
+            // flow stage, which is rebuilt for every Newton iteration. A lagged flow LU is
+            // refreshed when GMRES needs many iterations, and a loose tolerance hides that:
+            // on the shortened coupled run with `lagged-lu`, a forcing of 1e-4 let Newton
+            // stall on directions from a stale LU (one GMRES iteration each) and reject a step.
+            params.rel_tol = params.rel_tol.max(self.forcing);
+        }
         for attempt in 0..3 {
             let block = self.block.as_mut().expect("block preconditioner");
             if block.is_empty() || self.refactor_next || attempt > 0 {
@@ -660,6 +697,9 @@ impl Newton {
         let mut history: Vec<f64> = vec![res_2];
         // Pending watchdog steps (see `NewtonParams::watchdog_steps`).
         let mut watchdog: Option<Watchdog> = None;
+        // The previous iteration's scaled residual 2-norm and forcing term (outer GMRES of a
+        // coupled system, `NewtonParams::krylov_forcing_max`).
+        let mut previous_forcing: Option<(f64, f64)> = None;
         loop {
             // The update test is kept even when the residual is far below its tolerance: the
             // row scaling measures each equation against its largest terms, and small terms
@@ -698,6 +738,21 @@ impl Newton {
             for i in 0..n {
                 rhs[i] = -r[i] * self.row_scale[i];
             }
+            let forcing_max = self.params.krylov_forcing_max;
+            self.forcing = match previous_forcing {
+                None => forcing_max,
+                Some((res_previous, eta_previous)) => {
+                    let eta = 0.9 * (res_2 / res_previous).powi(2);
+                    let safeguard = 0.9 * eta_previous * eta_previous;
+                    let eta = if safeguard > 0.1 {
+                        eta.max(safeguard)
+                    } else {
+                        eta
+                    };
+                    eta.min(forcing_max)
+                }
+            };
+            previous_forcing = Some((res_2, self.forcing));
             self.linear_solve(&rhs, &mut dx, info)
                 .map_err(|e| fail(it, e))?;
             info.linear_solver_seconds += clock.elapsed().as_secs_f64();
