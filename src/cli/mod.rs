@@ -61,22 +61,23 @@ fn report_dir(out: Option<&Path>, quick: bool, default: &str, quick_default: &st
 /// Parse the command line, run the subcommand, and turn any error into a message and exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    // The command runs on a worker of rayon's pool, not beside it. From outside, every
+    // The command runs on a worker of rayon's global pool, not beside it. From outside, every
     // parallel loop (assembly, scatter) hands its work to both workers and the calling thread
     // waits; afterwards both workers spin for work (sched_yield) while the caller goes on with
     // serial work (the linear solves): three runnable threads on two cores. Inside the pool
     // the caller is one of the two workers and takes part in each loop; one worker is left
-    // to spin, on the other core. Measured: Buckley–Leverett at 400 cells 3.73–3.78 → 3.08–3.28 s.
-    // The pool's size follows RAYON_NUM_THREADS or the logical CPUs, as before; its stack
-    // (8 MiB) matches a main thread's.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .stack_size(8 << 20)
-        .thread_name(|i| format!("vertebrox-{i}"))
-        .build();
-    let result = match pool {
-        Ok(pool) => pool.install(|| dispatch(&cli)),
-        Err(_) => dispatch(&cli),
+    // to spin, on the other core. Measured in alternating runs: main job 20.5–21.3 →
+    // 18.6–20.7 s, rigid 8.3–8.7 → 7.6–7.9 s, Buckley–Leverett at 400 cells 3.73–3.78 →
+    // 3.08–3.28 s, bitwise the same results.
+    let threads = match &cli.command {
+        Command::Run(a) => a.threads,
+        _ => None,
     };
+    if let Err(e) = run::configure_threads(threads) {
+        logln!("error: {e}");
+        return ExitCode::from(e.exit_code());
+    }
+    let result = rayon::scope(|_| dispatch(&cli));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -54,21 +54,24 @@ pub struct Args {
     pub threads: Option<usize>,
 }
 
-/// Size rayon's global pool: `threads` if given, else rayon's own default (RAYON_NUM_THREADS,
-/// else the number of logical CPUs). `Some(0)` is bad input.
+/// Build rayon's global pool: `threads` if given, else rayon's own default (RAYON_NUM_THREADS,
+/// else the number of logical CPUs), with a main thread's stack (8 MiB), since the commands
+/// run on one of its workers. `Some(0)` is bad input.
 pub fn configure_threads(threads: Option<usize>) -> Result<()> {
-    let Some(n) = threads else { return Ok(()) };
-    if n == 0 {
+    if threads == Some(0) {
         return Err(Error::InvalidParameter {
             name: "--threads".into(),
             value: "0".into(),
             expected: "a positive number of threads".into(),
         });
     }
-    // The global pool can be built once per process; a second call (library use) keeps the
-    // first size, which is harmless because the results do not depend on it.
+    // The global pool can be built once per process; a second call (library use, or `run`
+    // after the command line's set-up) keeps the first size, which is harmless because the
+    // results do not depend on it.
     let _ = rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
+        .num_threads(threads.unwrap_or(0))
+        .stack_size(8 << 20)
+        .thread_name(|i| format!("vertebrox-{i}"))
         .build_global();
     Ok(())
 }
