@@ -108,10 +108,10 @@ fn short_run(threads: usize, dir: &Path) -> (String, String, String) {
         .unwrap()
     });
     let read = |name: &str| std::fs::read_to_string(out_dir.join(name)).unwrap();
-    // The summary records the wall time, which legitimately differs between runs.
+    // The summary records the wall time and the threads, which legitimately differ.
     let summary: String = read("summary.json")
         .lines()
-        .filter(|l| !l.contains("wall"))
+        .filter(|l| !l.contains("wall") && !l.contains("\"threads\""))
         .collect::<Vec<_>>()
         .join("\n");
     let fields = std::fs::read_dir(&out_dir)
@@ -138,4 +138,41 @@ fn short_default_scenario_run_is_bitwise_the_same_on_1_and_2_threads() {
     assert_eq!(one.0, two.0, "history.csv differs");
     assert_eq!(one.1, two.1, "summary.json differs (wall times excluded)");
     assert_eq!(one.2, two.2, "VTU field snapshots differ");
+}
+
+/// `vertebrox run --threads N` runs on N threads (the summary records the pool's size), and
+/// the command line's runs on 1 and 2 threads write the same history.
+#[test]
+fn the_threads_option_sizes_the_pool_of_the_run() {
+    let dir = std::env::temp_dir().join(format!("vertebrox-threads-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = |threads: usize| {
+        let out = dir.join(format!("t{threads}"));
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_vertebrox"))
+            .args([
+                "run",
+                "--quiet",
+                "--set",
+                "injection.volume_m3=8e-9",
+                "--threads",
+            ])
+            .arg(threads.to_string())
+            .arg("--out")
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(status.success(), "--threads {threads}: {status}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        (
+            summary["threads"].as_u64(),
+            std::fs::read_to_string(out.join("history.csv")).unwrap(),
+        )
+    };
+    let (one, two) = (run(1), run(2));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(one.0, Some(1));
+    assert_eq!(two.0, Some(2));
+    assert_eq!(one.1, two.1, "history.csv differs between 1 and 2 threads");
 }

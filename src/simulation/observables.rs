@@ -487,6 +487,7 @@ impl<'a> Observer<'a> {
             lu_factorizations: info_lu,
             solver_work: totals.solver_work,
             wall_seconds,
+            threads: rayon::current_num_threads(),
             t_end_s: last.t_s,
             injected_volume_m3: last.injected_volume_m3,
             cement_volume_in_domain_m3: last.cement_volume_m3,

@@ -236,6 +236,9 @@ pub struct Summary {
     #[serde(flatten)]
     pub solver_work: SolverWork,
     pub wall_seconds: f64,
+    /// Threads of the pool the run (its last segment, if resumed) ran on: `--threads`, else
+    /// RAYON_NUM_THREADS, else the logical CPUs. The results do not depend on it.
+    pub threads: usize,
     pub t_end_s: f64,
     pub injected_volume_m3: f64,
     pub cement_volume_in_domain_m3: f64,
