@@ -98,11 +98,33 @@ pub fn peak_rss_bytes() -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
-/// Reset the peak RSS to the current RSS (writing 5 to `/proc/self/clear_refs`, Linux ≥ 4.0).
+/// Reset the peak RSS to the current RSS (writing 5 to `/proc/self/clear_refs`, Linux ≥ 4.0),
+/// after handing the allocator's free memory back to the kernel ([`release_free_heap`]).
 /// Returns false if the kernel refused (then peaks are process-wide maxima so far).
 pub fn reset_peak_rss() -> bool {
+    release_free_heap();
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
+
+/// Give the allocator's free memory back to the kernel (glibc's `malloc_trim(0)`, all arenas),
+/// so that a measurement's peak starts from the live memory. Freed blocks of earlier
+/// measurements stay mapped otherwise, the more so in the per-thread arenas of the pool
+/// workers the commands run on: in the report of 2026-12-18 14:30 UTC the coupled level-1 row
+/// read 3.39 GiB after the rigid rows' 7.24 GiB monolithic LU (a run of its own peaks at
+/// 1.6 GB), and level 2 coupled was skipped on the 8× estimate. Elsewhere a no-op.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn release_free_heap() {
+    extern "C" {
+        fn malloc_trim(pad: usize) -> std::ffi::c_int;
+    }
+    // SAFETY: malloc_trim takes no pointer and only releases memory the allocator holds free.
+    unsafe {
+        malloc_trim(0);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn release_free_heap() {}
 
 #[cfg(test)]
 mod tests {
