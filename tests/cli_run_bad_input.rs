@@ -432,6 +432,16 @@ fn tags_that_do_not_exist_are_named() {
 }
 
 #[test]
+fn zero_threads_are_named() {
+    expect(
+        "threads_zero",
+        GOOD,
+        &["--threads", "0"],
+        &["--threads", "0", "positive"],
+    );
+}
+
+#[test]
 fn bad_set_syntax_is_named() {
     expect(
         "set_syntax",

@@ -65,7 +65,8 @@ fn run_ok(dir: &Path, args: &[&str]) {
 }
 
 /// summary.json without its wall times (`wall_seconds`, `assembly_wall_seconds`, …: the only
-/// numbers that may differ).
+/// numbers that may differ here; `threads` may too between machines, but these runs share
+/// one).
 fn summary_without_wall(p: &Path) -> serde_json::Value {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();

@@ -135,9 +135,13 @@ fn every_linear_solver_gives_the_same_force() {
 
 /// The adaptive forcing of the coupled outer GMRES (`newton.krylov_forcing_max`, default
 /// 1e-4) against the fixed tolerance (0: always `krylov_rel_tol` = 1e-7) on the shortened
-/// coupled run: Newton still converges every step to a scaled residual ≤ 1e-10, so the forces
-/// agree to ~1e-9 relative (1e-8 asserted, as above, on the same step sequence), and the
-/// early, inexact solves need fewer GMRES iterations (one outer iteration instead of two).
+/// coupled run. Newton still converges every step to a scaled residual ≤ 1e-10 and a scaled
+/// update ≤ 1e-8 after quadratic convergence, so over five steps the forces agree far below
+/// 1e-8 relative (measured: 0, the same final iterates; on the full benchmark, with its
+/// adaptive steps, 4e-8); 1e-8 is asserted on the same step sequence. The early, inexact
+/// solves need fewer GMRES iterations (one outer iteration instead of two; measured 360
+/// against 675). The key must not touch the uncoupled CPR solves (rigid): the same run
+/// bit for bit.
 #[test]
 fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
     let fixed = short_run(
@@ -162,5 +166,23 @@ fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
     assert!(
         k_adaptive < k_fixed,
         "{k_adaptive} GMRES iterations with the adaptive forcing, {k_fixed} with the fixed one"
+    );
+    let rigid_fixed = short_run(
+        &["mechanics=rigid", "newton.krylov_forcing_max=0"],
+        "rigid-fixed-forcing",
+    );
+    let rigid = short_run(&["mechanics=rigid"], "rigid-adaptive-forcing");
+    assert_eq!(
+        rigid.final_injection_force_n.to_bits(),
+        rigid_fixed.final_injection_force_n.to_bits(),
+        "rigid force"
+    );
+    assert_eq!(
+        (rigid.newton_iterations, rigid.solver_work.krylov_iterations),
+        (
+            rigid_fixed.newton_iterations,
+            rigid_fixed.solver_work.krylov_iterations
+        ),
+        "rigid Newton and GMRES iterations"
     );
 }

@@ -73,7 +73,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => a.threads,
         _ => None,
     };
-    if let Err(e) = run::configure_threads(threads) {
+    if let Err(e) = run::build_global_pool(threads) {
         logln!("error: {e}");
         return ExitCode::from(e.exit_code());
     }

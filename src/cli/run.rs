@@ -56,8 +56,9 @@ pub struct Args {
 
 /// Build rayon's global pool: `threads` if given, else rayon's own default (RAYON_NUM_THREADS,
 /// else the number of logical CPUs), with a main thread's stack (8 MiB), since the commands
-/// run on one of its workers. `Some(0)` is bad input.
-pub fn configure_threads(threads: Option<usize>) -> Result<()> {
+/// run on one of its workers. `Some(0)` is bad input; a pool that cannot be built (threads
+/// that cannot be spawned, or a global pool built before) is a named error.
+pub fn build_global_pool(threads: Option<usize>) -> Result<()> {
     if threads == Some(0) {
         return Err(Error::InvalidParameter {
             name: "--threads".into(),
@@ -65,15 +66,22 @@ pub fn configure_threads(threads: Option<usize>) -> Result<()> {
             expected: "a positive number of threads".into(),
         });
     }
-    // The global pool can be built once per process; a second call (library use, or `run`
-    // after the command line's set-up) keeps the first size, which is harmless because the
-    // results do not depend on it.
-    let _ = rayon::ThreadPoolBuilder::new()
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .stack_size(8 << 20)
         .thread_name(|i| format!("vertebrox-{i}"))
-        .build_global();
-    Ok(())
+        .build_global()
+        .map_err(|e| Error::numerical("thread pool", format!("could not be started: {e}")))
+}
+
+/// [`build_global_pool`] for library use of [`run`]: the command line has built the pool
+/// already, and a second build keeps the first size, which is harmless because the results do
+/// not depend on it. `Some(0)` is still bad input.
+pub fn configure_threads(threads: Option<usize>) -> Result<()> {
+    match build_global_pool(threads) {
+        Err(e @ Error::InvalidParameter { .. }) => Err(e),
+        _ => Ok(()),
+    }
 }
 
 /// Run the subcommand.

@@ -129,7 +129,9 @@ pub struct NewtonParams {
     pub linear_solver: LinearSolverChoice,
     /// GMRES iterations above which the next iteration refactorizes (lagged-lu).
     pub refactor_krylov_iterations: usize,
-    /// GMRES relative tolerance (lagged-lu): the inexact-Newton forcing term.
+    /// GMRES relative tolerance of the preconditioned strategies: the inexact-Newton forcing
+    /// term, and the floor of the adaptive one of coupled systems
+    /// ([`Self::krylov_forcing_max`]).
     pub krylov_rel_tol: f64,
     /// Largest forcing term of the outer GMRES of coupled systems (mechanics/flow block
     /// preconditioner; 0: always `krylov_rel_tol`). Iteration k solves to the relative

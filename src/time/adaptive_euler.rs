@@ -28,29 +28,35 @@ pub struct TimeStepParams {
     pub easy_iterations: u32,
     /// Consecutive failed attempts of one step before giving up.
     pub max_retries: u32,
-    /// Newton's first guess of a step (scenario key `time.predictor`): `none` (default, the
-    /// state at the start of the step) or `linear` (see [`Predictor::Linear`]).
+    /// Newton's first guess of a step: `None` (default, the state at the start of the step) or
+    /// [`Predictor::Linear`]. Not a scenario key: a run integrates checkpoint segment by
+    /// segment, and the linear predictor starts each integration without history, so a
+    /// segment boundary would change Newton's first guess and, through `easy_iterations`,
+    /// the step sequence of an unsegmented run (which the run's step tracker rules out).
+    #[serde(skip)]
     pub predictor: Predictor,
 }
 
 /// Newton's first guess of a time step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Predictor {
     /// The state at the start of the step. The default: on the foam benchmark the linear
     /// predictor was measured and not adopted (coupled run: 149 rejected steps instead of 2,
-    /// 1381 instead of 475 Newton iterations; retrying a failed predicted step from the start
-    /// state: 18 rejected steps, 498 iterations); earlier, with plain extrapolation, 9
-    /// (pressure only) and 35 (pressure and saturation) rejected steps instead of 2.
+    /// 1381 instead of 475 Newton iterations; a variant that retried a failed predicted step
+    /// from the start state: 18 rejected steps, 498 iterations); earlier, with plain
+    /// extrapolation, 9 (pressure only) and 35 (pressure and saturation) rejected steps
+    /// instead of 2.
     #[default]
     None,
-    /// Linear extrapolation of the last two accepted states, x + (h/h_prev)(x − x_prev), taken
-    /// as a Newton update would be ([`NonlinearSystem::trial_point`]: saturations stay inside
-    /// (0, 1)), then the Dirichlet values of the new time. The first step of an integration
-    /// (and of each checkpoint segment of a run, so that a resumed run repeats an
-    /// uninterrupted one) starts from the state. Used by the Buckley–Leverett column runs,
-    /// where it saves a quarter of the Newton iterations at 400 cells (1532 instead of 2012):
-    /// away from the front the profile moves smoothly.
+    /// Linear extrapolation of the last two accepted states, x + ρ (x − x_prev) with ρ =
+    /// h/h_prev, at most `growth` (a step cut short before a stop does not stretch the next
+    /// guess by up to 20×). It is taken as a Newton update would be
+    /// ([`NonlinearSystem::trial_point`]: saturations strictly inside (0, 1) stay inside),
+    /// though without the step limit; then the Dirichlet values of the new time are imposed.
+    /// A retried step extrapolates again over its shorter h. The first step of an
+    /// integration starts from the state. Used by the Buckley–Leverett column runs, where it
+    /// saves a quarter of the Newton iterations at 400 cells (1532 instead of 2012): away from
+    /// the front the profile moves smoothly.
     Linear,
 }
 
@@ -180,7 +186,7 @@ pub fn integrate(
                     for ((d, a), b) in slope.iter_mut().zip(x.iter()).zip(x_previous) {
                         *d = a - b;
                     }
-                    system.trial_point(x, &slope, h / h_previous, &mut trial);
+                    system.trial_point(x, &slope, (h / h_previous).min(params.growth), &mut trial);
                 }
                 None => trial.copy_from_slice(x),
             }
