@@ -157,7 +157,8 @@ pub struct ColumnRun {
 /// or five iterations before it converges (the full step from a box of zero cement mobility
 /// lands on the convex side of the root); backtracking there cut the steps to 1/4–1/8 and
 /// took 10–26 iterations per step at 1600 cells instead of 7–10. Measured on the first 200
-/// cells' run: 5 watchdog steps still returned 14 times, 8 never (nor at 400–1600 cells).
+/// cells' run: 5 watchdog steps still returned 14 times, 8 never (nor at 400–1600 cells;
+/// measured without the [`PREDICTOR`], and at 400 cells with it: no return either).
 pub const WATCHDOG_STEPS: u32 = 8;
 
 /// Newton's first guess of each step in the column runs ([`Predictor::Linear`]): at 400 cells
