@@ -99,7 +99,7 @@ pub fn peak_rss_bytes() -> u64 {
 }
 
 /// Reset the peak RSS to the current RSS (writing 5 to `/proc/self/clear_refs`, Linux ≥ 4.0),
-/// after handing the allocator's free memory back to the kernel ([`release_free_heap`]).
+/// after handing the allocator's free memory back to the kernel (`release_free_heap`).
 /// Returns false if the kernel refused (then peaks are process-wide maxima so far).
 pub fn reset_peak_rss() -> bool {
     release_free_heap();
