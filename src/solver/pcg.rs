@@ -1169,6 +1169,56 @@ mod tests {
         }
     }
 
+    /// A 3×3 matrix in CSC from (row, column, value) triples, sorted by column then row.
+    fn csc3(entries: &[(usize, usize, f64)]) -> CscMatrix {
+        let mut e = entries.to_vec();
+        e.sort_by_key(|&(i, j, _)| (j, i));
+        let mut col_ptr = vec![0];
+        for j in 0..3 {
+            col_ptr.push(col_ptr[j] + e.iter().filter(|t| t.1 == j).count());
+        }
+        CscMatrix {
+            n: 3,
+            col_ptr,
+            row_idx: e.iter().map(|t| t.0).collect(),
+            values: e.iter().map(|t| t.2).collect(),
+        }
+    }
+
+    /// The symmetry check passes symmetric matrices (also with entries below its tolerance
+    /// that lack a transpose) and names the first pair that differs: a value, an entry above
+    /// the diagonal without its transpose, and one below.
+    #[test]
+    fn symmetry_check_names_the_asymmetric_pair() {
+        let names = [10, 11, 12];
+        let diag = [(0, 0, 4.0), (1, 1, 4.0), (2, 2, 4.0)];
+        let with = |extra: &[(usize, usize, f64)]| {
+            let mut e = diag.to_vec();
+            e.extend_from_slice(extra);
+            check_symmetric(&csc3(&e), 4.0, &names)
+        };
+        assert!(with(&[(0, 1, -1.0), (1, 0, -1.0), (0, 2, 0.5), (2, 0, 0.5)]).is_ok());
+        // 1e-12 < tol = 1e-10 · 4: negligible, with or without a transpose.
+        assert!(with(&[(0, 2, 1e-12)]).is_ok());
+        assert!(with(&[(2, 0, 1e-12)]).is_ok());
+        let message = |r: Result<()>| r.unwrap_err().to_string();
+        let value = message(with(&[(0, 1, -1.0), (1, 0, -2.0)]));
+        assert!(
+            value.contains("K[11,10] = -2e0 but K[10,11] = -1e0"),
+            "{value}"
+        );
+        let above = message(with(&[(0, 2, 0.5)]));
+        assert!(
+            above.contains("K[10,12] = 5e-1 but K[12,10] = 0e0"),
+            "{above}"
+        );
+        let below = message(with(&[(2, 1, 0.5)]));
+        assert!(
+            below.contains("K[12,11] = 5e-1 but K[11,12] = 0e0"),
+            "{below}"
+        );
+    }
+
     /// Dirichlet rows as the assembly leaves them (row reduced to its diagonal 7.0, column
     /// kept: a non-symmetric A) on the 6³ Laplacian with 2 components; only the first
     /// component selected, the second decoupled by zeroing the cross terms. The reduced solve
