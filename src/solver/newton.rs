@@ -974,37 +974,10 @@ mod tests {
     /// r = (atan x₀, 3 (x₁ − 1)) from (1.4, 0): Newton on atan overshoots from |x| > 1.39,
     /// so its residual grows by about 1 % per full step (|atan| 0.9505 → 0.9551 → 0.9671)
     /// while the linear part is solved in the first step (‖r‖ 3.147 → 0.9551).
-    struct AtanAndLine;
-
-    impl NonlinearSystem for AtanAndLine {
-        fn len(&self) -> usize {
-            2
-        }
-        fn evaluate(
-            &mut self,
-            x: &[f64],
-            r: &mut [f64],
-            jac: Option<&mut CscMatrix>,
-        ) -> Result<()> {
-            r[0] = x[0].atan();
-            r[1] = 3.0 * (x[1] - 1.0);
-            if let Some(j) = jac {
-                j.values[0] = 1.0 / (1.0 + x[0] * x[0]);
-                j.values[1] = 3.0;
-            }
-            Ok(())
-        }
-        fn jacobian_pattern(&self) -> CscMatrix {
-            CscMatrix {
-                n: 2,
-                col_ptr: vec![0, 1, 2],
-                row_idx: vec![0, 1],
-                values: vec![0.0; 2],
-            }
-        }
-        fn variable_scale(&self) -> Vec<f64> {
-            vec![1.0; 2]
-        }
+    fn atan_and_line() -> Decoupled {
+        Decoupled(vec![|x| (x.atan(), 1.0 / (1.0 + x * x)), |x| {
+            (3.0 * (x - 1.0), 3.0)
+        }])
     }
 
     #[test]
@@ -1018,9 +991,10 @@ mod tests {
                 linear_solver: LinearSolverChoice::Direct,
                 ..Default::default()
             };
-            let mut newton = Newton::new(&AtanAndLine, params);
+            let mut sys = atan_and_line();
+            let mut newton = Newton::new(&sys, params);
             let mut x = vec![1.4, 0.0];
-            assert!(newton.solve(&mut AtanAndLine, &mut x).is_err());
+            assert!(newton.solve(&mut sys, &mut x).is_err());
             newton.totals.backtracks
         };
         assert_eq!(backtracks(1), 1);
@@ -1032,43 +1006,47 @@ mod tests {
                 linear_solver: LinearSolverChoice::Direct,
                 ..Default::default()
             };
-            let mut newton = Newton::new(&AtanAndLine, params);
+            let mut sys = atan_and_line();
+            let mut newton = Newton::new(&sys, params);
             let mut x = vec![1.4, 0.0];
-            newton.solve(&mut AtanAndLine, &mut x).unwrap();
+            newton.solve(&mut sys, &mut x).unwrap();
             assert!(x[0].abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10, "{x:?}");
         }
     }
 
-    /// One scalar equation r(x), dr/dx for the watchdog tests.
-    struct Scalar(fn(f64) -> (f64, f64));
+    /// Decoupled scalar equations r_i(x_i) with their derivatives dr_i/dx_i.
+    struct Decoupled(Vec<fn(f64) -> (f64, f64)>);
 
-    impl NonlinearSystem for Scalar {
+    impl NonlinearSystem for Decoupled {
         fn len(&self) -> usize {
-            1
+            self.0.len()
         }
         fn evaluate(
             &mut self,
             x: &[f64],
             r: &mut [f64],
-            jac: Option<&mut CscMatrix>,
+            mut jac: Option<&mut CscMatrix>,
         ) -> Result<()> {
-            let (f, d) = (self.0)(x[0]);
-            r[0] = f;
-            if let Some(j) = jac {
-                j.values[0] = d;
+            for (i, f) in self.0.iter().enumerate() {
+                let (value, slope) = f(x[i]);
+                r[i] = value;
+                if let Some(j) = jac.as_deref_mut() {
+                    j.values[i] = slope;
+                }
             }
             Ok(())
         }
         fn jacobian_pattern(&self) -> CscMatrix {
+            let n = self.0.len();
             CscMatrix {
-                n: 1,
-                col_ptr: vec![0, 1],
-                row_idx: vec![0],
-                values: vec![0.0],
+                n,
+                col_ptr: (0..=n).collect(),
+                row_idx: (0..n).collect(),
+                values: vec![0.0; n],
             }
         }
         fn variable_scale(&self) -> Vec<f64> {
-            vec![1.0]
+            vec![1.0; self.0.len()]
         }
     }
 
@@ -1080,9 +1058,10 @@ mod tests {
             linear_solver: LinearSolverChoice::Direct,
             ..Default::default()
         };
-        let mut newton = Newton::new(&Scalar(r), params);
+        let mut sys = Decoupled(vec![r]);
+        let mut newton = Newton::new(&sys, params);
         let mut x = vec![x0];
-        newton.solve(&mut Scalar(r), &mut x).unwrap();
+        newton.solve(&mut sys, &mut x).unwrap();
         (
             x[0],
             newton.totals.backtracks,
