@@ -320,9 +320,6 @@ pub struct Newton {
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
     /// time in assembly and in linear solves, GMRES iterations, backtracks).
     pub totals: NewtonInfo,
-    /// Forcing term of the current outer GMRES of a coupled system
-    /// ([`NewtonParams::krylov_forcing_max`]).
-    forcing: f64,
 }
 
 fn norm_inf_scaled(v: &[f64], s: &[f64]) -> f64 {
@@ -384,7 +381,6 @@ impl Newton {
             jac_blocks,
             jac_rows32,
             totals: NewtonInfo::default(),
-            forcing: 0.0,
         }
     }
 
@@ -425,11 +421,19 @@ impl Newton {
         }
     }
 
-    /// Solve the scaled system `self.jac` dy = `rhs` into `dy` with the chosen strategy.
-    fn linear_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
+    /// Solve the scaled system `self.jac` dy = `rhs` into `dy` with the chosen strategy;
+    /// `forcing` is the adaptive tolerance of a coupled system's outer GMRES
+    /// ([`NewtonParams::krylov_forcing_max`]).
+    fn linear_solve(
+        &mut self,
+        rhs: &[f64],
+        dy: &mut [f64],
+        forcing: f64,
+        info: &mut NewtonInfo,
+    ) -> Result<()> {
         let n = rhs.len();
         if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
-            return self.block_solve(rhs, dy, info);
+            return self.block_solve(rhs, dy, forcing, info);
         }
         if self.cpr.is_some() {
             return self.cpr_solve(rhs, dy, info);
@@ -576,7 +580,13 @@ impl Newton {
 
     /// GMRES with the block preconditioner (mechanics / flow); refactorizes the flow block when
     /// GMRES degrades, both blocks if it fails, and falls back to the monolithic LU last.
-    fn block_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
+    fn block_solve(
+        &mut self,
+        rhs: &[f64],
+        dy: &mut [f64],
+        forcing: f64,
+        info: &mut NewtonInfo,
+    ) -> Result<()> {
         let n = rhs.len();
         let mut params = self.krylov_params();
         if self
@@ -589,7 +599,7 @@ impl Newton {
             // refreshed when GMRES needs many iterations, and a loose tolerance hides that:
             // on the shortened coupled run with `lagged-lu`, a forcing of 1e-4 let Newton
             // stall on directions from a stale LU (one GMRES iteration each) and reject a step.
-            params.rel_tol = params.rel_tol.max(self.forcing);
+            params.rel_tol = params.rel_tol.max(forcing);
         }
         for attempt in 0..3 {
             let block = self.block.as_mut().expect("block preconditioner");
@@ -741,7 +751,7 @@ impl Newton {
                 rhs[i] = -r[i] * self.row_scale[i];
             }
             let forcing_max = self.params.krylov_forcing_max;
-            self.forcing = match previous_forcing {
+            let forcing = match previous_forcing {
                 None => forcing_max,
                 Some((res_previous, eta_previous)) => {
                     let eta = 0.9 * (res_2 / res_previous).powi(2);
@@ -754,8 +764,8 @@ impl Newton {
                     eta.min(forcing_max)
                 }
             };
-            previous_forcing = Some((res_2, self.forcing));
-            self.linear_solve(&rhs, &mut dx, info)
+            previous_forcing = Some((res_2, forcing));
+            self.linear_solve(&rhs, &mut dx, forcing, info)
                 .map_err(|e| fail(it, e))?;
             info.linear_solver_seconds += clock.elapsed().as_secs_f64();
             for i in 0..n {
