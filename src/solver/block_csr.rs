@@ -157,19 +157,23 @@ impl BlockCsr {
 
     fn mul_vec_fixed<const B: usize>(&self, x: &[f64], y: &mut [f64]) {
         let b2 = B * B;
-        for i in 0..self.nb {
+        // Each row's blocks as one slice of columns zipped with one of values: no index
+        // arithmetic or bounds checks in the loop but the look-up of x.
+        for (i, yi) in y.chunks_exact_mut(B).enumerate().take(self.nb) {
+            let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
             let mut acc = [0.0; B];
-            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let j = self.col[p] as usize;
-                let blk = &self.values[p * b2..(p + 1) * b2];
-                let xj = &x[j * B..(j + 1) * B];
+            for (&j, blk) in self.col[s..e]
+                .iter()
+                .zip(self.values[s * b2..e * b2].chunks_exact(b2))
+            {
+                let xj = &x[j as usize * B..(j as usize + 1) * B];
                 for r in 0..B {
                     for c in 0..B {
                         acc[r] += blk[r * B + c] * xj[c];
                     }
                 }
             }
-            y[i * B..(i + 1) * B].copy_from_slice(&acc);
+            yi.copy_from_slice(&acc);
         }
     }
 
@@ -251,17 +255,24 @@ impl BlockColumn {
     }
 
     fn sub_mul_fixed<const B: usize>(&self, z: &[f64], y: &mut [f64]) {
-        for i in 0..self.row_ptr.len() - 1 {
+        for (i, yi) in y
+            .chunks_exact_mut(B)
+            .enumerate()
+            .take(self.row_ptr.len() - 1)
+        {
+            let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
             let mut acc = [0.0; B];
-            acc.copy_from_slice(&y[i * B..(i + 1) * B]);
-            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let zj = z[self.col[p] as usize];
-                let v = &self.values[p * B..(p + 1) * B];
+            acc.copy_from_slice(yi);
+            for (&j, v) in self.col[s..e]
+                .iter()
+                .zip(self.values[s * B..e * B].chunks_exact(B))
+            {
+                let zj = z[j as usize];
                 for r in 0..B {
                     acc[r] -= v[r] * zj;
                 }
             }
-            y[i * B..(i + 1) * B].copy_from_slice(&acc);
+            yi.copy_from_slice(&acc);
         }
     }
 

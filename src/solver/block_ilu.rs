@@ -297,36 +297,35 @@ impl BlockIlu0 {
     }
 
     /// Forward and backward sweeps for a block size known at compile time (the hot path).
+    /// The blocks of a row are visited as one slice of columns zipped with one slice of
+    /// values, so that the loop carries no index arithmetic and bounds checks beyond the
+    /// look-up of x (the sum is taken in the same order as by indexing, bitwise the same).
     fn sweeps<const B: usize>(&self, x: &mut [f64]) {
         let b2 = B * B;
         // Forward: y_i = b_i − Σ_{k<i} L_ik y_k (unit block diagonal).
         for i in 0..self.nb {
             let mut acc = [0.0; B];
             acc.copy_from_slice(&x[i * B..(i + 1) * B]);
-            for p in self.row_ptr[i]..self.diag[i] {
-                let k = self.col[p] as usize;
-                let blk = &self.values[p * b2..(p + 1) * b2];
-                for r in 0..B {
-                    for c in 0..B {
-                        acc[r] -= blk[r * B + c] * x[k * B + c];
-                    }
-                }
-            }
+            let range = self.row_ptr[i]..self.diag[i];
+            subtract_row::<B>(
+                &mut acc,
+                &self.col[range.clone()],
+                &self.values[range.start * b2..range.end * b2],
+                x,
+            );
             x[i * B..(i + 1) * B].copy_from_slice(&acc);
         }
         // Backward: x_i = U_ii⁻¹ (y_i − Σ_{j>i} U_ij x_j).
         for i in (0..self.nb).rev() {
             let mut acc = [0.0; B];
             acc.copy_from_slice(&x[i * B..(i + 1) * B]);
-            for p in self.diag[i] + 1..self.row_ptr[i + 1] {
-                let j = self.col[p] as usize;
-                let blk = &self.values[p * b2..(p + 1) * b2];
-                for r in 0..B {
-                    for c in 0..B {
-                        acc[r] -= blk[r * B + c] * x[j * B + c];
-                    }
-                }
-            }
+            let range = self.diag[i] + 1..self.row_ptr[i + 1];
+            subtract_row::<B>(
+                &mut acc,
+                &self.col[range.clone()],
+                &self.values[range.start * b2..range.end * b2],
+                x,
+            );
             let di = &self.dinv[i * b2..(i + 1) * b2];
             for r in 0..B {
                 let mut s = 0.0;
@@ -373,6 +372,20 @@ impl BlockIlu0 {
                     s += di[r * bs + c] * acc[c];
                 }
                 x[i * bs + r] = s;
+            }
+        }
+    }
+}
+
+/// acc ← acc − Σ_p A_p x_(cols p) for the row-major B×B blocks `blocks` (B² values each) in
+/// the columns `cols`, in the order of the blocks.
+#[inline(always)]
+fn subtract_row<const B: usize>(acc: &mut [f64; B], cols: &[u32], blocks: &[f64], x: &[f64]) {
+    for (&k, blk) in cols.iter().zip(blocks.chunks_exact(B * B)) {
+        let xk = &x[k as usize * B..(k as usize + 1) * B];
+        for r in 0..B {
+            for c in 0..B {
+                acc[r] -= blk[r * B + c] * xk[c];
             }
         }
     }
