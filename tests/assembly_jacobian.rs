@@ -200,16 +200,21 @@ fn check_with(
 /// path of meshes beyond the cache budget, which computes and scatters everything per cell:
 /// the same residual and Jacobian at a random state, up to round-off (the deformation
 /// entries sum s^β·G/Δt per cell on one path and multiply the summed G on the other: a few
-/// ulps of the row's largest entry, so 1e-12 of it).
+/// ulps of the row's largest entry, so 1e-12 of it). On perturbed meshes every cell keeps its
+/// own operator; on the plain box translated cells share one, bitwise the same numbers.
 #[test]
 fn cached_and_recomputed_mechanics_assemble_the_same_system() {
-    for (two_phase, stabilization) in [
-        (true, PressureStabilization::Off),
-        (false, PressureStabilization::Off),
-        (true, PressureStabilization::STANDARD),
+    // The unperturbed box: its cells are translated copies, whose operators the cache shares.
+    for (two_phase, stabilization, perturbed) in [
+        (true, PressureStabilization::Off, true),
+        (false, PressureStabilization::Off, true),
+        (true, PressureStabilization::STANDARD, true),
+        (true, PressureStabilization::Off, false),
     ] {
         let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
-        perturb_interior(&mut mesh, 0.2, 11);
+        if perturbed {
+            perturb_interior(&mut mesh, 0.2, 11);
+        }
         let geom = BoxGeometry::new(&mesh).unwrap();
         let prob = problem(Mechanics::Coupled, two_phase, None);
         let assemble = |cache_mechanics: bool| {
@@ -219,6 +224,17 @@ fn cached_and_recomputed_mechanics_assemble_the_same_system() {
                 ..AssemblyOptions::default()
             };
             let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
+            let kept = sys.distinct_mechanics_operators();
+            if !cache_mechanics {
+                assert_eq!(kept, 0);
+            } else if perturbed {
+                assert_eq!(kept, mesh.cells.len(), "perturbed cells share no operator");
+            } else {
+                assert!(
+                    kept < mesh.cells.len(),
+                    "{kept} operators for translated cells"
+                );
+            }
             let x = random_state(&mut sys, 5, true);
             let mut jac = sys.jacobian_pattern();
             let mut r = vec![0.0; sys.len()];
@@ -227,7 +243,7 @@ fn cached_and_recomputed_mechanics_assemble_the_same_system() {
         };
         let (r1, j1) = assemble(true);
         let (r2, j2) = assemble(false);
-        let label = format!("two_phase={two_phase} {stabilization:?}");
+        let label = format!("two_phase={two_phase} {stabilization:?} perturbed={perturbed}");
         // The residuals are computed the same way on both paths: bitwise equal.
         assert_eq!(r1, r2, "{label}: residuals differ");
         let mut row_max = vec![0.0f64; j1.n];

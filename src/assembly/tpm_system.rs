@@ -21,6 +21,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use super::dof_map::DofMap;
+use super::mechanics_cache::MechanicsCache;
 use super::mechanics_element::{MechanicsElement, NU};
 use super::sparsity::BlockPattern;
 use crate::error::{Error, Result};
@@ -237,9 +238,10 @@ pub struct TpmSystem<'a> {
     pub options: AssemblyOptions,
     pattern: BlockPattern,
     quadrature: Vec<Vec<QuadPoint>>,
-    /// The constant momentum/deformation operators per cell (empty when over the memory
-    /// budget [`MECHANICS_CACHE_BYTES`]: then computed at each assembly).
-    mechanics: Vec<MechanicsElement>,
+    /// The constant momentum/deformation operators of the cells, each distinct one stored once
+    /// (empty when over the memory budget [`MECHANICS_CACHE_BYTES`]: then computed at each
+    /// assembly).
+    mechanics: MechanicsCache,
     /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
     /// order), constant in a run: an assembly starts from them instead of zeros and scatters
     /// only the fluid rows. `None` without displacement unknowns, without the element cache
@@ -274,8 +276,9 @@ pub struct TpmSystem<'a> {
 }
 
 /// Memory budget of the cached element operators of the momentum balance [bytes]: 6 KiB per
-/// cell, so meshes up to about 350 000 cells keep them (2 GiB); larger ones recompute them at
-/// every assembly.
+/// distinct operator ([`MechanicsCache`]) and 4 bytes per cell, so meshes with up to about
+/// 350 000 distinct operators keep them (2 GiB); larger ones recompute them at every
+/// assembly.
 pub const MECHANICS_CACHE_BYTES: usize = 2 << 30;
 
 /// The values of per-cell results in cell order, or the error of the first failing cell.
@@ -328,19 +331,14 @@ impl<'a> TpmSystem<'a> {
         } else {
             Vec::new()
         };
-        let mechanics = if needs_quadrature
-            && options.cache_mechanics
-            && mesh.cells.len().saturating_mul(MechanicsElement::BYTES) <= MECHANICS_CACHE_BYTES
-        {
-            (0..mesh.cells.len())
-                .into_par_iter()
-                .map(|c| {
-                    let lame = problem.materials[mesh.material[c] as usize].lame;
-                    MechanicsElement::new(&quadrature[c], lame.mu_pa, lame.lambda_pa)
-                })
-                .collect()
+        let mechanics = if needs_quadrature && options.cache_mechanics {
+            MechanicsCache::build(mesh.cells.len(), MECHANICS_CACHE_BYTES, |c| {
+                let lame = problem.materials[mesh.material[c] as usize].lame;
+                MechanicsElement::new(&quadrature[c], lame.mu_pa, lame.lambda_pa)
+            })
+            .unwrap_or_default()
         } else {
-            Vec::new()
+            MechanicsCache::default()
         };
         let scv_quadrature = if problem.sources.is_some() {
             first_error(
@@ -453,6 +451,12 @@ impl<'a> TpmSystem<'a> {
             closure_calls: 0,
             element_buffers: (Vec::new(), Vec::new()),
         })
+    }
+
+    /// Distinct momentum element operators kept for the cells (0: not kept, computed at every
+    /// assembly; see [`MechanicsCache`]).
+    pub fn distinct_mechanics_operators(&self) -> usize {
+        self.mechanics.distinct_len()
     }
 
     /// True if unknown `dof` carries a Dirichlet condition.
@@ -943,14 +947,14 @@ fn assembly_batch_cells(nl: usize, want_j: bool) -> usize {
 fn momentum_jacobian_values(
     pattern: &BlockPattern,
     cells: &[[usize; 8]],
-    mechanics: &[MechanicsElement],
+    mechanics: &MechanicsCache,
     bs: usize,
     uo: usize,
     po: usize,
 ) -> Vec<f64> {
     let m = &pattern.matrix;
     let mut values = vec![0.0; m.values.len()];
-    for (e, (cell, me)) in cells.iter().zip(mechanics).enumerate() {
+    for (e, (cell, me)) in cells.iter().zip(mechanics.per_cell()).enumerate() {
         for b in 0..8 {
             for cj in 0..bs {
                 let col = cell[b] * bs + cj;
@@ -1000,7 +1004,7 @@ impl DeformationJacobian {
     fn new(
         pattern: &BlockPattern,
         cells: &[[usize; 8]],
-        mechanics: &[MechanicsElement],
+        mechanics: &MechanicsCache,
         dofs: &DofMap,
         uo: usize,
     ) -> Self {
@@ -1008,7 +1012,7 @@ impl DeformationJacobian {
         let bs = dofs.block;
         let rows: Vec<usize> = std::iter::once(dofs.p).chain(dofs.s).collect();
         let mut sum = vec![0.0; m.values.len()];
-        for (e, (cell, me)) in cells.iter().zip(mechanics).enumerate() {
+        for (e, (cell, me)) in cells.iter().zip(mechanics.per_cell()).enumerate() {
             for a in 0..8 {
                 for j in 0..NU {
                     let (b, k) = (j / 3, j % 3);
