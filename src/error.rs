@@ -114,3 +114,50 @@ impl std::error::Error for Error {
 
 /// Crate-wide result alias.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// The error of the lowest-numbered failing item of a parallel map, whichever the threads
+/// meet first, so that the error reported does not depend on the number of threads. Lets a
+/// parallel map write its results in place into the final vector (a placeholder where an item
+/// fails) instead of collecting a vector of `Result`s and copying it: at 262 144 cells the
+/// box geometry's 3.8 KB per cell made that two extra passes over 1 GB.
+#[derive(Debug, Default)]
+pub struct FirstError(std::sync::Mutex<Option<(usize, Error)>>);
+
+impl FirstError {
+    /// Keep `error` of item `item` if no lower item has failed.
+    pub fn record(&self, item: usize, error: Error) {
+        let mut first = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let lower = match first.as_ref() {
+            None => true,
+            Some((k, _)) => item < *k,
+        };
+        if lower {
+            *first = Some((item, error));
+        }
+    }
+
+    /// Ok when no item failed, else the error of the lowest failing item.
+    pub fn into_result(self) -> Result<()> {
+        match self.0.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            None => Ok(()),
+            Some((_, e)) => Err(e),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Whatever order the failures are recorded in, the lowest item's error is returned.
+    #[test]
+    fn first_error_keeps_the_lowest_item() {
+        let first = FirstError::default();
+        for k in [7, 3, 9, 3, 5] {
+            first.record(k, Error::numerical("item", format!("{k}")));
+        }
+        let e = first.into_result().unwrap_err();
+        assert_eq!(e.to_string(), "item failed: 3");
+        assert!(FirstError::default().into_result().is_ok());
+    }
+}

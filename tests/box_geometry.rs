@@ -206,3 +206,25 @@ fn inverted_cell_is_named() {
     let e = cell_quadrature(&m, 1, 2).unwrap_err().to_string();
     assert!(e.contains("cell 1"), "{e}");
 }
+
+/// With several bad cells the lowest-numbered one is named, whichever thread meets its cell
+/// first (the cells are set up in parallel): the same error on pools of 1 and 2 threads.
+#[test]
+fn the_first_of_several_inverted_cells_is_named() {
+    let mut m = structured_box([64, 1, 1], [64.0, 1.0, 1.0]).unwrap();
+    for bad in [40, 17, 63] {
+        let c = m.cells[bad];
+        m.cells[bad] = [c[4], c[5], c[6], c[7], c[0], c[1], c[2], c[3]];
+    }
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let e = pool
+            .install(|| BoxGeometry::new(&m))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cell 17 "), "{threads} threads: {e}");
+    }
+}

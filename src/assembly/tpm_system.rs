@@ -24,7 +24,7 @@ use super::dof_map::DofMap;
 use super::mechanics_cache::MechanicsCache;
 use super::mechanics_element::{MechanicsElement, NU};
 use super::sparsity::BlockPattern;
-use crate::error::{Error, Result};
+use crate::error::{Error, FirstError, Result};
 use crate::fe::box_geometry::BoxGeometry;
 use crate::fe::cell_quadrature::{cell_quadrature, QuadPoint};
 use crate::mesh::HexMesh;
@@ -91,7 +91,7 @@ struct ScvPoint {
 
 /// 2×2×2 Gauss points in each of the 8 sub-control volumes of cell `c` (each scv is an octant
 /// of the reference cube; math-reference §6.2 asks for at least 2×2 Gauss points per scv).
-fn scv_quadrature(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
+fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
     let x = mesh.cell_coords(c);
     let g = crate::fe::quadrature::gauss_legendre_01(2)?;
     let mut out = [[ScvPoint::default(); 8]; 8];
@@ -105,10 +105,14 @@ fn scv_quadrature(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
                         0.5 * (corner[1] + gy),
                         0.5 * (corner[2] + gz),
                     ];
-                    let (_, _, det) =
-                        crate::fe::q1::shape_and_gradients(&x, xi).ok_or_else(|| Error::Mesh {
+                    // det J alone (what `shape_and_gradients` checks and returns, without
+                    // the gradients it would compute for 64 points per cell).
+                    let det = crate::fe::q1::det3(&crate::fe::q1::jacobian(&x, xi));
+                    if det.is_nan() || det <= 0.0 || !det.is_finite() {
+                        return Err(Error::Mesh {
                             message: format!("cell {c} is inverted or degenerate"),
-                        })?;
+                        });
+                    }
                     out[a][k] = ScvPoint {
                         x: crate::fe::q1::map_point(&x, xi),
                         w: wx * wy * wz * 0.125 * det,
@@ -340,16 +344,21 @@ impl<'a> TpmSystem<'a> {
         } else {
             MechanicsCache::default()
         };
-        let scv_quadrature = if problem.sources.is_some() {
-            first_error(
-                (0..mesh.cells.len())
-                    .into_par_iter()
-                    .map(|c| scv_quadrature(mesh, c))
-                    .collect(),
-            )?
-        } else {
-            Vec::new()
-        };
+        // Written in place (2 KiB per cell; see [`FirstError`]).
+        let mut scv_quadrature = Vec::new();
+        if problem.sources.is_some() {
+            let bad = FirstError::default();
+            (0..mesh.cells.len())
+                .into_par_iter()
+                .map(|c| {
+                    scv_quadrature_of(mesh, c).unwrap_or_else(|e| {
+                        bad.record(c, e);
+                        [[ScvPoint::default(); 8]; 8]
+                    })
+                })
+                .collect_into_vec(&mut scv_quadrature);
+            bad.into_result()?;
+        }
         let mut is_fixed = vec![false; dofs.len()];
         let mut fixed = Vec::new();
         let mut injection = Vec::new();

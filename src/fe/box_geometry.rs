@@ -26,7 +26,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
 
 use super::q1;
-use crate::error::{Error, Result};
+use crate::error::{Error, FirstError, Result};
 use crate::mesh::HexMesh;
 
 /// Interior sub-control-volume face of a cell.
@@ -45,6 +45,16 @@ pub struct Scvf {
     /// Physical gradients of the 8 cell shape functions at `ip` [1/m].
     pub grad: [[f64; 3]; 8],
 }
+
+/// A face with all fields zero (a placeholder).
+const EMPTY_SCVF: Scvf = Scvf {
+    local: [0, 0],
+    area_normal: [0.0; 3],
+    area: 0.0,
+    ip: [0.0; 3],
+    shape: [0.0; 8],
+    grad: [[0.0; 3]; 8],
+};
 
 /// One corner quarter of a tagged boundary face, attached to the scv of `local_vertex`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,14 +166,7 @@ fn bad_cell(cell: usize, what: &str) -> Error {
 
 /// The 12 interior scvfs of a cell with corners `x` (cell index `cell` only for error messages).
 pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
-    let mut out = [Scvf {
-        local: [0, 0],
-        area_normal: [0.0; 3],
-        area: 0.0,
-        ip: [0.0; 3],
-        shape: [0.0; 8],
-        grad: [[0.0; 3]; 8],
-    }; 12];
+    let mut out = [EMPTY_SCVF; 12];
     let lattice = Lattice::new(x);
     for (k, &[i, j]) in q1::EDGES.iter().enumerate() {
         let a = q1::EDGE_AXIS[k];
@@ -273,31 +276,40 @@ impl BoxGeometry {
         // Per-cell geometry in parallel (pure functions of the cell's corners, collected in
         // cell order); the box volumes are then summed serially in cell order and the first
         // bad cell in cell order is reported, so nothing depends on the number of threads.
-        let per_cell: Vec<Result<([f64; 8], [Scvf; 12])>> = (0..nc)
+        // Written in place into the two vectors (3.8 KB of faces per cell: collecting
+        // `Result`s first and moving them over took two more passes over 1 GB at 64³ cells).
+        let bad = FirstError::default();
+        let mut scv_volume = Vec::new();
+        let mut scvf = Vec::new();
+        (0..nc)
             .into_par_iter()
             .map(|c| {
                 let x = mesh.cell_coords(c);
                 let det = q1::min_corner_det_j(&x);
-                if det.is_nan() || det <= 0.0 {
-                    return Err(Error::Mesh {
+                let faces = if det.is_nan() || det <= 0.0 {
+                    Err(Error::Mesh {
                         message: format!(
                             "cell {c} is inverted or degenerate (min det J = {det:e} m³)"
                         ),
-                    });
+                    })
+                } else {
+                    cell_scvfs(&x, c)
+                };
+                match faces {
+                    Ok(f) => (scv_volumes(&x), f),
+                    Err(e) => {
+                        bad.record(c, e);
+                        ([0.0; 8], [EMPTY_SCVF; 12])
+                    }
                 }
-                Ok((scv_volumes(&x), cell_scvfs(&x, c)?))
             })
-            .collect();
+            .unzip_into_vecs(&mut scv_volume, &mut scvf);
+        bad.into_result()?;
         let mut box_volume = vec![0.0; mesh.vertices.len()];
-        let mut scv_volume = Vec::with_capacity(nc);
-        let mut scvf = Vec::with_capacity(nc);
-        for (c, cell) in per_cell.into_iter().enumerate() {
-            let (v, f) = cell?;
+        for (cell, v) in mesh.cells.iter().zip(&scv_volume) {
             for k in 0..8 {
-                box_volume[mesh.cells[c][k]] += v[k];
+                box_volume[cell[k]] += v[k];
             }
-            scv_volume.push(v);
-            scvf.push(f);
         }
         let mut boundary_scvf = Vec::with_capacity(4 * mesh.boundary_faces.len());
         for bf in &mesh.boundary_faces {
