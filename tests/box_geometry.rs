@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
 
-use vertebrox::fe::box_geometry::face_quarters;
+use vertebrox::fe::box_geometry::{face_quarters, scvf_integration_point, scvf_shape};
 use vertebrox::fe::{cell_quadrature, BoxGeometry};
 use vertebrox::mesh::{perturb_interior, structured_box, HexMesh};
 
@@ -95,8 +95,9 @@ fn box_fluxes(m: &HexMesh, g: &BoxGeometry, v: impl Fn([f64; 3]) -> [f64; 3]) ->
     let mut flux = vec![0.0; m.vertices.len()];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     for c in 0..m.cells.len() {
-        for f in &g.scvf[c] {
-            let q = dot(v(f.ip), f.area_normal);
+        let x = m.cell_coords(c);
+        for (k, f) in g.scvf[c].iter().enumerate() {
+            let q = dot(v(scvf_integration_point(&x, k)), f.area_normal);
             flux[m.cells[c][f.local[0] as usize]] += q;
             flux[m.cells[c][f.local[1] as usize]] -= q;
         }
@@ -179,18 +180,19 @@ fn scvf_normals_point_from_first_to_second_vertex() {
     let m = perturbed_box([3, 3, 3], [1.0; 3], 9);
     let g = BoxGeometry::new(&m).unwrap();
     for c in 0..m.cells.len() {
-        for f in &g.scvf[c] {
+        let corners = m.cell_coords(c);
+        for (k, f) in g.scvf[c].iter().enumerate() {
             let xi = m.vertices[m.cells[c][f.local[0] as usize]];
             let xj = m.vertices[m.cells[c][f.local[1] as usize]];
             let d: f64 = (0..3).map(|a| f.area_normal[a] * (xj[a] - xi[a])).sum();
             assert!(d > 0.0, "cell {c} scvf {:?}", f.local);
             // ip shape values are a partition of unity and reproduce the ip position.
-            assert!((f.shape.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+            let shape = scvf_shape(k);
+            let ip = scvf_integration_point(&corners, k);
+            assert!((shape.iter().sum::<f64>() - 1.0).abs() < 1e-14);
             for a in 0..3 {
-                let x: f64 = (0..8)
-                    .map(|k| f.shape[k] * m.vertices[m.cells[c][k]][a])
-                    .sum();
-                assert!((x - f.ip[a]).abs() < 1e-14);
+                let x: f64 = (0..8).map(|v| shape[v] * corners[v][a]).sum();
+                assert!((x - ip[a]).abs() < 1e-14);
             }
         }
     }

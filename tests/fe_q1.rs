@@ -3,6 +3,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
 
+use vertebrox::fe::box_geometry::{scvf_integration_point, scvf_shape};
 use vertebrox::fe::{cell_quadrature, BoxGeometry, CellQuadratureCache};
 use vertebrox::mesh::{perturb_interior, structured_box, HexMesh};
 
@@ -43,9 +44,10 @@ fn linear_fields_exact_on_distorted_cells() {
                 assert!((gr[a] - grad[a]).abs() < 1e-12, "cell {c}: {gr:?}");
             }
         }
-        for s in &g.scvf[c] {
-            let (v, gr) = interp(&m, c, &f, &s.shape, &s.grad);
-            assert!((v - f(s.ip)).abs() < 1e-14);
+        let x = m.cell_coords(c);
+        for (k, s) in g.scvf[c].iter().enumerate() {
+            let (v, gr) = interp(&m, c, &f, &scvf_shape(k), &s.grad);
+            assert!((v - f(scvf_integration_point(&x, k))).abs() < 1e-14);
             for a in 0..3 {
                 assert!((gr[a] - grad[a]).abs() < 1e-12);
             }

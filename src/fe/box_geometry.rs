@@ -13,8 +13,8 @@
 //!   `∫ n dA` of the curved piece; hence every scv is closed (Σ ±A = 0) to round-off.
 //!   `area = |A|`, unit normal `A/|A|` (for a non-planar piece this is the area of its planar
 //!   projection, as in DuMux).
-//! - **integration point** (`ip`): the piece's **reference-space centre** mapped to physical
-//!   space, e.g. scvf 6 (edge 0–1) at `ξ = (½, ¼, ¼)`; shape values and the full Q1 gradients of
+//! - **integration point** ([`scvf_integration_point`]): the piece's **reference-space
+//!   centre** mapped to physical space, e.g. scvf 6 (edge 0–1) at `ξ = (½, ¼, ¼)`; shape values and the full Q1 gradients of
 //!   all 8 cell vertices are evaluated there (math-reference §5.2–5.3). On affine cells this is
 //!   the centroid of the piece, and the midpoint rule is exact for linear fields.
 //! - **scv volume**: `∫ det J` over the reference sub-cube with 2×2×2 Gauss points (exact:
@@ -38,12 +38,35 @@ pub struct Scvf {
     pub area_normal: [f64; 3],
     /// Area `|area_normal|` [m²].
     pub area: f64,
-    /// Integration point [m] (reference-space centre of the piece, mapped).
-    pub ip: [f64; 3],
-    /// Shape values of the 8 cell vertices at `ip`.
-    pub shape: [f64; 8],
-    /// Physical gradients of the 8 cell shape functions at `ip` [1/m].
+    /// Physical gradients of the 8 cell shape functions at the integration point [1/m]
+    /// ([`scvf_integration_point`]; the shape values there, the same in every cell, are
+    /// [`scvf_shape`]).
     pub grad: [[f64; 3]; 8],
+}
+
+/// Reference-space centre `ξ` of interior scvf `k` (the piece on edge k's mid-plane), e.g.
+/// `(½, ¼, ¼)` for scvf 6 (edge 0–1).
+pub fn scvf_reference_centre(k: usize) -> [f64; 3] {
+    let a = q1::EDGE_AXIS[k];
+    let (b, d) = ((a + 1) % 3, (a + 2) % 3);
+    let vi = q1::REF_VERTICES[q1::EDGES[k][0]];
+    let mut c = [0.5; 3];
+    c[b] = 0.5 * (vi[b] + 0.5);
+    c[d] = 0.5 * (vi[d] + 0.5);
+    c
+}
+
+/// Integration point [m] of interior scvf `k` of the cell with corners `x`: its reference
+/// centre mapped. Computed where needed rather than stored: the geometry of 64³ cells keeps
+/// 12 faces per cell, and each stored point and shape-value set added 88 of 320 bytes.
+pub fn scvf_integration_point(x: &[[f64; 3]; 8], k: usize) -> [f64; 3] {
+    q1::map_point(x, scvf_reference_centre(k))
+}
+
+/// Shape values of the 8 cell vertices at interior scvf `k`'s integration point (the same
+/// in every cell: they depend only on the reference centre).
+pub fn scvf_shape(k: usize) -> [f64; 8] {
+    q1::shape_values(scvf_reference_centre(k))
 }
 
 /// A face with all fields zero (a placeholder).
@@ -51,8 +74,6 @@ const EMPTY_SCVF: Scvf = Scvf {
     local: [0, 0],
     area_normal: [0.0; 3],
     area: 0.0,
-    ip: [0.0; 3],
-    shape: [0.0; 8],
     grad: [[0.0; 3]; 8],
 };
 
@@ -171,19 +192,14 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
     for (k, &[i, j]) in q1::EDGES.iter().enumerate() {
         let a = q1::EDGE_AXIS[k];
         let (b, d) = ((a + 1) % 3, (a + 2) % 3); // e_b × e_d = e_a: normal from i to j
-        let vi = q1::REF_VERTICES[i];
-        let mut c = [0.5; 3];
-        c[b] = 0.5 * (vi[b] + 0.5);
-        c[d] = 0.5 * (vi[d] + 0.5);
+        let c = scvf_reference_centre(k);
         let area_normal = quarter_vector_area(&lattice, c, b, d);
-        let (shape, grad, _) =
+        let (_, grad, _) =
             q1::shape_and_gradients(x, c).ok_or_else(|| bad_cell(cell, &format!("scvf {k}")))?;
         out[k] = Scvf {
             local: [i as u8, j as u8],
             area_normal,
             area: norm(area_normal),
-            ip: q1::map_point(x, c),
-            shape,
             grad,
         };
     }
@@ -354,8 +370,8 @@ mod tests {
             assert!((s.area_normal[a] - 0.25).abs() < 1e-15);
         }
         // Table centres: scvf 6 (edge 0–1) at (½, ¼, ¼), scvf 3 (Dune (3,7) = VTK (2,6)) at (¾, ¾, ½).
-        assert_eq!(f[6].ip, [0.5, 0.25, 0.25]);
-        assert_eq!(f[3].ip, [0.75, 0.75, 0.5]);
+        assert_eq!(scvf_integration_point(&x, 6), [0.5, 0.25, 0.25]);
+        assert_eq!(scvf_integration_point(&x, 3), [0.75, 0.75, 0.5]);
         for v in scv_volumes(&x) {
             assert!((v - 0.125).abs() < 1e-15);
         }
