@@ -201,7 +201,8 @@ fn check_with(
 /// the same residual and Jacobian at a random state, up to round-off (the deformation
 /// entries sum s^β·G/Δt per cell on one path and multiply the summed G on the other: a few
 /// ulps of the row's largest entry, so 1e-12 of it). On perturbed meshes every cell keeps its
-/// own operator; on the plain box translated cells share one, bitwise the same numbers.
+/// own operator; on the plain box translated cells share operators where theirs come out
+/// bitwise equal (fewer operators than cells), the same numbers either way.
 #[test]
 fn cached_and_recomputed_mechanics_assemble_the_same_system() {
     // The unperturbed box: its cells are translated copies, whose operators the cache shares.

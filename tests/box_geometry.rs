@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation
 
 use vertebrox::fe::box_geometry::{face_quarters, scvf_integration_point, scvf_shape};
-use vertebrox::fe::{cell_quadrature, BoxGeometry};
+use vertebrox::fe::{cell_quadrature, q1, BoxGeometry};
 use vertebrox::mesh::{perturb_interior, structured_box, HexMesh};
 
 fn perturbed_box(n: [usize; 3], size: [f64; 3], seed: u64) -> HexMesh {
@@ -180,20 +180,56 @@ fn scvf_normals_point_from_first_to_second_vertex() {
     let m = perturbed_box([3, 3, 3], [1.0; 3], 9);
     let g = BoxGeometry::new(&m).unwrap();
     for c in 0..m.cells.len() {
-        let corners = m.cell_coords(c);
         for (k, f) in g.scvf[c].iter().enumerate() {
             let xi = m.vertices[m.cells[c][f.local[0] as usize]];
             let xj = m.vertices[m.cells[c][f.local[1] as usize]];
             let d: f64 = (0..3).map(|a| f.area_normal[a] * (xj[a] - xi[a])).sum();
             assert!(d > 0.0, "cell {c} scvf {:?}", f.local);
-            // ip shape values are a partition of unity and reproduce the ip position.
-            let shape = scvf_shape(k);
-            let ip = scvf_integration_point(&corners, k);
-            assert!((shape.iter().sum::<f64>() - 1.0).abs() < 1e-14);
-            for a in 0..3 {
-                let x: f64 = (0..8).map(|v| shape[v] * corners[v][a]).sum();
-                assert!((x - ip[a]).abs() < 1e-14);
-            }
+            // ip shape values are a partition of unity.
+            assert!((scvf_shape(k).iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        }
+    }
+}
+
+/// On an affine (sheared, stretched) cell the integration point of each scvf is the centroid
+/// of its piece: the mean of the edge midpoint, the two face centres on the edge and the cell
+/// centre, computed from the vertex coordinates alone; and the shape values there reproduce
+/// that point.
+#[test]
+fn scvf_integration_points_are_piece_centroids_on_affine_cells() {
+    let m = structured_box([1, 1, 1], [1.0, 1.0, 1.0]).unwrap();
+    let affine = |p: [f64; 3]| {
+        [
+            0.3 + 2.0 * p[0] + 0.4 * p[1] - 0.2 * p[2],
+            -0.1 + 0.3 * p[0] + 1.5 * p[1] + 0.1 * p[2],
+            0.7 - 0.2 * p[0] + 0.25 * p[1] + 0.8 * p[2],
+        ]
+    };
+    let x: [[f64; 3]; 8] = std::array::from_fn(|k| affine(m.vertices[m.cells[0][k]]));
+    let mean = |ids: &[usize]| -> [f64; 3] {
+        std::array::from_fn(|a| ids.iter().map(|&v| x[v][a]).sum::<f64>() / ids.len() as f64)
+    };
+    let all: Vec<usize> = (0..8).collect();
+    for (k, &[i, j]) in q1::EDGES.iter().enumerate() {
+        // The two faces containing edge (i, j): the faces whose vertex lists hold both.
+        let faces: Vec<[usize; 4]> = q1::FACE_VERTICES
+            .iter()
+            .filter(|f| f.contains(&i) && f.contains(&j))
+            .copied()
+            .collect();
+        assert_eq!(faces.len(), 2, "edge {k}");
+        let pts = [mean(&[i, j]), mean(&faces[0]), mean(&faces[1]), mean(&all)];
+        let centroid: [f64; 3] =
+            std::array::from_fn(|a| pts.iter().map(|p| p[a]).sum::<f64>() / 4.0);
+        let ip = scvf_integration_point(&x, k);
+        let shape = scvf_shape(k);
+        for a in 0..3 {
+            assert!(
+                (ip[a] - centroid[a]).abs() < 1e-14,
+                "scvf {k}: {ip:?} vs {centroid:?}"
+            );
+            let from_shape: f64 = (0..8).map(|v| shape[v] * x[v][a]).sum();
+            assert!((from_shape - centroid[a]).abs() < 1e-14, "scvf {k}");
         }
     }
 }

@@ -27,8 +27,9 @@ pub struct MechanicsCache {
     of_cell: Vec<u32>,
 }
 
-/// A hash of the bits of an operator (FNV-1a over 64-bit words): equal operators have equal
-/// hashes; the stored operators with the same hash are then compared bit by bit.
+/// A hash of the bits of an operator (the FNV-1a recurrence applied to whole 64-bit words,
+/// not bytes): equal operators have equal hashes; the stored operators with the same hash are
+/// then compared bit by bit.
 fn bits_hash(e: &MechanicsElement) -> u64 {
     e.k.iter()
         .chain(&e.c)
@@ -50,7 +51,10 @@ impl MechanicsCache {
     /// The operators `element(c)` of cells `0..n_cells`, computed in parallel on the current
     /// rayon pool, or `None` once the distinct operators and the per-cell index would exceed
     /// `budget_bytes`. Operators are numbered in the order of their first cell, so the cache
-    /// does not depend on the number of threads.
+    /// does not depend on the number of threads. How many operators are distinct is known only
+    /// once they are computed: a mesh beyond the budget pays for computing (and briefly
+    /// holding) operators up to the budget before it gives up and its assemblies recompute
+    /// them. The budget counts the per-cell index (4 bytes per cell) besides the operators.
     pub fn build(
         n_cells: usize,
         budget_bytes: usize,

@@ -14,9 +14,10 @@
 //!   `area = |A|`, unit normal `A/|A|` (for a non-planar piece this is the area of its planar
 //!   projection, as in DuMux).
 //! - **integration point** ([`scvf_integration_point`]): the piece's **reference-space
-//!   centre** mapped to physical space, e.g. scvf 6 (edge 0–1) at `ξ = (½, ¼, ¼)`; shape values and the full Q1 gradients of
-//!   all 8 cell vertices are evaluated there (math-reference §5.2–5.3). On affine cells this is
-//!   the centroid of the piece, and the midpoint rule is exact for linear fields.
+//!   centre** mapped to physical space, e.g. scvf 6 (edge 0–1) at `ξ = (½, ¼, ¼)`; shape
+//!   values and the full Q1 gradients of all 8 cell vertices are evaluated there
+//!   (math-reference §5.2–5.3). On affine cells this is the centroid of the piece, and the
+//!   midpoint rule is exact for linear fields.
 //! - **scv volume**: `∫ det J` over the reference sub-cube with 2×2×2 Gauss points (exact:
 //!   det J of a trilinear map has degree ≤ 2 in each reference coordinate).
 //! - **boundary scvfs**: every tagged boundary face is split into 4 quarters, one per face
@@ -292,8 +293,9 @@ impl BoxGeometry {
         // Per-cell geometry in parallel (pure functions of the cell's corners, collected in
         // cell order); the box volumes are then summed serially in cell order and the first
         // bad cell in cell order is reported, so nothing depends on the number of threads.
-        // Written in place into the two vectors (3.8 KB of faces per cell: collecting
-        // `Result`s first and moving them over took two more passes over 1 GB at 64³ cells).
+        // Written in place into the two vectors (2.8 KB of faces per cell: collecting
+        // `Result`s first and moving them over took two more passes over all of them, 1 GB at
+        // 64³ cells when the faces still stored their integration points).
         let bad = FirstError::default();
         let mut scv_volume = Vec::new();
         let mut scvf = Vec::new();

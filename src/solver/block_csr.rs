@@ -157,9 +157,14 @@ impl BlockCsr {
 
     fn mul_vec_fixed<const B: usize>(&self, x: &[f64], y: &mut [f64]) {
         let b2 = B * B;
+        assert_eq!(
+            y.len(),
+            self.nb * B,
+            "block product: output of another size"
+        );
         // Each row's blocks as one slice of columns zipped with one of values: no index
         // arithmetic or bounds checks in the loop but the look-up of x.
-        for (i, yi) in y.chunks_exact_mut(B).enumerate().take(self.nb) {
+        for (i, yi) in y.chunks_exact_mut(B).enumerate() {
             let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
             let mut acc = [0.0; B];
             for (&j, blk) in self.col[s..e]
@@ -255,11 +260,13 @@ impl BlockColumn {
     }
 
     fn sub_mul_fixed<const B: usize>(&self, z: &[f64], y: &mut [f64]) {
-        for (i, yi) in y
-            .chunks_exact_mut(B)
-            .enumerate()
-            .take(self.row_ptr.len() - 1)
-        {
+        let rows = self.row_ptr.len() - 1;
+        assert_eq!(
+            y.len(),
+            rows * B,
+            "pressure-column update: output of another size"
+        );
+        for (i, yi) in y.chunks_exact_mut(B).enumerate() {
             let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
             let mut acc = [0.0; B];
             acc.copy_from_slice(yi);
