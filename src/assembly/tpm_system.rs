@@ -93,6 +93,7 @@ struct ScvPoint {
 /// of the reference cube; math-reference §6.2 asks for at least 2×2 Gauss points per scv).
 fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
     let x = mesh.cell_coords(c);
+    let edges = crate::fe::q1::CellEdges::new(&x);
     let g = crate::fe::quadrature::gauss_legendre_01(2)?;
     let mut out = [[ScvPoint::default(); 8]; 8];
     for (a, corner) in crate::fe::q1::REF_VERTICES.iter().enumerate() {
@@ -107,7 +108,7 @@ fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
                     ];
                     // det J alone (what `shape_and_gradients` checks and returns, without
                     // the gradients it would compute for 64 points per cell).
-                    let det = crate::fe::q1::det3(&crate::fe::q1::jacobian(&x, xi));
+                    let det = crate::fe::q1::det3(&edges.jacobian(xi));
                     if det.is_nan() || det <= 0.0 || !det.is_finite() {
                         return Err(Error::Mesh {
                             message: format!("cell {c} is inverted or degenerate"),

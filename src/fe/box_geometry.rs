@@ -190,13 +190,14 @@ fn bad_cell(cell: usize, what: &str) -> Error {
 pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
     let mut out = [EMPTY_SCVF; 12];
     let lattice = Lattice::new(x);
+    let edges = q1::CellEdges::new(x);
     for (k, &[i, j]) in q1::EDGES.iter().enumerate() {
         let a = q1::EDGE_AXIS[k];
         let (b, d) = ((a + 1) % 3, (a + 2) % 3); // e_b × e_d = e_a: normal from i to j
         let c = scvf_reference_centre(k);
         let area_normal = quarter_vector_area(&lattice, c, b, d);
-        let (_, grad, _) =
-            q1::shape_and_gradients(x, c).ok_or_else(|| bad_cell(cell, &format!("scvf {k}")))?;
+        let (_, grad, _) = q1::shape_and_gradients_on(&edges, c)
+            .ok_or_else(|| bad_cell(cell, &format!("scvf {k}")))?;
         out[k] = Scvf {
             local: [i as u8, j as u8],
             area_normal,
@@ -210,6 +211,7 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
 /// Sub-control volumes [m³] of a cell with corners `x`, per local vertex (2×2×2 Gauss per
 /// sub-cube, exact for the trilinear map).
 pub fn scv_volumes(x: &[[f64; 3]; 8]) -> [f64; 8] {
+    let edges = q1::CellEdges::new(x);
     let g = 0.5 / 3f64.sqrt(); // Gauss points of [0, ½]: ¼ ∓ (¼)/√3
     let pts = [0.25 - 0.5 * g, 0.25 + 0.5 * g];
     let mut v = [0.0; 8];
@@ -219,7 +221,7 @@ pub fn scv_volumes(x: &[[f64; 3]; 8]) -> [f64; 8] {
             for &py in &pts {
                 for &px in &pts {
                     let xi = [px + 0.5 * r[0], py + 0.5 * r[1], pz + 0.5 * r[2]];
-                    s += q1::det3(&q1::jacobian(x, xi));
+                    s += q1::det3(&edges.jacobian(xi));
                 }
             }
         }

@@ -37,10 +37,11 @@ pub fn cell_quadrature(
     }
     let rule = gauss_legendre_cube(points_per_direction)?;
     let x = mesh.cell_coords(cell);
+    let edges = q1::CellEdges::new(&x);
     rule.iter()
         .map(|&(xi, w)| {
             let (shape, grad, det) =
-                q1::shape_and_gradients(&x, xi).ok_or_else(|| Error::Mesh {
+                q1::shape_and_gradients_on(&edges, xi).ok_or_else(|| Error::Mesh {
                     message: format!(
                         "cell {cell}: det J ≤ 0 at reference point {xi:?} (inverted or degenerate)"
                     ),

@@ -128,27 +128,52 @@ pub fn map_point(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [f64; 3] {
 /// evaluated edge-wise: column d is the bilinear blend of the 4 edge vectors along axis d,
 /// e.g. `∂x/∂ξ = (1−η)(1−ζ)(x1−x0) + η(1−ζ)(x2−x3) + (1−η)ζ(x5−x4) + ηζ(x6−x7)`.
 pub fn jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [[f64; 3]; 3] {
-    let [s, t, u] = xi;
-    let (s0, t0, u0) = (1.0 - s, 1.0 - t, 1.0 - u);
-    let w = [
-        [t0 * u0, t * u0, t0 * u, t * u], // ξ-edges (0,1) (3,2) (4,5) (7,6)
-        [s0 * u0, s * u0, s0 * u, s * u], // η-edges (0,3) (1,2) (4,7) (5,6)
-        [s0 * t0, s * t0, s0 * t, s * t], // ζ-edges (0,4) (1,5) (3,7) (2,6)
-    ];
-    const E: [[[usize; 2]; 4]; 3] = [
-        [[0, 1], [3, 2], [4, 5], [7, 6]],
-        [[0, 3], [1, 2], [4, 7], [5, 6]],
-        [[0, 4], [1, 5], [3, 7], [2, 6]],
-    ];
-    let mut j = [[0.0; 3]; 3];
-    for d in 0..3 {
-        for (e, &[p, q]) in E[d].iter().enumerate() {
-            for a in 0..3 {
-                j[a][d] += w[d][e] * (x[q][a] - x[p][a]);
+    CellEdges::new(x).jacobian(xi)
+}
+
+/// The 12 edge vectors of a cell, by reference axis, in the order [`jacobian`] blends them:
+/// computed once for the many Jacobians of one cell (the set-up evaluates up to 150 per cell:
+/// 9 for the validity check, 64 for the scv volumes, 12 for the faces, 64 for the sources'
+/// quadrature). [`jacobian`] is this for a single point, so both give the same bits; before,
+/// every Jacobian recomputed the 36 differences.
+#[derive(Debug, Clone, Copy)]
+pub struct CellEdges([[[f64; 3]; 4]; 3]);
+
+impl CellEdges {
+    /// The edge vectors of the cell with corners `x`.
+    pub fn new(x: &[[f64; 3]; 8]) -> Self {
+        const E: [[[usize; 2]; 4]; 3] = [
+            [[0, 1], [3, 2], [4, 5], [7, 6]], // ξ-edges
+            [[0, 3], [1, 2], [4, 7], [5, 6]], // η-edges
+            [[0, 4], [1, 5], [3, 7], [2, 6]], // ζ-edges
+        ];
+        CellEdges(std::array::from_fn(|d| {
+            std::array::from_fn(|e| {
+                let [p, q] = E[d][e];
+                std::array::from_fn(|a| x[q][a] - x[p][a])
+            })
+        }))
+    }
+
+    /// The Jacobian at reference point `xi` ([`jacobian`]).
+    pub fn jacobian(&self, xi: [f64; 3]) -> [[f64; 3]; 3] {
+        let [s, t, u] = xi;
+        let (s0, t0, u0) = (1.0 - s, 1.0 - t, 1.0 - u);
+        let w = [
+            [t0 * u0, t * u0, t0 * u, t * u], // ξ-edges (0,1) (3,2) (4,5) (7,6)
+            [s0 * u0, s * u0, s0 * u, s * u], // η-edges (0,3) (1,2) (4,7) (5,6)
+            [s0 * t0, s * t0, s0 * t, s * t], // ζ-edges (0,4) (1,5) (3,7) (2,6)
+        ];
+        let mut j = [[0.0; 3]; 3];
+        for d in 0..3 {
+            for e in 0..4 {
+                for a in 0..3 {
+                    j[a][d] += w[d][e] * self.0[d][e][a];
+                }
             }
         }
+        j
     }
-    j
 }
 
 /// Determinant of a 3×3 matrix.
@@ -160,7 +185,11 @@ pub fn det3(m: &[[f64; 3]; 3]) -> f64 {
 
 /// `J^{−T}` and `det J` at reference point `xi`; `None` if `det J ≤ 0` (inverted or degenerate).
 pub fn inverse_transpose_jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> Option<([[f64; 3]; 3], f64)> {
-    let j = jacobian(x, xi);
+    inverse_transpose(jacobian(x, xi))
+}
+
+/// `J^{−T}` and `det J` of the Jacobian `j`; `None` if `det J ≤ 0` or not finite.
+fn inverse_transpose(j: [[f64; 3]; 3]) -> Option<([[f64; 3]; 3], f64)> {
     let det = det3(&j);
     if det.is_nan() || det <= 0.0 || !det.is_finite() {
         return None;
@@ -189,7 +218,15 @@ pub fn shape_and_gradients(
     x: &[[f64; 3]; 8],
     xi: [f64; 3],
 ) -> Option<([f64; 8], [[f64; 3]; 8], f64)> {
-    let (jit, det) = inverse_transpose_jacobian(x, xi)?;
+    shape_and_gradients_on(&CellEdges::new(x), xi)
+}
+
+/// [`shape_and_gradients`] from the cell's [`CellEdges`] (bitwise the same).
+pub fn shape_and_gradients_on(
+    edges: &CellEdges,
+    xi: [f64; 3],
+) -> Option<([f64; 8], [[f64; 3]; 8], f64)> {
+    let (jit, det) = inverse_transpose(edges.jacobian(xi))?;
     let n = shape_values(xi);
     let gr = shape_ref_gradients(xi);
     let mut g = [[0.0; 3]; 8];
@@ -204,9 +241,10 @@ pub fn shape_and_gradients(
 /// `det J` at the 8 corners and the centre of the cell: the minimum, used as the validity
 /// check of a cell (positive at all corners and the centre).
 pub fn min_corner_det_j(x: &[[f64; 3]; 8]) -> f64 {
-    let mut m = det3(&jacobian(x, [0.5, 0.5, 0.5]));
+    let edges = CellEdges::new(x);
+    let mut m = det3(&edges.jacobian([0.5, 0.5, 0.5]));
     for v in REF_VERTICES.iter() {
-        m = m.min(det3(&jacobian(x, *v)));
+        m = m.min(det3(&edges.jacobian(*v)));
     }
     m
 }
