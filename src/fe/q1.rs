@@ -132,10 +132,10 @@ pub fn jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [[f64; 3]; 3] {
 }
 
 /// The 12 edge vectors of a cell, by reference axis, in the order [`jacobian`] blends them:
-/// computed once for the many Jacobians of one cell (the set-up evaluates up to 150 per cell:
-/// 9 for the validity check, 64 for the scv volumes, 12 for the faces, 64 for the sources'
-/// quadrature). [`jacobian`] is this for a single point, so both give the same bits; before,
-/// every Jacobian recomputed the 36 differences.
+/// computed once by each set-up step that evaluates several Jacobians of one cell (9 in the
+/// validity check, 64 for the scv volumes, 12 for the faces, 8 for the cell quadrature, 64
+/// for the sources' quadrature) instead of for every Jacobian. [`jacobian`] is this for a
+/// single point, so both give the same bits.
 #[derive(Debug, Clone, Copy)]
 pub struct CellEdges([[[f64; 3]; 4]; 3]);
 
