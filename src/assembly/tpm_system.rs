@@ -108,12 +108,12 @@ fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
                     ];
                     // det J alone (what `shape_and_gradients` checks and returns, without
                     // the gradients it would compute for 64 points per cell).
-                    let det = crate::fe::q1::det3(&edges.jacobian(xi));
-                    if det.is_nan() || det <= 0.0 || !det.is_finite() {
-                        return Err(Error::Mesh {
-                            message: format!("cell {c} is inverted or degenerate"),
-                        });
-                    }
+                    let det =
+                        crate::fe::q1::positive_det(&edges.jacobian(xi)).ok_or_else(|| {
+                            Error::Mesh {
+                                message: format!("cell {c} is inverted or degenerate"),
+                            }
+                        })?;
                     out[a][k] = ScvPoint {
                         x: crate::fe::q1::map_point(&x, xi),
                         w: wx * wy * wz * 0.125 * det,
@@ -286,11 +286,6 @@ pub struct TpmSystem<'a> {
 /// assembly.
 pub const MECHANICS_CACHE_BYTES: usize = 2 << 30;
 
-/// The values of per-cell results in cell order, or the error of the first failing cell.
-fn first_error<T>(per_cell: Vec<Result<T>>) -> Result<Vec<T>> {
-    per_cell.into_iter().collect()
-}
-
 /// Vertices of the boundary faces carrying `tag` (via the per-corner boundary pieces).
 fn tag_vertices(geometry: &BoxGeometry, tag: u32, n_vertices: usize) -> Vec<usize> {
     let mut mark = vec![false; n_vertices];
@@ -324,18 +319,22 @@ impl<'a> TpmSystem<'a> {
         }
         let pattern = BlockPattern::new(mesh, dofs.block);
         let needs_quadrature = dofs.u.is_some();
-        // Per-cell set-up in parallel; collected in cell order, the first failing cell in
-        // cell order reported (independent of the number of threads).
-        let quadrature = if needs_quadrature {
-            first_error(
-                (0..mesh.cells.len())
-                    .into_par_iter()
-                    .map(|c| cell_quadrature(mesh, c, 2))
-                    .collect(),
-            )?
-        } else {
-            Vec::new()
-        };
+        // Per-cell set-up in parallel, written in cell order, the first failing cell in cell
+        // order reported (independent of the number of threads; see [`FirstError`]).
+        let mut quadrature = Vec::new();
+        if needs_quadrature {
+            let bad = FirstError::default();
+            (0..mesh.cells.len())
+                .into_par_iter()
+                .map(|c| {
+                    cell_quadrature(mesh, c, 2).unwrap_or_else(|e| {
+                        bad.record(c, e);
+                        Vec::new()
+                    })
+                })
+                .collect_into_vec(&mut quadrature);
+            bad.into_result()?;
+        }
         let mechanics = if needs_quadrature && options.cache_mechanics {
             MechanicsCache::build(mesh.cells.len(), MECHANICS_CACHE_BYTES, |c| {
                 let lame = problem.materials[mesh.material[c] as usize].lame;

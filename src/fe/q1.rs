@@ -188,12 +188,16 @@ pub fn inverse_transpose_jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> Option<([[
     inverse_transpose(jacobian(x, xi))
 }
 
+/// `det J` of the Jacobian `j` when it is positive and finite (`None`: the map is inverted or
+/// degenerate there).
+pub fn positive_det(j: &[[f64; 3]; 3]) -> Option<f64> {
+    let det = det3(j);
+    (det > 0.0 && det.is_finite()).then_some(det)
+}
+
 /// `J^{−T}` and `det J` of the Jacobian `j`; `None` if `det J ≤ 0` or not finite.
 fn inverse_transpose(j: [[f64; 3]; 3]) -> Option<([[f64; 3]; 3], f64)> {
-    let det = det3(&j);
-    if det.is_nan() || det <= 0.0 || !det.is_finite() {
-        return None;
-    }
+    let det = positive_det(&j)?;
     // inverse = adj / det; J^{-T}_{ab} = (J^{-1})_{ba} = cof(J)_{ab} / det.
     let mut cof = [[0.0; 3]; 3];
     for a in 0..3 {
