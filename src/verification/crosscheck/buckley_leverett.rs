@@ -28,7 +28,7 @@ use super::{get_f64, get_rows, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
 use crate::fe::BoxGeometry;
-use crate::mesh::column;
+use crate::mesh::column::{column, station_vertex};
 use crate::physics::brooks_corey::BrooksCorey;
 use crate::physics::flux_closure::FluidLaw;
 use crate::physics::hooke::LameParameters;
@@ -262,9 +262,14 @@ pub fn solve_with(n: usize, watchdog_steps: u32, predictor: Predictor) -> Result
         |_, _, _| Ok(()),
     )?;
     let wall = t0.elapsed().as_secs_f64();
-    // Stations: the vertices with y = z = 0 (structured_box numbering i + (n+1)(j + 2k)).
+    // Stations: the column's vertices on the axis y = z = 0.
     let s_c = (0..=n)
-        .map(|i| 1.0 - x[sys.dofs.index(i, Field::Saturation).expect("two-phase")])
+        .map(|i| {
+            1.0 - x[sys
+                .dofs
+                .index(station_vertex(i), Field::Saturation)
+                .expect("two-phase")]
+        })
         .collect();
     Ok(ColumnRun {
         cement_saturation: s_c,

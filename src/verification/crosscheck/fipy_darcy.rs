@@ -17,7 +17,7 @@ use super::{get_f64, get_rows, write_json, ReferenceRun};
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
 use crate::fe::BoxGeometry;
-use crate::mesh::column;
+use crate::mesh::column::{column, station_vertex};
 use crate::physics::flux_closure::FluidLaw;
 use crate::physics::hooke::LameParameters;
 use crate::problem::{
@@ -128,9 +128,14 @@ pub fn solve(n: usize) -> Result<(Vec<f64>, f64)> {
     let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
     let x = super::solve_steady(&mut sys)?;
     let wall = t0.elapsed().as_secs_f64();
-    // Stations: vertices i (y = z = 0) of the structured column.
+    // Stations: the column's vertices on the axis y = z = 0.
     let p = (0..=n)
-        .map(|i| x[sys.dofs.index(i, Field::Pressure).expect("pressure")])
+        .map(|i| {
+            x[sys
+                .dofs
+                .index(station_vertex(i), Field::Pressure)
+                .expect("pressure")]
+        })
         .collect();
     Ok((p, wall))
 }
