@@ -121,13 +121,14 @@ pub struct NewtonParams {
     /// verified path of the scenarios); the Buckley–Leverett column runs use 8.
     pub watchdog_steps: u32,
     /// Linear solves: `cpr` (default: GMRES preconditioned by the two-stage CPR preconditioner
-    /// of the flow unknowns, refreshed only when GMRES needs more than
-    /// `refactor_krylov_iterations`; inside the mechanics/flow block preconditioner for
-    /// coupled systems, where it is refreshed at every Newton iteration),
+    /// of the flow unknowns, set up at every Newton iteration; inside the mechanics/flow block
+    /// preconditioner for coupled systems),
     /// `lagged-lu` (the same with a sparse LU of the flow unknowns instead of CPR) or `direct`
     /// (a new LU of the whole system every iteration).
     pub linear_solver: LinearSolverChoice,
-    /// GMRES iterations above which the next iteration refactorizes (lagged-lu).
+    /// GMRES iterations above which the next iteration refactorizes (`lagged-lu`, alone or as
+    /// the flow stage of coupled systems); three times this is the GMRES restart length and
+    /// iteration limit of every preconditioned strategy.
     pub refactor_krylov_iterations: usize,
     /// GMRES relative tolerance of the preconditioned strategies: the inexact-Newton forcing
     /// term, and the floor of the adaptive one of coupled systems
@@ -523,59 +524,49 @@ impl Newton {
         Ok(())
     }
 
-    /// GMRES with the CPR preconditioner, refactorized at the start of a solve, when GMRES
-    /// degrades and when it fails; when it fails with a fresh set-up, the CPR switches to its
-    /// exact pressure stage for good; the monolithic LU is the last resort.
+    /// GMRES with the CPR preconditioner, set up afresh for every solve (its set-up costs a
+    /// few GMRES iterations, and a lagged one needed up to ten iterations more after a
+    /// saturation front moved: refreshing at every Newton iteration instead of after more
+    /// than `refactor_krylov_iterations` GMRES iterations took the rigid benchmark from 519
+    /// Newton and 4988 GMRES iterations to 516 and 4874, and the Buckley–Leverett column at
+    /// 800 cells, where block ILU(0) is the exact LU, from 17.3–19.4 to 14.2–14.5 s in
+    /// alternating runs). When GMRES fails, the CPR switches to its exact pressure stage for
+    /// good; the monolithic LU is the last resort.
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
-        let n = rhs.len();
         let params = self.krylov_params();
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
         jac_blocks.fill(&self.jac);
-        for attempt in 0..3 {
-            if self.lu_row_scale.is_empty() || self.refactor_next || attempt > 0 {
-                let cpr = self.cpr.as_mut().expect("CPR preconditioner");
-                if attempt == 2 {
-                    // GMRES failed even with a fresh ILU(0) pressure stage (a long, thin
-                    // domain, where ILU(0) of the pressure Laplacian is weak): use the exact
-                    // pressure stage from now on, before the monolithic LU.
-                    if cpr.pressure_stage() == PressureStage::Direct {
-                        break;
-                    }
-                    cpr.set_pressure_stage(PressureStage::Direct);
-                }
-                let jac_blocks = self.jac_blocks.as_ref().expect("block rows with CPR");
-                if cpr.factor(jac_blocks, &self.row_scale).is_err() {
+        for attempt in 0..2 {
+            let cpr = self.cpr.as_mut().expect("CPR preconditioner");
+            if attempt == 1 {
+                // GMRES failed with the ILU(0) pressure stage (a long, thin domain, where
+                // ILU(0) of the pressure Laplacian is weak): use the exact pressure stage from
+                // now on, before the monolithic LU.
+                if cpr.pressure_stage() == PressureStage::Direct {
                     break;
                 }
-                self.lu_row_scale.clone_from(&self.row_scale);
-                self.refactor_next = false;
-                info.factorizations += 1;
+                cpr.set_pressure_stage(PressureStage::Direct);
             }
-            let ratio = self.lagged_ratio();
+            let jac_blocks = self.jac_blocks.as_ref().expect("block rows with CPR");
+            if cpr.factor(jac_blocks, &self.row_scale).is_err() {
+                break;
+            }
+            info.factorizations += 1;
             let cpr = self.cpr.as_ref().expect("CPR preconditioner");
-            let jac = self.jac_blocks.as_ref().expect("block rows with CPR");
-            let mut scaled = vec![0.0; n];
             let result = gmres(
-                n,
+                rhs.len(),
                 rhs,
                 dy,
                 &params,
-                |v, out| jac.mul_vec(v, out),
-                |v, out| {
-                    for i in 0..n {
-                        scaled[i] = v[i] * ratio[i];
-                    }
-                    cpr.apply(&scaled, out)
-                },
+                |v, out| jac_blocks.mul_vec(v, out),
+                |v, out| cpr.apply(v, out),
             );
             if let Ok(g) = result {
-                self.record_krylov(g, info);
+                info.krylov_iterations += g.iterations as u32;
                 return Ok(());
             }
         }
-        self.monolithic_solve(rhs, dy, info)?;
-        self.refactor_next = true;
-        Ok(())
+        self.monolithic_solve(rhs, dy, info)
     }
 
     /// GMRES with the block preconditioner (mechanics / flow); refactorizes the flow block when
@@ -641,7 +632,7 @@ impl Newton {
                     info.krylov_iterations += g.iterations as u32;
                     // The CPR of the flow block is rebuilt for every Newton iteration. Reusing
                     // it until an inner solve needs more than `refactor_krylov_iterations`
-                    // (as the uncoupled CPR strategy does) lets a stale CPR stall inner solves
+                    // (as the uncoupled CPR strategy once did) lets a stale CPR stall inner solves
                     // at their iteration limit, and then the outer iteration needs 3 to 17
                     // steps, each with an elasticity solve: on the foam benchmark 39 of 496
                     // linear solves did. Rebuilt every time: outer 2 in every solve, GMRES
