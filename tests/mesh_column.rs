@@ -1,15 +1,15 @@
 //! The column's station-by-station vertex numbering makes block ILU(0) exact (`mesh::column`).
 //!
 //! Every vertex of the column couples only with the vertices of its own and the two
-//! neighbouring stations, all of which couple with each other. In station order the vertex
-//! graph is block tridiagonal with full blocks, so Gaussian elimination creates no entry outside
-//! the pattern and ILU(0) is the exact LU. Checked on a matrix with the pattern of a two-phase
-//! Jacobian (2×2 blocks) and random, diagonally dominant values: with the column, ILU(0)⁻¹ A x
-//! returns x to round-off (exact LU of a well-conditioned matrix: relative error ~1e-15, 1e-12
-//! asserted); with the x-fastest numbering of `structured_box([n, 1, 1], …)`, the same mesh,
-//! the fill ILU(0) drops is first order in the off-diagonal/diagonal ratio (at most 0.5/15.5
-//! here), so the error is well above round-off (measured 4.5e-3, against 1.0e-15 for the
-//! column; > 1e-6 asserted).
+//! neighbouring stations, and the vertices of two adjacent stations all couple with each
+//! other. In station order the vertex graph is block tridiagonal with full blocks, so Gaussian
+//! elimination creates no entry outside the pattern and ILU(0) is the exact LU. Checked on a
+//! matrix with the pattern of a two-phase Jacobian (2×2 blocks) and random, diagonally dominant
+//! values: with the column, ILU(0)⁻¹ A x returns x to round-off (exact LU of a well-conditioned
+//! matrix: relative error ~1e-15, 1e-12 asserted); with the x-fastest numbering of
+//! `structured_box([n, 1, 1], …)`, the same mesh, each fill entry ILU(0) drops is of the order
+//! (off-diagonal)²/pivot (0.5²/15.5 ≈ 0.016 at most here), so the error is well above
+//! round-off (measured 4.5e-3, against 1.0e-15 for the column; > 1e-6 asserted).
 
 use vertebrox::assembly::sparsity::BlockPattern;
 use vertebrox::mesh::{column, structured_box, HexMesh, SplitMix64};

@@ -12,9 +12,10 @@ use crate::error::{Error, Result};
 /// Cells are those of [`structured_box`] (cell `i` spans `[i h, (i+1) h]`), but the vertices
 /// are numbered station by station: vertex `(i, j, k)` (at x = i h, y = j W, z = k W) has id
 /// `4 i + j + 2 k`, so [`station_vertex`]`(i) = 4 i` lies on the axis y = z = 0. Every vertex
-/// couples only with the eight vertices of its own and the neighbouring stations, so the
-/// block pattern is block tridiagonal in this order and block ILU(0) of a flow Jacobian on it
-/// is its exact LU (no fill falls outside the pattern): with the box's x-fastest order the
+/// couples only with the (up to twelve) vertices of its own and the two neighbouring stations,
+/// and the vertices of two adjacent stations all couple with each other, so the block pattern
+/// is block tridiagonal with full blocks in this order and block ILU(0) of a flow Jacobian on
+/// it is its exact LU (no fill falls outside the pattern): with the box's x-fastest order the
 /// CPR-GMRES of the Buckley–Leverett column took 1.4× the wall time (800 cells, the same
 /// Newton iterations).
 pub fn column(n: usize, length_m: f64, width_m: f64) -> Result<HexMesh> {

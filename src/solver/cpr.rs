@@ -50,7 +50,7 @@ pub enum PressureStage {
     Direct,
 }
 
-/// The CPR preconditioner with its (lagged) factorizations.
+/// The CPR preconditioner with its factorizations (set up by [`Cpr::factor`]).
 #[derive(Debug)]
 pub struct Cpr {
     bs: usize,

@@ -164,8 +164,8 @@ pub enum LinearSolverChoice {
     Direct,
     /// GMRES with the last sparse LU as preconditioner; refactorized when it degrades.
     LaggedLu,
-    /// GMRES with the two-stage CPR preconditioner of the flow unknowns (exact pressure
-    /// solve, block ILU(0)); for coupled systems inside the mechanics/flow block
+    /// GMRES with the two-stage CPR preconditioner of the flow unknowns (ILU(0) or exact
+    /// pressure stage, block ILU(0)); for coupled systems inside the mechanics/flow block
     /// preconditioner. Falls back to the LU strategies when the system has one fluid.
     Cpr,
 }
@@ -209,7 +209,8 @@ pub struct NewtonInfo {
     pub linear_solver_seconds: f64,
     /// LU factorizations in this solve.
     pub factorizations: u32,
-    /// GMRES iterations in this solve (lagged-lu strategy).
+    /// GMRES iterations in this solve (every GMRES strategy; inner and outer ones of coupled
+    /// systems with CPR).
     pub krylov_iterations: u32,
     /// Returns to the start of unsuccessful watchdog steps.
     pub watchdog_returns: u32,
@@ -529,9 +530,10 @@ impl Newton {
     /// saturation front moved: refreshing at every Newton iteration instead of after more
     /// than `refactor_krylov_iterations` GMRES iterations took the rigid benchmark from 519
     /// Newton and 4988 GMRES iterations to 516 and 4874, and the Buckley–Leverett column at
-    /// 800 cells, where block ILU(0) is the exact LU, from 17.3–19.4 to 14.2–14.5 s in
-    /// alternating runs). When GMRES fails, the CPR switches to its exact pressure stage for
-    /// good; the monolithic LU is the last resort.
+    /// 800 cells, where block ILU(0) is the exact LU in the column's station order, from
+    /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
+    /// the CPR switches to its exact pressure stage for good; the monolithic LU is the last
+    /// resort.
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let params = self.krylov_params();
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
@@ -539,9 +541,10 @@ impl Newton {
         for attempt in 0..2 {
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
             if attempt == 1 {
-                // GMRES failed with the ILU(0) pressure stage (a long, thin domain, where
-                // ILU(0) of the pressure Laplacian is weak): use the exact pressure stage from
-                // now on, before the monolithic LU.
+                // GMRES failed with the ILU(0) pressure stage (for instance a long, thin
+                // domain numbered across its length, where ILU(0) of the pressure Laplacian
+                // drops much fill): use the exact pressure stage from now on, before the
+                // monolithic LU.
                 if cpr.pressure_stage() == PressureStage::Direct {
                     break;
                 }

@@ -260,7 +260,7 @@ pub fn run_level_cfl(setup: &BlSetup, n: usize, cfl: f64) -> Result<BlLevel> {
         Ok((x, sys.dofs))
     })?;
     let s = vertex_field(&dofs, &x, Field::Saturation).expect("two-phase");
-    // Stations: vertex i along x has x = i h; mean of its 4 vertices.
+    // Stations: station i has x = i h; mean of its 4 vertices.
     let mut sum = vec![0.0; n + 1];
     let mut cnt = vec![0usize; n + 1];
     let station = |v: usize| ((mesh.vertices[v][0] / h).round() as usize).min(n);
