@@ -43,13 +43,78 @@ pub struct BlockIlu0 {
 
 /// Invert the dense row-major `bs`×`bs` matrix `a` into `inv` by Gauss–Jordan elimination with
 /// partial pivoting. Returns false when a pivot is zero or not finite relative to the matrix.
+///
+/// Block sizes 1 to 5 (those of the systems: pressure, flow, displacement and coupled blocks)
+/// run a copy compiled for their size on the stack; the arithmetic is the same operations in
+/// the same order for every size. The factorizations invert one block per vertex: on the
+/// Buckley–Leverett column the run-time version with its heap copy took 5–6 % of the samples.
 pub fn invert_small(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
-    let mut m = a.to_vec();
+    match bs {
+        1 => invert_fixed::<1>(a, inv),
+        2 => invert_fixed::<2>(a, inv),
+        3 => invert_fixed::<3>(a, inv),
+        4 => invert_fixed::<4>(a, inv),
+        5 => invert_fixed::<5>(a, inv),
+        _ => invert_any(a, inv, bs),
+    }
+}
+
+/// [`invert_small`] for a block size known at compile time.
+fn invert_fixed<const B: usize>(a: &[f64], inv: &mut [f64]) -> bool {
+    let mut m = [[0.0f64; B]; B];
+    for (r, row) in m.iter_mut().enumerate() {
+        row.copy_from_slice(&a[r * B..(r + 1) * B]);
+    }
+    inv.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..B {
+        inv[i * B + i] = 1.0;
+    }
+    let scale = a[..B * B].iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for c in 0..B {
+        let piv = (c..B)
+            .max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs()))
+            .expect("non-empty range");
+        let pivot = m[piv][c].abs();
+        if pivot.is_nan() || pivot <= 1e-14 * scale {
+            return false;
+        }
+        if piv != c {
+            m.swap(c, piv);
+            for k in 0..B {
+                inv.swap(c * B + k, piv * B + k);
+            }
+        }
+        let d = 1.0 / m[c][c];
+        for k in 0..B {
+            m[c][k] *= d;
+            inv[c * B + k] *= d;
+        }
+        for r in 0..B {
+            if r != c {
+                let f = m[r][c];
+                if f != 0.0 {
+                    for k in 0..B {
+                        m[r][k] -= f * m[c][k];
+                        inv[r * B + k] -= f * inv[c * B + k];
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
+/// [`invert_small`] for any block size.
+fn invert_any(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
+    let mut m = a[..bs * bs].to_vec();
     inv.iter_mut().for_each(|v| *v = 0.0);
     for i in 0..bs {
         inv[i * bs + i] = 1.0;
     }
-    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let scale = a[..bs * bs].iter().fold(0.0f64, |s, v| s.max(v.abs()));
     if !(scale > 0.0 && scale.is_finite()) {
         return false;
     }
@@ -483,6 +548,32 @@ mod tests {
         let mut ilu = BlockIlu0::new(&a, 2);
         let e = ilu.factor(&a).unwrap_err();
         assert!(e.to_string().contains("singular diagonal block"), "{e}");
+    }
+
+    #[test]
+    fn fixed_size_inverses_equal_the_general_one_bitwise() {
+        // The copies compiled per block size do the same operations in the same order, so
+        // they must agree to the bit, including the row swaps of partial pivoting (a small
+        // leading entry forces them) and the refusal of a singular block.
+        let mut rng = crate::mesh::SplitMix64::new(11);
+        for bs in 1..=5 {
+            for trial in 0..50 {
+                let mut a: Vec<f64> = (0..bs * bs).map(|_| rng.next_symmetric()).collect();
+                if trial % 5 == 0 {
+                    a[0] *= 1e-3;
+                }
+                if trial == 7 && bs > 1 {
+                    let (r0, r1) = a.split_at_mut(bs);
+                    r1[..bs].copy_from_slice(r0); // two equal rows
+                }
+                let (mut fixed, mut any) = (vec![0.0; bs * bs], vec![0.0; bs * bs]);
+                let ok = invert_small(&a, &mut fixed, bs);
+                assert_eq!(ok, invert_any(&a, &mut any, bs), "bs {bs} trial {trial}");
+                assert!(ok || (trial == 7 && bs > 1), "bs {bs} trial {trial}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fixed), bits(&any), "bs {bs} trial {trial}");
+            }
+        }
     }
 
     #[test]
