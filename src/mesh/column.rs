@@ -56,7 +56,7 @@ pub fn column(n: usize, length_m: f64, width_m: f64) -> Result<HexMesh> {
     Ok(mesh)
 }
 
-/// Id of the vertex of station `i` (x = i h) on the axis y = z = 0 of a [`column`].
+/// Id of the vertex of station `i` (x = i h) on the axis y = z = 0 of a [`column()`].
 pub fn station_vertex(i: usize) -> usize {
     4 * i
 }
