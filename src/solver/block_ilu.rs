@@ -39,6 +39,8 @@ pub struct BlockIlu0 {
     /// with the look-ups and 2.3–2.6 ms with the schedule.
     update_ptr: Vec<usize>,
     updates: Vec<(u32, u32)>,
+    /// No update of the elimination falls outside the pattern (see [`Self::is_exact`]).
+    exact: bool,
 }
 
 /// Invert the dense row-major `bs`×`bs` matrix `a` into `inv` by Gauss–Jordan elimination with
@@ -182,6 +184,7 @@ impl BlockIlu0 {
         let col_of = |p: usize| col[p] as usize;
         let mut update_ptr = vec![0; col.len() + 1];
         let mut updates = Vec::new();
+        let mut exact = true;
         for i in 0..nb {
             for p in row_ptr[i]..row_ptr[i + 1] {
                 where_in_row[col_of(p)] = p;
@@ -193,6 +196,8 @@ impl BlockIlu0 {
                         let t = where_in_row[col_of(q)];
                         if t != usize::MAX {
                             updates.push((q as u32, t as u32));
+                        } else {
+                            exact = false; // fill entry (i, j) dropped
                         }
                     }
                 }
@@ -213,7 +218,16 @@ impl BlockIlu0 {
             col,
             diag,
             map: Vec::new(),
+            exact,
         }
+    }
+
+    /// True when Gaussian elimination creates no entry outside the block pattern, so the
+    /// factors are the exact block LU of the matrix (no pivoting between block rows): for a
+    /// block-tridiagonal pattern with full blocks, such as a column numbered station by station
+    /// (`mesh::column`). Decided by the pattern alone, at construction.
+    pub fn is_exact(&self) -> bool {
+        self.exact
     }
 
     /// Factorize the values of `a` (same pattern as at construction by [`Self::new`]).

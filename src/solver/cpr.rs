@@ -27,6 +27,13 @@
 //!     M⁻¹ r = x₁ + ILU⁻¹ (r − A x₁),    x₁ = C A_pp⁻¹ R r.
 //! ```
 //!
+//! When block ILU(0) of the flow matrix is its exact LU ([`BlockIlu0::is_exact`]: no fill
+//! outside the pattern, as on a column numbered station by station), M⁻¹ = (LU)⁻¹ = A⁻¹ with
+//! or without the first stage, and the pressure stage is skipped: neither A_pp nor its
+//! factorization is built, and an application is one ILU sweep (the Buckley–Leverett column at
+//! 800 cells: 8.6–8.9 → 6.5–6.6 s in three alternating pairs, one GMRES iteration per solve
+//! either way).
+//!
 //! M⁻¹ is a fixed linear operator between refactorizations, so it preconditions GMRES
 //! (right preconditioning) at the cost of one pressure solve, one ILU sweep and one partial
 //! product per iteration, instead of a factorization of the whole flow matrix whose fill in
@@ -178,6 +185,12 @@ impl Cpr {
                 "the matrix does not have the block pattern of the construction",
             ));
         }
+        if self.ilu.is_exact() {
+            // M⁻¹ = (LU)⁻¹ = A⁻¹: the pressure stage would add work and nothing else.
+            self.ilu.factor_blocks(a)?;
+            self.factorizations += 1;
+            return Ok(());
+        }
         self.a_p.fill(a);
         self.row_scale.copy_from_slice(row_scale);
         self.app.values.iter_mut().for_each(|x| *x = 0.0);
@@ -207,6 +220,10 @@ impl Cpr {
     /// out = M⁻¹ v (the two-stage preconditioner of the last factorization).
     pub fn apply(&self, v: &[f64], out: &mut [f64]) -> Result<()> {
         let bs = self.bs;
+        if self.ilu.is_exact() {
+            self.ilu.solve(v, out);
+            return finite(out);
+        }
         // Stage 1: pressure correction x₁ = C A_pp⁻¹ R v.
         let mut dp: Vec<f64> = (0..self.nv)
             .map(|w| {
@@ -227,14 +244,25 @@ impl Cpr {
         for w in 0..self.nv {
             out[w * bs + self.p] += dp[w];
         }
-        if out.iter().all(|x| x.is_finite()) {
-            Ok(())
-        } else {
-            Err(Error::numerical(
-                "CPR",
-                "preconditioner produced a non-finite vector",
-            ))
-        }
+        finite(out)
+    }
+
+    /// Whether the pressure stage is skipped because the block ILU(0) is the exact LU (see the
+    /// module docs).
+    pub fn is_exact(&self) -> bool {
+        self.ilu.is_exact()
+    }
+}
+
+/// An error unless every entry of the preconditioned vector is finite.
+fn finite(out: &[f64]) -> Result<()> {
+    if out.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::numerical(
+            "CPR",
+            "preconditioner produced a non-finite vector",
+        ))
     }
 }
 
@@ -292,9 +320,12 @@ mod tests {
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).cos()).collect();
         let mut b = vec![0.0; n];
         a.mul_vec(&x_true, &mut b);
-        // Both pressure stages: in 1D A_pp is tridiagonal, so its ILU(0) is exact too.
+        // In 1D the flow matrix is block tridiagonal: its block ILU(0) is the exact LU, so the
+        // pressure stage is skipped whichever is chosen (the two-stage path is exercised on
+        // the benchmark cylinder in tests/solver_linear_strategies.rs).
         for stage in [PressureStage::Ilu0, PressureStage::Direct] {
             let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
+            assert!(cpr.is_exact());
             let mut blocks = BlockCsr::new(&a, bs);
             blocks.fill(&a);
             cpr.factor(&blocks, &vec![1.0; n]).unwrap();
@@ -323,10 +354,10 @@ mod tests {
                 "{stage:?}: max error {err}, {} iterations",
                 info.iterations
             );
-            // A 1D problem: ILU(0) is exact for block tridiagonal matrices, so very few
-            // iterations.
+            // M⁻¹ = A⁻¹ up to round-off: one iteration reaches ~cond(A)·ε ≈ 1e-10, a second
+            // one the tolerance.
             assert!(
-                info.iterations <= 5,
+                info.iterations <= 2,
                 "{stage:?}: {} iterations",
                 info.iterations
             );
