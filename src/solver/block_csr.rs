@@ -130,6 +130,32 @@ impl BlockCsr {
         }
     }
 
+    /// Take the values of diag(`row`) `a` diag(`col`): each entry gets the product
+    /// `a_ij · (row_i · col_j)` of [`CscMatrix::scale`], bitwise, in one pass instead of a
+    /// scaling pass and a copy.
+    pub fn fill_scaled(&mut self, a: &CscMatrix, row: &[f64], col: &[f64]) {
+        assert_eq!(
+            a.nnz(),
+            self.map.len(),
+            "block CSR: pattern of the construction"
+        );
+        assert!(
+            row.len() == a.n && col.len() == a.n,
+            "block CSR: scale lengths"
+        );
+        for j in 0..a.n {
+            let cj = col[j];
+            let range = a.col_ptr[j]..a.col_ptr[j + 1];
+            for ((&pos, &v), &i) in self.map[range.clone()]
+                .iter()
+                .zip(&a.values[range.clone()])
+                .zip(&a.row_idx[range])
+            {
+                self.values[pos as usize] = v * (row[i] * cj);
+            }
+        }
+    }
+
     /// Take the values of a sub-matrix of a larger matrix: entry k of the construction pattern
     /// is `global[source[k]]`.
     pub fn fill_gathered(&mut self, global: &[f64], source: &[usize]) {
@@ -375,6 +401,25 @@ mod tests {
                     "bs {bs}, offset {c}"
                 );
             }
+        }
+    }
+
+    /// The one-pass scaled fill stores exactly what scaling the CSC matrix and then filling
+    /// stores (the same product per entry), for every block size.
+    #[test]
+    fn scaled_fill_equals_scale_then_fill_bitwise() {
+        for bs in 1..=6 {
+            let a = irregular(11, bs);
+            let row: Vec<f64> = (0..a.n).map(|i| 1.0 / (1.0 + i as f64 * 0.37)).collect();
+            let col: Vec<f64> = (0..a.n).map(|j| (j as f64 * 0.53).exp()).collect();
+            let mut scaled = a.clone();
+            scaled.scale(&row, &col);
+            let mut expected = BlockCsr::new(&a, bs);
+            expected.fill(&scaled);
+            let mut b = BlockCsr::new(&a, bs);
+            b.fill_scaled(&a, &row, &col);
+            let bits = |m: &BlockCsr| m.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&b), bits(&expected), "bs {bs}");
         }
     }
 

@@ -537,7 +537,7 @@ impl Newton {
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let params = self.krylov_params();
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
-        jac_blocks.fill(&self.jac);
+        jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
         for attempt in 0..2 {
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
             if attempt == 1 {
@@ -569,6 +569,8 @@ impl Newton {
                 return Ok(());
             }
         }
+        // `self.jac` is still unscaled on this path (see `solve`).
+        self.jac.scale(&self.row_scale, &self.var_scale);
         self.monolithic_solve(rhs, dy, info)
     }
 
@@ -740,7 +742,13 @@ impl Newton {
             let it = info.iterations;
             // Scaled linear system: (D_r J D_x) dy = −D_r r,  dx = D_x dy.
             let clock = std::time::Instant::now();
-            self.jac.scale(&self.row_scale, &self.var_scale);
+            // The uncoupled CPR takes the scaled values into its block rows in one pass
+            // (`BlockCsr::fill_scaled`); the CSC matrix is scaled only for the monolithic LU
+            // it may fall back to (Buckley–Leverett column at 800 cells, two alternating
+            // pairs: CPU time 8.2–8.3 → 7.6–7.9 s, wall 6.5–6.7 → 6.3–6.4 s; bitwise the same).
+            if self.cpr.is_none() {
+                self.jac.scale(&self.row_scale, &self.var_scale);
+            }
             for i in 0..n {
                 rhs[i] = -r[i] * self.row_scale[i];
             }
