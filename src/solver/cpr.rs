@@ -63,11 +63,12 @@ pub struct Cpr {
     bs: usize,
     p: usize,
     nv: usize,
-    /// The pressure columns of the flow matrix at the last factorization (the operator the
-    /// preconditioner belongs to), in block rows, for the partial product of every
-    /// application.
+    /// The pressure columns of the flow matrix at the last two-stage factorization (the
+    /// operator the preconditioner belongs to), in block rows, for the partial product of
+    /// every application (unused when the block ILU(0) is exact, as are `row_scale`, `app`
+    /// and the pressure factorizations).
     a_p: BlockColumn,
-    /// Row scale of A at the last factorization (R sums the rows divided by it).
+    /// Row scale of A at the last two-stage factorization (R sums the rows divided by it).
     row_scale: Vec<f64>,
     /// Pressure matrix with the vertex-graph pattern.
     app: CscMatrix,
@@ -175,7 +176,8 @@ impl Cpr {
         self.stage = stage;
     }
 
-    /// Set up both stages from the values of `a`, in block rows of the construction's pattern
+    /// Set up both stages from the values of `a` (only the block ILU(0) when it is exact, see
+    /// the module docs), in block rows of the construction's pattern
     /// (`BlockCsr::new(pattern, bs)`), whose rows carry the scale `row_scale`
     /// (A = D_r J D_x, `row_scale` = D_r).
     pub fn factor(&mut self, a: &BlockCsr, row_scale: &[f64]) -> Result<()> {
@@ -217,7 +219,8 @@ impl Cpr {
         Ok(())
     }
 
-    /// out = M⁻¹ v (the two-stage preconditioner of the last factorization).
+    /// out = M⁻¹ v (the two-stage preconditioner of the last factorization, or its ILU(0)
+    /// alone when that is exact).
     pub fn apply(&self, v: &[f64], out: &mut [f64]) -> Result<()> {
         let bs = self.bs;
         if self.ilu.is_exact() {
@@ -272,33 +275,34 @@ mod tests {
     use crate::solver::gmres::{gmres, GmresParams};
 
     /// A 1D two-unknown-per-vertex system shaped like the fluid balances: pressure rows with a
-    /// mobility-weighted Laplacian, saturation rows with storage and upwind transport. GMRES
-    /// preconditioned by CPR reproduces the exact solution (constructed first, b = A x).
-    #[test]
-    fn gmres_with_cpr_solves_a_two_phase_like_system() {
+    /// mobility-weighted Laplacian, saturation rows with storage and upwind transport; chain
+    /// vertex i is block `order(i)`. Returns the matrix, b = A x and x.
+    fn chain_system(order: &dyn Fn(usize) -> usize) -> (CscMatrix, Vec<f64>, Vec<f64>) {
         let nv = 40;
         let bs = 2;
         let n = nv * bs;
         let mut dense = vec![0.0; n * n];
         let mob = |i: usize| if i < 10 { 1e-6 } else { 1.0 }; // 1e6 mobility contrast
         for i in 0..nv {
-            let (pi, si) = (i * bs, i * bs + 1);
+            let (pi, si) = (order(i) * bs, order(i) * bs + 1);
             for j in [i.wrapping_sub(1), i + 1] {
                 if j >= nv {
                     continue;
                 }
                 let t = mob(i.min(j)) + 1e-3;
+                let (pj, sj) = (order(j) * bs, order(j) * bs + 1);
                 dense[pi * n + pi] += t;
-                dense[pi * n + j * bs] -= t;
+                dense[pi * n + pj] -= t;
                 dense[si * n + si] += 0.1 * t;
-                dense[si * n + j * bs + 1] -= 0.05 * t;
-                dense[pi * n + j * bs + 1] += 0.02;
+                dense[si * n + sj] -= 0.05 * t;
+                dense[pi * n + sj] += 0.02;
             }
             dense[si * n + si] += 1.0; // storage
             dense[si * n + pi] += 0.3;
             dense[pi * n + si] -= 0.5;
         }
-        dense[0] += 1.0; // a Dirichlet-like anchor for the pressure
+        let p0 = order(0) * bs;
+        dense[p0 * n + p0] += 1.0; // a Dirichlet-like anchor for the pressure
         let mut col_ptr = vec![0];
         let mut row_idx = Vec::new();
         let mut values = Vec::new();
@@ -320,47 +324,66 @@ mod tests {
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).cos()).collect();
         let mut b = vec![0.0; n];
         a.mul_vec(&x_true, &mut b);
-        // In 1D the flow matrix is block tridiagonal: its block ILU(0) is the exact LU, so the
-        // pressure stage is skipped whichever is chosen (the two-stage path is exercised on
-        // the benchmark cylinder in tests/solver_linear_strategies.rs).
-        for stage in [PressureStage::Ilu0, PressureStage::Direct] {
-            let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
-            assert!(cpr.is_exact());
-            let mut blocks = BlockCsr::new(&a, bs);
-            blocks.fill(&a);
-            cpr.factor(&blocks, &vec![1.0; n]).unwrap();
-            let mut x = vec![0.0; n];
-            let params = GmresParams {
-                rel_tol: 1e-12,
-                restart: 60,
-                max_iterations: 60,
-            };
-            let info = gmres(
-                n,
-                &b,
-                &mut x,
-                &params,
-                |v, o| a.mul_vec(v, o),
-                |v, o| cpr.apply(v, o),
-            )
-            .unwrap();
-            let err = x
-                .iter()
-                .zip(&x_true)
-                .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
-            // The relative residual 1e-12 bounds the error by cond(A)·1e-12; cond ≈ 1e6 here.
-            assert!(
-                err < 1e-5,
-                "{stage:?}: max error {err}, {} iterations",
-                info.iterations
-            );
-            // M⁻¹ = A⁻¹ up to round-off: one iteration reaches ~cond(A)·ε ≈ 1e-10, a second
-            // one the tolerance.
-            assert!(
-                info.iterations <= 2,
-                "{stage:?}: {} iterations",
-                info.iterations
-            );
+        (a, b, x_true)
+    }
+
+    /// GMRES preconditioned by CPR reproduces the exact solution of [`chain_system`], with
+    /// both pressure stages, in natural order (block tridiagonal: block ILU(0) is the exact LU
+    /// and the pressure stage is skipped) and in red–black order (evens first: eliminating a
+    /// red vertex couples its two black neighbours, fill ILU(0) drops, so both stages run).
+    #[test]
+    fn gmres_with_cpr_solves_a_two_phase_like_system() {
+        let bs = 2;
+        let natural = |i: usize| i;
+        let red_black = |i: usize| if i % 2 == 0 { i / 2 } else { 20 + i / 2 };
+        for (name, order, exact) in [
+            ("natural", &natural as &dyn Fn(usize) -> usize, true),
+            ("red-black", &red_black, false),
+        ] {
+            let (a, b, x_true) = chain_system(order);
+            let n = a.n;
+            for stage in [PressureStage::Ilu0, PressureStage::Direct] {
+                let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
+                assert_eq!(cpr.is_exact(), exact, "{name}");
+                let mut blocks = BlockCsr::new(&a, bs);
+                blocks.fill(&a);
+                cpr.factor(&blocks, &vec![1.0; n]).unwrap();
+                let mut x = vec![0.0; n];
+                let params = GmresParams {
+                    rel_tol: 1e-12,
+                    restart: 60,
+                    max_iterations: 60,
+                };
+                let info = gmres(
+                    n,
+                    &b,
+                    &mut x,
+                    &params,
+                    |v, o| a.mul_vec(v, o),
+                    |v, o| cpr.apply(v, o),
+                )
+                .unwrap();
+                let err = x
+                    .iter()
+                    .zip(&x_true)
+                    .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+                // The relative residual 1e-12 bounds the error by cond(A)·1e-12; cond ≈ 1e6.
+                assert!(
+                    err < 1e-5,
+                    "{name}, {stage:?}: max error {err}, {} iterations",
+                    info.iterations
+                );
+                // Exact: M⁻¹ = A⁻¹ up to round-off (measured: one iteration; two allowed for
+                // round-off of cond(A)·ε ≈ 1e-10). Red–black: a preconditioner, not a solver
+                // (measured 15 iterations with the ILU(0) pressure stage, 12 with the exact
+                // one; 30 leaves room for round-off, half the 80 unknowns).
+                let bound = if exact { 2 } else { 30 };
+                assert!(
+                    info.iterations <= bound,
+                    "{name}, {stage:?}: {} iterations",
+                    info.iterations
+                );
+            }
         }
     }
 

@@ -165,7 +165,8 @@ pub enum LinearSolverChoice {
     /// GMRES with the last sparse LU as preconditioner; refactorized when it degrades.
     LaggedLu,
     /// GMRES with the two-stage CPR preconditioner of the flow unknowns (ILU(0) or exact
-    /// pressure stage, block ILU(0)); for coupled systems inside the mechanics/flow block
+    /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU); for
+    /// coupled systems inside the mechanics/flow block
     /// preconditioner. Falls back to the LU strategies when the system has one fluid.
     Cpr,
 }
@@ -423,9 +424,10 @@ impl Newton {
         }
     }
 
-    /// Solve the scaled system `self.jac` dy = `rhs` into `dy` with the chosen strategy;
-    /// `forcing` is the adaptive tolerance of a coupled system's outer GMRES
-    /// ([`NewtonParams::krylov_forcing_max`]).
+    /// Solve the scaled system D_r J D_x dy = `rhs` into `dy` with the chosen strategy
+    /// (`self.jac` holds it scaled, except on the uncoupled CPR path, which scales while
+    /// loading its block rows); `forcing` is the adaptive tolerance of a coupled system's
+    /// outer GMRES ([`NewtonParams::krylov_forcing_max`]).
     fn linear_solve(
         &mut self,
         rhs: &[f64],
@@ -532,8 +534,8 @@ impl Newton {
     /// Newton and 4988 GMRES iterations to 516 and 4874, and the Buckley–Leverett column at
     /// 800 cells, where block ILU(0) is the exact LU in the column's station order, from
     /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
-    /// the CPR switches to its exact pressure stage for good; the monolithic LU is the last
-    /// resort.
+    /// the CPR switches to its exact pressure stage for good (unless its block ILU(0) is exact
+    /// and it has no pressure stage); the monolithic LU is the last resort.
     fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
         let params = self.krylov_params();
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
@@ -541,6 +543,10 @@ impl Newton {
         for attempt in 0..2 {
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
             if attempt == 1 {
+                // An exact block ILU(0) has no pressure stage to change: straight to the LU.
+                if cpr.is_exact() {
+                    break;
+                }
                 // GMRES failed with the ILU(0) pressure stage (for instance a long, thin
                 // domain numbered across its length, where ILU(0) of the pressure Laplacian
                 // drops much fill): use the exact pressure stage from now on, before the
