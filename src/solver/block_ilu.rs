@@ -47,9 +47,10 @@ pub struct BlockIlu0 {
 /// partial pivoting. Returns false when a pivot is zero or not finite relative to the matrix.
 ///
 /// Block sizes 1 to 5 (those of the systems: pressure, flow, displacement and coupled blocks)
-/// run a copy compiled for their size on the stack; the arithmetic is the same operations in
-/// the same order for every size. The factorizations invert one block per vertex: on the
-/// Buckley–Leverett column the run-time version with its heap copy took 5–6 % of the samples.
+/// run a copy compiled for their size on the stack; every size runs the same body
+/// (`gauss_jordan`), so the same operations in the same order. The factorizations invert one
+/// block per vertex: on the Buckley–Leverett column the run-time version with its heap copy
+/// took 5–6 % of the samples.
 pub fn invert_small(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
     match bs {
         1 => invert_fixed::<1>(a, inv),
@@ -61,57 +62,24 @@ pub fn invert_small(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
     }
 }
 
-/// [`invert_small`] for a block size known at compile time.
+/// [`invert_small`] for a block size known at compile time: the working copy on the stack,
+/// and the elimination inlined with `bs = B`, so its loops are compiled for that size.
 fn invert_fixed<const B: usize>(a: &[f64], inv: &mut [f64]) -> bool {
-    let mut m = [[0.0f64; B]; B];
-    for (r, row) in m.iter_mut().enumerate() {
-        row.copy_from_slice(&a[r * B..(r + 1) * B]);
-    }
-    inv.iter_mut().for_each(|v| *v = 0.0);
-    for i in 0..B {
-        inv[i * B + i] = 1.0;
-    }
-    let scale = a[..B * B].iter().fold(0.0f64, |s, v| s.max(v.abs()));
-    if !(scale > 0.0 && scale.is_finite()) {
-        return false;
-    }
-    for c in 0..B {
-        let piv = (c..B)
-            .max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs()))
-            .expect("non-empty range");
-        let pivot = m[piv][c].abs();
-        if pivot.is_nan() || pivot <= 1e-14 * scale {
-            return false;
-        }
-        if piv != c {
-            m.swap(c, piv);
-            for k in 0..B {
-                inv.swap(c * B + k, piv * B + k);
-            }
-        }
-        let d = 1.0 / m[c][c];
-        for k in 0..B {
-            m[c][k] *= d;
-            inv[c * B + k] *= d;
-        }
-        for r in 0..B {
-            if r != c {
-                let f = m[r][c];
-                if f != 0.0 {
-                    for k in 0..B {
-                        m[r][k] -= f * m[c][k];
-                        inv[r * B + k] -= f * inv[c * B + k];
-                    }
-                }
-            }
-        }
-    }
-    true
+    let mut m = [0.0f64; 25];
+    gauss_jordan(a, &mut m[..B * B], inv, B)
 }
 
-/// [`invert_small`] for any block size.
+/// [`invert_small`] for any block size (working copy on the heap).
 fn invert_any(a: &[f64], inv: &mut [f64], bs: usize) -> bool {
-    let mut m = a[..bs * bs].to_vec();
+    gauss_jordan(a, &mut vec![0.0; bs * bs], inv, bs)
+}
+
+/// Gauss–Jordan elimination with partial pivoting of the `bs`×`bs` matrix `a` into `inv`,
+/// with `m` (`bs²` entries) as its working copy: the one body of [`invert_small`] for every
+/// block size.
+#[inline(always)]
+fn gauss_jordan(a: &[f64], m: &mut [f64], inv: &mut [f64], bs: usize) -> bool {
+    m.copy_from_slice(&a[..bs * bs]);
     inv.iter_mut().for_each(|v| *v = 0.0);
     for i in 0..bs {
         inv[i * bs + i] = 1.0;
