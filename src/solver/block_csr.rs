@@ -6,8 +6,8 @@
 //! rows here gather, with one 4-byte column index per block and the block's rows summed in
 //! registers. Per Krylov iteration this is the flow matrix's product with a vector and CPR's
 //! partial product with a pressure correction. Entries absent from the CSC pattern are zero
-//! in their blocks. The sums run over the columns in the same increasing order as the CSC
-//! product, so for finite vectors the results are bitwise equal to it.
+//! in their blocks. Each block row is summed in four interleaved partial sums
+//! (`row_product`), so the products equal the CSC product up to round-off, not bitwise.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
@@ -188,22 +188,9 @@ impl BlockCsr {
             self.nb * B,
             "block product: output of another size"
         );
-        // Each row's blocks as one slice of columns zipped with one of values: no index
-        // arithmetic or bounds checks in the loop but the look-up of x.
         for (i, yi) in y.chunks_exact_mut(B).enumerate() {
             let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            let mut acc = [0.0; B];
-            for (&j, blk) in self.col[s..e]
-                .iter()
-                .zip(self.values[s * b2..e * b2].chunks_exact(b2))
-            {
-                let xj = &x[j as usize * B..(j as usize + 1) * B];
-                for r in 0..B {
-                    for c in 0..B {
-                        acc[r] += blk[r * B + c] * xj[c];
-                    }
-                }
-            }
+            let acc = row_product::<B>(&self.col[s..e], &self.values[s * b2..e * b2], x);
             yi.copy_from_slice(&acc);
         }
     }
@@ -223,6 +210,54 @@ impl BlockCsr {
             }
         }
     }
+}
+
+/// Partial sums of the block-row kernels: consecutive blocks go to `LANES` independent
+/// accumulators, so that the loop-carried dependence is one addition per `LANES` blocks
+/// instead of one per entry (the products of a block do not wait for the previous block).
+const LANES: usize = 4;
+
+/// Σ_p A_p x_(cols p) for the row-major B×B blocks `blocks` (B² values each) in the columns
+/// `cols`: block p goes to partial sum p mod 4, the sums are added pairwise at the end. The
+/// same terms as the sequential sum in another order: equal to it up to round-off,
+/// |Δ| ≤ γ_n Σ_p |A_p| |x_(cols p)| for n terms per row (Higham, *Accuracy and Stability of
+/// Numerical Algorithms*, §3.1), but no longer bitwise.
+#[inline(always)]
+pub(crate) fn row_product<const B: usize>(cols: &[u32], blocks: &[f64], x: &[f64]) -> [f64; B] {
+    let b2 = B * B;
+    let mut part = [[0.0; B]; LANES];
+    let mut c4 = cols.chunks_exact(LANES);
+    let mut v4 = blocks.chunks_exact(LANES * b2);
+    for (c, v) in (&mut c4).zip(&mut v4) {
+        for l in 0..LANES {
+            let k = c[l] as usize;
+            let xk = &x[k * B..(k + 1) * B];
+            let blk = &v[l * b2..(l + 1) * b2];
+            for r in 0..B {
+                let mut t = blk[r * B] * xk[0];
+                for cc in 1..B {
+                    t += blk[r * B + cc] * xk[cc];
+                }
+                part[l][r] += t;
+            }
+        }
+    }
+    for (&k, blk) in c4.remainder().iter().zip(v4.remainder().chunks_exact(b2)) {
+        let k = k as usize;
+        let xk = &x[k * B..(k + 1) * B];
+        for r in 0..B {
+            let mut t = blk[r * B] * xk[0];
+            for cc in 1..B {
+                t += blk[r * B + cc] * xk[cc];
+            }
+            part[0][r] += t;
+        }
+    }
+    let mut out = [0.0; B];
+    for r in 0..B {
+        out[r] = (part[0][r] + part[1][r]) + (part[2][r] + part[3][r]);
+    }
+    out
 }
 
 /// Column `c` of every block of a [`BlockCsr`] pattern: the product with vectors that vanish
@@ -294,18 +329,29 @@ impl BlockColumn {
         );
         for (i, yi) in y.chunks_exact_mut(B).enumerate() {
             let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            let mut acc = [0.0; B];
-            acc.copy_from_slice(yi);
-            for (&j, v) in self.col[s..e]
-                .iter()
-                .zip(self.values[s * B..e * B].chunks_exact(B))
-            {
-                let zj = z[j as usize];
-                for r in 0..B {
-                    acc[r] -= v[r] * zj;
+            let cols = &self.col[s..e];
+            let values = &self.values[s * B..e * B];
+            // Four interleaved partial sums (see `row_product`).
+            let mut part = [[0.0; B]; LANES];
+            let mut c4 = cols.chunks_exact(LANES);
+            let mut v4 = values.chunks_exact(LANES * B);
+            for (c, v) in (&mut c4).zip(&mut v4) {
+                for l in 0..LANES {
+                    let zj = z[c[l] as usize];
+                    for r in 0..B {
+                        part[l][r] += v[l * B + r] * zj;
+                    }
                 }
             }
-            yi.copy_from_slice(&acc);
+            for (&j, v) in c4.remainder().iter().zip(v4.remainder().chunks_exact(B)) {
+                let zj = z[j as usize];
+                for r in 0..B {
+                    part[0][r] += v[r] * zj;
+                }
+            }
+            for r in 0..B {
+                yi[r] -= (part[0][r] + part[1][r]) + (part[2][r] + part[3][r]);
+            }
         }
     }
 
@@ -350,10 +396,20 @@ mod tests {
         }
     }
 
-    /// The product equals the CSC product bitwise (the same sums in the same order; the
-    /// blocks' holes add exact zeros), for the fixed block sizes and the general one.
+    /// Largest |u − v| allowed between two sums of the same `terms` terms whose absolute
+    /// values sum to `abs_sum`: the forward error bound γ_n Σ|a_j x_j| of a summation in any
+    /// order, γ_n = n u / (1 − n u) with u = 2⁻⁵³ (Higham, *Accuracy and Stability of
+    /// Numerical Algorithms*, 2nd ed., §3.1), for each of the two sums.
+    fn reordering_bound(terms: usize, abs_sum: f64) -> f64 {
+        let nu = (terms + 1) as f64 * f64::EPSILON / 2.0;
+        2.0 * nu / (1.0 - nu) * abs_sum
+    }
+
+    /// The product equals the CSC product up to the round-off of a reordered sum (the same
+    /// products in partial sums; the blocks' holes add exact zeros), for the fixed block sizes
+    /// and the general one.
     #[test]
-    fn product_equals_the_csc_product_bitwise() {
+    fn product_equals_the_csc_product_to_round_off() {
         for bs in 1..=6 {
             let a = irregular(13, bs);
             let mut b = BlockCsr::new(&a, bs);
@@ -362,20 +418,26 @@ mod tests {
             let (mut y_csc, mut y_bsr) = (vec![0.0; a.n], vec![f64::NAN; a.n]);
             a.mul_vec(&x, &mut y_csc);
             b.mul_vec(&x, &mut y_bsr);
-            assert!(
-                y_csc
-                    .iter()
-                    .zip(&y_bsr)
-                    .all(|(u, v)| u.to_bits() == v.to_bits()),
-                "bs {bs}"
-            );
+            // Σ_j |a_ij x_j| and the number of blocks of each row.
+            let mut abs_sum = vec![0.0; a.n];
+            for j in 0..a.n {
+                for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                    abs_sum[a.row_idx[k]] += (a.values[k] * x[j]).abs();
+                }
+            }
+            for i in 0..a.n {
+                let row_blocks = b.row_ptr[i / bs + 1] - b.row_ptr[i / bs];
+                let bound = reordering_bound(row_blocks * bs, abs_sum[i]);
+                let d = (y_csc[i] - y_bsr[i]).abs();
+                assert!(d <= bound, "bs {bs}, row {i}: |Δ| {d:e} above {bound:e}");
+            }
         }
     }
 
     /// The partial product with the offset columns equals y − A (C z) computed with the CSC
-    /// product of the injected vector, bitwise.
+    /// product of the injected vector, up to the round-off of the reordered sum.
     #[test]
-    fn offset_column_product_equals_the_csc_product_bitwise() {
+    fn offset_column_product_equals_the_csc_product_to_round_off() {
         for bs in 1..=6 {
             let a = irregular(11, bs);
             let mut b = BlockCsr::new(&a, bs);
@@ -384,22 +446,27 @@ mod tests {
                 let z: Vec<f64> = (0..11).map(|w| (w as f64 * 0.71).cos()).collect();
                 let y0: Vec<f64> = (0..a.n).map(|i| i as f64 * 0.5 - 3.0).collect();
                 let mut expected = y0.clone();
+                let mut abs_sum: Vec<f64> = y0.iter().map(|v| v.abs()).collect();
                 for (w, &zw) in z.iter().enumerate() {
                     let j = w * bs + c;
                     for k in a.col_ptr[j]..a.col_ptr[j + 1] {
                         expected[a.row_idx[k]] -= a.values[k] * zw;
+                        abs_sum[a.row_idx[k]] += (a.values[k] * zw).abs();
                     }
                 }
                 let mut column = BlockColumn::new(&b, c);
                 column.fill(&b);
                 let mut y = y0.clone();
                 column.sub_mul(&z, &mut y);
-                assert!(
-                    y.iter()
-                        .zip(&expected)
-                        .all(|(u, v)| u.to_bits() == v.to_bits()),
-                    "bs {bs}, offset {c}"
-                );
+                for i in 0..a.n {
+                    let row_blocks = b.row_ptr[i / bs + 1] - b.row_ptr[i / bs];
+                    let bound = reordering_bound(row_blocks + 1, abs_sum[i]);
+                    let d = (y[i] - expected[i]).abs();
+                    assert!(
+                        d <= bound,
+                        "bs {bs}, offset {c}, row {i}: |Δ| {d:e} above {bound:e}"
+                    );
+                }
             }
         }
     }
@@ -441,6 +508,22 @@ mod tests {
         let (mut y1, mut y2) = (vec![0.0; a.n], vec![0.0; a.n]);
         a.mul_vec(&x, &mut y1);
         b.mul_vec(&x, &mut y2);
-        assert_eq!(y1, y2);
+        // The refilled values act, not their sum with the first fill (which would differ by
+        // 2/3 of |y|): equal to round-off.
+        let mut abs_sum = vec![0.0; a.n];
+        for j in 0..a.n {
+            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                abs_sum[a.row_idx[k]] += a.values[k].abs();
+            }
+        }
+        for i in 0..a.n {
+            let bound = reordering_bound(a.n, abs_sum[i]);
+            assert!(
+                (y1[i] - y2[i]).abs() <= bound,
+                "row {i}: {} vs {}",
+                y1[i],
+                y2[i]
+            );
+        }
     }
 }

@@ -4,14 +4,14 @@
 //!
 //! The block pattern is the vertex graph of the matrix (block (v, w) present when any entry
 //! couples an unknown of v with one of w). The factors keep exactly that pattern: with
-//! A = [A_vw] in block-CSR, for every block row i in order, for every k < i with A_ik present,
+//! A = \[A_vw\] in block-CSR, for every block row i in order, for every k < i with A_ik present,
 //! A_ik ← A_ik U_kk⁻¹ and A_ij ← A_ij − A_ik A_kj for the j > k present in both rows i and k;
 //! then U_ii⁻¹ is stored. Solving is one forward and one backward block sweep. A singular
 //! diagonal block is an error, never a panic or a NaN.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use super::block_csr::BlockCsr;
+use super::block_csr::{row_product, BlockCsr};
 use super::csc_matrix::CscMatrix;
 use crate::error::{Error, Result};
 
@@ -346,7 +346,8 @@ impl BlockIlu0 {
     /// Forward and backward sweeps for a block size known at compile time (the hot path).
     /// The blocks of a row are visited as one slice of columns zipped with one slice of
     /// values, so that the loop carries no index arithmetic and bounds checks beyond the
-    /// look-up of x (the sum is taken in the same order as by indexing, bitwise the same).
+    /// look-up of x, and summed in four partial sums ([`row_product`]: equal to the
+    /// sequential sum of [`Self::sweeps_dyn`] up to round-off).
     fn sweeps<const B: usize>(&self, x: &mut [f64]) {
         let b2 = B * B;
         // Forward: y_i = b_i − Σ_{k<i} L_ik y_k (unit block diagonal).
@@ -425,16 +426,12 @@ impl BlockIlu0 {
 }
 
 /// acc ← acc − Σ_p A_p x_(cols p) for the row-major B×B blocks `blocks` (B² values each) in
-/// the columns `cols`, in the order of the blocks.
+/// the columns `cols` (the sum in partial sums, [`row_product`]).
 #[inline(always)]
 fn subtract_row<const B: usize>(acc: &mut [f64; B], cols: &[u32], blocks: &[f64], x: &[f64]) {
-    for (&k, blk) in cols.iter().zip(blocks.chunks_exact(B * B)) {
-        let xk = &x[k as usize * B..(k as usize + 1) * B];
-        for r in 0..B {
-            for c in 0..B {
-                acc[r] -= blk[r * B + c] * xk[c];
-            }
-        }
+    let sum = row_product::<B>(cols, blocks, x);
+    for r in 0..B {
+        acc[r] -= sum[r];
     }
 }
 
