@@ -26,14 +26,14 @@ pub const NU: usize = 24;
 /// The cached operators of one cell (row-major, local index 3 a + k).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MechanicsElement {
-    /// Stiffness K [N/m], NU × NU.
+    /// Stiffness K \[N/m\], NU × NU.
     pub k: Vec<f64>,
-    /// Pressure coupling C [m²], NU × 8.
+    /// Pressure coupling C \[m²\], NU × 8.
     pub c: Vec<f64>,
 }
 
 impl MechanicsElement {
-    /// The operators of a cell from its quadrature points and Lamé parameters μ, λ [Pa].
+    /// The operators of a cell from its quadrature points and Lamé parameters μ, λ \[Pa\].
     pub fn new(quadrature: &[QuadPoint], mu_pa: f64, lambda_pa: f64) -> Self {
         let mut k = vec![0.0; NU * NU];
         let mut c = vec![0.0; NU * 8];
@@ -82,7 +82,7 @@ impl MechanicsElement {
     }
 
     /// (D v)_a = Σ_(b,m) D_a,(b,m) v_(b,m) with D_a,(b,m) = −C_(b,m),a: the divergence of the
-    /// displacement field `v` tested with N_a [m³].
+    /// displacement field `v` tested with N_a \[m³\].
     pub fn divergence(&self, v: &[f64; NU]) -> [f64; 8] {
         let mut d = [0.0; 8];
         for j in 0..NU {

@@ -14,10 +14,10 @@
 //!
 //! which vanishes like h² for smooth p, so the convergence orders of the scheme are kept;
 //! c_τ = 1 is the value for which their 1D analysis of linear elements gives a monotone
-//! first-step pressure (λ_L + 2μ_L the P-wave/oedometric modulus [Pa]).
+//! first-step pressure (λ_L + 2μ_L the P-wave/oedometric modulus \[Pa\]).
 //!
 //! Discretisation (the box form of the Darcy flux, model.md §4): through every interior
-//! sub-control-volume face f of a cell, from box i to box j, the volume flux [m³/s]
+//! sub-control-volume face f of a cell, from box i to box j, the volume flux \[m³/s\]
 //!
 //! ```text
 //!   F_f = − (1/Δt) (1/(4 (λ_L + 2 μ_L))) c_τ (G ∇(p_h − p_h,old))(x_f) · n_f A_f,
@@ -58,7 +58,7 @@ pub enum PressureStabilization {
     /// Fluid-pressure Laplacian of Aguilar et al. (2008), τ = `factor` · h²/(4(λ_L + 2μ_L));
     /// `factor` = 1 is the standard choice.
     FluidPressureLaplacian {
-        /// c_τ [-] (> 0).
+        /// c_τ \[-\] (> 0).
         factor: f64,
     },
 }
@@ -74,7 +74,7 @@ impl PressureStabilization {
     }
 }
 
-/// G = J Jᵀ at the cell centre [m²].
+/// G = J Jᵀ at the cell centre \[m²\].
 pub fn metric(coords: &[[f64; 3]; 8]) -> [[f64; 3]; 3] {
     let j = crate::fe::q1::jacobian(coords, [0.5; 3]);
     let mut g = [[0.0; 3]; 3];
@@ -89,8 +89,8 @@ pub fn metric(coords: &[[f64; 3]; 8]) -> [[f64; 3]; 3] {
 /// Add the stabilisation flux of the 12 interior scvfs of cell `c` of `sys` to the local
 /// residual `rl` (8 vertices × block rows, the layout of `TpmSystem::cell_terms`) and its exact
 /// derivative to the row-major local Jacobian `jl` ((8·block)²), at the cell's vertex
-/// pressures `p` [Pa] and marrow saturations `s` (1 single-phase) of the evaluated state (the
-/// old pressures from `sys.x_old`). Returns the flux into constrained rows per phase [m³/s]
+/// pressures `p` \[Pa\] and marrow saturations `s` (1 single-phase) of the evaluated state (the
+/// old pressures from `sys.x_old`). Returns the flux into constrained rows per phase \[m³/s\]
 /// (to add to [`super::tpm_system::PhaseRates::outflow`]). Does nothing (returns zeros) if the option is off,
 /// the skeleton is rigid or the solve is steady.
 pub fn add_cell_terms(

@@ -264,9 +264,9 @@ pub struct TpmSystem<'a> {
     is_fixed: Vec<bool>,
     injection: Vec<(usize, f64)>,
     traction: Vec<(usize, [f64; 3])>,
-    /// Time at the end of the step [s].
+    /// Time at the end of the step \[s\].
     pub time_s: f64,
-    /// Step length [s] (`f64::INFINITY` for a steady problem).
+    /// Step length \[s\] (`f64::INFINITY` for a steady problem).
     pub dt_s: f64,
     /// State at the beginning of the step.
     pub x_old: Vec<f64>,
@@ -280,7 +280,7 @@ pub struct TpmSystem<'a> {
     element_buffers: (Vec<f64>, Vec<f64>),
 }
 
-/// Memory budget of the cached element operators of the momentum balance [bytes]: 6 KiB per
+/// Memory budget of the cached element operators of the momentum balance \[bytes\]: 6 KiB per
 /// distinct operator ([`MechanicsCache`]) and 4 bytes per cell, so meshes with up to about
 /// 350 000 distinct operators keep them (2 GiB); larger ones recompute them at every
 /// assembly.

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 /// Run the reproduction of the source paper: the lab benchmark (0.1 and 0.4 ml/s, every
 /// upscaling model), the rheology fit, the bone-with-marrow study and the parameter sweeps.
 ///
-/// Writes OUT/runs/<id>/ (one scenario run each), OUT/figures/*.png and *.csv,
+/// Writes `OUT/runs/<id>/` (one scenario run each), OUT/figures/*.png and *.csv,
 /// OUT/findings.json, OUT/REPORT.md and OUT/paper.md. Finished runs are reused when their
 /// recorded overrides match, so an interrupted reproduction resumes.
 ///

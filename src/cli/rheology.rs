@@ -13,6 +13,10 @@
 //! vertebrox rheology --model hirasaki-pope --velocities 1e-5:1e-1:9 --out hp.csv
 //! ```
 
+// The flag docs are clap help text, where units are written in brackets (`[s]`, `[m]`);
+// rustdoc would read those as intra-doc links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 use crate::error::{Error, Result};
 use crate::physics::average_viscosity::Variant;
 use crate::physics::carreau::Carreau;

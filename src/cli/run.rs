@@ -1,5 +1,9 @@
 //! `vertebrox run`: run a scenario and write its results.
 
+// The flag docs are clap help text, where placeholders are written in angle brackets
+// (`<scenario name>`); rustdoc would read those as HTML tags.
+#![allow(rustdoc::invalid_html_tags)]
+
 use crate::error::{Error, Result};
 use crate::scenario::{builtin, load};
 use crate::simulation::outputs::Summary;

@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::verification;
 use std::path::PathBuf;
 
-/// Run verification cases (the real solver against known answers) and write DIR/<case>.json.
+/// Run verification cases (the real solver against known answers) and write `DIR/<case>.json`.
 ///
 /// The exit code is non-zero if any case fails its gate.
 #[derive(Debug, clap::Args)]

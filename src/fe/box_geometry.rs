@@ -35,11 +35,11 @@ use crate::mesh::HexMesh;
 pub struct Scvf {
     /// Local vertices `(i, j)` whose scvs it separates (the edge's end points).
     pub local: [u8; 2],
-    /// Unit normal × area [m²], pointing from `local[0]`'s scv to `local[1]`'s.
+    /// Unit normal × area \[m²\], pointing from `local[0]`'s scv to `local[1]`'s.
     pub area_normal: [f64; 3],
-    /// Area `|area_normal|` [m²].
+    /// Area `|area_normal|` \[m²\].
     pub area: f64,
-    /// Physical gradients of the 8 cell shape functions at the integration point [1/m]
+    /// Physical gradients of the 8 cell shape functions at the integration point \[1/m\]
     /// ([`scvf_integration_point`]; the shape values there, the same in every cell, are
     /// [`scvf_shape`]).
     pub grad: [[f64; 3]; 8],
@@ -57,7 +57,7 @@ pub fn scvf_reference_centre(k: usize) -> [f64; 3] {
     c
 }
 
-/// Integration point [m] of interior scvf `k` of the cell with corners `x`: its reference
+/// Integration point \[m\] of interior scvf `k` of the cell with corners `x`: its reference
 /// centre mapped. Computed where needed rather than stored: the geometry of 64³ cells keeps
 /// 12 faces per cell, and each stored point and shape-value set added 88 of 320 bytes.
 pub fn scvf_integration_point(x: &[[f64; 3]; 8], k: usize) -> [f64; 3] {
@@ -89,24 +89,24 @@ pub struct BoundaryScvf {
     pub vertex: usize,
     /// Boundary tag id.
     pub tag: u32,
-    /// Area [m²].
+    /// Area \[m²\].
     pub area: f64,
     /// Outward unit normal.
     pub unit_normal: [f64; 3],
-    /// Integration point [m].
+    /// Integration point \[m\].
     pub ip: [f64; 3],
     /// Shape values of the 8 cell vertices at `ip`.
     pub shape: [f64; 8],
-    /// Physical gradients of the 8 cell shape functions at `ip` [1/m].
+    /// Physical gradients of the 8 cell shape functions at `ip` \[1/m\].
     pub grad: [[f64; 3]; 8],
 }
 
 /// Box-method geometry of a whole mesh, precomputed once (solution independent).
 #[derive(Debug, Clone)]
 pub struct BoxGeometry {
-    /// Sub-control volume per cell and local vertex [m³].
+    /// Sub-control volume per cell and local vertex \[m³\].
     pub scv_volume: Vec<[f64; 8]>,
-    /// Box (dual cell) volume per vertex `|B_i| = Σ_{e ∋ i} |scv_{e,i}|` (lumped mass) [m³].
+    /// Box (dual cell) volume per vertex `|B_i| = Σ_{e ∋ i} |scv_{e,i}|` (lumped mass) \[m³\].
     pub box_volume: Vec<f64>,
     /// The 12 interior scvfs of each cell, in Dune edge order.
     pub scvf: Vec<[Scvf; 12]>,
@@ -208,7 +208,7 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
     Ok(out)
 }
 
-/// Sub-control volumes [m³] of a cell with corners `x`, per local vertex (2×2×2 Gauss per
+/// Sub-control volumes \[m³\] of a cell with corners `x`, per local vertex (2×2×2 Gauss per
 /// sub-cube, exact for the trilinear map).
 pub fn scv_volumes(x: &[[f64; 3]; 8]) -> [f64; 8] {
     let edges = q1::CellEdges::new(x);
@@ -348,7 +348,7 @@ impl BoxGeometry {
         })
     }
 
-    /// Total area [m²] of the boundary pieces carrying `tag` (0 for an unused tag).
+    /// Total area \[m²\] of the boundary pieces carrying `tag` (0 for an unused tag).
     pub fn tag_area(&self, tag: u32) -> f64 {
         self.boundary_scvf
             .iter()

@@ -10,13 +10,13 @@ use crate::mesh::HexMesh;
 /// One quadrature point in a cell: `∫_cell f dx ≈ Σ_q weight_q f(x_q)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadPoint {
-    /// Gauss weight × det J [m³].
+    /// Gauss weight × det J \[m³\].
     pub weight: f64,
-    /// Physical position [m].
+    /// Physical position \[m\].
     pub x: [f64; 3],
     /// Shape values `N_j(x)` of the 8 cell vertices (local order).
     pub shape: [f64; 8],
-    /// Physical gradients `∇N_j = J^{−T} ∇_ξ N_j` [1/m].
+    /// Physical gradients `∇N_j = J^{−T} ∇_ξ N_j` \[1/m\].
     pub grad: [[f64; 3]; 8],
 }
 

@@ -124,7 +124,7 @@ pub fn map_point(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [f64; 3] {
     p
 }
 
-/// Jacobian `J_{ad} = ∂x_a/∂ξ_d = Σ_k x_{k,a} ∂N_k/∂ξ_d` [m] at reference point `xi`,
+/// Jacobian `J_{ad} = ∂x_a/∂ξ_d = Σ_k x_{k,a} ∂N_k/∂ξ_d` \[m\] at reference point `xi`,
 /// evaluated edge-wise: column d is the bilinear blend of the 4 edge vectors along axis d,
 /// e.g. `∂x/∂ξ = (1−η)(1−ζ)(x1−x0) + η(1−ζ)(x2−x3) + (1−η)ζ(x5−x4) + ηζ(x6−x7)`.
 pub fn jacobian(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [[f64; 3]; 3] {
@@ -216,7 +216,7 @@ fn inverse_transpose(j: [[f64; 3]; 3]) -> Option<([[f64; 3]; 3], f64)> {
     Some((jit, det))
 }
 
-/// Shape values, physical gradients `∇N_k = J^{−T} ∇_ξ N_k` [1/m] and `det J` [m³] at `xi`;
+/// Shape values, physical gradients `∇N_k = J^{−T} ∇_ξ N_k` \[1/m\] and `det J` \[m³\] at `xi`;
 /// `None` if `det J ≤ 0` there.
 pub fn shape_and_gradients(
     x: &[[f64; 3]; 8],

@@ -21,7 +21,7 @@ impl PvdWriter {
         }
     }
 
-    /// Append the VTU file `vtu_file_name` (relative to the `.pvd`'s directory) at `time_s` [s]
+    /// Append the VTU file `vtu_file_name` (relative to the `.pvd`'s directory) at `time_s` \[s\]
     /// and rewrite the collection. Errors: non-finite or decreasing time, or a bad name.
     pub fn add(&mut self, time_s: f64, vtu_file_name: &str) -> Result<()> {
         if !time_s.is_finite() {

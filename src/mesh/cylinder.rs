@@ -38,13 +38,13 @@ pub const CYLINDER_TAGS: [&str; 5] = ["outer_side", "top", "bottom", "cannula_wa
 pub struct CylinderSpec {
     /// Refinement level k: every direction refined by `2^k` (0..=4).
     pub level: u32,
-    /// Cylinder diameter `D = 2R` [m] (benchmark: 0.040).
+    /// Cylinder diameter `D = 2R` \[m\] (benchmark: 0.040).
     pub diameter_m: f64,
-    /// Cylinder height `H` [m] (benchmark: 0.030).
+    /// Cylinder height `H` \[m\] (benchmark: 0.030).
     pub height_m: f64,
-    /// Cannula outer diameter `2 r_c` [m] (default 3.0e-3, an 11 G vertebroplasty cannula, model.md §6).
+    /// Cannula outer diameter `2 r_c` \[m\] (default 3.0e-3, an 11 G vertebroplasty cannula, model.md §6).
     pub cannula_diameter_m: f64,
-    /// Depth of the cannula tip below the top face [m] (default `H/2`, mid-height).
+    /// Depth of the cannula tip below the top face \[m\] (default `H/2`, mid-height).
     pub tip_depth_m: f64,
 }
 
@@ -61,7 +61,7 @@ impl Default for CylinderSpec {
 }
 
 impl CylinderSpec {
-    /// Exact volume of the body `π R² H − π r_c² · tip_depth` [m³].
+    /// Exact volume of the body `π R² H − π r_c² · tip_depth` \[m³\].
     pub fn exact_volume_m3(&self) -> f64 {
         let r = 0.5 * self.diameter_m;
         let rc = 0.5 * self.cannula_diameter_m;

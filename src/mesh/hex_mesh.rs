@@ -29,7 +29,7 @@ pub struct BoundaryFace {
 /// Hexahedral mesh: vertex coordinates, hex8 connectivity, material ids and tagged boundary faces.
 #[derive(Debug, Clone, Default)]
 pub struct HexMesh {
-    /// Vertex coordinates [m].
+    /// Vertex coordinates \[m\].
     pub vertices: Vec<[f64; 3]>,
     /// Hex8 cells, VTK_HEXAHEDRON local order (module docs).
     pub cells: Vec<[usize; 8]>,
@@ -60,7 +60,7 @@ impl HexMesh {
             })
     }
 
-    /// The 8 corner coordinates of cell `c` [m], in local order.
+    /// The 8 corner coordinates of cell `c` \[m\], in local order.
     pub fn cell_coords(&self, c: usize) -> [[f64; 3]; 8] {
         let ids = &self.cells[c];
         std::array::from_fn(|k| self.vertices[ids[k]])
@@ -146,7 +146,7 @@ impl HexMesh {
         Ok(())
     }
 
-    /// Axis-aligned bounding box `(min, max)` of the vertices [m] (zeros for an empty mesh).
+    /// Axis-aligned bounding box `(min, max)` of the vertices \[m\] (zeros for an empty mesh).
     pub fn bounding_box(&self) -> ([f64; 3], [f64; 3]) {
         if self.vertices.is_empty() {
             return ([0.0; 3], [0.0; 3]);
@@ -162,7 +162,7 @@ impl HexMesh {
         (lo, hi)
     }
 
-    /// Minimum of `det J` [m³] over the corners and centres of all cells (reference cell
+    /// Minimum of `det J` \[m³\] over the corners and centres of all cells (reference cell
     /// `[0,1]³`, so `det J` = 1 for a unit cube); `+∞` for an empty mesh.
     pub fn min_det_j(&self) -> f64 {
         (0..self.cells.len())

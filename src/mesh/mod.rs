@@ -3,8 +3,8 @@
 //! | file | defines |
 //! |---|---|
 //! | `hex_mesh` | [`HexMesh`], [`BoundaryFace`]: vertices, hex8 cells (VTK order), tags |
-//! | `structured_box` | [`structured_box`], [`perturb_interior`] (seeded distortion) |
-//! | `column` | [`column`]: n × 1 × 1 column along x |
+//! | `structured_box` | [`fn@structured_box`], [`perturb_interior`] (seeded distortion) |
+//! | `column` | [`fn@column`]: n × 1 × 1 column along x |
 //! | `cylinder` | [`benchmark_cylinder`], [`CylinderSpec`]: the lab-benchmark O-grid with cannula |
 //! | `gmsh` | [`read_msh`]: MSH 4.1 ASCII hexahedral meshes with physical groups |
 

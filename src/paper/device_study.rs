@@ -18,13 +18,13 @@ pub fn published_cement() -> Result<Carreau> {
 /// Result of the round trip published law → tube-flow pressures → fit.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RheologyRoundTrip {
-    /// Δp through the cannula at 0.1 ml/s [Pa].
+    /// Δp through the cannula at 0.1 ml/s \[Pa\].
     pub dp_q01_pa: f64,
-    /// Δp through the cannula at 0.4 ml/s [Pa].
+    /// Δp through the cannula at 0.4 ml/s \[Pa\].
     pub dp_q04_pa: f64,
-    /// Fitted λ_rh [s].
+    /// Fitted λ_rh \[s\].
     pub lambda_s: f64,
-    /// Fitted n_rh [-].
+    /// Fitted n_rh \[-\].
     pub n: f64,
     /// Newton iterations of the fit.
     pub iterations: usize,
@@ -64,7 +64,7 @@ pub fn rheology_round_trip() -> Result<RheologyRoundTrip> {
     })
 }
 
-/// Device force A_plunger Δp_device [N] of the published cement at rate `q_m3_per_s` through a
+/// Device force A_plunger Δp_device \[N\] of the published cement at rate `q_m3_per_s` through a
 /// cannula of inner diameter `d_m` and length `l_m`, plunger diameter `plunger_m`.
 pub fn device_force_n(q_m3_per_s: f64, d_m: f64, l_m: f64, plunger_m: f64) -> Result<f64> {
     let pipe = Pipe::new(d_m / 2.0, l_m)?;
@@ -72,14 +72,14 @@ pub fn device_force_n(q_m3_per_s: f64, d_m: f64, l_m: f64, plunger_m: f64) -> Re
     Ok(PI * plunger_m * plunger_m / 4.0 * dp)
 }
 
-/// Cannula inner diameters of the sensitivity sweep [m]: 13 G … 8 G (1.5–3.4 mm).
+/// Cannula inner diameters of the sensitivity sweep \[m\]: 13 G … 8 G (1.5–3.4 mm).
 pub const INNER_DIAMETERS_M: [f64; 9] = [
     1.5e-3, 1.75e-3, 2.0e-3, 2.2e-3, 2.39e-3, 2.6e-3, 2.8e-3, 3.1e-3, 3.4e-3,
 ];
-/// Cannula lengths of the sensitivity sweep [m].
+/// Cannula lengths of the sensitivity sweep \[m\].
 pub const LENGTHS_M: [f64; 3] = [0.08, 0.12, 0.15];
 
-/// Device force against inner diameter for one cannula length: (length [m], [(d [m], F [N])]).
+/// Device force against inner diameter for one cannula length: (length \[m\], [(d \[m\], F \[N\])]).
 pub type DeviceCurve = (f64, Vec<(f64, f64)>);
 
 /// Device force against inner diameter for each length at rate `q`.

@@ -18,15 +18,15 @@ pub struct ModelForce {
     pub model: String,
     /// Rate label (q01, q04).
     pub rate: String,
-    /// Force at the end [N].
+    /// Force at the end \[N\].
     pub end_force_n: f64,
-    /// Mean force over 0.1–0.9 of the normalised time [N] (the paper's error window).
+    /// Mean force over 0.1–0.9 of the normalised time \[N\] (the paper's error window).
     pub mean_force_n: f64,
-    /// p_inlet at the end [Pa].
+    /// p_inlet at the end \[Pa\].
     pub end_inlet_pressure_pa: f64,
-    /// Δp_device [Pa].
+    /// Δp_device \[Pa\].
     pub device_pressure_pa: f64,
-    /// F(0.9 t_end) / F(0.1 t_end) [-] (> 1: rising).
+    /// F(0.9 t_end) / F(0.1 t_end) \[-\] (> 1: rising).
     pub rise_ratio: f64,
 }
 
@@ -37,13 +37,13 @@ pub struct MarrowCase {
     pub id: String,
     /// newtonian or carreau.
     pub kind: String,
-    /// Marrow (zero-shear) viscosity [Pa s].
+    /// Marrow (zero-shear) viscosity \[Pa s\].
     pub mu0_pa_s: f64,
-    /// Force at the end [N].
+    /// Force at the end \[N\].
     pub end_force_n: f64,
-    /// Maximum force [N].
+    /// Maximum force \[N\].
     pub max_force_n: f64,
-    /// Time of the maximum over t_end [-].
+    /// Time of the maximum over t_end \[-\].
     pub peak_time_rel: f64,
     /// Cloud at the end.
     pub cloud: Option<CloudMetrics>,
@@ -56,18 +56,18 @@ pub struct SweepPoint {
     pub parameter: String,
     /// Value of the parameter.
     pub value: f64,
-    /// End force [N].
+    /// End force \[N\].
     pub end_force_n: f64,
 }
 
 /// One run of the λ_bc study.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LbcCase {
-    /// Marrow viscosity [Pa s].
+    /// Marrow viscosity \[Pa s\].
     pub marrow_pa_s: f64,
-    /// λ_bc [-].
+    /// λ_bc \[-\].
     pub lambda_bc: f64,
-    /// End force [N].
+    /// End force \[N\].
     pub end_force_n: f64,
     /// Cloud at the end.
     pub cloud: Option<CloudMetrics>,
@@ -105,7 +105,7 @@ pub struct Findings {
     /// Cloud of the air-filled foam run bench-q04-cannella at the end.
     pub foam_cloud: Option<CloudMetrics>,
     /// Sheared cement viscosity (median, 10th, 90th percentile over cells with s^C > 0.5) in
-    /// the marrow base run [Pa s], and the run it came from.
+    /// the marrow base run \[Pa s\], and the run it came from.
     pub cement_viscosity_pa_s: Option<(f64, f64, f64, String)>,
     /// Marrow study.
     pub marrow: Vec<MarrowCase>,
@@ -113,7 +113,7 @@ pub struct Findings {
     pub sweeps: Vec<SweepPoint>,
     /// λ_bc study.
     pub lbc: Vec<LbcCase>,
-    /// Max skeleton displacement of the coupled runs [m].
+    /// Max skeleton displacement of the coupled runs \[m\].
     pub max_displacement_m: Vec<(String, f64)>,
     /// Rheology fit round trip.
     pub rheology: device_study::RheologyRoundTrip,

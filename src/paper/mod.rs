@@ -49,11 +49,11 @@ pub struct RunResult {
     pub history: Vec<HistoryPoint>,
     /// `summary.json`.
     pub summary: serde_json::Value,
-    /// Snapshots (time [s], VTU path).
+    /// Snapshots (time \[s\], VTU path).
     pub snapshots: Vec<(f64, PathBuf)>,
-    /// Control volume of every vertex [m³] (lumped mass of the box method).
+    /// Control volume of every vertex \[m³\] (lumped mass of the box method).
     pub box_volume_m3: Vec<f64>,
-    /// Centroid of the inlet face [m].
+    /// Centroid of the inlet face \[m\].
     pub injection_point_m: [f64; 3],
 }
 
@@ -69,7 +69,7 @@ impl RunResult {
             None => Ok(None),
         }
     }
-    /// Force at the last step [N].
+    /// Force at the last step \[N\].
     pub fn end_force_n(&self) -> f64 {
         self.history
             .last()

@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 /// One row of `history.csv` (SI units; the columns used here).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HistoryPoint {
-    /// Time t [s].
+    /// Time t \[s\].
     pub t_s: f64,
-    /// Mean pore pressure on the inlet face p_inlet [Pa].
+    /// Mean pore pressure on the inlet face p_inlet \[Pa\].
     pub inlet_pressure_pa: f64,
-    /// Tube-flow pressure loss of syringe + cannula Δp_device [Pa].
+    /// Tube-flow pressure loss of syringe + cannula Δp_device \[Pa\].
     pub device_pressure_pa: f64,
-    /// Injection force F = A_plunger (p_inlet + Δp_device) [N].
+    /// Injection force F = A_plunger (p_inlet + Δp_device) \[N\].
     pub injection_force_n: f64,
 }
 
@@ -95,7 +95,7 @@ pub fn summary_f64(summary: &serde_json::Value, key: &str, path: &Path) -> Resul
         .ok_or_else(|| input_err(path, format!("key {key}"), "missing or not a number"))
 }
 
-/// The snapshots of `fields.pvd`: (time [s], VTU path), in file order.
+/// The snapshots of `fields.pvd`: (time \[s\], VTU path), in file order.
 pub fn read_pvd(path: &Path) -> Result<Vec<(f64, PathBuf)>> {
     let text = read(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -129,11 +129,11 @@ pub fn read_pvd(path: &Path) -> Result<Vec<(f64, PathBuf)>> {
 /// The arrays of one VTU snapshot that the reproduction uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
-    /// Vertex coordinates [m].
+    /// Vertex coordinates \[m\].
     pub points: Vec<[f64; 3]>,
-    /// Cement saturation s^C per vertex [-].
+    /// Cement saturation s^C per vertex \[-\].
     pub cement_saturation: Vec<f64>,
-    /// Cement viscosity per cell [Pa s] (empty when the file has none).
+    /// Cement viscosity per cell \[Pa s\] (empty when the file has none).
     pub cement_viscosity_pa_s: Vec<f64>,
     /// Cell connectivity (8 vertices per hexahedron).
     pub cells: Vec<[usize; 8]>,
@@ -199,16 +199,16 @@ pub fn read_snapshot(path: &Path) -> Result<Snapshot> {
 /// Cloud metrics of a cement saturation field (model.md §7 marrow study).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CloudMetrics {
-    /// Bulk volume of the vertices' control volumes with s^C > 0.9 [m³].
+    /// Bulk volume of the vertices' control volumes with s^C > 0.9 \[m³\].
     pub saturated_volume_m3: f64,
-    /// Farthest distance from the injection point of a vertex with s^C > 0.01 [m].
+    /// Farthest distance from the injection point of a vertex with s^C > 0.01 \[m\].
     pub reach_m: f64,
     /// Cement volume Σ n^F V_i s^C_i divided by the pore volume reached Σ n^F V_i [s^C_i > 0.01]
-    /// [-]: 1 for a compact, saturated cloud, small for a diffuse one.
+    /// \[-\]: 1 for a compact, saturated cloud, small for a diffuse one.
     pub filling_ratio: f64,
-    /// Bulk volume reached (s^C > 0.01) [m³].
+    /// Bulk volume reached (s^C > 0.01) \[m³\].
     pub reached_volume_m3: f64,
-    /// Share of the cement held in control volumes with s^C > 0.9 [-] (1: all cement sits in
+    /// Share of the cement held in control volumes with s^C > 0.9 \[-\] (1: all cement sits in
     /// saturated pores; the front's partly filled boxes hold the rest).
     pub saturated_cement_fraction: f64,
 }
@@ -262,7 +262,7 @@ pub fn cloud_metrics(
 }
 
 /// Cement saturation along the x axis through `origin`: the vertices within `tol_m` of that
-/// line, sorted by x, as (x − origin_x [m], s^C).
+/// line, sorted by x, as (x − origin_x \[m\], s^C).
 pub fn profile_x(snapshot: &Snapshot, origin: [f64; 3], tol_m: f64) -> Vec<(f64, f64)> {
     let mut v: Vec<(f64, f64)> = snapshot
         .points
@@ -289,7 +289,7 @@ pub fn profile_z(snapshot: &Snapshot, origin: [f64; 3], tol_m: f64) -> Vec<(f64,
 }
 
 /// Statistics of the cement viscosity over the cells whose mean vertex s^C exceeds `s_min`:
-/// (median, 10th percentile, 90th percentile) [Pa s]; None when no cell qualifies.
+/// (median, 10th percentile, 90th percentile) \[Pa s\]; None when no cell qualifies.
 pub fn cement_viscosity_stats(snapshot: &Snapshot, s_min: f64) -> Option<(f64, f64, f64)> {
     if snapshot.cement_viscosity_pa_s.len() != snapshot.cells.len() {
         return None;

@@ -45,15 +45,15 @@ pub fn benchmark_models() -> Vec<(&'static str, &'static str, Vec<String>)> {
     ]
 }
 
-/// Newtonian marrow viscosities of the marrow study [Pa s] (source paper, Table 1).
+/// Newtonian marrow viscosities of the marrow study \[Pa s\] (source paper, Table 1).
 pub const MARROW_NEWTONIAN_PA_S: [&str; 6] = ["1e3", "1e2", "1e1", "1", "1e-1", "1e-2"];
-/// Carreau marrow zero-shear viscosities [Pa s] (μ_0/μ_∞ = 10, λ_rh = 10 s, n_rh = 0.5).
+/// Carreau marrow zero-shear viscosities \[Pa s\] (μ_0/μ_∞ = 10, λ_rh = 10 s, n_rh = 0.5).
 pub const MARROW_CARREAU_PA_S: [&str; 5] = ["1e3", "1e2", "1e1", "1", "1e-1"];
 /// Brooks–Corey λ_bc values of the uniformity study (source: 0–10).
 pub const LAMBDA_BC: [&str; 4] = ["0.1", "1", "3", "10"];
-/// Vertebral permeabilities [m²] around the benchmark's 2.1e-9 (order of the literature range).
+/// Vertebral permeabilities \[m²\] around the benchmark's 2.1e-9 (order of the literature range).
 pub const PERMEABILITY_M2: [&str; 3] = ["5e-10", "2.1e-9", "1e-8"];
-/// Vertebral porosities [-] around the benchmark's 0.92.
+/// Vertebral porosities \[-\] around the benchmark's 0.92.
 pub const POROSITY: [&str; 3] = ["0.75", "0.92", "0.95"];
 
 fn q01() -> Vec<String> {

@@ -13,14 +13,14 @@ pub struct Machine {
     pub logical_cpus: usize,
     /// Threads of rayon's global pool (the assembly's default).
     pub rayon_threads: usize,
-    /// `MemTotal` of `/proc/meminfo` [bytes].
+    /// `MemTotal` of `/proc/meminfo` \[bytes\].
     pub memory_total_bytes: u64,
     /// 1-minute load average at the start of the report (a shared machine inflates wall times).
     pub load_average_1min: f64,
     /// UTC date and time at the start of the report (`verification::record::utc_date`).
     pub date_utc: String,
     /// Measured memory bandwidth, triad a = b + s c on 3 × 64 MiB arrays, one thread, best of
-    /// 5 [bytes/s] (24 bytes moved per element: two reads, one write; write-allocate traffic
+    /// 5 \[bytes/s\] (24 bytes moved per element: two reads, one write; write-allocate traffic
     /// not counted, as in STREAM).
     pub triad_bandwidth_bytes_per_s: f64,
 }
@@ -68,7 +68,7 @@ pub fn describe() -> Machine {
 }
 
 /// STREAM-triad bandwidth: `a[i] = b[i] + s c[i]` over `n` doubles, best of `repeats` passes,
-/// 24 n bytes per pass [bytes/s].
+/// 24 n bytes per pass \[bytes/s\].
 pub fn triad_bandwidth(n: usize, repeats: usize) -> f64 {
     let b = vec![1.0f64; n];
     let c = vec![2.0f64; n];
@@ -87,7 +87,7 @@ pub fn triad_bandwidth(n: usize, repeats: usize) -> f64 {
 }
 
 /// Peak resident set size of this process since the last [`reset_peak_rss`] (`VmHWM` of
-/// `/proc/self/status`) [bytes]; 0 if unavailable.
+/// `/proc/self/status`) \[bytes\]; 0 if unavailable.
 pub fn peak_rss_bytes() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .unwrap_or_default()

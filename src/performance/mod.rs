@@ -38,11 +38,11 @@ pub struct Plan {
     /// from the last level measured without the monolithic LU as 8 times (the cells' ratio)
     /// per level, exceeds 90 % of the machine's.
     pub cylinder_levels: Vec<u32>,
-    /// Largest system factorized by the monolithic LU [unknowns].
+    /// Largest system factorized by the monolithic LU \[unknowns\].
     pub lu_max_dofs: usize,
-    /// Largest system solved by one Newton step [unknowns].
+    /// Largest system solved by one Newton step \[unknowns\].
     pub newton_max_dofs: usize,
-    /// Injected volume of the shortened default-scenario runs [m³] (the scenario: 2e-6).
+    /// Injected volume of the shortened default-scenario runs \[m³\] (the scenario: 2e-6).
     pub run_volume_m3: f64,
     /// Sizes of the elasticity and Darcy work–precision comparison with NGSolve.
     pub ngsolve: ngsolve_work_precision::NgsolvePlan,
@@ -102,7 +102,7 @@ pub struct PerformanceReport {
     pub lu_extrapolation: Vec<scaling::LuExtrapolation>,
     /// Physics options of the default scenario.
     pub variants: Vec<variants::VariantRow>,
-    /// Wall time of the whole report [s].
+    /// Wall time of the whole report \[s\].
     pub report_wall_s: f64,
 }
 

@@ -1,13 +1,13 @@
 //! Work against error, vertebrox vs NGSolve, for Q1 elasticity and Q1 Darcy on uniform
-//! hexahedral unit cubes (n³ cells of [`structured_box`]), measured side by side in one run,
+//! hexahedral unit cubes (n³ cells of [`fn@structured_box`]), measured side by side in one run,
 //! one thread each (issue 9).
 //!
 //! - **elasticity**: μ = λ = 1 Pa, exact u = (0.01, 0.02, 0.03) m · sin πx sin πy sin πz
 //!   (u = 0 on the whole boundary), body force f = −div σ(u) ([`elasticity_body_force`]).
 //!   vertebrox solves it as the coupled single-phase model with dt = ∞ and p = 0 on the
 //!   boundary (p ≡ 0), as the elasticity cross-check does.
-//! - **darcy**: −div(K ∇p) = f with K = 1 + ½ sin 2πx [m²], μ = 1 Pa s, exact
-//!   p = sin πx sin πy sin πz [Pa], p = exact on the boundary ([`darcy_source`]). vertebrox:
+//! - **darcy**: −div(K ∇p) = f with K = 1 + ½ sin 2πx \[m²\], μ = 1 Pa s, exact
+//!   p = sin πx sin πy sin πz \[Pa\], p = exact on the boundary ([`darcy_source`]). vertebrox:
 //!   rigid single-phase steady box method, K evaluated at each cell centre.
 //!
 //! vertebrox's run per level: set-up (geometry, `TpmSystem::new`), one assembly of residual
@@ -43,9 +43,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Amplitudes of the exact displacement [m].
+/// Amplitudes of the exact displacement \[m\].
 pub const ELASTICITY_AMPLITUDE_M: [f64; 3] = [0.01, 0.02, 0.03];
-/// Lamé parameters μ = λ [Pa] of the elasticity case.
+/// Lamé parameters μ = λ \[Pa\] of the elasticity case.
 const LAME_PA: f64 = 1.0;
 
 /// The two cases.
@@ -73,13 +73,13 @@ fn sines(x: [f64; 3]) -> f64 {
     (PI * x[0]).sin() * (PI * x[1]).sin() * (PI * x[2]).sin()
 }
 
-/// Exact displacement u = a S(x) [m].
+/// Exact displacement u = a S(x) \[m\].
 pub fn elasticity_exact(x: [f64; 3]) -> [f64; 3] {
     let s = sines(x);
     ELASTICITY_AMPLITUDE_M.map(|a| a * s)
 }
 
-/// f = −div σ(u) = −(μ Δu + (μ + λ) ∇ div u) for u = a S [N/m³], μ = λ = 1: with the Hessian
+/// f = −div σ(u) = −(μ Δu + (μ + λ) ∇ div u) for u = a S \[N/m³\], μ = λ = 1: with the Hessian
 /// H of S (H_ii = −π² S, H_ij = π² cos πx_i cos πx_j sin πx_k, k ∉ {i, j}) and ΔS = −3π² S,
 /// f_i = 3π² μ a_i S − (μ + λ) Σ_j H_ij a_j.
 pub fn elasticity_body_force(x: [f64; 3]) -> [f64; 3] {
@@ -103,17 +103,17 @@ pub fn elasticity_body_force(x: [f64; 3]) -> [f64; 3] {
     })
 }
 
-/// K(x) = 1 + ½ sin 2πx [m²].
+/// K(x) = 1 + ½ sin 2πx \[m²\].
 pub fn darcy_permeability(x: [f64; 3]) -> f64 {
     1.0 + 0.5 * (2.0 * PI * x[0]).sin()
 }
 
-/// Exact pressure p = S(x) [Pa].
+/// Exact pressure p = S(x) \[Pa\].
 pub fn darcy_exact(x: [f64; 3]) -> f64 {
     sines(x)
 }
 
-/// f = −div(K ∇p) = −K'(x) ∂p/∂x + 3π² K S for p = S, K' = π cos 2πx [1/s with μ = 1 Pa s].
+/// f = −div(K ∇p) = −K'(x) ∂p/∂x + 3π² K S for p = S, K' = π cos 2πx \[1/s with μ = 1 Pa s\].
 pub fn darcy_source(x: [f64; 3]) -> f64 {
     let dk = PI * (2.0 * PI * x[0]).cos();
     let dpdx = PI * (PI * x[0]).cos() * (PI * x[1]).sin() * (PI * x[2]).sin();
@@ -280,9 +280,9 @@ pub fn block_triangular_pcg(
 pub struct BlockSolve {
     /// The PCG result.
     pub pcg: PcgInfo,
-    /// Reduction (Dirichlet elimination, symmetry check) and preconditioner set-up [s].
+    /// Reduction (Dirichlet elimination, symmetry check) and preconditioner set-up \[s\].
     pub setup_s: f64,
-    /// CG iterations [s].
+    /// CG iterations \[s\].
     pub cg_s: f64,
 }
 
@@ -292,11 +292,11 @@ pub struct PcgRun {
     /// Preconditioner label.
     pub preconditioner: String,
     /// Wall time of the whole solve (right-hand sides, reduction, preconditioner set-up and
-    /// iterations of every block) [s].
+    /// iterations of every block) \[s\].
     pub solve_s: f64,
-    /// Of which: reduction and preconditioner set-up, all blocks [s].
+    /// Of which: reduction and preconditioner set-up, all blocks \[s\].
     pub setup_s: f64,
-    /// Of which: CG iterations, all blocks [s].
+    /// Of which: CG iterations, all blocks \[s\].
     pub cg_s: f64,
     /// CG iterations of the displacement (elasticity) or pressure (Darcy) block.
     pub iterations: usize,
@@ -320,15 +320,15 @@ pub struct VertebroxLevel {
     pub field_dofs: usize,
     /// Unknowns of vertebrox's system (the coupled model adds p per vertex).
     pub system_dofs: usize,
-    /// Geometry and `TpmSystem::new` [s].
+    /// Geometry and `TpmSystem::new` \[s\].
     pub setup_s: f64,
-    /// One residual + Jacobian assembly [s].
+    /// One residual + Jacobian assembly \[s\].
     pub assembly_s: f64,
     /// PCG runs, one per preconditioner.
     pub pcg: Vec<PcgRun>,
-    /// Wall time of Newton with the direct LU (includes its own assemblies) [s].
+    /// Wall time of Newton with the direct LU (includes its own assemblies) \[s\].
     pub direct_newton_s: Option<f64>,
-    /// LU factorization and solves inside it [s].
+    /// LU factorization and solves inside it \[s\].
     pub direct_solve_s: Option<f64>,
     /// Newton iterations of the direct run.
     pub direct_newton_iterations: Option<u32>,
@@ -542,15 +542,15 @@ pub struct NgsolveLevel {
     pub n: usize,
     /// Unknowns (H1 order 1, including Dirichlet ones).
     pub dofs: usize,
-    /// Space, forms, assembly, boundary values [s].
+    /// Space, forms, assembly, boundary values \[s\].
     pub assembly_s: f64,
-    /// Jacobi-CG solve [s].
+    /// Jacobi-CG solve \[s\].
     pub cg_s: f64,
     /// CG iterations.
     pub cg_iterations: usize,
     /// L2 error of the CG solution.
     pub cg_l2_error: f64,
-    /// sparsecholesky factorization + solve [s] (small levels only).
+    /// sparsecholesky factorization + solve \[s\] (small levels only).
     pub cholesky_s: Option<f64>,
     /// L2 error of the sparsecholesky solution.
     pub cholesky_l2_error: Option<f64>,
@@ -597,9 +597,9 @@ pub struct NgsolvePlan {
     pub elasticity_levels: Vec<usize>,
     /// Cells per direction of the Darcy levels.
     pub darcy_levels: Vec<usize>,
-    /// Largest vertebrox system solved also by the direct Newton path [unknowns].
+    /// Largest vertebrox system solved also by the direct Newton path \[unknowns\].
     pub direct_max_dofs: usize,
-    /// Largest NGSolve system solved also by sparsecholesky [unknowns].
+    /// Largest NGSolve system solved also by sparsecholesky \[unknowns\].
     pub cholesky_max_dofs: usize,
     /// CG tolerance.
     pub rel_tol: f64,

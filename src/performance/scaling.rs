@@ -24,9 +24,9 @@ pub struct ScalingRow {
     pub dofs: usize,
     /// Non-zeros of the Jacobian.
     pub nnz: usize,
-    /// Residual + Jacobian assembly on 1 thread, best of the repeats [s].
+    /// Residual + Jacobian assembly on 1 thread, best of the repeats \[s\].
     pub assembly_1_thread_s: f64,
-    /// The same on 2 threads [s].
+    /// The same on 2 threads \[s\].
     pub assembly_2_threads_s: f64,
     /// `assembly_1_thread_s / assembly_2_threads_s`.
     pub assembly_speedup_2_threads: f64,
@@ -34,17 +34,17 @@ pub struct ScalingRow {
     pub assembly_bitwise_equal: bool,
     /// Modelled bytes moved by one assembly (see [`bytes_moved`]).
     pub assembly_bytes_moved: f64,
-    /// `assembly_bytes_moved / assembly_2_threads_s` [bytes/s].
+    /// `assembly_bytes_moved / assembly_2_threads_s` \[bytes/s\].
     pub assembly_throughput_bytes_per_s: f64,
-    /// Numeric LU factorization (symbolic analysis reused, as in Newton) [s]; `None` when
+    /// Numeric LU factorization (symbolic analysis reused, as in Newton) \[s\]; `None` when
     /// not attempted (above the size cap) or failed.
     pub lu_factor_s: Option<f64>,
-    /// First factorization including the symbolic analysis [s].
+    /// First factorization including the symbolic analysis \[s\].
     pub lu_first_factor_s: Option<f64>,
-    /// One LU solve [s].
+    /// One LU solve \[s\].
     pub lu_solve_s: Option<f64>,
     /// One Newton iteration with the monolithic LU: 2-thread assembly + numeric
-    /// factorization + solve [s].
+    /// factorization + solve \[s\].
     pub newton_iteration_s: Option<f64>,
     /// Why LU was not measured, if it was not.
     pub lu_note: Option<String>,
@@ -58,7 +58,7 @@ pub struct ScalingRow {
     /// Why the Newton step was not measured, if it was not.
     pub newton_note: Option<String>,
     /// Peak RSS of the process during this measurement (reset before it when the kernel
-    /// allows, see `peak_rss_reset`) [bytes].
+    /// allows, see `peak_rss_reset`) \[bytes\].
     pub peak_rss_bytes: u64,
     /// The peak was reset before this row (else it is the process peak so far).
     pub peak_rss_reset: bool,
@@ -67,7 +67,7 @@ pub struct ScalingRow {
 /// One Newton solve of the first time step, per iteration.
 #[derive(Debug, Clone, Serialize)]
 pub struct NewtonStep {
-    /// Step length of the solved step [s].
+    /// Step length of the solved step \[s\].
     pub dt_s: f64,
     /// Newton iterations.
     pub iterations: u32,
@@ -77,17 +77,17 @@ pub struct NewtonStep {
     pub factorizations: u32,
     /// GMRES iterations.
     pub krylov_iterations: u32,
-    /// Wall time of the solve [s].
+    /// Wall time of the solve \[s\].
     pub wall_s: f64,
-    /// Assembly time per iteration [s].
+    /// Assembly time per iteration \[s\].
     pub assembly_s_per_iteration: f64,
-    /// Linear-solver time (factorizations + solves) per iteration [s].
+    /// Linear-solver time (factorizations + solves) per iteration \[s\].
     pub linear_s_per_iteration: f64,
-    /// Wall time per iteration [s].
+    /// Wall time per iteration \[s\].
     pub wall_s_per_iteration: f64,
 }
 
-/// Process CPU time (user + system) from `/proc/self/stat` [s] (clock ticks of 10 ms).
+/// Process CPU time (user + system) from `/proc/self/stat` \[s\] (clock ticks of 10 ms).
 pub fn process_cpu_seconds() -> f64 {
     let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
     // Fields after the command name (which is in parentheses and may contain spaces).
@@ -111,7 +111,7 @@ pub struct LuExtrapolation {
     pub memory_exponent: f64,
     /// Dofs at which the extrapolated peak RSS reaches 24 GiB (EXTRAPOLATION).
     pub dofs_at_24_gib: f64,
-    /// Extrapolated factorization time at that size [s] (EXTRAPOLATION).
+    /// Extrapolated factorization time at that size \[s\] (EXTRAPOLATION).
     pub factor_s_at_24_gib: f64,
 }
 
@@ -157,7 +157,7 @@ pub fn benchmark_state(sys: &TpmSystem<'_>) -> Vec<f64> {
     x
 }
 
-/// Modelled memory traffic of one residual + Jacobian assembly [bytes], a lower bound of
+/// Modelled memory traffic of one residual + Jacobian assembly \[bytes\], a lower bound of
 /// compulsory traffic: element buffers written and read once (2 · 8 B · cells · (nl² + nl),
 /// nl = 8 · block), global Jacobian values and residual read and written once
 /// (2 · 8 B · (nnz + dofs)), the cell's unknowns and old unknowns read (2 · 8 B · cells · nl),

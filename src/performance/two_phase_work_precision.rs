@@ -22,13 +22,13 @@ pub struct TwoPhaseRow {
     pub n: usize,
     /// Unknowns.
     pub dofs: usize,
-    /// Wall time of the run: system set-up and every step (not the box geometry) [s].
+    /// Wall time of the run: system set-up and every step (not the box geometry) \[s\].
     pub wall_s: f64,
-    /// ‖u − u_h‖_L2 [m·m^(3/2)].
+    /// ‖u − u_h‖_L2 \[m·m^(3/2)\].
     pub u_l2: f64,
-    /// Lumped L2 error of p [Pa·m^(3/2)].
+    /// Lumped L2 error of p \[Pa·m^(3/2)\].
     pub p_l2: f64,
-    /// Lumped L2 error of s [m^(3/2)].
+    /// Lumped L2 error of s \[m^(3/2)\].
     pub s_l2: f64,
 }
 

@@ -40,13 +40,13 @@ pub struct VariantRow {
     pub overrides: Vec<String>,
     /// Unknowns.
     pub dofs: usize,
-    /// Residual + Jacobian assembly at a non-trivial state, best of 5, current pool [s].
+    /// Residual + Jacobian assembly at a non-trivial state, best of 5, current pool \[s\].
     pub assembly_s: f64,
-    /// Residual-only assembly, best of 5 [s].
+    /// Residual-only assembly, best of 5 \[s\].
     pub residual_s: f64,
-    /// Injected volume of the shortened run [m³] (`injection.volume_m3`).
+    /// Injected volume of the shortened run \[m³\] (`injection.volume_m3`).
     pub run_volume_m3: f64,
-    /// Wall time of the shortened run [s].
+    /// Wall time of the shortened run \[s\].
     pub run_wall_s: f64,
     /// Accepted steps, rejected steps, Newton iterations of the run.
     pub run_steps: usize,

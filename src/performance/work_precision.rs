@@ -16,9 +16,9 @@ pub struct WorkPoint {
     pub code: String,
     /// Cells of the column.
     pub cells: usize,
-    /// L1 error of the cement saturation at t_end against the exact cell averages [m].
+    /// L1 error of the cement saturation at t_end against the exact cell averages \[m\].
     pub l1_error_m: f64,
-    /// Wall time of the time loop [s].
+    /// Wall time of the time loop \[s\].
     pub wall_s: f64,
 }
 

@@ -11,7 +11,7 @@
 //! (math-reference §3.2, ambiguity 1); the [`Variant`] switch selects:
 //!
 //! - **A** (default): exact capillary kinematics, the capillary carries the seepage velocity
-//!   ū = |w_β| [m/s]: R J(g_w)/τ(g_w)³ = ū (math-reference (1.1), §3.4).
+//!   ū = |w_β| \[m/s\]: R J(g_w)/τ(g_w)³ = ū (math-reference (1.1), §3.4).
 //! - **B**: self-consistent Poiseuille relation τ(g_w) = 4⟨μ⟩(g_w) ū/R.
 //! - **C**: wall stress from the macroscopic gradient, τ_w = R|∇p|/2.
 //!

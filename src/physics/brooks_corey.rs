@@ -26,13 +26,13 @@ use crate::error::{Error, Result};
 /// ([`BrooksCorey::evaluate`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RelativePermeabilities {
-    /// k_r^C [-].
+    /// k_r^C \[-\].
     pub cement: f64,
-    /// dk_r^C/ds [-].
+    /// dk_r^C/ds \[-\].
     pub d_cement: f64,
-    /// k_r^M [-].
+    /// k_r^M \[-\].
     pub marrow: f64,
-    /// dk_r^M/ds [-].
+    /// dk_r^M/ds \[-\].
     pub d_marrow: f64,
 }
 
@@ -40,7 +40,7 @@ pub struct RelativePermeabilities {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BrooksCorey {
-    /// Pore-size distribution (uniformity) index λ_bc [-], > 0.
+    /// Pore-size distribution (uniformity) index λ_bc \[-\], > 0.
     pub lambda_bc: f64,
 }
 
@@ -83,7 +83,7 @@ impl BrooksCorey {
         one_m * one_m * (1.0 - s.powf(self.a()))
     }
 
-    /// dk_r^C/ds [-]; zero outside [0, 1].
+    /// dk_r^C/ds \[-\]; zero outside [0, 1].
     #[inline]
     pub fn d_kr_cement(&self, s_m: f64) -> f64 {
         if !(0.0..=1.0).contains(&s_m) {
@@ -132,7 +132,7 @@ impl BrooksCorey {
         }
     }
 
-    /// dk_r^M/ds [-]; zero outside [0, 1].
+    /// dk_r^M/ds \[-\]; zero outside [0, 1].
     #[inline]
     pub fn d_kr_marrow(&self, s_m: f64) -> f64 {
         if !(0.0..=1.0).contains(&s_m) {

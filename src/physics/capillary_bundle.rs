@@ -4,12 +4,12 @@
 //! $$\dot\gamma_{eff} = C\,B(n)\,4|w_\beta|\sqrt{\frac{n^\beta}{8\,k_r^\beta K}},\qquad
 //!   B(n) = \Big[\frac{3n+1}{4n}\Big]^{n/(n-1)},\qquad \mu_\beta = \mu(\dot\gamma_{eff}).$$
 //!
-//! Symbols: |w_β| seepage velocity [m/s], n^β phase fraction [-], k_r^β relative permeability
-//! [-], K intrinsic permeability [m²], n = n_rh the Carreau index. `4|w|/R_eff` with
+//! Symbols: |w_β| seepage velocity \[m/s\], n^β phase fraction \[-\], k_r^β relative permeability
+//! \[-\], K intrinsic permeability \[m²\], n = n_rh the Carreau index. `4|w|/R_eff` with
 //! R_eff = sqrt(8 k_r K / n^β) is the Newtonian wall shear rate of the equivalent capillary.
 //! B(n) → e^(−1/4) as n → 1 (series for |n − 1| < 1e-6, see [`shift_factor`]).
 //!
-//! Written as γ̇ = a·|w| with the *rate factor* a = C B √2 · sqrt(n^β/(k_r K)) [1/m], the
+//! Written as γ̇ = a·|w| with the *rate factor* a = C B √2 · sqrt(n^β/(k_r K)) \[1/m\], the
 //! partial derivatives (w, n^β, k_r independent; K is a parameter) are
 //!
 //! ∂μ/∂|w| = μ'(γ̇) a,   ∂μ/∂n^β = ½ [μ'(γ̇)/γ̇] (C B √2)² |w|²/(k_r K),
@@ -59,7 +59,7 @@ pub fn shift_factor(n: f64) -> f64 {
 /// Capillary-bundle upscaling with constant `c` (dimensionless, > 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CapillaryBundle {
-    /// Model constant C [-].
+    /// Model constant C \[-\].
     pub c: f64,
 }
 
@@ -82,7 +82,7 @@ impl CapillaryBundle {
         Ok(CapillaryBundle { c })
     }
 
-    /// Effective shear rate γ̇_eff [1/s] at `state` for a fluid of index `n` (+∞ if k_r K = 0
+    /// Effective shear rate γ̇_eff \[1/s\] at `state` for a fluid of index `n` (+∞ if k_r K = 0
     /// and |w| > 0, 0 if |w| = 0 or n^β = 0).
     pub fn effective_shear_rate(&self, n: f64, state: &PoreState) -> f64 {
         let kk = state.k_r * state.permeability_m2;

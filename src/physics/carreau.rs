@@ -15,11 +15,11 @@ use crate::error::{Error, Result};
 /// [`Carreau::newtonian`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Carreau {
-    /// Zero-shear viscosity μ_0 [Pa s], > 0.
+    /// Zero-shear viscosity μ_0 \[Pa s\], > 0.
     pub mu_0_pa_s: f64,
-    /// Infinite-shear viscosity μ_∞ [Pa s], 0 ≤ μ_∞ ≤ μ_0.
+    /// Infinite-shear viscosity μ_∞ \[Pa s\], 0 ≤ μ_∞ ≤ μ_0.
     pub mu_inf_pa_s: f64,
-    /// Time constant λ_rh [s], ≥ 0.
+    /// Time constant λ_rh \[s\], ≥ 0.
     pub lambda_s: f64,
     /// Power-law index n_rh, 0 < n ≤ 1 (shear-thinning or Newtonian).
     pub n: f64,
@@ -77,13 +77,13 @@ impl Carreau {
         self.mu_0_pa_s == self.mu_inf_pa_s || self.n == 1.0 || self.lambda_s == 0.0
     }
 
-    /// `D = μ_0 − μ_∞` [Pa s].
+    /// `D = μ_0 − μ_∞` \[Pa s\].
     #[inline]
     fn d(&self) -> f64 {
         self.mu_0_pa_s - self.mu_inf_pa_s
     }
 
-    /// Viscosity μ(γ̇) [Pa s] at shear rate `g` ≥ 0 [1/s].
+    /// Viscosity μ(γ̇) \[Pa s\] at shear rate `g` ≥ 0 \[1/s\].
     #[inline]
     pub fn viscosity(&self, g: f64) -> f64 {
         if self.is_newtonian() {
@@ -93,7 +93,7 @@ impl Carreau {
         self.mu_inf_pa_s + self.d() * s.powf(0.5 * (self.n - 1.0))
     }
 
-    /// dμ/dγ̇ [Pa s²] = D (n−1) λ² γ̇ s^(m−1), s = 1 + λ²γ̇², m = (n−1)/2.
+    /// dμ/dγ̇ \[Pa s²\] = D (n−1) λ² γ̇ s^(m−1), s = 1 + λ²γ̇², m = (n−1)/2.
     #[inline]
     pub fn d_viscosity(&self, g: f64) -> f64 {
         if self.is_newtonian() {
@@ -104,13 +104,13 @@ impl Carreau {
         self.d() * (self.n - 1.0) * l2 * g * s.powf(0.5 * (self.n - 1.0) - 1.0)
     }
 
-    /// Shear stress τ(γ̇) = μ(γ̇) γ̇ [Pa].
+    /// Shear stress τ(γ̇) = μ(γ̇) γ̇ \[Pa\].
     #[inline]
     pub fn shear_stress(&self, g: f64) -> f64 {
         self.viscosity(g) * g
     }
 
-    /// dτ/dγ̇ [Pa s] = μ_∞ + D s^(m−1) (1 + n λ² γ̇²) > 0.
+    /// dτ/dγ̇ \[Pa s\] = μ_∞ + D s^(m−1) (1 + n λ² γ̇²) > 0.
     #[inline]
     pub fn d_shear_stress(&self, g: f64) -> f64 {
         if self.is_newtonian() {

@@ -55,31 +55,31 @@ pub struct FluidLaw {
 /// Pointwise input of the closure at one flux face (SI units).
 #[derive(Debug, Clone, Copy)]
 pub struct ClosureInput {
-    /// Relative permeability k_r^β [-], ≥ 0.
+    /// Relative permeability k_r^β \[-\], ≥ 0.
     pub k_r: f64,
-    /// Phase fraction n^β = n^F s^β [-], ≥ 0.
+    /// Phase fraction n^β = n^F s^β \[-\], ≥ 0.
     pub phase_fraction: f64,
-    /// Intrinsic permeability K [m²], > 0.
+    /// Intrinsic permeability K \[m²\], > 0.
     pub permeability_m2: f64,
-    /// Pressure-gradient magnitude |∇p| [Pa/m], ≥ 0.
+    /// Pressure-gradient magnitude |∇p| \[Pa/m\], ≥ 0.
     pub grad_p_pa_per_m: f64,
 }
 
 /// Result of the closure: flux magnitude, viscosity and total derivatives.
 #[derive(Debug, Clone, Copy)]
 pub struct ClosureOutput {
-    /// Darcy-flux magnitude |q| [m/s].
+    /// Darcy-flux magnitude |q| \[m/s\].
     pub darcy_flux_m_per_s: f64,
-    /// Effective viscosity μ_eff at the solution [Pa s].
+    /// Effective viscosity μ_eff at the solution \[Pa s\].
     pub mu_pa_s: f64,
-    /// Shear rate the model evaluated the Carreau law at [1/s] (0 on the Newtonian path
+    /// Shear rate the model evaluated the Carreau law at \[1/s\] (0 on the Newtonian path
     /// without a model).
     pub shear_rate_per_s: f64,
-    /// Total dμ_eff/dk_r [Pa s].
+    /// Total dμ_eff/dk_r \[Pa s\].
     pub d_mu_d_kr: f64,
-    /// Total dμ_eff/dn^β [Pa s].
+    /// Total dμ_eff/dn^β \[Pa s\].
     pub d_mu_d_phase_fraction: f64,
-    /// Total dμ_eff/d|∇p| [Pa s m/Pa].
+    /// Total dμ_eff/d|∇p| \[Pa s m/Pa\].
     pub d_mu_d_grad_p: f64,
     /// Number of model evaluations of the Newton loop (0 on the non-iterative paths).
     pub iterations: u32,

@@ -24,18 +24,18 @@ pub const VOIGT_PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (1, 2), (0
 /// a validated [`YoungPoisson`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LameParameters {
-    /// Shear modulus μ_L [Pa], > 0.
+    /// Shear modulus μ_L \[Pa\], > 0.
     pub mu_pa: f64,
-    /// First Lamé parameter λ_L [Pa], > −2μ_L/3 (positive bulk modulus).
+    /// First Lamé parameter λ_L \[Pa\], > −2μ_L/3 (positive bulk modulus).
     pub lambda_pa: f64,
 }
 
 /// Young's modulus and Poisson ratio. Construct with [`YoungPoisson::new`] (validated).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct YoungPoisson {
-    /// Young's modulus E [Pa], > 0.
+    /// Young's modulus E \[Pa\], > 0.
     pub young_modulus_pa: f64,
-    /// Poisson ratio ν [-], in (−1, 1/2).
+    /// Poisson ratio ν \[-\], in (−1, 1/2).
     pub poisson_ratio: f64,
 }
 
@@ -82,7 +82,7 @@ impl LameParameters {
         Ok(LameParameters { mu_pa, lambda_pa })
     }
 
-    /// Effective stress σ_E = 2μ ε + λ tr(ε) I [Pa] for a (symmetric) small-strain tensor ε.
+    /// Effective stress σ_E = 2μ ε + λ tr(ε) I \[Pa\] for a (symmetric) small-strain tensor ε.
     #[inline]
     pub fn stress(&self, strain: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
         let tr = strain[0][0] + strain[1][1] + strain[2][2];
@@ -96,7 +96,7 @@ impl LameParameters {
         s
     }
 
-    /// Component C_ijkl = λ δ_ij δ_kl + μ (δ_ik δ_jl + δ_il δ_jk) [Pa] of the (constant) tangent
+    /// Component C_ijkl = λ δ_ij δ_kl + μ (δ_ik δ_jl + δ_il δ_jk) \[Pa\] of the (constant) tangent
     /// ∂σ_ij/∂ε_kl (with ε treated as symmetric). Indices in 0..3.
     #[inline]
     pub fn tangent_component(&self, i: usize, j: usize, k: usize, l: usize) -> f64 {
@@ -104,7 +104,7 @@ impl LameParameters {
         self.lambda_pa * d(i, j) * d(k, l) + self.mu_pa * (d(i, k) * d(j, l) + d(i, l) * d(j, k))
     }
 
-    /// Contraction C : δε [Pa] of the tangent with a strain increment. Hooke's law is linear,
+    /// Contraction C : δε \[Pa\] of the tangent with a strain increment. Hooke's law is linear,
     /// so this equals [`stress`](Self::stress) of the increment; it is spelled out for callers
     /// that think in terms of the tangent.
     #[inline]
@@ -112,7 +112,7 @@ impl LameParameters {
         self.stress(d_strain)
     }
 
-    /// The 6×6 Voigt tangent [Pa] in the order (xx, yy, zz, yz, xz, xy) with engineering shear
+    /// The 6×6 Voigt tangent \[Pa\] in the order (xx, yy, zz, yz, xz, xy) with engineering shear
     /// strains: diagonal blocks λ + 2μ (normal) and μ (shear), off-diagonal normal λ.
     pub fn tangent_voigt(&self) -> [[f64; 6]; 6] {
         let mut c = [[0.0; 6]; 6];
@@ -124,7 +124,7 @@ impl LameParameters {
         c
     }
 
-    /// Bulk modulus κ = λ + 2μ/3 [Pa].
+    /// Bulk modulus κ = λ + 2μ/3 \[Pa\].
     pub fn bulk_modulus_pa(&self) -> f64 {
         self.lambda_pa + 2.0 * self.mu_pa / 3.0
     }

@@ -2,7 +2,7 @@
 //! (model.md §6: the cement's λ_rh, n_rh were obtained by fitting the Carreau tube-flow solution
 //! to the pressures measured without foam at 0.1 and 0.4 ml/s, μ_0 and μ_∞ fixed).
 //!
-//! Given a pipe (radius R, length L), μ_0, μ_∞ and two points (Q_i [m³/s], Δp_i \[Pa\]), solve
+//! Given a pipe (radius R, length L), μ_0, μ_∞ and two points (Q_i \[m³/s\], Δp_i \[Pa\]), solve
 //!
 //! r_i(λ, n) = ln Δp_model(Q_i; μ_0, μ_∞, λ, n) − ln Δp_i = 0,  i = 1, 2,
 //!
@@ -24,7 +24,7 @@ use std::f64::consts::PI;
 /// One measured tube-flow point.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TubeFlowPoint {
-    /// Volume flow rate Q [m³/s], > 0.
+    /// Volume flow rate Q \[m³/s\], > 0.
     pub flow_rate_m3_per_s: f64,
     /// Pressure drop Δp over the pipe \[Pa\], > 0.
     pub pressure_drop_pa: f64,
@@ -33,7 +33,7 @@ pub struct TubeFlowPoint {
 /// Stopping rules of the fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitParams {
-    /// Converged when max_i |ln Δp_model,i − ln Δp_i| ≤ this [-].
+    /// Converged when max_i |ln Δp_model,i − ln Δp_i| ≤ this \[-\].
     pub tolerance: f64,
     /// Newton iterations before giving up.
     pub max_iterations: usize,
@@ -54,7 +54,7 @@ impl Default for FitParams {
 pub struct FitInfo {
     /// Newton iterations taken.
     pub iterations: usize,
-    /// Final max_i |ln Δp_model,i − ln Δp_i| [-].
+    /// Final max_i |ln Δp_model,i − ln Δp_i| \[-\].
     pub residual: f64,
 }
 
@@ -96,7 +96,7 @@ fn check_point(i: usize, p: &TubeFlowPoint) -> Result<()> {
     Ok(())
 }
 
-/// Fit λ_rh and n_rh of a Carreau law with the given μ_0, μ_∞ [Pa s] to two (Q, Δp) points
+/// Fit λ_rh and n_rh of a Carreau law with the given μ_0, μ_∞ \[Pa s\] to two (Q, Δp) points
 /// measured through `pipe` (see the module documentation for the method).
 ///
 /// Errors: invalid parameters or points (named, with value and range), data that no

@@ -3,12 +3,12 @@
 //! Weissenberg–Rabinowitsch–Mooney route).
 //!
 //! **Pipe kernel** (math-reference §1). The shear stress is linear in the radius,
-//! τ(r) = τ_w r/R with τ_w = R G/2 (G = Δp/L > 0 the axial pressure gradient [Pa/m]). With the
-//! wall shear rate g_w [1/s] defined by τ(g_w) = τ_w,
+//! τ(r) = τ_w r/R with τ_w = R G/2 (G = Δp/L > 0 the axial pressure gradient \[Pa/m\]). With the
+//! wall shear rate g_w \[1/s\] defined by τ(g_w) = τ_w,
 //!
-//! - mean velocity (1.1): ū = R J(g_w)/τ_w³, J(g_w) = ∫₀^{g_w} τ(g)² g τ'(g) dg [Pa³/s];
-//! - area-averaged viscosity (1.2): ⟨μ⟩ = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg [Pa s];
-//! - flow rate Q = π R² ū [m³/s]; apparent viscosity μ_app = τ_w R/(4ū).
+//! - mean velocity (1.1): ū = R J(g_w)/τ_w³, J(g_w) = ∫₀^{g_w} τ(g)² g τ'(g) dg \[Pa³/s\];
+//! - area-averaged viscosity (1.2): ⟨μ⟩ = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg \[Pa s\];
+//! - flow rate Q = π R² ū \[m³/s\]; apparent viscosity μ_app = τ_w R/(4ū).
 //!
 //! Both integrals have closed forms (1.3)/(1.4) in s = 1 + λ²g² (the 7-term table of §1.1),
 //! evaluated with P_p(s) = L·exprel((p+1)L), L = ln(1+λ²g²) (§1.3). The difference K2 − K1 in
@@ -18,7 +18,7 @@
 //! exact shortcut J = μ_0³ g_w⁴/4, ⟨μ⟩ = μ_0.
 //!
 //! **Slit** (math-reference §2.3): τ_w = B G, flow per unit width
-//! q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg [m²/s], by log-split Gauss–Legendre quadrature.
+//! q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg \[m²/s\], by log-split Gauss–Legendre quadrature.
 //!
 //! All quantities are SI: m, s, Pa, Pa s, m³/s.
 
@@ -81,19 +81,19 @@ fn e_int(a: f64, l: f64) -> f64 {
 /// from one evaluation of the closed forms (or of the quadrature / plateau series).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TubeKernel {
-    /// Wall shear rate g_w [1/s].
+    /// Wall shear rate g_w \[1/s\].
     pub wall_shear_rate_per_s: f64,
     /// Wall shear stress τ_w = τ(g_w) \[Pa\].
     pub wall_shear_stress_pa: f64,
-    /// τ'(g_w) = dτ/dg at the wall [Pa s].
+    /// τ'(g_w) = dτ/dg at the wall \[Pa s\].
     pub d_wall_shear_stress_pa_s: f64,
-    /// Local viscosity at the wall μ(g_w) [Pa s].
+    /// Local viscosity at the wall μ(g_w) \[Pa s\].
     pub wall_viscosity_pa_s: f64,
-    /// ū/R = J(g_w)/τ_w³ [1/s] (1.1), computed without forming J (no underflow at tiny g_w).
+    /// ū/R = J(g_w)/τ_w³ \[1/s\] (1.1), computed without forming J (no underflow at tiny g_w).
     pub mean_velocity_per_radius_per_s: f64,
-    /// Area-averaged viscosity ⟨μ⟩(g_w) [Pa s] (1.2)/(1.4).
+    /// Area-averaged viscosity ⟨μ⟩(g_w) \[Pa s\] (1.2)/(1.4).
     pub area_mean_viscosity_pa_s: f64,
-    /// μ(g_w) − ⟨μ⟩ [Pa s], computed without cancellation on the plateau (≤ 0).
+    /// μ(g_w) − ⟨μ⟩ \[Pa s\], computed without cancellation on the plateau (≤ 0).
     wall_minus_mean_pa_s: f64,
 }
 
@@ -102,7 +102,7 @@ const SERIES_MAX_LAMBDA_G: f64 = 1e-3;
 /// From this λg_w on the closed forms (1.3)/(1.4) are used (math-reference §1.3).
 const CLOSED_FORM_MIN_LAMBDA_G: f64 = 0.1;
 
-/// Dimensionless pipe integrals (viscosities divided by μ_0): φ = J/τ_w³ [1/s], ⟨μ̂⟩,
+/// Dimensionless pipe integrals (viscosities divided by μ_0): φ = J/τ_w³ \[1/s\], ⟨μ̂⟩,
 /// μ̂_w − ⟨μ̂⟩, μ̂_w, τ̂'_w.
 struct Integrals {
     phi: f64,
@@ -246,7 +246,7 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
 }
 
 impl TubeKernel {
-    /// Evaluate the kernel of `fluid` at wall shear rate `g_w` ≥ 0 [1/s].
+    /// Evaluate the kernel of `fluid` at wall shear rate `g_w` ≥ 0 \[1/s\].
     pub fn new(fluid: &Carreau, g_w: f64) -> Self {
         Self::evaluate(fluid, g_w, true)
     }
@@ -280,12 +280,12 @@ impl TubeKernel {
         }
     }
 
-    /// J(g_w) = ∫₀^{g_w} τ² g τ' dg = τ_w³ · ū/R [Pa³/s] (1.1) (underflows for tiny g_w).
+    /// J(g_w) = ∫₀^{g_w} τ² g τ' dg = τ_w³ · ū/R \[Pa³/s\] (1.1) (underflows for tiny g_w).
     pub fn j_pa3_per_s(&self) -> f64 {
         self.wall_shear_stress_pa.powi(3) * self.mean_velocity_per_radius_per_s
     }
 
-    /// Cross-section mean velocity ū = R J/τ_w³ [m/s] in a pipe of radius `radius_m` (1.1).
+    /// Cross-section mean velocity ū = R J/τ_w³ \[m/s\] in a pipe of radius `radius_m` (1.1).
     pub fn mean_velocity_m_per_s(&self, radius_m: f64) -> f64 {
         radius_m * self.mean_velocity_per_radius_per_s
     }
@@ -301,7 +301,7 @@ impl TubeKernel {
             * (g / self.mean_velocity_per_radius_per_s - 3.0)
     }
 
-    /// d⟨μ⟩/dg_w = (2τ'_w/τ_w)(μ(g_w) − ⟨μ⟩) [Pa s²] (math-reference §1.2; ≤ 0 shear thinning).
+    /// d⟨μ⟩/dg_w = (2τ'_w/τ_w)(μ(g_w) − ⟨μ⟩) \[Pa s²\] (math-reference §1.2; ≤ 0 shear thinning).
     pub fn d_area_mean_viscosity(&self) -> f64 {
         if self.wall_shear_rate_per_s <= 0.0 {
             return 0.0;
@@ -310,13 +310,13 @@ impl TubeKernel {
     }
 }
 
-/// J(g_w) = ∫₀^{g_w} τ² g τ' dg [Pa³/s] of `fluid` (math-reference (1.1), (1.3)).
+/// J(g_w) = ∫₀^{g_w} τ² g τ' dg \[Pa³/s\] of `fluid` (math-reference (1.1), (1.3)).
 pub fn wall_integral_j(fluid: &Carreau, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).j_pa3_per_s()
 }
 
-/// Area-averaged viscosity ⟨μ⟩(g_w) = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg [Pa s] across a pipe whose
-/// wall shear rate is `g_w` [1/s] (math-reference (1.2), (1.4)); μ_0 at g_w = 0.
+/// Area-averaged viscosity ⟨μ⟩(g_w) = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg \[Pa s\] across a pipe whose
+/// wall shear rate is `g_w` \[1/s\] (math-reference (1.2), (1.4)); μ_0 at g_w = 0.
 ///
 /// Only the K1 sum is needed here, so this skips the J evaluation.
 pub fn area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
@@ -326,13 +326,13 @@ pub fn area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
     fluid.mu_0_pa_s * integrals(fluid, g_w, false).mean
 }
 
-/// d⟨μ⟩/dg_w [Pa s²] (math-reference §1.2).
+/// d⟨μ⟩/dg_w \[Pa s²\] (math-reference §1.2).
 pub fn d_area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).d_area_mean_viscosity()
 }
 
-/// Cross-section mean velocity ū = R J(g_w)/τ_w³ [m/s] in a pipe of radius `radius_m` \[m\] at
-/// wall shear rate `g_w` [1/s] (math-reference (1.1)).
+/// Cross-section mean velocity ū = R J(g_w)/τ_w³ \[m/s\] in a pipe of radius `radius_m` \[m\] at
+/// wall shear rate `g_w` \[1/s\] (math-reference (1.1)).
 pub fn mean_velocity_from_wall_shear_rate(fluid: &Carreau, radius_m: f64, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).mean_velocity_m_per_s(radius_m)
 }
@@ -395,8 +395,8 @@ fn log_newton(
     (eval(y.exp(), true).0, 100)
 }
 
-/// Wall shear rate g_w [1/s] of `fluid` in a pipe of radius `radius_m` \[m\] carrying the
-/// cross-section mean velocity `mean_velocity_m_per_s` [m/s]: the root of R J(g_w)/τ(g_w)³ = ū
+/// Wall shear rate g_w \[1/s\] of `fluid` in a pipe of radius `radius_m` \[m\] carrying the
+/// cross-section mean velocity `mean_velocity_m_per_s` \[m/s\]: the root of R J(g_w)/τ(g_w)³ = ū
 /// (math-reference §3.4 step 2). 0 for ū ≤ 0.
 pub fn wall_shear_rate_from_mean_velocity(
     fluid: &Carreau,
@@ -407,7 +407,7 @@ pub fn wall_shear_rate_from_mean_velocity(
 }
 
 /// The [`TubeKernel`] at the wall shear rate for which a pipe of radius `radius_m` \[m\] carries
-/// the mean velocity `mean_velocity_m_per_s` [m/s] (math-reference §3.4 step 2).
+/// the mean velocity `mean_velocity_m_per_s` \[m/s\] (math-reference §3.4 step 2).
 ///
 /// Newtonian: exact, g_w = 4ū/R. Otherwise safeguarded Newton in y = ln g_w starting from the
 /// Newtonian value 4ū/R, which is a lower bound for a shear-thinning fluid (its velocity
@@ -484,17 +484,17 @@ pub struct Pipe {
 pub struct PipeFlow {
     /// Pressure drop Δp over the pipe length \[Pa\].
     pub pressure_drop_pa: f64,
-    /// Volume flow rate Q [m³/s].
+    /// Volume flow rate Q \[m³/s\].
     pub flow_rate_m3_per_s: f64,
-    /// Cross-section mean velocity ū = Q/(πR²) [m/s].
+    /// Cross-section mean velocity ū = Q/(πR²) \[m/s\].
     pub mean_velocity_m_per_s: f64,
-    /// Wall shear rate g_w [1/s].
+    /// Wall shear rate g_w \[1/s\].
     pub wall_shear_rate_per_s: f64,
     /// Wall shear stress τ_w = RΔp/(2L) \[Pa\].
     pub wall_shear_stress_pa: f64,
-    /// Area-averaged viscosity ⟨μ⟩ [Pa s].
+    /// Area-averaged viscosity ⟨μ⟩ \[Pa s\].
     pub area_mean_viscosity_pa_s: f64,
-    /// d ln Q / d ln Δp [-] (1 Newtonian, ≈ 1/n in the power-law range).
+    /// d ln Q / d ln Δp \[-\] (1 Newtonian, ≈ 1/n in the power-law range).
     pub d_ln_flow_rate_d_ln_pressure_drop: f64,
 }
 
@@ -575,7 +575,7 @@ impl Pipe {
         Ok(flow)
     }
 
-    /// Flow state for a given flow rate Q ≥ 0 [m³/s] (inverse problem of math-reference §2.1):
+    /// Flow state for a given flow rate Q ≥ 0 \[m³/s\] (inverse problem of math-reference §2.1):
     /// g_w from R J(g_w)/τ(g_w)³ = Q/(πR²), then Δp = 2Lτ(g_w)/R.
     pub fn flow_from_flow_rate(
         &self,
@@ -593,14 +593,14 @@ impl Pipe {
         Ok(flow)
     }
 
-    /// Flow rate Q [m³/s] driven by the pressure drop `pressure_drop_pa` ≥ 0 \[Pa\].
+    /// Flow rate Q \[m³/s\] driven by the pressure drop `pressure_drop_pa` ≥ 0 \[Pa\].
     pub fn flow_rate(&self, fluid: &Carreau, pressure_drop_pa: f64) -> Result<f64> {
         Ok(self
             .flow_from_pressure_drop(fluid, pressure_drop_pa)?
             .flow_rate_m3_per_s)
     }
 
-    /// dQ/dΔp [m³/(s Pa)] = (Q/Δp) d ln Q/d ln Δp, with d ln Q/d ln Δp = (d ln ū/d ln g_w)/(d ln
+    /// dQ/dΔp \[m³/(s Pa)\] = (Q/Δp) d ln Q/d ln Δp, with d ln Q/d ln Δp = (d ln ū/d ln g_w)/(d ln
     /// τ_w/d ln g_w) (math-reference §1.2). At Δp = 0 the Newtonian-plateau limit πR⁴/(8μ_0L).
     pub fn d_flow_rate_d_pressure_drop(
         &self,
@@ -614,7 +614,7 @@ impl Pipe {
         Ok(f.flow_rate_m3_per_s / pressure_drop_pa * f.d_ln_flow_rate_d_ln_pressure_drop)
     }
 
-    /// Pressure drop Δp \[Pa\] needed to push the flow rate `flow_rate_m3_per_s` ≥ 0 [m³/s]
+    /// Pressure drop Δp \[Pa\] needed to push the flow rate `flow_rate_m3_per_s` ≥ 0 \[m³/s\]
     /// (the device loss Δp_device of the injection-force model, model.md §6).
     pub fn pressure_drop(&self, fluid: &Carreau, flow_rate_m3_per_s: f64) -> Result<f64> {
         Ok(self
@@ -622,7 +622,7 @@ impl Pipe {
             .pressure_drop_pa)
     }
 
-    /// dΔp/dQ [Pa s/m³] = (Δp/Q) / (d ln Q/d ln Δp); at Q = 0 the limit 8μ_0L/(πR⁴).
+    /// dΔp/dQ \[Pa s/m³\] = (Δp/Q) / (d ln Q/d ln Δp); at Q = 0 the limit 8μ_0L/(πR⁴).
     pub fn d_pressure_drop_d_flow_rate(
         &self,
         fluid: &Carreau,
@@ -635,7 +635,7 @@ impl Pipe {
         Ok(f.pressure_drop_pa / flow_rate_m3_per_s / f.d_ln_flow_rate_d_ln_pressure_drop)
     }
 
-    /// Flow rate Q [m³/s] by the μ_∞ = 0 closed form of math-reference §2.2:
+    /// Flow rate Q \[m³/s\] by the μ_∞ = 0 closed form of math-reference §2.2:
     ///
     /// Q = (πR³μ_0³/(λ⁴τ_w³)) [n(s_w^{(3n+1)/2}−1)/(3n+1) − (2n−1)(s_w^{(3n−1)/2}−1)/(3n−1)
     ///     + (s_w^{3(n−1)/2}−1)/3],  s_w = 1 + λ²g_w²,
@@ -694,7 +694,7 @@ impl Slit {
         })
     }
 
-    /// Flow rate per unit width q [m²/s] driven by the pressure drop Δp ≥ 0 \[Pa\]:
+    /// Flow rate per unit width q \[m²/s\] driven by the pressure drop Δp ≥ 0 \[Pa\]:
     /// τ_w = BΔp/L, q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg (math-reference §2.3).
     ///
     /// Quadrature ("log-split" Gauss–Legendre): 10-point GL in g on [0, ½g_c] and [½g_c, g_c],
@@ -730,7 +730,7 @@ impl Slit {
         Ok(2.0 * b * b * sum / (tau_w * tau_w))
     }
 
-    /// dq/dΔp [m²/(s Pa)] of [`Slit::flow_rate_per_width`]: with S(g_w) = ∫₀^{g_w} g² μ τ' dg,
+    /// dq/dΔp \[m²/(s Pa)\] of [`Slit::flow_rate_per_width`]: with S(g_w) = ∫₀^{g_w} g² μ τ' dg,
     /// q = 2B²S/τ_w² and dS/dτ_w = g_w² μ(g_w) (since dg_w/dτ_w = 1/τ'(g_w)), so
     /// dq/dτ_w = (2B²/τ_w²) g_w² μ(g_w) − 2q/τ_w and dτ_w/dΔp = B/L. Newtonian: 2B³/(3μ_0L).
     pub fn d_flow_rate_per_width_d_pressure_drop(

@@ -11,15 +11,15 @@ use super::carreau::Carreau;
 /// Pore-scale state of one fluid β at a flux integration point (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoreState {
-    /// Seepage velocity magnitude |w_β| = |q_β| / n^β [m/s].
+    /// Seepage velocity magnitude |w_β| = |q_β| / n^β \[m/s\].
     pub seepage_velocity_m_per_s: f64,
-    /// Volume fraction n^β = n^F s^β of the fluid [-].
+    /// Volume fraction n^β = n^F s^β of the fluid \[-\].
     pub phase_fraction: f64,
-    /// Relative permeability k_r^β [-].
+    /// Relative permeability k_r^β \[-\].
     pub k_r: f64,
-    /// Intrinsic permeability K [m²].
+    /// Intrinsic permeability K \[m²\].
     pub permeability_m2: f64,
-    /// Pressure-gradient magnitude |∇p| [Pa/m] (used only by models that take the macroscopic
+    /// Pressure-gradient magnitude |∇p| \[Pa/m\] (used only by models that take the macroscopic
     /// gradient directly, such as average-viscosity variant C).
     pub grad_p_pa_per_m: f64,
 }
@@ -27,18 +27,18 @@ pub struct PoreState {
 /// Effective viscosity and its partial derivatives with respect to each entry of [`PoreState`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EffectiveViscosity {
-    /// Effective (Darcy-scale) viscosity μ_eff [Pa s].
+    /// Effective (Darcy-scale) viscosity μ_eff \[Pa s\].
     pub mu_pa_s: f64,
-    /// The shear rate the model evaluated the Carreau law at [1/s] (effective shear rate of a
+    /// The shear rate the model evaluated the Carreau law at \[1/s\] (effective shear rate of a
     /// capillary-bundle model, wall shear rate of the average-viscosity model).
     pub shear_rate_per_s: f64,
-    /// ∂μ_eff/∂|w_β| [Pa s²/m].
+    /// ∂μ_eff/∂|w_β| \[Pa s²/m\].
     pub d_mu_d_velocity: f64,
-    /// ∂μ_eff/∂n^β [Pa s].
+    /// ∂μ_eff/∂n^β \[Pa s\].
     pub d_mu_d_phase_fraction: f64,
-    /// ∂μ_eff/∂k_r [Pa s].
+    /// ∂μ_eff/∂k_r \[Pa s\].
     pub d_mu_d_kr: f64,
-    /// ∂μ_eff/∂|∇p| [Pa s m/Pa].
+    /// ∂μ_eff/∂|∇p| \[Pa s m/Pa\].
     pub d_mu_d_grad_p: f64,
 }
 
@@ -53,7 +53,7 @@ pub trait Upscaling: Send + Sync + std::fmt::Debug {
     /// exactly the constant viscosity (derivatives zero) for a Newtonian `fluid`.
     fn effective_viscosity(&self, fluid: &Carreau, state: &PoreState) -> EffectiveViscosity;
 
-    /// [ln μ_eff, d ln μ_eff / d ln w] at ln w (w the seepage velocity [m/s]), for models whose
+    /// [ln μ_eff, d ln μ_eff / d ln w] at ln w (w the seepage velocity \[m/s\]), for models whose
     /// viscosity depends on the state through w alone and evaluates in log space without
     /// transcendental functions (the tabulated average viscosity, variants A and B): the flux
     /// closure then iterates on ln|q| with no exp or ln per iteration. None (the default):
@@ -83,12 +83,12 @@ pub enum UpscalingModel {
     HirasakiPope,
     /// Capillary bundle with a user constant C > 0.
     CapillaryBundle {
-        /// Model constant C [-].
+        /// Model constant C \[-\].
         c: f64,
     },
     /// Average viscosity of Eberhard et al. 2019 (math-reference §3).
     AverageViscosity {
-        /// Characteristic pore radius R_char [m], > 0.
+        /// Characteristic pore radius R_char \[m\], > 0.
         r_char_m: f64,
         /// Kinematic variant (math-reference §3.2), default A.
         #[serde(default)]

@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-/// A value that is constant or a function of position [m] and time [s].
+/// A value that is constant or a function of position \[m\] and time \[s\].
 #[derive(Clone)]
 pub enum FieldValue {
     /// The same value everywhere, at all times.
@@ -36,11 +36,11 @@ impl std::fmt::Debug for FieldValue {
 /// A primary unknown that can carry a Dirichlet condition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Field {
-    /// Displacement component 0, 1 or 2 [m].
+    /// Displacement component 0, 1 or 2 \[m\].
     Displacement(u8),
-    /// Pore pressure [Pa].
+    /// Pore pressure \[Pa\].
     Pressure,
-    /// Marrow saturation [-].
+    /// Marrow saturation \[-\].
     Saturation,
 }
 
@@ -53,10 +53,10 @@ pub enum BoundaryCondition {
         field: Field,
         value: FieldValue,
     },
-    /// Volumetric injection rate [m³/s] of the first fluid (cement) through the tagged faces,
+    /// Volumetric injection rate \[m³/s\] of the first fluid (cement) through the tagged faces,
     /// distributed by area (flux Q/A).
     Injection { tag: String, rate_m3_per_s: f64 },
-    /// Effective traction t̄ [Pa] on the tagged faces.
+    /// Effective traction t̄ \[Pa\] on the tagged faces.
     Traction { tag: String, traction_pa: [f64; 3] },
 }
 

@@ -12,22 +12,22 @@ use std::sync::Arc;
 
 /// Volume source terms (for manufactured solutions): strong-form right-hand sides at a point.
 pub trait VolumeSources: Send + Sync {
-    /// Momentum source f_u [N/m³] at `x` [m], time `t` [s].
+    /// Momentum source f_u \[N/m³\] at `x` \[m\], time `t` \[s\].
     fn momentum(&self, x: [f64; 3], t: f64) -> [f64; 3];
-    /// Volume source of the balance tested with δp (cement, or the single fluid) [1/s].
+    /// Volume source of the balance tested with δp (cement, or the single fluid) \[1/s\].
     fn first_fluid(&self, x: [f64; 3], t: f64) -> f64;
-    /// Volume source of the marrow balance (two-phase only) [1/s].
+    /// Volume source of the marrow balance (two-phase only) \[1/s\].
     fn second_fluid(&self, x: [f64; 3], t: f64) -> f64;
 }
 
 /// Initial values of the unknowns.
 #[derive(Clone)]
 pub struct InitialState {
-    /// Pressure p(x, 0) [Pa].
+    /// Pressure p(x, 0) \[Pa\].
     pub pressure: FieldValue,
-    /// Marrow (second-fluid) saturation s(x, 0) [-].
+    /// Marrow (second-fluid) saturation s(x, 0) \[-\].
     pub saturation: FieldValue,
-    /// Displacement u(x, 0) [m], per component.
+    /// Displacement u(x, 0) \[m\], per component.
     pub displacement: [FieldValue; 3],
 }
 
@@ -59,7 +59,7 @@ pub struct Problem {
     pub sources: Option<Arc<dyn VolumeSources>>,
     /// Initial state.
     pub initial: InitialState,
-    /// Reference pressure [Pa] used to scale the pressure unknowns (any dimensionally consistent
+    /// Reference pressure \[Pa\] used to scale the pressure unknowns (any dimensionally consistent
     /// estimate of the pressures in the run; it affects conditioning, not the answer).
     pub pressure_scale_pa: f64,
 }

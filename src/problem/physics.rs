@@ -47,9 +47,9 @@ pub struct Physics {
 /// Material parameters of one material id.
 #[derive(Debug, Clone, Copy)]
 pub struct Material {
-    /// Intrinsic permeability K [m²].
+    /// Intrinsic permeability K \[m²\].
     pub permeability_m2: f64,
-    /// Initial porosity n^F_0 [-] (frozen in the linearised model).
+    /// Initial porosity n^F_0 \[-\] (frozen in the linearised model).
     pub porosity: f64,
     /// Lamé parameters of the skeleton (used when mechanics is coupled).
     pub lame: LameParameters,

@@ -20,7 +20,7 @@ use std::path::Path;
 /// The syringe and cannula through which the cement is pushed (model.md §6).
 #[derive(Debug, Clone, Copy)]
 pub struct InjectionDevice {
-    /// Plunger cross-section [length²].
+    /// Plunger cross-section \[length²\].
     pub plunger_area: f64,
     /// The cannula as a straight pipe.
     pub cannula: Pipe,
@@ -38,9 +38,9 @@ pub struct BuiltScenario {
     pub device: InjectionDevice,
     /// The cement's Carreau law (for the device pressure loss).
     pub cement: Carreau,
-    /// Injection rate [length³/s].
+    /// Injection rate \[length³/s\].
     pub rate: f64,
-    /// End time [s].
+    /// End time \[s\].
     pub t_end_s: f64,
     /// Unit system of all values above.
     pub units: Units,

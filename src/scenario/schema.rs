@@ -130,16 +130,16 @@ pub enum MeshSpec {
         /// Refinement level (each level halves the cells in every direction).
         #[serde(default)]
         level: u32,
-        /// Cylinder diameter [m].
+        /// Cylinder diameter \[m\].
         #[serde(default = "default_cyl_diameter")]
         diameter_m: f64,
-        /// Cylinder height [m].
+        /// Cylinder height \[m\].
         #[serde(default = "default_cyl_height")]
         height_m: f64,
-        /// Cannula outer diameter (the hole) [m].
+        /// Cannula outer diameter (the hole) \[m\].
         #[serde(default = "default_cannula_outer")]
         cannula_diameter_m: f64,
-        /// Depth of the cannula tip below the top face [m] (default: mid-height).
+        /// Depth of the cannula tip below the top face \[m\] (default: mid-height).
         #[serde(default)]
         tip_depth_m: Option<f64>,
     },
@@ -147,7 +147,7 @@ pub enum MeshSpec {
     Box {
         /// Cells per direction.
         cells: [usize; 3],
-        /// Extents [m].
+        /// Extents \[m\].
         size_m: [f64; 3],
         /// Distortion: every interior vertex moves by a seeded random vector with components
         /// up to `distortion` × its shortest edge, in [0, 0.25) (default 0: no distortion).
@@ -178,13 +178,13 @@ fn default_cannula_outer() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkeletonSpec {
-    /// Lamé shear modulus μ_L [Pa].
+    /// Lamé shear modulus μ_L \[Pa\].
     pub lame_mu_pa: f64,
-    /// Lamé constant λ_L [Pa].
+    /// Lamé constant λ_L \[Pa\].
     pub lame_lambda_pa: f64,
-    /// Intrinsic permeability K [m²].
+    /// Intrinsic permeability K \[m²\].
     pub permeability_m2: f64,
-    /// Porosity n^F_0 [-].
+    /// Porosity n^F_0 \[-\].
     pub porosity: f64,
 }
 
@@ -193,15 +193,15 @@ pub struct SkeletonSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FluidSpec {
-    /// Zero-shear viscosity μ_0 [Pa s] (the viscosity of a Newtonian fluid).
+    /// Zero-shear viscosity μ_0 \[Pa s\] (the viscosity of a Newtonian fluid).
     pub mu0_pa_s: f64,
-    /// Infinite-shear viscosity μ_∞ [Pa s] (default: μ_0, Newtonian).
+    /// Infinite-shear viscosity μ_∞ \[Pa s\] (default: μ_0, Newtonian).
     #[serde(default)]
     pub mu_inf_pa_s: Option<f64>,
-    /// Carreau time constant λ_rh [s] (default 0).
+    /// Carreau time constant λ_rh \[s\] (default 0).
     #[serde(default)]
     pub lambda_s: f64,
-    /// Carreau index n_rh [-] (default 1).
+    /// Carreau index n_rh \[-\] (default 1).
     #[serde(default = "one")]
     pub n: f64,
     /// Upscaling model (required for a non-Newtonian fluid).
@@ -231,9 +231,9 @@ impl Default for RelativePermeabilitySpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InjectionSpec {
-    /// Volumetric flow rate Q [m³/s] (0.4 ml/s = 4e-7 m³/s).
+    /// Volumetric flow rate Q \[m³/s\] (0.4 ml/s = 4e-7 m³/s).
     pub rate_m3_per_s: f64,
-    /// Injected volume [m³]; the run ends at t = volume / rate.
+    /// Injected volume \[m³\]; the run ends at t = volume / rate.
     pub volume_m3: f64,
     /// Tag of the inlet faces.
     #[serde(default = "default_inlet")]
@@ -249,11 +249,11 @@ fn default_inlet() -> String {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DeviceSpec {
-    /// Syringe plunger diameter [m] (default 9.0 mm, a 2 ml syringe).
+    /// Syringe plunger diameter \[m\] (default 9.0 mm, a 2 ml syringe).
     pub plunger_diameter_m: f64,
-    /// Cannula inner diameter [m] (default 2.39 mm, 11 G regular wall).
+    /// Cannula inner diameter \[m\] (default 2.39 mm, 11 G regular wall).
     pub cannula_inner_diameter_m: f64,
-    /// Cannula length [m] (default 120 mm).
+    /// Cannula length \[m\] (default 120 mm).
     pub cannula_length_m: f64,
 }
 
@@ -273,7 +273,7 @@ impl Default for DeviceSpec {
 pub struct BoundarySpec {
     /// Open outer walls: p = `outlet_pressure_pa`, s = 1, free outflow of both fluids.
     pub outlet_tags: Vec<String>,
-    /// Pressure at the open walls [Pa].
+    /// Pressure at the open walls \[Pa\].
     pub outlet_pressure_pa: f64,
     /// Clamped tags (u = 0); the cannula wall by default.
     pub clamped_tags: Vec<String>,
@@ -293,12 +293,12 @@ impl Default for BoundarySpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputSpec {
-    /// Write VTU fields (fields.pvd) at these intervals of simulated time [s] (0: every step).
+    /// Write VTU fields (fields.pvd) at these intervals of simulated time \[s\] (0: every step).
     pub field_interval_s: f64,
     /// Write fields at all.
     pub fields: bool,
     /// Save a checkpoint (state, observables, history) at these intervals of simulated time
-    /// [s], for `vertebrox run --resume DIR` (0: no checkpoints).
+    /// \[s\], for `vertebrox run --resume DIR` (0: no checkpoints).
     pub checkpoint_interval_s: f64,
 }
 

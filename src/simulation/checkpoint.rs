@@ -54,9 +54,9 @@ pub struct Checkpoint {
     pub dofs: usize,
     /// Index of this checkpoint (1, 2, …); the run continues with segment `index`.
     pub index: usize,
-    /// Simulated time of the state [s].
+    /// Simulated time of the state \[s\].
     pub t_s: f64,
-    /// Step length the next segment starts with [s].
+    /// Step length the next segment starts with \[s\].
     pub dt_next_s: f64,
     /// Accepted steps so far.
     pub steps: usize,
@@ -68,7 +68,7 @@ pub struct Checkpoint {
     pub closure_evaluations: u64,
     /// LU factorizations so far.
     pub lu_factorizations: usize,
-    /// Wall time spent so far [s] (informative; excluded from result comparisons).
+    /// Wall time spent so far \[s\] (informative; excluded from result comparisons).
     pub wall_seconds: f64,
     /// Newton's work so far (informative, like the wall time).
     #[serde(default)]

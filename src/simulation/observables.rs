@@ -19,29 +19,29 @@ use std::io::Write;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObserverState {
-    /// Injected cement volume [scenario length³].
+    /// Injected cement volume \[scenario length³\].
     pub injected: f64,
-    /// Cement volume stored in the domain [scenario length³].
+    /// Cement volume stored in the domain \[scenario length³\].
     pub in_domain: f64,
-    /// Cement outflow [scenario length³].
+    /// Cement outflow \[scenario length³\].
     pub outflow: f64,
     /// Largest relative volume-balance error so far.
     pub max_balance: f64,
-    /// Largest inlet pressure so far [Pa].
+    /// Largest inlet pressure so far \[Pa\].
     pub max_inlet_pressure_pa: f64,
-    /// Largest injection force so far [N].
+    /// Largest injection force so far \[N\].
     pub max_force_n: f64,
     /// Smallest saturation unknown so far.
     pub min_s: f64,
     /// Largest saturation unknown so far.
     pub max_s: f64,
-    /// Largest displacement norm so far [scenario length].
+    /// Largest displacement norm so far \[scenario length\].
     pub max_u: f64,
-    /// Next field output time [s].
+    /// Next field output time \[s\].
     pub next_field_time_s: f64,
     /// VTU files written so far.
     pub field_count: usize,
-    /// Entries of fields.pvd (time [s], file).
+    /// Entries of fields.pvd (time \[s\], file).
     pub pvd_entries: Vec<(f64, String)>,
     /// History rows so far.
     pub rows: Vec<HistoryRow>,
@@ -63,7 +63,7 @@ pub struct RunTotals {
     pub closure_evaluations: u64,
     /// LU factorizations.
     pub lu_factorizations: usize,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_seconds: f64,
     /// Newton's work (evaluations, GMRES iterations, time in assembly and linear solves).
     pub solver_work: super::outputs::SolverWork,
@@ -201,7 +201,7 @@ impl<'a> Observer<'a> {
         (1..=n).map(|k| k as f64 * dt).collect()
     }
 
-    /// Area mean of p_h over the inlet faces [scenario pressure unit].
+    /// Area mean of p_h over the inlet faces \[scenario pressure unit\].
     fn inlet_pressure(&self, sys: &TpmSystem<'_>, x: &[f64]) -> f64 {
         let bs = sys.dofs.block;
         let mut acc = 0.0;

@@ -194,9 +194,9 @@ pub struct SolverWork {
     pub krylov_iterations: u64,
     /// Line-search step halvings.
     pub line_search_backtracks: u64,
-    /// Wall time in residual and Jacobian assembly [s].
+    /// Wall time in residual and Jacobian assembly \[s\].
     pub assembly_wall_seconds: f64,
-    /// Wall time in linear solves (factorizations, preconditioners, GMRES) [s].
+    /// Wall time in linear solves (factorizations, preconditioners, GMRES) \[s\].
     pub linear_solver_wall_seconds: f64,
 }
 

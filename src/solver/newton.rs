@@ -204,9 +204,9 @@ pub struct NewtonInfo {
     pub limited_steps: u32,
     /// Residual/Jacobian evaluations (including line-search trials).
     pub evaluations: u32,
-    /// Wall time in residual/Jacobian evaluation [s].
+    /// Wall time in residual/Jacobian evaluation \[s\].
     pub assembly_seconds: f64,
-    /// Wall time in LU factorization and solves [s].
+    /// Wall time in LU factorization and solves \[s\].
     pub linear_solver_seconds: f64,
     /// LU factorizations in this solve.
     pub factorizations: u32,

@@ -12,7 +12,7 @@
 
 const LANES: usize = 8;
 
-/// aᵀb (equal lengths), summed in [`LANES`] interleaved partial sums.
+/// aᵀb (equal lengths), summed in `LANES` interleaved partial sums.
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());

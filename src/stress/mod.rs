@@ -81,9 +81,9 @@ pub struct CaseResult {
     pub rejected_steps: usize,
     /// Newton iterations.
     pub newton_iterations: u64,
-    /// Wall time of the case [s].
+    /// Wall time of the case \[s\].
     pub wall_seconds: f64,
-    /// End time reached [s] (completed runs).
+    /// End time reached \[s\] (completed runs).
     pub t_end_s: Option<f64>,
     /// Smallest marrow/resident saturation over vertices and steps.
     pub min_saturation: Option<f64>,
@@ -91,7 +91,7 @@ pub struct CaseResult {
     pub max_saturation: Option<f64>,
     /// Largest relative volume-balance error over the steps.
     pub volume_balance_rel_error: Option<f64>,
-    /// Final injection force [N].
+    /// Final injection force \[N\].
     pub final_injection_force_n: Option<f64>,
 }
 
@@ -112,7 +112,7 @@ pub struct StressReport {
     pub diagnosed_stops: usize,
     /// Cases that failed.
     pub failed: usize,
-    /// Total wall time [s].
+    /// Total wall time \[s\].
     pub wall_seconds: f64,
     /// Every case.
     pub runs: Vec<CaseResult>,
@@ -127,7 +127,7 @@ fn case(name: &str, group: &'static str, label: String, overrides: &[String]) ->
     }
 }
 
-/// Time-step overrides for an injection of duration `t_end` [s]: start at t_end/50, at most
+/// Time-step overrides for an injection of duration `t_end` \[s\]: start at t_end/50, at most
 /// t_end/10 per step (so every case takes a similar number of steps).
 fn steps_for(t_end: f64) -> Vec<String> {
     vec![

@@ -6,15 +6,15 @@ use crate::assembly::tpm_system::TpmSystem;
 use crate::error::{Error, Result};
 use crate::solver::newton::{Newton, NewtonInfo, NonlinearSystem};
 
-/// Step-size control parameters [s].
+/// Step-size control parameters \[s\].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeStepParams {
-    /// First step [s].
+    /// First step \[s\].
     pub dt_initial_s: f64,
-    /// Smallest step before giving up [s].
+    /// Smallest step before giving up \[s\].
     pub dt_min_s: f64,
-    /// Largest step [s].
+    /// Largest step \[s\].
     pub dt_max_s: f64,
     /// Growth factor after an easy step (Newton iterations ≤ `easy_iterations`).
     pub growth: f64,
@@ -118,9 +118,9 @@ impl TimeStepParams {
 pub struct StepInfo {
     /// Index of the accepted step (1-based).
     pub step: usize,
-    /// Time at the end of the step [s].
+    /// Time at the end of the step \[s\].
     pub time_s: f64,
-    /// Step length [s].
+    /// Step length \[s\].
     pub dt_s: f64,
     /// Newton's report.
     pub newton: NewtonInfo,

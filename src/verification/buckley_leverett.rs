@@ -16,8 +16,8 @@
 //!
 //! Errors (cement saturation s^C = 1 − s, per x-station, mean of its 4 vertices):
 //! - `s_l1`: Σ_i |B_i|₁D |s^C_i − ⟨S⟩_{B_i}| with ⟨S⟩ the exact dual-cell average
-//!   (`average_over`, exact across the shock), [m];
-//! - front position error (gated, ≤ 2h at the finest level): |x_f,num − σ t| [m] with x_f,num
+//!   (`average_over`, exact across the shock), \[m\];
+//! - front position error (gated, ≤ 2h at the finest level): |x_f,num − σ t| \[m\] with x_f,num
 //!   the equal-area (mass-balance) front location of [`equal_area_front`]: the position of
 //!   the exact profile's shock that holds the scheme's cement volume between a point x_a
 //!   halfway behind the front and the outlet (Whitham's equal-area rule for a smeared shock);
@@ -75,23 +75,23 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Column length [m].
+/// Column length \[m\].
 pub const LENGTH_M: f64 = 1.0;
-/// Column width (square cross-section) [m].
+/// Column width (square cross-section) \[m\].
 pub const WIDTH_M: f64 = 0.1;
-/// Porosity [-].
+/// Porosity \[-\].
 pub const POROSITY: f64 = 0.5;
-/// Intrinsic permeability [m²].
+/// Intrinsic permeability \[m²\].
 pub const PERMEABILITY_M2: f64 = 1.0;
-/// Total Darcy velocity [m/s].
+/// Total Darcy velocity \[m/s\].
 pub const TOTAL_VELOCITY_M_PER_S: f64 = 1.0;
-/// Marrow viscosity [Pa s].
+/// Marrow viscosity \[Pa s\].
 pub const MU_MARROW_PA_S: f64 = 1.0;
 /// Courant number on the front speed (0.5: at CFL 1 the implicit scheme needs 3× the Newton
 /// iterations with many line-search halvings for μ_C/μ_M = 1000, and the front error is
 /// about 25 % larger).
 pub const CFL: f64 = 0.5;
-/// Front position at the final time [m].
+/// Front position at the final time \[m\].
 pub const FRONT_AT_M: f64 = 0.5;
 
 /// One Buckley–Leverett configuration.
@@ -112,16 +112,16 @@ pub struct BlSetup {
 pub struct BlLevel {
     /// Cells along the column.
     pub n: usize,
-    /// Step [s].
+    /// Step \[s\].
     pub dt_s: f64,
     /// Unknowns.
     pub dofs: usize,
-    /// L1 error against exact box averages [m].
+    /// L1 error against exact box averages \[m\].
     pub s_l1: f64,
-    /// |front position error| [m], equal-area (mass-balance) front location
+    /// |front position error| \[m\], equal-area (mass-balance) front location
     /// ([`equal_area_front`]): the gated quantity.
     pub front_error_m: f64,
-    /// |front position error| [m] of the s*/2 threshold crossing (reported; dominated by the
+    /// |front position error| \[m\] of the s*/2 threshold crossing (reported; dominated by the
     /// numerical smearing of the shock, see the module documentation).
     pub front_threshold_error_m: f64,
     /// Relative cement volume error at t_end.
@@ -130,13 +130,13 @@ pub struct BlLevel {
     pub step_balance: f64,
     /// Largest deviation of a vertex from its x-station mean (1D reduction check).
     pub lateral_spread: f64,
-    /// Station x [m], numeric and exact pointwise cement saturation.
+    /// Station x \[m\], numeric and exact pointwise cement saturation.
     pub profile: Vec<(f64, f64, f64)>,
     /// Newton iterations over all steps.
     pub newton_iterations: u64,
     /// Line-search halvings over all steps.
     pub backtracks: u64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_seconds: f64,
 }
 
@@ -326,7 +326,7 @@ pub fn run_level_cfl(setup: &BlSetup, n: usize, cfl: f64) -> Result<BlLevel> {
     })
 }
 
-/// Equal-area (mass-balance) position of the numerical front [m]: Whitham's equal-area rule
+/// Equal-area (mass-balance) position of the numerical front \[m\]: Whitham's equal-area rule
 /// (Linear and Nonlinear Waves, 1974, §2.8) applied to the smeared profile. The window
 /// `[x_a, L]` starts at the box face x_a = (k + 1/2) h, k = ⌊x_e/(2h)⌋, halfway between the
 /// inlet and the exact front x_e = σt (inside the smooth fan, well behind the smeared shock);
@@ -375,7 +375,7 @@ pub fn equal_area_front(
     Ok(0.5 * (lo + hi))
 }
 
-/// Volume-balance gate [-] (relative to the injected volume / the step's volume terms).
+/// Volume-balance gate \[-\] (relative to the injected volume / the step's volume terms).
 pub const VOLUME_TOL: f64 = 1e-10;
 
 fn levels(quick: bool) -> Vec<usize> {

@@ -41,9 +41,9 @@ pub fn fixed_steps(dt_s: f64) -> TimeStepParams {
 /// integrated over the interior boxes.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BalanceMonitor {
-    /// Largest relative defect over all steps and phases [-].
+    /// Largest relative defect over all steps and phases \[-\].
     pub max_relative_defect: f64,
-    /// Largest absolute defect over all steps and phases [m³] (Δt × rate; rate [m³/s] for a
+    /// Largest absolute defect over all steps and phases \[m³\] (Δt × rate; rate \[m³/s\] for a
     /// steady solve).
     pub max_absolute_defect_m3: f64,
     /// Number of (step, phase) balances recorded with a non-zero scale.
@@ -66,7 +66,7 @@ impl BalanceMonitor {
 }
 
 /// Gate of the per-step volume balance in every case (issue: "volume balance ≤ 1e-10 per step
-/// in every case"), relative to the step's volume terms [-].
+/// in every case"), relative to the step's volume terms \[-\].
 pub const BALANCE_TOL: f64 = 1e-10;
 
 /// Append a failure to `failures` unless `monitor` holds the per-step balance gate.
@@ -132,7 +132,7 @@ pub fn solve_steady(sys: &mut TpmSystem<'_>, x: &mut [f64], t_s: f64) -> Result<
     Ok(())
 }
 
-/// Source values at one point: momentum [N/m³], first-fluid and second-fluid balance [1/s].
+/// Source values at one point: momentum \[N/m³\], first-fluid and second-fluid balance \[1/s\].
 pub type SourceValues = ([f64; 3], f64, f64);
 
 /// Manufactured sources wrapped for the solver, memoised per time level: the assembly asks for

@@ -58,7 +58,7 @@ pub struct FirstStep {
     pub profile: Vec<f64>,
     /// Unknowns.
     pub dofs: usize,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_seconds: f64,
     /// Volume balance of the step.
     pub balance: BalanceMonitor,

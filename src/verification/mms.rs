@@ -52,7 +52,7 @@ pub struct MmsSetup {
     pub exact: ExactFn,
     /// Sources (momentum, first fluid, second fluid).
     pub source: SourceFn,
-    /// Pressure scale for the solver's unknown scaling [Pa].
+    /// Pressure scale for the solver's unknown scaling \[Pa\].
     pub pressure_scale_pa: f64,
     /// Plane-strain fields on an n × n × 1 slab (z faces are rollers).
     pub plane_strain: bool,
@@ -65,9 +65,9 @@ pub enum Stepping {
     Steady,
     /// Fixed implicit-Euler steps.
     Fixed {
-        /// Step [s].
+        /// Step \[s\].
         dt_s: f64,
-        /// Final time [s].
+        /// Final time \[s\].
         t_end_s: f64,
     },
 }
@@ -85,7 +85,7 @@ pub struct MmsErrors {
     pub s_l2: f64,
     /// Number of unknowns.
     pub dofs: usize,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_seconds: f64,
     /// Final state (solver layout).
     pub state: Vec<f64>,
@@ -305,13 +305,13 @@ impl CementModel {
 /// the §6.2 fields (|∇p| up to π√3 Pa/m at t = 1, K = 1 m²) the Darcy-scale viscosity drops to
 /// about μ_0/3 (capillary bundle) — strongly shear-thinning, so the closure is exercised.
 pub const CARREAU_MU0_PA_S: f64 = 10.0;
-/// μ_∞ of the MMS cement [Pa s].
+/// μ_∞ of the MMS cement \[Pa s\].
 pub const CARREAU_MU_INF_PA_S: f64 = 0.5;
-/// λ of the MMS cement [s].
+/// λ of the MMS cement \[s\].
 pub const CARREAU_LAMBDA_S: f64 = 1.0;
-/// n of the MMS cement [-].
+/// n of the MMS cement \[-\].
 pub const CARREAU_N: f64 = 0.5;
-/// Characteristic pore radius of the average-viscosity model in the MMS [m] (unit-cube scale:
+/// Characteristic pore radius of the average-viscosity model in the MMS \[m\] (unit-cube scale:
 /// wall shear rate 4|w|/R ≈ 10–100 s⁻¹, in the shear-thinning range with λ = 1 s).
 pub const R_CHAR_M: f64 = 0.1;
 

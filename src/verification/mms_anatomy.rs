@@ -5,7 +5,7 @@
 //! - Local truncation error of each balance: the residual of the discrete system at the nodal
 //!   interpolant of the exact fields (x = exact at t_end, x_old = exact at t_end − Δt), per unit
 //!   box volume, in the lumped L2 norm over the unconstrained rows:
-//!   `τ = (Σ_i |B_i| (r_i/|B_i|)²)^{1/2}` [1/s]. A consistent scheme has τ → 0.
+//!   `τ = (Σ_i |B_i| (r_i/|B_i|)²)^{1/2}` \[1/s\]. A consistent scheme has τ → 0.
 //! - Pressure error split: the volume-weighted mean of p_h − p (a uniform shift), the lumped L2
 //!   of the error with the mean removed, and the lumped L2 over the interior vertices (all
 //!   coordinates in [1/4, 3/4]) against the rest.
@@ -24,7 +24,7 @@ pub struct Anatomy {
     pub n: usize,
     /// Lumped L2 pressure error.
     pub p_l2: f64,
-    /// Volume-weighted mean of p_h − p [Pa].
+    /// Volume-weighted mean of p_h − p \[Pa\].
     pub p_mean_error: f64,
     /// Lumped L2 of p_h − p − mean.
     pub p_l2_mean_free: f64,
@@ -34,9 +34,9 @@ pub struct Anatomy {
     pub p_l2_outer: f64,
     /// Lumped L2 saturation error.
     pub s_l2: f64,
-    /// Truncation error of the cement (p) rows [1/s].
+    /// Truncation error of the cement (p) rows \[1/s\].
     pub tau_cement: f64,
-    /// Truncation error of the marrow (s) rows [1/s].
+    /// Truncation error of the marrow (s) rows \[1/s\].
     pub tau_marrow: f64,
 }
 

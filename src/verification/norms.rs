@@ -1,7 +1,7 @@
 //! Error norms of the verification studies (math-reference §6.3).
 //!
-//! - Displacement (Q1 finite element): `‖u − u_h‖_L2 = (∫_Ω |u − u_h|² dx)^{1/2}` [m·m^{3/2}]
-//!   and the H1 seminorm `|u − u_h|_H1 = (∫_Ω |∇u − ∇u_h|² dx)^{1/2}` [m^{3/2}], by 4×4×4
+//! - Displacement (Q1 finite element): `‖u − u_h‖_L2 = (∫_Ω |u − u_h|² dx)^{1/2}` \[m·m^{3/2}\]
+//!   and the H1 seminorm `|u − u_h|_H1 = (∫_Ω |∇u − ∇u_h|² dx)^{1/2}` \[m^{3/2}\], by 4×4×4
 //!   Gauss quadrature per cell (higher than the 2×2×2 of the assembly, so the quadrature error
 //!   of the norm is below the discretisation error it measures).
 //! - Box unknowns p, s: the lumped discrete L2 norm `(Σ_i |B_i| e_i²)^{1/2}`, `e_i` the nodal
@@ -18,9 +18,9 @@ use crate::mesh::HexMesh;
 /// Displacement errors of one solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DisplacementErrors {
-    /// `‖u − u_h‖_L2` [m·m^{3/2}].
+    /// `‖u − u_h‖_L2` \[m·m^{3/2}\].
     pub l2: f64,
-    /// `|u − u_h|_H1` seminorm [m^{3/2}].
+    /// `|u − u_h|_H1` seminorm \[m^{3/2}\].
     pub h1: f64,
 }
 

@@ -8,15 +8,15 @@ use std::path::Path;
 /// One refinement level.
 #[derive(Debug, Clone, Serialize)]
 pub struct LevelReport {
-    /// Mesh size [m].
+    /// Mesh size \[m\].
     pub h: f64,
-    /// Time step [s] (0 for a steady case).
+    /// Time step \[s\] (0 for a steady case).
     pub dt: f64,
     /// Number of unknowns.
     pub dofs: usize,
     /// Named errors at this level (e.g. `u_l2`, `p_l2`, `s_l1`).
     pub errors: BTreeMap<String, f64>,
-    /// Wall time of the solve [s].
+    /// Wall time of the solve \[s\].
     pub wall_seconds: f64,
     /// Additional per-level fields.
     #[serde(flatten)]

@@ -87,7 +87,7 @@ pub fn case_params() -> TerzaghiParams {
 /// Comparison times as T_v.
 pub const TV_COMPARE: [f64; 3] = [0.05, 0.1, 0.2];
 
-/// Width of the column [m] (one cell across).
+/// Width of the column \[m\] (one cell across).
 const WIDTH_M: f64 = 0.1;
 
 /// Relative pressure errors at [`TV_COMPARE`], settlement error and volume balance.
@@ -158,7 +158,7 @@ fn run_level(exact: &Terzaghi, n: usize, options: AssemblyOptions) -> Result<Ter
     })
 }
 
-/// Gate: relative L2 pressure error at the finest level [-].
+/// Gate: relative L2 pressure error at the finest level \[-\].
 pub const REL_P_TOL: f64 = 0.01;
 
 /// `terzaghi`: levels n = 8, 16, 32, 64, dt ∝ h (quick and full alike: 1 s in total).

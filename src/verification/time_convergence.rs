@@ -27,7 +27,7 @@ use manufactured::{Dimension, TimeLaw};
 use serde_json::json;
 use std::collections::BTreeMap;
 
-/// Final time [s].
+/// Final time \[s\].
 pub const T_END_S: f64 = 1.0;
 
 fn slab(n: usize) -> Result<HexMesh> {

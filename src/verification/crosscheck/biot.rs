@@ -96,15 +96,15 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
 /// Nodal state at one output time.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
-    /// Time [s].
+    /// Time \[s\].
     pub time_s: f64,
-    /// Displacement per vertex [m].
+    /// Displacement per vertex \[m\].
     pub u_m: Vec<[f64; 3]>,
-    /// Pressure per vertex [Pa].
+    /// Pressure per vertex \[Pa\].
     pub p_pa: Vec<f64>,
 }
 
-/// vertebrox's states at the output steps, wall time [s] and unknown count.
+/// vertebrox's states at the output steps, wall time \[s\] and unknown count.
 pub fn solve() -> Result<(Vec<Snapshot>, f64, usize)> {
     let m = mesh()?;
     let t0 = Instant::now();

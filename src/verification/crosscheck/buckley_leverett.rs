@@ -17,7 +17,7 @@
 //! case on h = 1/50…1/800); gate for each code: fitted order ≥ 0.6 and finest L1 error ≤ 0.02.
 //!
 //! Code-to-code: in 1D the box scheme with a Dirichlet inflow node *is* the cell-centred
-//! upwind scheme on cells shifted by h/2 (see [`matched_difference`]), so with the same dt the
+//! upwind scheme on cells shifted by h/2 (see `matched_difference`), so with the same dt the
 //! matched saturations must agree to the nonlinear-solver tolerances: gate ≤ [`MATCHED_TOL`].
 //! The L1 distance of the two profiles on [0, L] (staggered by h/2) is reported as well; it is
 //! h/2 × (total variation 1) when the matched values agree, so its gate (order ≥ 0.5) only
@@ -56,12 +56,12 @@ pub const LEVELS: [usize; 3] = [50, 100, 200];
 pub const REQUIRED_ORDER: f64 = 0.6;
 /// Required order of the code-to-code L1 distance.
 pub const REQUIRED_DIFFERENCE_ORDER: f64 = 0.5;
-/// Gate on the matched saturations (see [`matched_difference`]): Newton (scaled update ≤ 1e-11)
+/// Gate on the matched saturations (see `matched_difference`): Newton (scaled update ≤ 1e-11)
 /// and FiPy's Newton sweeps (max |ΔS| < 1e-11) both stop at ~1e-11 per step (after quadratic
 /// convergence, so the true error is smaller still); over ≤ 120 steps of a contractive
 /// (monotone, implicit) scheme the difference stays far below 1e-6.
 pub const MATCHED_TOL: f64 = 1e-6;
-/// Largest admitted L1 error on the finest level (both codes) [m·(saturation)].
+/// Largest admitted L1 error on the finest level (both codes) \[m·(saturation)\].
 pub const FINEST_L1_TOL: f64 = 0.02;
 
 const LAMBDA_BC: f64 = 2.0;
@@ -90,7 +90,7 @@ fn bl_err(e: manufactured::Error) -> Error {
     Error::numerical("Buckley-Leverett solution", e.to_string())
 }
 
-/// End time [s] (front at [`FRONT_AT_M`]) and the time step of `n` cells [s].
+/// End time \[s\] (front at `FRONT_AT_M`) and the time step of `n` cells \[s\].
 pub fn times(bl: &BuckleyLeverett, n: usize) -> (f64, f64) {
     let speed = bl.front_speed();
     let t_end = FRONT_AT_M / speed;
@@ -138,7 +138,7 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
 pub struct ColumnRun {
     /// Cement saturation at the N + 1 stations at t_end.
     pub cement_saturation: Vec<f64>,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_seconds: f64,
     /// Unknowns.
     pub dofs: usize,

@@ -47,7 +47,7 @@ const MU_PA_S: f64 = 1e-3;
 const P_IN_PA: f64 = 1000.0;
 const P_OUT_PA: f64 = 0.0;
 
-/// Permeability [m²] at a cell centre `x`.
+/// Permeability \[m²\] at a cell centre `x`.
 pub fn permeability(x: [f64; 3]) -> f64 {
     K0_M2 * (1.0 + 0.5 * (2.0 * PI * x[0]).sin() * (2.0 * PI * x[1]).cos() * (PI * x[2]).sin())
 }
@@ -105,7 +105,7 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
     )
 }
 
-/// vertebrox's nodal pressures [Pa] on level `n`, the lumped box volumes [m³] and wall time [s].
+/// vertebrox's nodal pressures \[Pa\] on level `n`, the lumped box volumes \[m³\] and wall time \[s\].
 pub fn solve(n: usize) -> Result<(Vec<f64>, Vec<f64>, f64)> {
     let (m, k) = mesh(n)?;
     let t0 = Instant::now();

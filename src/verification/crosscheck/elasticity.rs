@@ -42,7 +42,7 @@ pub const TOLERANCE: f64 = 1e-8;
 
 const CELLS: [usize; 3] = [6, 5, 4];
 const SIZE_M: [f64; 3] = [1.0, 0.8, 0.6];
-/// (μ, λ) [Pa] of material 0 (x < 0.5) and 1 (x > 0.5).
+/// (μ, λ) \[Pa\] of material 0 (x < 0.5) and 1 (x > 0.5).
 const LAME_PA: [(f64, f64); 2] = [(3e5, 5e5), (1e6, 2e6)];
 const TRACTION_PA: [f64; 3] = [200.0, -1000.0, 500.0];
 const BODY_FORCE: [f64; 3] = [4e3, -6e3, 2.5e3];
@@ -57,7 +57,7 @@ pub fn mesh() -> Result<HexMesh> {
     Ok(m)
 }
 
-/// f [N/m³] at `x`.
+/// f \[N/m³\] at `x`.
 fn body_force(x: [f64; 3]) -> [f64; 3] {
     let b = BODY_FORCE;
     [
@@ -115,7 +115,7 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
     )
 }
 
-/// vertebrox's nodal displacements [m] and the solve's wall time [s].
+/// vertebrox's nodal displacements \[m\] and the solve's wall time \[s\].
 pub fn solve() -> Result<(Vec<[f64; 3]>, f64, usize)> {
     let m = mesh()?;
     let t0 = Instant::now();

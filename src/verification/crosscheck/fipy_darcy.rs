@@ -47,12 +47,12 @@ const P_IN_PA: f64 = 1000.0;
 const LENGTH_M: f64 = 1.0;
 const WIDTH_M: f64 = 0.01;
 
-/// K(x) [m²].
+/// K(x) \[m²\].
 pub fn permeability(x: f64) -> f64 {
     K0_M2 / (1.0 + AMPLITUDE * (2.0 * PI * x / LENGTH_M).sin())
 }
 
-/// Exact pressure [Pa].
+/// Exact pressure \[Pa\].
 pub fn exact_pressure(x: f64) -> f64 {
     let g = x + AMPLITUDE * LENGTH_M * (1.0 - (2.0 * PI * x / LENGTH_M).cos()) / (2.0 * PI);
     P_IN_PA * (1.0 - g / LENGTH_M)
@@ -85,7 +85,7 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
     )
 }
 
-/// vertebrox's pressures at the N + 1 stations [Pa] and wall time [s].
+/// vertebrox's pressures at the N + 1 stations \[Pa\] and wall time \[s\].
 pub fn solve(n: usize) -> Result<(Vec<f64>, f64)> {
     let mut m = column(n, LENGTH_M, WIDTH_M)?;
     let h = LENGTH_M / n as f64;

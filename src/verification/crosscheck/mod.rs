@@ -207,9 +207,9 @@ pub(crate) struct CommonFields<'a> {
     pub quantity: &'a str,
     /// The gate, as a number or a description.
     pub tolerance: serde_json::Value,
-    /// Reference code's wall time [s].
+    /// Reference code's wall time \[s\].
     pub reference_wall_seconds: f64,
-    /// vertebrox's wall time [s].
+    /// vertebrox's wall time \[s\].
     pub vertebrox_wall_seconds: f64,
     /// Reference code, version and method.
     pub reference: String,
