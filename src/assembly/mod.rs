@@ -1,6 +1,7 @@
 //! Assembly of the monolithic TPM system: unknown layout, sparsity, residual and Jacobian.
 
 pub mod dof_map;
+pub mod flow_jacobian;
 pub mod mechanics_cache;
 pub mod mechanics_element;
 pub mod sparsity;

@@ -21,6 +21,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use super::dof_map::DofMap;
+use super::flow_jacobian::FlowJacobian;
 use super::mechanics_cache::MechanicsCache;
 use super::mechanics_element::{MechanicsElement, NU};
 use super::sparsity::BlockPattern;
@@ -248,8 +249,8 @@ pub struct TpmSystem<'a> {
     /// assembly).
     mechanics: MechanicsCache,
     /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
-    /// order), constant in a run: an assembly starts from them instead of zeros and scatters
-    /// only the fluid rows. `None` without displacement unknowns, without the element cache
+    /// order), constant in a run: an assembly stores them instead of scattering them and
+    /// scatters only the fluid rows' flow columns. `None` without displacement unknowns, without the element cache
     /// or beyond [`MECHANICS_CACHE_BYTES`].
     momentum_jacobian: Option<Vec<f64>>,
     /// The displacement columns of the balance rows (the deformation term) with the
@@ -259,6 +260,11 @@ pub struct TpmSystem<'a> {
     /// computing and scattering them cell by cell. Present exactly when `momentum_jacobian`
     /// is.
     deformation_jacobian: Option<DeformationJacobian>,
+    /// The flow rows × flow columns of the Jacobian, which the cells scatter into when the
+    /// rest comes from the constant parts above ([`FlowJacobian`]: the global Jacobian is
+    /// bitwise the same, the scatter touches a fifth of the memory). Present exactly when
+    /// `momentum_jacobian` is.
+    flow_jacobian: Option<FlowJacobian>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
     is_fixed: Vec<bool>,
@@ -436,6 +442,15 @@ impl<'a> TpmSystem<'a> {
             )),
             _ => None,
         };
+        let flow_jacobian = match (dofs.u, &momentum_jacobian) {
+            (Some(uo), Some(_)) => {
+                let offsets: Vec<usize> = (0..dofs.block)
+                    .filter(|c| !(uo..uo + 3).contains(c))
+                    .collect();
+                Some(FlowJacobian::new(&pattern, &offsets))
+            }
+            _ => None,
+        };
         let x_old = vec![0.0; dofs.len()];
         Ok(TpmSystem {
             mesh,
@@ -448,6 +463,7 @@ impl<'a> TpmSystem<'a> {
             mechanics,
             momentum_jacobian,
             deformation_jacobian,
+            flow_jacobian,
             scv_quadrature,
             fixed,
             is_fixed,
@@ -790,19 +806,14 @@ impl<'a> TpmSystem<'a> {
         let bs = self.dofs.block;
         let nl = 8 * bs;
         r.iter_mut().for_each(|v| *v = 0.0);
-        // The momentum rows' Jacobian is constant: start from it (bitwise the sum the cells
+        // The momentum rows' Jacobian is constant: take it as it is (bitwise the sum the cells
         // would scatter, in the same cell order), set the balance rows' displacement columns
         // from their constant factors (the cell-by-cell sums up to round-off: the vertex
         // factor s^β/Δt multiplies the summed G once) and scatter the balance rows' flow
-        // columns only.
+        // columns only, into the flow block; all three are stored after the cells' scatter,
+        // in one pass (`FlowJacobian::store_into`).
         let constant_momentum = match (jac.as_deref_mut(), &self.momentum_jacobian) {
-            (Some(j), Some(m)) if m.len() == j.values.len() => {
-                match &self.deformation_jacobian {
-                    Some(d) => d.start(m, x, self.dt_s, &self.dofs, &mut j.values),
-                    None => j.values.copy_from_slice(m),
-                }
-                true
-            }
+            (Some(j), Some(m)) if m.len() == j.values.len() && self.flow_jacobian.is_some() => true,
             (Some(j), _) => {
                 j.values.iter_mut().for_each(|v| *v = 0.0);
                 false
@@ -811,12 +822,28 @@ impl<'a> TpmSystem<'a> {
         };
         // Offsets within a vertex block whose rows and columns the scatter adds to the
         // Jacobian: all, or with the constant parts the flow unknowns alone (the momentum rows
-        // and the balance rows' displacement columns are set above).
+        // and the balance rows' displacement columns are set with the flow block below).
         let jacobian_offsets: Vec<usize> = (0..bs)
             .filter(|&c| {
                 !(constant_momentum && self.dofs.u.is_some_and(|u| (u..u + 3).contains(&c)))
             })
             .collect();
+        // With the constant parts, the cells' flow entries go to the compact flow block,
+        // stored into the Jacobian with the constant parts after the last batch.
+        let mut flow = if constant_momentum {
+            self.flow_jacobian.take()
+        } else {
+            None
+        };
+        if let Some(f) = &mut flow {
+            debug_assert_eq!(f.offsets(), &jacobian_offsets[..]);
+            f.zero();
+        }
+        let target_offsets: Vec<usize> = match &flow {
+            Some(f) => (0..f.flow_block()).collect(),
+            None => jacobian_offsets.clone(),
+        };
+        let target_offsets = &target_offsets[..];
         let want_j = jac.is_some();
         let n_cells = self.mesh.cells.len();
         let batch = assembly_batch_cells(nl, want_j).min(n_cells.max(1));
@@ -872,6 +899,7 @@ impl<'a> TpmSystem<'a> {
                 .collect();
             if let Some(e) = results.into_iter().find_map(|r| r.err()) {
                 self.element_buffers = (rl_buf, jl_buf);
+                self.flow_jacobian = self.flow_jacobian.take().or(flow);
                 return Err(e);
             }
             for acc in &accs[..m] {
@@ -885,19 +913,47 @@ impl<'a> TpmSystem<'a> {
             }
             let cells = &self.mesh.cells[start..start + m];
             let slots = &self.pattern.cell_slot[start..start + m];
+            let target = match (&mut flow, jac.as_deref_mut()) {
+                (Some(f), Some(_)) => {
+                    let tbs = f.flow_block();
+                    let (col_ptr, values) = f.parts_mut();
+                    Some(ScatterTarget {
+                        col_ptr,
+                        values,
+                        block: tbs,
+                    })
+                }
+                (None, Some(j)) => Some(ScatterTarget {
+                    col_ptr: &j.col_ptr,
+                    values: &mut j.values,
+                    block: bs,
+                }),
+                (_, None) => None,
+            };
             scatter_batch(
                 cells,
                 slots,
                 bs,
-                jacobian_offsets,
+                (jacobian_offsets, target_offsets),
                 &rl_buf[..m * nl],
                 want_j.then_some(&jl_buf[..m * nlj]),
                 r,
-                jac.as_deref_mut(),
+                target,
                 n_parts,
             );
         }
         self.element_buffers = (rl_buf, jl_buf);
+        if let Some(f) = flow {
+            if let (Some(j), Some(m)) = (jac.as_deref_mut(), &self.momentum_jacobian) {
+                // Momentum rows, the deformation columns and the flow block, range by range.
+                let (d, dofs, dt_s) = (&self.deformation_jacobian, &self.dofs, self.dt_s);
+                f.store_into(j, |lo, out| match d {
+                    Some(d) => d.fill(m, x, dt_s, dofs, lo, out),
+                    None => out.copy_from_slice(&m[lo..lo + out.len()]),
+                });
+            }
+            self.flow_jacobian = Some(f);
+        }
         self.rates = rates;
         self.closure_calls += closure_calls;
         // Injection of the first fluid through inlet tags.
@@ -1047,57 +1103,68 @@ impl DeformationJacobian {
         DeformationJacobian { position, row, g }
     }
 
-    /// Start the Jacobian `values` of an assembly at state `x` with step `dt_s`: the
-    /// constant momentum rows `constant` everywhere, then these entries as s^β of the row's
-    /// vertex ([`phase_saturation`]) times G / Δt. One
-    /// pass, in parallel over contiguous ranges of the values (assignments only, so the
-    /// result does not depend on the number of threads).
-    fn start(&self, constant: &[f64], x: &[f64], dt_s: f64, dofs: &DofMap, values: &mut [f64]) {
+    /// Set the Jacobian values `out` = positions `lo .. lo + out.len()` of an assembly at
+    /// state `x` with step `dt_s`: the constant momentum rows `constant` everywhere, then
+    /// these entries as s^β of the row's vertex ([`phase_saturation`]) times G / Δt
+    /// (assignments only: called per range in parallel, the result does not depend on the
+    /// ranges).
+    fn fill(
+        &self,
+        constant: &[f64],
+        x: &[f64],
+        dt_s: f64,
+        dofs: &DofMap,
+        lo: usize,
+        out: &mut [f64],
+    ) {
         let inv_dt = if dt_s.is_finite() { 1.0 / dt_s } else { 0.0 };
         let bs = dofs.block;
-        let chunk = values
-            .len()
-            .div_ceil(4 * rayon::current_num_threads())
-            .max(1 << 14);
-        values
-            .par_chunks_mut(chunk)
-            .zip(constant.par_chunks(chunk))
-            .enumerate()
-            .for_each(|(t, (v, c))| {
-                v.copy_from_slice(c);
-                let (lo, hi) = (t * chunk, t * chunk + v.len());
-                let first = self.position.partition_point(|&p| p < lo);
-                let last = self.position.partition_point(|&p| p < hi);
-                for k in first..last {
-                    let row = self.row[k] as usize;
-                    let base = row - row % bs;
-                    let ph = usize::from(row % bs != dofs.p);
-                    let s = dofs.s.map_or(1.0, |so| x[base + so]);
-                    let (_, sb, _) = phase_saturation(dofs, ph, s);
-                    v[self.position[k] - lo] = sb * self.g[k] * inv_dt;
-                }
-            });
+        let hi = lo + out.len();
+        out.copy_from_slice(&constant[lo..hi]);
+        let first = self.position.partition_point(|&p| p < lo);
+        let last = self.position.partition_point(|&p| p < hi);
+        for k in first..last {
+            let row = self.row[k] as usize;
+            let base = row - row % bs;
+            let ph = usize::from(row % bs != dofs.p);
+            let s = dofs.s.map_or(1.0, |so| x[base + so]);
+            let (_, sb, _) = phase_saturation(dofs, ph, s);
+            out[self.position[k] - lo] = sb * self.g[k] * inv_dt;
+        }
     }
 }
 
+/// Where [`scatter_batch`] adds the element Jacobians: a CSC matrix with `block` unknowns per
+/// vertex on the pattern's vertex graph (column (v, c) at `v · block + c`, neighbour slot `k`
+/// at rows `k · block ..` of it): the global Jacobian or its flow block ([`FlowJacobian`]).
+struct ScatterTarget<'m> {
+    col_ptr: &'m [usize],
+    values: &'m mut [f64],
+    block: usize,
+}
+
 /// Add the element residuals `rl` (nl per cell) and Jacobians `jl` (row-major nl², per cell)
-/// of a batch of cells into `r` and `jac`, in parallel over `n_parts` contiguous vertex
+/// of a batch of cells into `r` and `target`, in parallel over `n_parts` contiguous vertex
 /// ranges. A range owns the residual rows and the Jacobian columns (CSC: contiguous values)
 /// of its vertices and visits the cells in their order, so every entry receives its
 /// contributions in cell order whatever `n_parts` is. Only the Jacobian entries whose row and
-/// column offsets within their vertex blocks are both in `jacobian_offsets` are added.
+/// column offsets within their vertex blocks are both in the first list of `offsets` are
+/// added, at the offsets of the second list (the same offsets for the global Jacobian, their
+/// indices for the flow block).
 #[allow(clippy::too_many_arguments)]
 fn scatter_batch(
     cells: &[[usize; 8]],
     slots: &[[[u32; 8]; 8]],
     bs: usize,
-    jacobian_offsets: &[usize],
+    offsets: (&[usize], &[usize]),
     rl: &[f64],
     jl: Option<&[f64]>,
     r: &mut [f64],
-    jac: Option<&mut CscMatrix>,
+    target: Option<ScatterTarget<'_>>,
     n_parts: usize,
 ) {
+    let (jacobian_offsets, target_offsets) = offsets;
+    debug_assert_eq!(jacobian_offsets.len(), target_offsets.len());
     let nl = 8 * bs;
     let n_vertices = r.len() / bs;
     let bounds: Vec<usize> = (0..=n_parts).map(|k| k * n_vertices / n_parts).collect();
@@ -1110,19 +1177,20 @@ fn scatter_batch(
         rest = tail;
     }
     // Split the Jacobian values by the same ranges of columns.
-    let (col_ptr, mut v_parts): (&[usize], Vec<Option<&mut [f64]>>) = match jac {
-        Some(j) => {
+    let (col_ptr, tbs, mut v_parts): (&[usize], usize, Vec<Option<&mut [f64]>>) = match target {
+        Some(t) => {
+            let tbs = t.block;
             let mut parts = Vec::with_capacity(n_parts);
-            let mut rest = &mut j.values[..];
+            let mut rest = t.values;
             for k in 0..n_parts {
-                let len = j.col_ptr[bounds[k + 1] * bs] - j.col_ptr[bounds[k] * bs];
+                let len = t.col_ptr[bounds[k + 1] * tbs] - t.col_ptr[bounds[k] * tbs];
                 let (head, tail) = rest.split_at_mut(len);
                 parts.push(Some(head));
                 rest = tail;
             }
-            (&j.col_ptr[..], parts)
+            (t.col_ptr, tbs, parts)
         }
-        None => (&[][..], (0..n_parts).map(|_| None).collect()),
+        None => (&[][..], bs, (0..n_parts).map(|_| None).collect()),
     };
     r_parts
         .into_par_iter()
@@ -1144,18 +1212,18 @@ fn scatter_batch(
                     continue;
                 };
                 let jl = &jl[e * nl * nl..(e + 1) * nl * nl];
-                let offset = col_ptr[lo * bs];
+                let offset = col_ptr[lo * tbs];
                 for b in 0..8 {
                     if !(lo..hi).contains(&cell[b]) {
                         continue;
                     }
-                    for &cj in jacobian_offsets {
-                        let col = cell[b] * bs + cj;
+                    for (&cj, &tj) in jacobian_offsets.iter().zip(target_offsets) {
+                        let col = cell[b] * tbs + tj;
                         let base = col_ptr[col] - offset;
                         for a in 0..8 {
-                            let pos = base + slots[e][a][b] as usize * bs;
-                            for &ci in jacobian_offsets {
-                                values[pos + ci] += jl[(a * bs + ci) * nl + b * bs + cj];
+                            let pos = base + slots[e][a][b] as usize * tbs;
+                            for (&ci, &ti) in jacobian_offsets.iter().zip(target_offsets) {
+                                values[pos + ti] += jl[(a * bs + ci) * nl + b * bs + cj];
                             }
                         }
                     }
