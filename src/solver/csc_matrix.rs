@@ -68,6 +68,78 @@ impl CscMatrix {
         }
     }
 
+    /// The row runs of a pattern whose columns consist of aligned runs of `bs` consecutive
+    /// rows (dense `bs` × `bs` blocks on a vertex graph, as every system pattern here): for
+    /// each run in storage order its first row divided by `bs`. None when the pattern is not
+    /// so made (or `bs` < 2, or the rows do not fit 32 bits). For [`Self::mul_vec_runs`]: one
+    /// 4-byte index per `bs` entries instead of one per entry.
+    pub fn row_runs(&self, bs: usize) -> Option<Vec<u32>> {
+        if bs < 2 || self.n % bs != 0 || u32::try_from(self.n).is_err() {
+            return None;
+        }
+        let mut runs = Vec::with_capacity(self.nnz() / bs);
+        for j in 0..self.n {
+            let (s, e) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            if (e - s) % bs != 0 {
+                return None;
+            }
+            for k in (s..e).step_by(bs) {
+                let r0 = self.row_idx[k];
+                if r0 % bs != 0 || (1..bs).any(|t| self.row_idx[k + t] != r0 + t) {
+                    return None;
+                }
+                runs.push((r0 / bs) as u32);
+            }
+        }
+        Some(runs)
+    }
+
+    /// y = A x with the row runs `runs` of [`Self::row_runs`]`(bs)`: each run adds `bs`
+    /// contiguous values into `bs` contiguous rows. Every y_i receives the same products in
+    /// the same (column) order as in [`Self::mul_vec`], so the result is bitwise the same;
+    /// on the coupled benchmark's 1.8 M entries it streams 8.8 instead of 12 bytes per entry
+    /// and needs no per-entry index arithmetic.
+    pub fn mul_vec_runs(&self, bs: usize, runs: &[u32], x: &[f64], y: &mut [f64]) {
+        assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
+        match bs {
+            2 => self.mul_vec_runs_fixed::<2>(runs, x, y),
+            3 => self.mul_vec_runs_fixed::<3>(runs, x, y),
+            4 => self.mul_vec_runs_fixed::<4>(runs, x, y),
+            5 => self.mul_vec_runs_fixed::<5>(runs, x, y),
+            _ => {
+                y.iter_mut().for_each(|v| *v = 0.0);
+                for (col, &xc) in x.iter().enumerate() {
+                    let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
+                    for (&r, v) in runs[s / bs..e / bs]
+                        .iter()
+                        .zip(self.values[s..e].chunks_exact(bs))
+                    {
+                        let yr = &mut y[r as usize * bs..(r as usize + 1) * bs];
+                        for t in 0..bs {
+                            yr[t] += v[t] * xc;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn mul_vec_runs_fixed<const B: usize>(&self, runs: &[u32], x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (col, &xc) in x.iter().enumerate() {
+            let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
+            for (&r, v) in runs[s / B..e / B]
+                .iter()
+                .zip(self.values[s..e].chunks_exact(B))
+            {
+                let yr = &mut y[r as usize * B..(r as usize + 1) * B];
+                for t in 0..B {
+                    yr[t] += v[t] * xc;
+                }
+            }
+        }
+    }
+
     /// Scale row i by `row[i]` and column j by `col[j]`: A ← diag(row) A diag(col). Runs over
     /// contiguous column ranges on the threads of the current pool; every entry gets the
     /// same product as in a serial loop, so the result does not depend on the thread count.
@@ -150,6 +222,49 @@ mod tests {
 
     /// The scaling over column ranges gives every entry the serial product, bitwise, on one
     /// thread and on three (a matrix of 300 000 entries, so it is split into several ranges).
+    /// The product by row runs equals the plain product bitwise on a block pattern, for the
+    /// fixed block sizes and the general one; patterns without aligned runs have none.
+    #[test]
+    fn run_product_is_bitwise_the_product() {
+        use crate::assembly::sparsity::BlockPattern;
+        use crate::mesh::structured_box::structured_box;
+        let mesh = structured_box([3, 2, 2], [1.0, 1.0, 1.0]).expect("mesh");
+        for bs in 2..=6 {
+            let mut a = BlockPattern::new(&mesh, bs).matrix;
+            for (k, v) in a.values.iter_mut().enumerate() {
+                *v = ((k * 7919) % 1000) as f64 * 0.013 - 6.1;
+            }
+            let runs = a.row_runs(bs).expect("aligned runs");
+            let x: Vec<f64> = (0..a.n).map(|i| (i as f64 * 0.37).sin() + 0.1).collect();
+            let (mut y, mut y_runs) = (vec![0.0; a.n], vec![f64::NAN; a.n]);
+            a.mul_vec(&x, &mut y);
+            a.mul_vec_runs(bs, &runs, &x, &mut y_runs);
+            assert!(
+                y.iter()
+                    .zip(&y_runs)
+                    .all(|(u, v)| u.to_bits() == v.to_bits()),
+                "bs {bs}"
+            );
+        }
+        // A tridiagonal matrix has no aligned runs: column 1 holds the three rows 0, 1, 2 (not
+        // runs of 2), column 0 two rows (not a run of 5, the only other divisor of n = 5).
+        let n: usize = 5;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for j in 0..n {
+            row_idx.extend((j.saturating_sub(1)..(j + 2).min(n)).collect::<Vec<_>>());
+            col_ptr.push(row_idx.len());
+        }
+        let tri = CscMatrix {
+            n,
+            col_ptr,
+            values: vec![1.0; row_idx.len()],
+            row_idx,
+        };
+        assert!(tri.row_runs(2).is_none() && tri.row_runs(5).is_none());
+        assert!(tri.row_runs(1).is_none());
+    }
+
     #[test]
     fn scale_equals_the_serial_product_on_any_thread_count() {
         let n = 3000;

@@ -317,9 +317,8 @@ pub struct Newton {
     /// The scaled Jacobian in block rows, the operator of GMRES with CPR (refilled at every
     /// linear solve; its product gathers per block row instead of scattering per entry).
     jac_blocks: Option<BlockCsr>,
-    /// `jac`'s row indices in 32 bits for the GMRES products on the CSC matrix
-    /// ([`CscMatrix::mul_vec_narrow`]; None beyond 2³² unknowns).
-    jac_rows32: Option<Vec<u32>>,
+    /// How the GMRES products on the CSC matrix `jac` find its rows.
+    jac_index: ProductIndex,
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
     /// time in assembly and in linear solves, GMRES iterations, backtracks).
     pub totals: NewtonInfo,
@@ -337,12 +336,42 @@ fn norm2_scaled(v: &[f64], s: &[f64]) -> f64 {
         .sqrt()
 }
 
-/// y = J x on the CSC matrix, with its 32-bit row indices when there are (bitwise the same
-/// product, less memory traffic).
-fn csc_product(jac: &CscMatrix, rows32: Option<&[u32]>, x: &[f64], y: &mut [f64]) {
-    match rows32 {
-        Some(r) => jac.mul_vec_narrow(r, x, y),
-        None => jac.mul_vec(x, y),
+/// The row indices the GMRES products on the Jacobian's CSC matrix read, the most compact
+/// that fits (all give bitwise the same product).
+#[derive(Debug)]
+enum ProductIndex {
+    /// Row runs of this block size ([`CscMatrix::row_runs`]; every system pattern): the
+    /// coupled benchmark's product took 2.2–2.9 ms with the 32-bit rows.
+    Runs(usize, Vec<u32>),
+    /// The row indices in 32 bits ([`CscMatrix::mul_vec_narrow`]).
+    Narrow(Vec<u32>),
+    /// The matrix's own row indices.
+    Wide,
+}
+
+impl ProductIndex {
+    /// The most compact index of `jac`: row runs of the largest block size from 5 down to 2
+    /// that the pattern has, else the 32-bit rows where they fit.
+    fn of(jac: &CscMatrix) -> Self {
+        if let Some((bs, runs)) = (2..=5)
+            .rev()
+            .find_map(|bs| jac.row_runs(bs).map(|r| (bs, r)))
+        {
+            return ProductIndex::Runs(bs, runs);
+        }
+        match jac.narrow_rows() {
+            Some(r) => ProductIndex::Narrow(r),
+            None => ProductIndex::Wide,
+        }
+    }
+}
+
+/// y = J x on the CSC matrix through `index`.
+fn csc_product(jac: &CscMatrix, index: &ProductIndex, x: &[f64], y: &mut [f64]) {
+    match index {
+        ProductIndex::Runs(bs, runs) => jac.mul_vec_runs(*bs, runs, x, y),
+        ProductIndex::Narrow(r) => jac.mul_vec_narrow(r, x, y),
+        ProductIndex::Wide => jac.mul_vec(x, y),
     }
 }
 
@@ -369,7 +398,7 @@ impl Newton {
             (Some(_), Some((bs, _))) => Some(BlockCsr::new(&jac, bs)),
             _ => None,
         };
-        let jac_rows32 = jac.narrow_rows();
+        let jac_index = ProductIndex::of(&jac);
         Newton {
             params,
             jac,
@@ -382,7 +411,7 @@ impl Newton {
             block,
             cpr,
             jac_blocks,
-            jac_rows32,
+            jac_index,
             totals: NewtonInfo::default(),
         }
     }
@@ -453,14 +482,14 @@ impl Newton {
         let params = self.krylov_params();
         let ratio = self.lagged_ratio();
         let jac = &self.jac;
-        let rows32 = self.jac_rows32.as_deref();
+        let index = &self.jac_index;
         let lu = &self.lu;
         let result = gmres(
             n,
             rhs,
             dy,
             &params,
-            |v, out| csc_product(jac, rows32, v, out),
+            |v, out| csc_product(jac, index, v, out),
             |v, out| {
                 for i in 0..n {
                     out[i] = v[i] * ratio[i];
@@ -615,7 +644,7 @@ impl Newton {
             }
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
-            let rows32 = self.jac_rows32.as_deref();
+            let index = &self.jac_index;
             let row_scale = &self.row_scale;
             // Inner flow solves (CPR) to a relative 1e-5, so that the outer iterations are
             // governed by the weak mechanics/flow coupling (measured on the shortened
@@ -631,7 +660,7 @@ impl Newton {
                 rhs,
                 dy,
                 &params,
-                |v, out| csc_product(jac, rows32, v, out),
+                |v, out| csc_product(jac, index, v, out),
                 |v, out| {
                     inner_total += block.apply_inner(v, out, row_scale, &inner)?;
                     Ok(())
