@@ -946,9 +946,13 @@ impl<'a> TpmSystem<'a> {
         if let Some(f) = flow {
             if let (Some(j), Some(m)) = (jac.as_deref_mut(), &self.momentum_jacobian) {
                 // Momentum rows, the deformation columns and the flow block, range by range.
-                let (d, dofs, dt_s) = (&self.deformation_jacobian, &self.dofs, self.dt_s);
+                let (d, dt_s) = (&self.deformation_jacobian, self.dt_s);
+                let sat = match d {
+                    Some(_) => DeformationJacobian::saturations(&self.dofs, x),
+                    None => Vec::new(),
+                };
                 f.store_into(j, |lo, out| match d {
-                    Some(d) => d.fill(m, x, dt_s, dofs, lo, out),
+                    Some(d) => d.fill(m, &sat, dt_s, lo, out),
                     None => out.copy_from_slice(&m[lo..lo + out.len()]),
                 });
             }
@@ -1057,11 +1061,12 @@ fn phase_saturation(dofs: &DofMap, ph: usize, s: f64) -> (usize, f64, f64) {
 
 /// The constant factors of the deformation term's Jacobian (see
 /// [`TpmSystem::deformation_jacobian`]): for every entry of the balance rows in a
-/// displacement column, its position in the Jacobian values, its row and G.
+/// displacement column, its position in the Jacobian values, its row's vertex and phase
+/// (2 · vertex + phase, the index into [`DeformationJacobian::saturations`]) and G.
 #[derive(Debug, Clone)]
 struct DeformationJacobian {
     position: Vec<usize>,
-    row: Vec<u32>,
+    vertex_phase: Vec<u32>,
     g: Vec<f64>,
 }
 
@@ -1089,46 +1094,51 @@ impl DeformationJacobian {
                 }
             }
         }
-        let (mut position, mut row, mut g) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut position, mut vertex_phase, mut g) = (Vec::new(), Vec::new(), Vec::new());
         for col in (0..m.n).filter(|c| (uo..uo + 3).contains(&(c % bs))) {
             for k in m.col_ptr[col]..m.col_ptr[col + 1] {
                 let r = m.row_idx[k];
                 if rows.contains(&(r % bs)) && sum[k] != 0.0 {
                     position.push(k);
-                    row.push(r as u32);
+                    let ph = usize::from(r % bs != dofs.p);
+                    vertex_phase.push(u32::try_from(2 * (r / bs) + ph).expect("2 nv < 2^32"));
                     g.push(sum[k]);
                 }
             }
         }
-        DeformationJacobian { position, row, g }
+        DeformationJacobian {
+            position,
+            vertex_phase,
+            g,
+        }
     }
 
-    /// Set the Jacobian values `out` = positions `lo .. lo + out.len()` of an assembly at
-    /// state `x` with step `dt_s`: the constant momentum rows `constant` everywhere, then
-    /// these entries as s^β of the row's vertex ([`phase_saturation`]) times G / Δt
-    /// (assignments only: called per range in parallel, the result does not depend on the
-    /// ranges).
-    fn fill(
-        &self,
-        constant: &[f64],
-        x: &[f64],
-        dt_s: f64,
-        dofs: &DofMap,
-        lo: usize,
-        out: &mut [f64],
-    ) {
-        let inv_dt = if dt_s.is_finite() { 1.0 / dt_s } else { 0.0 };
+    /// The lumped saturations s^β of every vertex and phase at state `x`
+    /// ([`phase_saturation`]; index 2 · vertex + phase), the row factors of [`Self::fill`].
+    fn saturations(dofs: &DofMap, x: &[f64]) -> Vec<f64> {
         let bs = dofs.block;
+        (0..dofs.n_vertices)
+            .flat_map(|v| {
+                let s = dofs.s.map_or(1.0, |so| x[v * bs + so]);
+                [0, 1].map(|ph| phase_saturation(dofs, ph, s).1)
+            })
+            .collect()
+    }
+
+    /// Set the Jacobian values `out` = positions `lo .. lo + out.len()` of an assembly with
+    /// step `dt_s`: the constant momentum rows `constant` everywhere, then these entries as
+    /// s^β of the row's vertex (`saturations`, [`Self::saturations`]) times G / Δt
+    /// (assignments only: called per range in parallel, the result does not depend on the
+    /// ranges). The row factors come from a table: computing them here took a 64-bit
+    /// division per entry (the row's vertex), 435 000 entries per assembly on the benchmark.
+    fn fill(&self, constant: &[f64], saturations: &[f64], dt_s: f64, lo: usize, out: &mut [f64]) {
+        let inv_dt = if dt_s.is_finite() { 1.0 / dt_s } else { 0.0 };
         let hi = lo + out.len();
         out.copy_from_slice(&constant[lo..hi]);
         let first = self.position.partition_point(|&p| p < lo);
         let last = self.position.partition_point(|&p| p < hi);
         for k in first..last {
-            let row = self.row[k] as usize;
-            let base = row - row % bs;
-            let ph = usize::from(row % bs != dofs.p);
-            let s = dofs.s.map_or(1.0, |so| x[base + so]);
-            let (_, sb, _) = phase_saturation(dofs, ph, s);
+            let sb = saturations[self.vertex_phase[k] as usize];
             out[self.position[k] - lo] = sb * self.g[k] * inv_dt;
         }
     }
