@@ -63,20 +63,35 @@ impl MechanicsElement {
     /// Bytes held by one element (for the cache's memory budget).
     pub const BYTES: usize = (NU * NU + NU * 8) * std::mem::size_of::<f64>();
 
-    /// (K u + C p)_(a,k): the momentum residual of the cell without body force.
+    /// (K u + C p)_(a,k): the momentum residual of the cell without body force. Each row is
+    /// summed in one accumulator over K's row and then C's, and four rows at a time: the
+    /// four sums do not wait for each other (one row after another, each row's 32 dependent
+    /// additions set the pace), and each row's sum is bitwise the row-by-row one.
     pub fn momentum(&self, u: &[f64; NU], p: &[f64; 8]) -> [f64; NU] {
+        const ROWS: usize = 4;
         let mut r = [0.0; NU];
-        for i in 0..NU {
-            let kr = &self.k[i * NU..(i + 1) * NU];
-            let cr = &self.c[i * 8..(i + 1) * 8];
-            let mut s = 0.0;
+        for (i0, (k4, c4)) in self
+            .k
+            .chunks_exact(ROWS * NU)
+            .zip(self.c.chunks_exact(ROWS * 8))
+            .enumerate()
+        {
+            let kr: [&[f64; NU]; ROWS] =
+                std::array::from_fn(|t| k4[t * NU..(t + 1) * NU].try_into().expect("NU"));
+            let cr: [&[f64; 8]; ROWS] =
+                std::array::from_fn(|t| c4[t * 8..(t + 1) * 8].try_into().expect("8"));
+            let mut s = [0.0; ROWS];
             for j in 0..NU {
-                s += kr[j] * u[j];
+                for t in 0..ROWS {
+                    s[t] += kr[t][j] * u[j];
+                }
             }
             for b in 0..8 {
-                s += cr[b] * p[b];
+                for t in 0..ROWS {
+                    s[t] += cr[t][b] * p[b];
+                }
             }
-            r[i] = s;
+            r[i0 * ROWS..(i0 + 1) * ROWS].copy_from_slice(&s);
         }
         r
     }
@@ -140,6 +155,30 @@ mod tests {
         for a in 0..8 {
             let int_na: f64 = q.iter().map(|p| p.weight * p.shape[a]).sum();
             assert!((d[a] - trace * int_na).abs() <= 1e-14 * int_na.abs().max(1e-30) * 10.0);
+        }
+    }
+
+    /// The interleaved rows of `momentum` sum exactly as one row after another: bitwise the
+    /// plain row-by-row K u + C p, on a distorted cell with arbitrary u and p.
+    #[test]
+    fn momentum_equals_the_row_by_row_sum_bitwise() {
+        let mut mesh = structured_box([1, 1, 1], [0.3, 0.2, 0.5]).unwrap();
+        mesh.vertices[7][0] += 0.05;
+        mesh.vertices[3][2] -= 0.04;
+        let q = cell_quadrature(&mesh, 0, 2).unwrap();
+        let e = MechanicsElement::new(&q, 2.0e6, 3.0e6);
+        let u: [f64; NU] = std::array::from_fn(|j| (j as f64 * 0.77).sin() * 1e-3);
+        let p: [f64; 8] = std::array::from_fn(|b| 1e5 * (b as f64 * 1.3).cos());
+        let r = e.momentum(&u, &p);
+        for i in 0..NU {
+            let mut s = 0.0;
+            for j in 0..NU {
+                s += e.k[i * NU + j] * u[j];
+            }
+            for b in 0..8 {
+                s += e.c[i * 8 + b] * p[b];
+            }
+            assert_eq!(r[i].to_bits(), s.to_bits(), "row {i}");
         }
     }
 
