@@ -177,6 +177,70 @@ impl CscMatrix {
         });
     }
 
+    /// [`Self::scale`] with the row runs `runs` of [`Self::row_runs`]`(bs)`: the row of each
+    /// entry from its run instead of its 8-byte row index (a third less memory traffic); the
+    /// same product per entry, so bitwise the same.
+    pub fn scale_runs(&mut self, bs: usize, runs: &[u32], row: &[f64], col: &[f64]) {
+        assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
+        let nnz = self.nnz();
+        let parts = (nnz / (1 << 16)).clamp(1, 4 * rayon::current_num_threads());
+        let mut ranges = Vec::with_capacity(parts);
+        let mut rest = &mut self.values[..];
+        let mut first_col = 0;
+        for t in 1..=parts {
+            let last_col = if t == parts {
+                self.n
+            } else {
+                let target = nnz * t / parts;
+                self.col_ptr
+                    .partition_point(|&p| p < target)
+                    .clamp(first_col, self.n)
+            };
+            let len = self.col_ptr[last_col] - self.col_ptr[first_col];
+            let (head, tail) = rest.split_at_mut(len);
+            ranges.push((first_col, last_col, head));
+            rest = tail;
+            first_col = last_col;
+        }
+        let col_ptr = &self.col_ptr;
+        ranges.into_par_iter().for_each(|(c0, c1, values)| {
+            let offset = col_ptr[c0];
+            for j in c0..c1 {
+                let cj = col[j];
+                let (s, e) = (col_ptr[j], col_ptr[j + 1]);
+                for (&r, v) in runs[s / bs..e / bs]
+                    .iter()
+                    .zip(values[s - offset..e - offset].chunks_exact_mut(bs))
+                {
+                    let rows = &row[r as usize * bs..(r as usize + 1) * bs];
+                    for t in 0..bs {
+                        v[t] *= rows[t] * cj;
+                    }
+                }
+            }
+        });
+    }
+
+    /// Σ_j |a_ij| w_j for every row i, into `sum` (zeroed first), with the row runs `runs` of
+    /// [`Self::row_runs`]`(bs)`: each row's terms in column order, as a loop over the row
+    /// indices adds them.
+    pub fn weighted_row_sums_runs(&self, bs: usize, runs: &[u32], w: &[f64], sum: &mut [f64]) {
+        assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
+        sum.iter_mut().for_each(|v| *v = 0.0);
+        for (j, &wj) in w.iter().enumerate() {
+            let (s, e) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            for (&r, v) in runs[s / bs..e / bs]
+                .iter()
+                .zip(self.values[s..e].chunks_exact(bs))
+            {
+                let out = &mut sum[r as usize * bs..(r as usize + 1) * bs];
+                for t in 0..bs {
+                    out[t] += v[t].abs() * wj;
+                }
+            }
+        }
+    }
+
     /// Replace row `row` by the identity row (Dirichlet condition), keeping the pattern.
     /// Costs one pass over the columns that hold the row: use [`CscMatrix::row_positions`]
     /// to precompute them when this is done repeatedly.
@@ -244,6 +308,35 @@ mod tests {
                     .zip(&y_runs)
                     .all(|(u, v)| u.to_bits() == v.to_bits()),
                 "bs {bs}"
+            );
+            // Scaling and weighted row sums by runs: bitwise those by row indices.
+            let row: Vec<f64> = (0..a.n).map(|i| 1.0 / (1.0 + i as f64 * 0.37)).collect();
+            let col: Vec<f64> = (0..a.n).map(|j| (j as f64 * 0.53).exp()).collect();
+            let (mut by_rows, mut by_runs) = (a.clone(), a.clone());
+            by_rows.scale(&row, &col);
+            by_runs.scale_runs(bs, &runs, &row, &col);
+            assert!(
+                by_rows
+                    .values
+                    .iter()
+                    .zip(&by_runs.values)
+                    .all(|(u, v)| u.to_bits() == v.to_bits()),
+                "scale, bs {bs}"
+            );
+            let mut expected = vec![0.0; a.n];
+            for (j, &cj) in col.iter().enumerate() {
+                for k in a.col_ptr[j]..a.col_ptr[j + 1] {
+                    expected[a.row_idx[k]] += a.values[k].abs() * cj;
+                }
+            }
+            let mut sums = vec![f64::NAN; a.n];
+            a.weighted_row_sums_runs(bs, &runs, &col, &mut sums);
+            assert!(
+                expected
+                    .iter()
+                    .zip(&sums)
+                    .all(|(u, v)| u.to_bits() == v.to_bits()),
+                "row sums, bs {bs}"
             );
         }
         // A tridiagonal matrix has no aligned runs: column 1 holds the three rows 0, 1, 2 (not

@@ -439,9 +439,17 @@ impl Newton {
     fn update_row_scale(&mut self) {
         let n = self.jac.n;
         let mut sum = vec![0.0; n];
-        for j in 0..n {
-            for k in self.jac.col_ptr[j]..self.jac.col_ptr[j + 1] {
-                sum[self.jac.row_idx[k]] += self.jac.values[k].abs() * self.var_scale[j];
+        match &self.jac_index {
+            ProductIndex::Runs(bs, runs) => {
+                self.jac
+                    .weighted_row_sums_runs(*bs, runs, &self.var_scale, &mut sum)
+            }
+            _ => {
+                for j in 0..n {
+                    for k in self.jac.col_ptr[j]..self.jac.col_ptr[j + 1] {
+                        sum[self.jac.row_idx[k]] += self.jac.values[k].abs() * self.var_scale[j];
+                    }
+                }
             }
         }
         for (rs, s) in self.row_scale.iter_mut().zip(sum) {
@@ -450,6 +458,18 @@ impl Newton {
             } else {
                 1.0
             };
+        }
+    }
+
+    /// Scale the CSC Jacobian in place to D_r J D_x (by row runs where the pattern has them:
+    /// bitwise the same).
+    fn scale_jacobian(&mut self) {
+        match &self.jac_index {
+            ProductIndex::Runs(bs, runs) => {
+                self.jac
+                    .scale_runs(*bs, runs, &self.row_scale, &self.var_scale)
+            }
+            _ => self.jac.scale(&self.row_scale, &self.var_scale),
         }
     }
 
@@ -605,7 +625,7 @@ impl Newton {
             }
         }
         // `self.jac` is still unscaled on this path (see `solve`).
-        self.jac.scale(&self.row_scale, &self.var_scale);
+        self.scale_jacobian();
         self.monolithic_solve(rhs, dy, info)
     }
 
@@ -782,7 +802,7 @@ impl Newton {
             // it may fall back to (Buckley–Leverett column at 800 cells, two alternating
             // pairs: CPU time 8.2–8.3 → 7.6–7.9 s, wall 6.5–6.7 → 6.3–6.4 s; bitwise the same).
             if self.cpr.is_none() {
-                self.jac.scale(&self.row_scale, &self.var_scale);
+                self.scale_jacobian();
             }
             for i in 0..n {
                 rhs[i] = -r[i] * self.row_scale[i];
