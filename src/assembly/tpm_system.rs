@@ -250,8 +250,8 @@ pub struct TpmSystem<'a> {
     mechanics: MechanicsCache,
     /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
     /// order), constant in a run: an assembly stores them instead of scattering them and
-    /// scatters only the fluid rows' flow columns. `None` without displacement unknowns, without the element cache
-    /// or beyond [`MECHANICS_CACHE_BYTES`].
+    /// scatters only the fluid rows' flow columns. `None` without displacement unknowns,
+    /// without the element cache or beyond [`MECHANICS_CACHE_BYTES`].
     momentum_jacobian: Option<Vec<f64>>,
     /// The displacement columns of the balance rows (the deformation term) with the
     /// momentum rows' constants: entry (row (a, β), column u_b) is s^β_a / Δt · G, where
@@ -262,8 +262,8 @@ pub struct TpmSystem<'a> {
     deformation_jacobian: Option<DeformationJacobian>,
     /// The flow rows × flow columns of the Jacobian, which the cells scatter into when the
     /// rest comes from the constant parts above ([`FlowJacobian`]: the global Jacobian is
-    /// bitwise the same, the scatter touches a fifth of the memory). Present exactly when
-    /// `momentum_jacobian` is.
+    /// bitwise the same, the scatter touches 4/25 of the entries with two fluids (5 unknowns
+    /// per vertex), 1/16 with one (4)). Present exactly when `momentum_jacobian` is.
     flow_jacobian: Option<FlowJacobian>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
@@ -521,8 +521,8 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)²; with
-    /// `pass.constant_momentum` its momentum rows are left out (the assembly starts from
-    /// [`Self::momentum_jacobian`]). `acc` receives the cell's share of the phase rates and
+    /// `pass.constant_momentum` its momentum rows are left out (the assembly stores
+    /// [`Self::momentum_jacobian`] instead). `acc` receives the cell's share of the phase rates and
     /// its closure-call count (summed over cells in cell order by [`Self::assemble`]).
     fn cell_terms(
         &self,
@@ -899,7 +899,7 @@ impl<'a> TpmSystem<'a> {
                 .collect();
             if let Some(e) = results.into_iter().find_map(|r| r.err()) {
                 self.element_buffers = (rl_buf, jl_buf);
-                self.flow_jacobian = self.flow_jacobian.take().or(flow);
+                self.flow_jacobian = flow;
                 return Err(e);
             }
             for acc in &accs[..m] {
@@ -1011,8 +1011,8 @@ fn assembly_batch_cells(nl: usize, want_j: bool) -> usize {
 
 /// The Jacobian values of the momentum rows alone: K (displacement columns) and C (pressure
 /// columns) of every cell added in cell order, each entry receiving the same additions in the
-/// same order as the full scatter of [`scatter_batch`] gives it, so an assembly that starts
-/// from these values is bitwise the one that scatters them.
+/// same order as the full scatter of [`scatter_batch`] gives it, so an assembly that stores
+/// these values is bitwise the one that scatters them.
 fn momentum_jacobian_values(
     pattern: &BlockPattern,
     cells: &[[usize; 8]],

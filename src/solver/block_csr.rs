@@ -6,8 +6,9 @@
 //! rows here gather, with one 4-byte column index per block and the block's rows summed in
 //! registers. Per Krylov iteration this is the flow matrix's product with a vector and CPR's
 //! partial product with a pressure correction. Entries absent from the CSC pattern are zero
-//! in their blocks. Each block row is summed in four interleaved partial sums
-//! (`row_product`), so the products equal the CSC product up to round-off, not bitwise.
+//! in their blocks. For the block sizes 1 to 5 each block row is summed in four interleaved
+//! partial sums (`row_product`), so the products equal the CSC product up to round-off, not
+//! bitwise; larger blocks are summed in the CSC order.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
@@ -508,8 +509,8 @@ mod tests {
         let (mut y1, mut y2) = (vec![0.0; a.n], vec![0.0; a.n]);
         a.mul_vec(&x, &mut y1);
         b.mul_vec(&x, &mut y2);
-        // The refilled values act, not their sum with the first fill (which would differ by
-        // 2/3 of |y|): equal to round-off.
+        // The refilled values act, not their sum with the first fill (−2 a₀ against −3 a₀: it
+        // would differ by 1/3 of |y|): equal to round-off.
         let mut abs_sum = vec![0.0; a.n];
         for j in 0..a.n {
             for k in a.col_ptr[j]..a.col_ptr[j + 1] {

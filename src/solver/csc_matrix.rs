@@ -69,7 +69,8 @@ impl CscMatrix {
     }
 
     /// The row runs of a pattern whose columns consist of aligned runs of `bs` consecutive
-    /// rows (dense `bs` × `bs` blocks on a vertex graph, as every system pattern here): for
+    /// rows (dense `bs` × `bs` blocks on a vertex graph, as every system pattern here with
+    /// two or more unknowns per vertex): for
     /// each run in storage order its first row divided by `bs`. None when the pattern is not
     /// so made (or `bs` < 2, or the rows do not fit 32 bits). For [`Self::mul_vec_runs`]: one
     /// 4-byte index per `bs` entries instead of one per entry.
@@ -144,37 +145,18 @@ impl CscMatrix {
     /// contiguous column ranges on the threads of the current pool; every entry gets the
     /// same product as in a serial loop, so the result does not depend on the thread count.
     pub fn scale(&mut self, row: &[f64], col: &[f64]) {
-        // Ranges of about 64k entries: the task overhead (microseconds) stays small.
-        let nnz = self.nnz();
-        let parts = (nnz / (1 << 16)).clamp(1, 4 * rayon::current_num_threads());
-        let mut ranges = Vec::with_capacity(parts);
-        let mut rest = &mut self.values[..];
-        let mut first_col = 0;
-        for t in 1..=parts {
-            let last_col = if t == parts {
-                self.n
-            } else {
-                let target = nnz * t / parts;
-                self.col_ptr
-                    .partition_point(|&p| p < target)
-                    .clamp(first_col, self.n)
-            };
-            let len = self.col_ptr[last_col] - self.col_ptr[first_col];
-            let (head, tail) = rest.split_at_mut(len);
-            ranges.push((first_col, last_col, head));
-            rest = tail;
-            first_col = last_col;
-        }
         let (col_ptr, row_idx) = (&self.col_ptr, &self.row_idx);
-        ranges.into_par_iter().for_each(|(c0, c1, values)| {
-            let offset = col_ptr[c0];
-            for j in c0..c1 {
-                let cj = col[j];
-                for k in col_ptr[j]..col_ptr[j + 1] {
-                    values[k - offset] *= row[row_idx[k]] * cj;
+        column_ranges(col_ptr, self.n, &mut self.values)
+            .into_par_iter()
+            .for_each(|(c0, c1, values)| {
+                let offset = col_ptr[c0];
+                for j in c0..c1 {
+                    let cj = col[j];
+                    for k in col_ptr[j]..col_ptr[j + 1] {
+                        values[k - offset] *= row[row_idx[k]] * cj;
+                    }
                 }
-            }
-        });
+            });
     }
 
     /// [`Self::scale`] with the row runs `runs` of [`Self::row_runs`]`(bs)`: the row of each
@@ -182,43 +164,25 @@ impl CscMatrix {
     /// same product per entry, so bitwise the same.
     pub fn scale_runs(&mut self, bs: usize, runs: &[u32], row: &[f64], col: &[f64]) {
         assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
-        let nnz = self.nnz();
-        let parts = (nnz / (1 << 16)).clamp(1, 4 * rayon::current_num_threads());
-        let mut ranges = Vec::with_capacity(parts);
-        let mut rest = &mut self.values[..];
-        let mut first_col = 0;
-        for t in 1..=parts {
-            let last_col = if t == parts {
-                self.n
-            } else {
-                let target = nnz * t / parts;
-                self.col_ptr
-                    .partition_point(|&p| p < target)
-                    .clamp(first_col, self.n)
-            };
-            let len = self.col_ptr[last_col] - self.col_ptr[first_col];
-            let (head, tail) = rest.split_at_mut(len);
-            ranges.push((first_col, last_col, head));
-            rest = tail;
-            first_col = last_col;
-        }
         let col_ptr = &self.col_ptr;
-        ranges.into_par_iter().for_each(|(c0, c1, values)| {
-            let offset = col_ptr[c0];
-            for j in c0..c1 {
-                let cj = col[j];
-                let (s, e) = (col_ptr[j], col_ptr[j + 1]);
-                for (&r, v) in runs[s / bs..e / bs]
-                    .iter()
-                    .zip(values[s - offset..e - offset].chunks_exact_mut(bs))
-                {
-                    let rows = &row[r as usize * bs..(r as usize + 1) * bs];
-                    for t in 0..bs {
-                        v[t] *= rows[t] * cj;
+        column_ranges(col_ptr, self.n, &mut self.values)
+            .into_par_iter()
+            .for_each(|(c0, c1, values)| {
+                let offset = col_ptr[c0];
+                for j in c0..c1 {
+                    let cj = col[j];
+                    let (s, e) = (col_ptr[j], col_ptr[j + 1]);
+                    for (&r, v) in runs[s / bs..e / bs]
+                        .iter()
+                        .zip(values[s - offset..e - offset].chunks_exact_mut(bs))
+                    {
+                        let rows = &row[r as usize * bs..(r as usize + 1) * bs];
+                        for t in 0..bs {
+                            v[t] *= rows[t] * cj;
+                        }
                     }
                 }
-            }
-        });
+            });
     }
 
     /// Σ_j |a_ij| w_j for every row i, into `sum` (zeroed first), with the row runs `runs` of
@@ -247,6 +211,35 @@ impl CscMatrix {
     pub fn row_positions(&self, row: usize) -> Vec<usize> {
         (0..self.n).filter_map(|c| self.position(row, c)).collect()
     }
+}
+
+/// Contiguous column ranges of about 64k entries each, at most four per thread of the current
+/// pool (the task overhead, microseconds, stays small), with their values: the split of the
+/// parallel passes over a CSC matrix's values.
+fn column_ranges<'v>(
+    col_ptr: &[usize],
+    n: usize,
+    values: &'v mut [f64],
+) -> Vec<(usize, usize, &'v mut [f64])> {
+    let nnz = col_ptr[n];
+    let parts = (nnz / (1 << 16)).clamp(1, 4 * rayon::current_num_threads());
+    let mut ranges = Vec::with_capacity(parts);
+    let mut rest = values;
+    let mut first_col = 0;
+    for t in 1..=parts {
+        let last_col = if t == parts {
+            n
+        } else {
+            let target = nnz * t / parts;
+            col_ptr.partition_point(|&p| p < target).clamp(first_col, n)
+        };
+        let len = col_ptr[last_col] - col_ptr[first_col];
+        let (head, tail) = rest.split_at_mut(len);
+        ranges.push((first_col, last_col, head));
+        rest = tail;
+        first_col = last_col;
+    }
+    ranges
 }
 
 #[cfg(test)]
@@ -284,15 +277,16 @@ mod tests {
         assert!(y.iter().any(|v| *v != 0.0));
     }
 
-    /// The scaling over column ranges gives every entry the serial product, bitwise, on one
-    /// thread and on three (a matrix of 300 000 entries, so it is split into several ranges).
     /// The product by row runs equals the plain product bitwise on a block pattern, for the
-    /// fixed block sizes and the general one; patterns without aligned runs have none.
+    /// fixed block sizes and the general one, and so do the scaling (on a pattern large
+    /// enough to be split into several column ranges) and the weighted row sums by runs;
+    /// patterns without aligned runs have none.
     #[test]
     fn run_product_is_bitwise_the_product() {
         use crate::assembly::sparsity::BlockPattern;
         use crate::mesh::structured_box::structured_box;
         let mesh = structured_box([3, 2, 2], [1.0, 1.0, 1.0]).expect("mesh");
+        let large = structured_box([12, 12, 12], [1.0, 1.0, 1.0]).expect("mesh");
         for bs in 2..=6 {
             let mut a = BlockPattern::new(&mesh, bs).matrix;
             for (k, v) in a.values.iter_mut().enumerate() {
@@ -309,12 +303,19 @@ mod tests {
                     .all(|(u, v)| u.to_bits() == v.to_bits()),
                 "bs {bs}"
             );
-            // Scaling and weighted row sums by runs: bitwise those by row indices.
-            let row: Vec<f64> = (0..a.n).map(|i| 1.0 / (1.0 + i as f64 * 0.37)).collect();
-            let col: Vec<f64> = (0..a.n).map(|j| (j as f64 * 0.53).exp()).collect();
-            let (mut by_rows, mut by_runs) = (a.clone(), a.clone());
+            // Scaling and weighted row sums by runs: bitwise those by row indices, the scaling
+            // on a pattern of 2 · 2197 · 27 · bs entries (at least 237 276: several ranges).
+            let mut big = BlockPattern::new(&large, bs).matrix;
+            for (k, v) in big.values.iter_mut().enumerate() {
+                *v = ((k * 7919) % 1000) as f64 * 0.013 - 6.1;
+            }
+            assert!(big.nnz() > 2 << 16);
+            let big_runs = big.row_runs(bs).expect("aligned runs");
+            let row: Vec<f64> = (0..big.n).map(|i| 1.0 / (1.0 + i as f64 * 0.37)).collect();
+            let col: Vec<f64> = (0..big.n).map(|j| (j as f64 * 0.53).exp()).collect();
+            let (mut by_rows, mut by_runs) = (big.clone(), big.clone());
             by_rows.scale(&row, &col);
-            by_runs.scale_runs(bs, &runs, &row, &col);
+            by_runs.scale_runs(bs, &big_runs, &row, &col);
             assert!(
                 by_rows
                     .values
@@ -323,6 +324,7 @@ mod tests {
                     .all(|(u, v)| u.to_bits() == v.to_bits()),
                 "scale, bs {bs}"
             );
+            let col: Vec<f64> = (0..a.n).map(|j| (j as f64 * 0.53).exp()).collect();
             let mut expected = vec![0.0; a.n];
             for (j, &cj) in col.iter().enumerate() {
                 for k in a.col_ptr[j]..a.col_ptr[j + 1] {
@@ -358,6 +360,8 @@ mod tests {
         assert!(tri.row_runs(1).is_none());
     }
 
+    /// The scaling over column ranges gives every entry the serial product, bitwise, on one
+    /// thread and on three (a matrix of 300 000 entries, so it is split into several ranges).
     #[test]
     fn scale_equals_the_serial_product_on_any_thread_count() {
         let n = 3000;

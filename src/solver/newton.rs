@@ -340,8 +340,9 @@ fn norm2_scaled(v: &[f64], s: &[f64]) -> f64 {
 /// that fits (all give bitwise the same product).
 #[derive(Debug)]
 enum ProductIndex {
-    /// Row runs of this block size ([`CscMatrix::row_runs`]; every system pattern): the
-    /// coupled benchmark's product took 2.2–2.9 ms with the 32-bit rows.
+    /// Row runs of this block size ([`CscMatrix::row_runs`]; every system pattern with two or
+    /// more unknowns per vertex): the coupled benchmark's product took 1.55–1.77 ms with
+    /// them, 2.4–2.8 ms with the 32-bit rows.
     Runs(usize, Vec<u32>),
     /// The row indices in 32 bits ([`CscMatrix::mul_vec_narrow`]).
     Narrow(Vec<u32>),
