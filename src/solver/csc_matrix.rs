@@ -102,40 +102,38 @@ impl CscMatrix {
     /// and needs no per-entry index arithmetic.
     pub fn mul_vec_runs(&self, bs: usize, runs: &[u32], x: &[f64], y: &mut [f64]) {
         assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
+        y.iter_mut().for_each(|v| *v = 0.0);
+        // The block size as a constant in each arm: the inlined loop is compiled for it.
+        let id = |v: f64| v;
         match bs {
-            2 => self.mul_vec_runs_fixed::<2>(runs, x, y),
-            3 => self.mul_vec_runs_fixed::<3>(runs, x, y),
-            4 => self.mul_vec_runs_fixed::<4>(runs, x, y),
-            5 => self.mul_vec_runs_fixed::<5>(runs, x, y),
-            _ => {
-                y.iter_mut().for_each(|v| *v = 0.0);
-                for (col, &xc) in x.iter().enumerate() {
-                    let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
-                    for (&r, v) in runs[s / bs..e / bs]
-                        .iter()
-                        .zip(self.values[s..e].chunks_exact(bs))
-                    {
-                        let yr = &mut y[r as usize * bs..(r as usize + 1) * bs];
-                        for t in 0..bs {
-                            yr[t] += v[t] * xc;
-                        }
-                    }
-                }
-            }
+            2 => self.add_runs(2, runs, x, y, id),
+            3 => self.add_runs(3, runs, x, y, id),
+            4 => self.add_runs(4, runs, x, y, id),
+            5 => self.add_runs(5, runs, x, y, id),
+            _ => self.add_runs(bs, runs, x, y, id),
         }
     }
 
-    fn mul_vec_runs_fixed<const B: usize>(&self, runs: &[u32], x: &[f64], y: &mut [f64]) {
-        y.iter_mut().for_each(|v| *v = 0.0);
-        for (col, &xc) in x.iter().enumerate() {
-            let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
-            for (&r, v) in runs[s / B..e / B]
+    /// out_i += Σ_j g(a_ij) w_j by the row runs, column by column (each row's terms in the
+    /// order of a loop over the entries).
+    #[inline(always)]
+    fn add_runs(
+        &self,
+        bs: usize,
+        runs: &[u32],
+        w: &[f64],
+        out: &mut [f64],
+        g: impl Fn(f64) -> f64,
+    ) {
+        for (j, &wj) in w.iter().enumerate() {
+            let (s, e) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            for (&r, v) in runs[s / bs..e / bs]
                 .iter()
-                .zip(self.values[s..e].chunks_exact(B))
+                .zip(self.values[s..e].chunks_exact(bs))
             {
-                let yr = &mut y[r as usize * B..(r as usize + 1) * B];
-                for t in 0..B {
-                    yr[t] += v[t] * xc;
+                let o = &mut out[r as usize * bs..(r as usize + 1) * bs];
+                for t in 0..bs {
+                    o[t] += g(v[t]) * wj;
                 }
             }
         }
@@ -191,18 +189,7 @@ impl CscMatrix {
     pub fn weighted_row_sums_runs(&self, bs: usize, runs: &[u32], w: &[f64], sum: &mut [f64]) {
         assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
         sum.iter_mut().for_each(|v| *v = 0.0);
-        for (j, &wj) in w.iter().enumerate() {
-            let (s, e) = (self.col_ptr[j], self.col_ptr[j + 1]);
-            for (&r, v) in runs[s / bs..e / bs]
-                .iter()
-                .zip(self.values[s..e].chunks_exact(bs))
-            {
-                let out = &mut sum[r as usize * bs..(r as usize + 1) * bs];
-                for t in 0..bs {
-                    out[t] += v[t].abs() * wj;
-                }
-            }
-        }
+        self.add_runs(bs, runs, w, sum, f64::abs);
     }
 
     /// Replace row `row` by the identity row (Dirichlet condition), keeping the pattern.
