@@ -184,8 +184,8 @@ struct PhaseAtVertex<'a> {
 /// What one assembly computed once for all cells.
 #[derive(Debug, Clone, Copy)]
 struct AssemblyPass<'p> {
-    /// The momentum rows' Jacobian comes from [`TpmSystem::momentum_jacobian`] and the
-    /// displacement columns of the balance rows from [`TpmSystem::deformation_jacobian`].
+    /// The momentum rows' Jacobian and the displacement columns of the balance rows come
+    /// from [`ConstantJacobian`].
     constant_momentum: bool,
     /// Per vertex, both phases' state (empty for one fluid: computed per face).
     vertex_phases: &'p [[PhaseAtVertex<'p>; 2]],
@@ -248,23 +248,10 @@ pub struct TpmSystem<'a> {
     /// (empty when over the memory budget [`MECHANICS_CACHE_BYTES`]: then computed at each
     /// assembly).
     mechanics: MechanicsCache,
-    /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
-    /// order), constant in a run: an assembly stores them instead of scattering them and
-    /// scatters only the fluid rows' flow columns. `None` without displacement unknowns,
-    /// without the element cache or beyond [`MECHANICS_CACHE_BYTES`].
-    momentum_jacobian: Option<Vec<f64>>,
-    /// The displacement columns of the balance rows (the deformation term) with the
-    /// momentum rows' constants: entry (row (a, β), column u_b) is s^β_a / Δt · G, where
-    /// G = Σ_cells ∫ N_a ∂N_b/∂x_m is constant and s^β_a the lumped saturation of the row's
-    /// vertex, so an assembly sets these entries from the row factors in one pass instead of
-    /// computing and scattering them cell by cell. Present exactly when `momentum_jacobian`
-    /// is.
-    deformation_jacobian: Option<DeformationJacobian>,
-    /// The flow rows × flow columns of the Jacobian, which the cells scatter into when the
-    /// rest comes from the constant parts above ([`FlowJacobian`]: the global Jacobian is
-    /// bitwise the same, the scatter touches 4/25 of the entries with two fluids (5 unknowns
-    /// per vertex), 1/16 with one (4)). Present exactly when `momentum_jacobian` is.
-    flow_jacobian: Option<FlowJacobian>,
+    /// The constant parts of the Jacobian and the flow block the cells scatter into instead
+    /// ([`ConstantJacobian`]). `None` without displacement unknowns, without the element cache
+    /// or beyond [`MECHANICS_CACHE_BYTES`]: then the cells scatter everything.
+    constant_jacobian: Option<ConstantJacobian>,
     scv_quadrature: Vec<[[ScvPoint; 8]; 8]>,
     fixed: Vec<FixedDof>,
     is_fixed: Vec<bool>,
@@ -421,33 +408,29 @@ impl<'a> TpmSystem<'a> {
         // Within the same memory budget as the element operators (8 bytes per Jacobian entry:
         // 16 MB for the benchmark, about 0.9 GB at cylinder level 2).
         let within_budget = pattern.matrix.values.len().saturating_mul(8) <= MECHANICS_CACHE_BYTES;
-        let momentum_jacobian = match dofs.u {
-            Some(uo) if !mechanics.is_empty() && within_budget => Some(momentum_jacobian_values(
-                &pattern,
-                &mesh.cells,
-                &mechanics,
-                dofs.block,
-                uo,
-                dofs.p,
-            )),
-            _ => None,
-        };
-        let deformation_jacobian = match (dofs.u, &momentum_jacobian) {
-            (Some(uo), Some(_)) => Some(DeformationJacobian::new(
-                &pattern,
-                &mesh.cells,
-                &mechanics,
-                &dofs,
-                uo,
-            )),
-            _ => None,
-        };
-        let flow_jacobian = match (dofs.u, &momentum_jacobian) {
-            (Some(uo), Some(_)) => {
+        let constant_jacobian = match dofs.u {
+            Some(uo) if !mechanics.is_empty() && within_budget => {
                 let offsets: Vec<usize> = (0..dofs.block)
                     .filter(|c| !(uo..uo + 3).contains(c))
                     .collect();
-                Some(FlowJacobian::new(&pattern, &offsets))
+                Some(ConstantJacobian {
+                    momentum: momentum_jacobian_values(
+                        &pattern,
+                        &mesh.cells,
+                        &mechanics,
+                        dofs.block,
+                        uo,
+                        dofs.p,
+                    ),
+                    deformation: DeformationJacobian::new(
+                        &pattern,
+                        &mesh.cells,
+                        &mechanics,
+                        &dofs,
+                        uo,
+                    ),
+                    flow: FlowJacobian::new(&pattern, &offsets),
+                })
             }
             _ => None,
         };
@@ -461,9 +444,7 @@ impl<'a> TpmSystem<'a> {
             pattern,
             quadrature,
             mechanics,
-            momentum_jacobian,
-            deformation_jacobian,
-            flow_jacobian,
+            constant_jacobian,
             scv_quadrature,
             fixed,
             is_fixed,
@@ -521,9 +502,9 @@ impl<'a> TpmSystem<'a> {
     }
 
     /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)²; with
-    /// `pass.constant_momentum` its momentum rows are left out (the assembly stores
-    /// [`Self::momentum_jacobian`] instead). `acc` receives the cell's share of the phase rates and
-    /// its closure-call count (summed over cells in cell order by [`Self::assemble`]).
+    /// `pass.constant_momentum` its momentum rows are left out (the assembly stores the
+    /// constant ones instead, [`ConstantJacobian`]). `acc` receives the cell's share of the
+    /// phase rates and its closure-call count (summed over cells in cell order by [`Self::assemble`]).
     fn cell_terms(
         &self,
         c: usize,
@@ -812,8 +793,8 @@ impl<'a> TpmSystem<'a> {
         // factor s^β/Δt multiplies the summed G once) and scatter the balance rows' flow
         // columns only, into the flow block; all three are stored after the cells' scatter,
         // in one pass (`FlowJacobian::store_into`).
-        let constant_momentum = match (jac.as_deref_mut(), &self.momentum_jacobian) {
-            (Some(j), Some(m)) if m.len() == j.values.len() && self.flow_jacobian.is_some() => true,
+        let constant_momentum = match (jac.as_deref_mut(), &self.constant_jacobian) {
+            (Some(j), Some(c)) if c.momentum.len() == j.values.len() => true,
             (Some(j), _) => {
                 j.values.iter_mut().for_each(|v| *v = 0.0);
                 false
@@ -830,17 +811,17 @@ impl<'a> TpmSystem<'a> {
             .collect();
         // With the constant parts, the cells' flow entries go to the compact flow block,
         // stored into the Jacobian with the constant parts after the last batch.
-        let mut flow = if constant_momentum {
-            self.flow_jacobian.take()
+        let mut constant = if constant_momentum {
+            self.constant_jacobian.take()
         } else {
             None
         };
-        if let Some(f) = &mut flow {
-            debug_assert_eq!(f.offsets(), &jacobian_offsets[..]);
-            f.zero();
+        if let Some(c) = &mut constant {
+            debug_assert_eq!(c.flow.offsets(), &jacobian_offsets[..]);
+            c.flow.zero();
         }
-        let target_offsets: Vec<usize> = match &flow {
-            Some(f) => (0..f.flow_block()).collect(),
+        let target_offsets: Vec<usize> = match &constant {
+            Some(c) => (0..c.flow.flow_block()).collect(),
             None => jacobian_offsets.clone(),
         };
         let target_offsets = &target_offsets[..];
@@ -899,7 +880,7 @@ impl<'a> TpmSystem<'a> {
                 .collect();
             if let Some(e) = results.into_iter().find_map(|r| r.err()) {
                 self.element_buffers = (rl_buf, jl_buf);
-                self.flow_jacobian = flow;
+                self.constant_jacobian = constant;
                 return Err(e);
             }
             for acc in &accs[..m] {
@@ -913,10 +894,10 @@ impl<'a> TpmSystem<'a> {
             }
             let cells = &self.mesh.cells[start..start + m];
             let slots = &self.pattern.cell_slot[start..start + m];
-            let target = match (&mut flow, jac.as_deref_mut()) {
-                (Some(f), Some(_)) => {
-                    let tbs = f.flow_block();
-                    let (col_ptr, values) = f.parts_mut();
+            let target = match (&mut constant, jac.as_deref_mut()) {
+                (Some(c), Some(_)) => {
+                    let tbs = c.flow.flow_block();
+                    let (col_ptr, values) = c.flow.parts_mut();
                     Some(ScatterTarget {
                         col_ptr,
                         values,
@@ -943,20 +924,16 @@ impl<'a> TpmSystem<'a> {
             );
         }
         self.element_buffers = (rl_buf, jl_buf);
-        if let Some(f) = flow {
-            if let (Some(j), Some(m)) = (jac.as_deref_mut(), &self.momentum_jacobian) {
+        if let Some(c) = constant {
+            if let Some(j) = jac.as_deref_mut() {
                 // Momentum rows, the deformation columns and the flow block, range by range.
-                let (d, dt_s) = (&self.deformation_jacobian, self.dt_s);
-                let sat = match d {
-                    Some(_) => DeformationJacobian::saturations(&self.dofs, x),
-                    None => Vec::new(),
-                };
-                f.store_into(j, |lo, out| match d {
-                    Some(d) => d.fill(m, &sat, dt_s, lo, out),
-                    None => out.copy_from_slice(&m[lo..lo + out.len()]),
+                let sat = DeformationJacobian::saturations(&self.dofs, x);
+                let dt_s = self.dt_s;
+                c.flow.store_into(j, |lo, out| {
+                    c.deformation.fill(&c.momentum, &sat, dt_s, lo, out)
                 });
             }
-            self.flow_jacobian = Some(f);
+            self.constant_jacobian = Some(c);
         }
         self.rates = rates;
         self.closure_calls += closure_calls;
@@ -1059,8 +1036,27 @@ fn phase_saturation(dofs: &DofMap, ph: usize, s: f64) -> (usize, f64, f64) {
     }
 }
 
+/// The parts of a coupled system's Jacobian that the cells need not scatter, and the flow
+/// block they scatter into instead; an assembly stores all three in one pass
+/// ([`FlowJacobian::store_into`]), the global Jacobian bitwise the one a full scatter gives.
+#[derive(Debug, Clone)]
+struct ConstantJacobian {
+    /// Jacobian values of the momentum rows alone (K and C of every cell, summed in cell
+    /// order), constant in a run.
+    momentum: Vec<f64>,
+    /// The displacement columns of the balance rows (the deformation term): entry
+    /// (row (a, β), column u_b) is s^β_a / Δt · G, where G = Σ_cells ∫ N_a ∂N_b/∂x_m is
+    /// constant and s^β_a the lumped saturation of the row's vertex, so an assembly sets
+    /// these entries from the row factors instead of computing and scattering them cell by
+    /// cell.
+    deformation: DeformationJacobian,
+    /// The flow rows × flow columns, which the cells scatter into (the scatter touches 4/25
+    /// of the entries with two fluids, 5 unknowns per vertex, and 1/16 with one, 4).
+    flow: FlowJacobian,
+}
+
 /// The constant factors of the deformation term's Jacobian (see
-/// [`TpmSystem::deformation_jacobian`]): for every entry of the balance rows in a
+/// [`ConstantJacobian::deformation`]): for every entry of the balance rows in a
 /// displacement column, its position in the Jacobian values, its row's vertex and phase
 /// (2 · vertex + phase, the index into [`DeformationJacobian::saturations`]) and G.
 #[derive(Debug, Clone)]
