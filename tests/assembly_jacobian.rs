@@ -271,6 +271,62 @@ fn cached_and_recomputed_mechanics_assemble_the_same_system() {
     }
 }
 
+/// `evaluate_refresh` into a Jacobian that holds an earlier evaluation (another state, old
+/// state and step) leaves the constant momentum rows as they are and sets everything else:
+/// the residual and every Jacobian value are bitwise those of a full evaluation (the same
+/// operations on the entries it sets), Dirichlet rows of both kinds (displacement on
+/// `z_min`, pressure and saturation on `x_min`) included. The earlier Jacobian differs from
+/// the new one in the balance rows, so stale entries there would show.
+#[test]
+fn refreshed_jacobian_is_the_full_evaluation() {
+    for (two_phase, stabilization) in [
+        (true, PressureStabilization::Off),
+        (false, PressureStabilization::Off),
+        (true, PressureStabilization::STANDARD),
+    ] {
+        let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
+        perturb_interior(&mut mesh, 0.2, 11);
+        let geom = BoxGeometry::new(&mesh).unwrap();
+        let prob = problem(Mechanics::Coupled, two_phase, None);
+        let options = AssemblyOptions {
+            pressure_stabilization: stabilization,
+            ..AssemblyOptions::default()
+        };
+        let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
+        let label = format!("two_phase={two_phase} {stabilization:?}");
+        let x1 = random_state(&mut sys, 5, true);
+        let mut held = sys.jacobian_pattern();
+        let mut r = vec![0.0; sys.len()];
+        sys.evaluate(&x1, &mut r, Some(&mut held)).unwrap();
+        let earlier = held.values.clone();
+        // Another state, old state and step.
+        let x2 = random_state(&mut sys, 6, true);
+        sys.dt_s = 0.05;
+        let mut r_refreshed = vec![0.0; sys.len()];
+        sys.evaluate_refresh(&x2, &mut r_refreshed, &mut held)
+            .unwrap();
+        let mut full = sys.jacobian_pattern();
+        let mut r_full = vec![0.0; sys.len()];
+        sys.evaluate(&x2, &mut r_full, Some(&mut full)).unwrap();
+        assert_eq!(r_refreshed, r_full, "{label}: residuals differ");
+        let changed = earlier
+            .iter()
+            .zip(&full.values)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            changed > 0,
+            "{label}: the two states give the same Jacobian"
+        );
+        for (k, (a, b)) in held.values.iter().zip(&full.values).enumerate() {
+            assert!(
+                a.to_bits() == b.to_bits(),
+                "{label}: entry {k}: refreshed {a:e}, full {b:e}"
+            );
+        }
+    }
+}
+
 fn models() -> Vec<Option<Arc<dyn Upscaling>>> {
     vec![
         None,

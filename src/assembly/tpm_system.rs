@@ -782,7 +782,21 @@ impl<'a> TpmSystem<'a> {
         &mut self,
         x: &[f64],
         r: &mut [f64],
+        jac: Option<&mut CscMatrix>,
+    ) -> Result<()> {
+        self.assemble_with(x, r, jac, false)
+    }
+
+    /// [`Self::assemble`]; with `refresh`, `jac` holds an earlier assembly of this system,
+    /// unmodified since, and the constant momentum rows are left as they are (every other
+    /// entry is set as `assemble` sets it, so the values are bitwise the same): it spares
+    /// copying the whole constant array (16 MB on the coupled benchmark) per evaluation.
+    fn assemble_with(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
         mut jac: Option<&mut CscMatrix>,
+        refresh: bool,
     ) -> Result<()> {
         let bs = self.dofs.block;
         let nl = 8 * bs;
@@ -929,8 +943,9 @@ impl<'a> TpmSystem<'a> {
                 // Momentum rows, the deformation columns and the flow block, range by range.
                 let sat = DeformationJacobian::saturations(&self.dofs, x);
                 let dt_s = self.dt_s;
+                let constant = (!refresh).then_some(&c.momentum[..]);
                 c.flow.store_into(j, |lo, out| {
-                    c.deformation.fill(&c.momentum, &sat, dt_s, lo, out)
+                    c.deformation.fill(constant, &sat, dt_s, lo, out)
                 });
             }
             self.constant_jacobian = Some(c);
@@ -1122,15 +1137,25 @@ impl DeformationJacobian {
     }
 
     /// Set the Jacobian values `out` = positions `lo .. lo + out.len()` of an assembly with
-    /// step `dt_s`: the constant momentum rows `constant` everywhere, then these entries as
+    /// step `dt_s`: the constant momentum rows `constant` everywhere (None: `out` holds them
+    /// already, from an earlier assembly), then these entries as
     /// s^β of the row's vertex (`saturations`, [`Self::saturations`]) times G / Δt
     /// (assignments only: called per range in parallel, the result does not depend on the
     /// ranges). The row factors come from a table: computing them here took a 64-bit
     /// division per entry (the row's vertex), 435 000 entries per assembly on the benchmark.
-    fn fill(&self, constant: &[f64], saturations: &[f64], dt_s: f64, lo: usize, out: &mut [f64]) {
+    fn fill(
+        &self,
+        constant: Option<&[f64]>,
+        saturations: &[f64],
+        dt_s: f64,
+        lo: usize,
+        out: &mut [f64],
+    ) {
         let inv_dt = if dt_s.is_finite() { 1.0 / dt_s } else { 0.0 };
         let hi = lo + out.len();
-        out.copy_from_slice(&constant[lo..hi]);
+        if let Some(constant) = constant {
+            out.copy_from_slice(&constant[lo..hi]);
+        }
         let first = self.position.partition_point(|&p| p < lo);
         let last = self.position.partition_point(|&p| p < hi);
         for k in first..last {
@@ -1340,6 +1365,17 @@ impl NonlinearSystem for TpmSystem<'_> {
         jacobian: Option<&mut CscMatrix>,
     ) -> Result<()> {
         self.assemble(x, r, jacobian)
+    }
+
+    /// The constant momentum rows stay as an earlier evaluation left them (see
+    /// [`TpmSystem::assemble_with`]).
+    fn evaluate_refresh(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: &mut CscMatrix,
+    ) -> Result<()> {
+        self.assemble_with(x, r, Some(jacobian), true)
     }
 
     /// The largest relative volume-balance defect over the phases, at the last evaluated state.

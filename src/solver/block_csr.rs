@@ -157,16 +157,43 @@ impl BlockCsr {
         }
     }
 
-    /// Take the values of a sub-matrix of a larger matrix: entry k of the construction pattern
-    /// is `global[source[k]]`.
-    pub fn fill_gathered(&mut self, global: &[f64], source: &[usize]) {
+    /// Take the values of a sub-matrix of a larger matrix, scaled: entry k of the
+    /// construction pattern (row i, column j) is `global[source[k]] · (row[i] · col[j])`,
+    /// bitwise the value scaling the larger matrix in place gives. Gathered first, then scaled
+    /// block by block (the scales read in order; scaling each gathered entry by its row and
+    /// column took twice as long on the coupled benchmark's flow block).
+    pub fn fill_gathered_scaled(
+        &mut self,
+        global: &[f64],
+        source: &[usize],
+        row: &[f64],
+        col: &[f64],
+    ) {
         assert_eq!(
             source.len(),
             self.map.len(),
             "block CSR: pattern of the construction"
         );
+        let (bs, b2) = (self.bs, self.bs * self.bs);
+        assert!(
+            row.len() == self.nb * bs && col.len() == self.nb * bs,
+            "block CSR: scale lengths"
+        );
         for (&pos, &s) in self.map.iter().zip(source) {
             self.values[pos as usize] = global[s];
+        }
+        for i in 0..self.nb {
+            let ri = &row[i * bs..(i + 1) * bs];
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[p] as usize;
+                let cj = &col[j * bs..(j + 1) * bs];
+                let block = &mut self.values[p * b2..(p + 1) * b2];
+                for (r, &rr) in ri.iter().enumerate() {
+                    for (c, &cc) in cj.iter().enumerate() {
+                        block[r * bs + c] *= rr * cc;
+                    }
+                }
+            }
         }
     }
 
@@ -472,8 +499,8 @@ mod tests {
         }
     }
 
-    /// The one-pass scaled fill stores exactly what scaling the CSC matrix and then filling
-    /// stores (the same product per entry), for every block size.
+    /// The one-pass scaled fill and the gathered scaled fill store exactly what scaling the
+    /// CSC matrix and then filling stores (the same product per entry), for every block size.
     #[test]
     fn scaled_fill_equals_scale_then_fill_bitwise() {
         for bs in 1..=6 {
@@ -488,6 +515,12 @@ mod tests {
             b.fill_scaled(&a, &row, &col);
             let bits = |m: &BlockCsr| m.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&b), bits(&expected), "bs {bs}");
+            // Gathered from a larger vector holding the values in reverse order, then scaled.
+            let global: Vec<f64> = a.values.iter().rev().copied().collect();
+            let source: Vec<usize> = (0..a.nnz()).map(|k| a.nnz() - 1 - k).collect();
+            let mut g = BlockCsr::new(&a, bs);
+            g.fill_gathered_scaled(&global, &source, &row, &col);
+            assert_eq!(bits(&g), bits(&expected), "bs {bs}: gathered");
         }
     }
 
@@ -504,7 +537,8 @@ mod tests {
         let mut c = BlockCsr::new(&a, 2);
         let global: Vec<f64> = a.values.iter().rev().copied().collect();
         let source: Vec<usize> = (0..a.nnz()).map(|k| a.nnz() - 1 - k).collect();
-        c.fill_gathered(&global, &source);
+        let ones = vec![1.0; a.n];
+        c.fill_gathered_scaled(&global, &source, &ones, &ones);
         assert_eq!(c.values, b.values);
         let (mut y1, mut y2) = (vec![0.0; a.n], vec![0.0; a.n]);
         a.mul_vec(&x, &mut y1);

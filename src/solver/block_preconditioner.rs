@@ -31,13 +31,25 @@ use crate::error::Result;
 #[derive(Debug, Clone)]
 struct SubMatrix {
     m: CscMatrix,
+    /// Global position of each entry.
     source: Vec<usize>,
+    /// Global column of each entry.
+    source_col: Vec<u32>,
 }
 
 impl SubMatrix {
-    fn fill(&mut self, global: &CscMatrix) {
-        for (k, &s) in self.source.iter().enumerate() {
-            self.m.values[k] = global.values[s];
+    /// Entry k of the scaled global matrix D_r J D_x, from the unscaled `global` = J
+    /// (bitwise the value scaling J in place gives).
+    #[inline]
+    fn scaled(&self, k: usize, global: &CscMatrix, row_scale: &[f64], var_scale: &[f64]) -> f64 {
+        let s = self.source[k];
+        global.values[s] * (row_scale[global.row_idx[s]] * var_scale[self.source_col[k] as usize])
+    }
+
+    /// Take the values of the scaled global matrix (see [`Self::scaled`]).
+    fn fill(&mut self, global: &CscMatrix, row_scale: &[f64], var_scale: &[f64]) {
+        for k in 0..self.source.len() {
+            self.m.values[k] = self.scaled(k, global, row_scale, var_scale);
         }
     }
 }
@@ -81,12 +93,14 @@ fn extract(
     let mut col_ptr = vec![0];
     let mut row_idx = Vec::new();
     let mut source = Vec::new();
+    let mut source_col = Vec::new();
     for &j in cols {
         for k in global.col_ptr[j]..global.col_ptr[j + 1] {
             let i = global.row_idx[k];
             if rows_in(i) {
                 row_idx.push(local[i]);
                 source.push(k);
+                source_col.push(j as u32);
             }
         }
         col_ptr.push(row_idx.len());
@@ -101,6 +115,7 @@ fn extract(
             values: vec![0.0; nnz],
         },
         source,
+        source_col,
     }
 }
 
@@ -165,7 +180,7 @@ impl BlockPreconditioner {
     }
 
     /// Refactorize the flow block (and the mechanics block if `both` or never done) from the
-    /// current scaled matrix `jac` whose row and column scales are `row_scale`, `var_scale`.
+    /// current matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale`.
     /// The mechanics block goes through a Cholesky factorization when it is symmetric after
     /// unscaling (linear elasticity), through a sparse LU otherwise. With CPR the flow block
     /// is loaded in block rows, which is also the operator of the inner solves.
@@ -177,7 +192,7 @@ impl BlockPreconditioner {
         both: bool,
     ) -> Result<()> {
         if both || self.scale11.is_empty() {
-            self.a11.fill(jac);
+            self.a11.fill(jac, row_scale, var_scale);
             self.scale11 = self.g1.iter().map(|&i| row_scale[i]).collect();
             let c11: Vec<f64> = self.g1.iter().map(|&i| var_scale[i]).collect();
             // In single precision: the factor only preconditions, and its solves (two or more
@@ -195,17 +210,18 @@ impl BlockPreconditioner {
             // A₁₂ (the pressure terms of the momentum rows, with their constant row scales) is
             // constant with A₁₁; a changed A₁₂ would only weaken the preconditioner, never the
             // solution, which the outer GMRES takes from the true Jacobian.
-            self.a12.fill(jac);
+            self.a12.fill(jac, row_scale, var_scale);
             self.factorizations[0] += 1;
         }
         self.scale22 = self.g2.iter().map(|&i| row_scale[i]).collect();
         match (&mut self.cpr22, &mut self.a22_now) {
             (Some(cpr), Some(now)) => {
-                now.fill_gathered(&jac.values, &self.a22.source);
+                let c22: Vec<f64> = self.g2.iter().map(|&i| var_scale[i]).collect();
+                now.fill_gathered_scaled(&jac.values, &self.a22.source, &self.scale22, &c22);
                 cpr.factor(now, &self.scale22)?
             }
             _ => {
-                self.a22.fill(jac);
+                self.a22.fill(jac, row_scale, var_scale);
                 self.lu22.factor(&self.a22.m)?
             }
         }
@@ -214,12 +230,15 @@ impl BlockPreconditioner {
     }
 
     /// Load the current flow block A₂₂ (with CPR: the operator of the inner solves) from the
-    /// scaled matrix before applying, unless [`Self::refactor`] just did. A₁₂ is loaded with
-    /// the mechanics factorization.
-    pub fn update_flow_block(&mut self, jac: &CscMatrix) {
+    /// matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale` before
+    /// applying, unless [`Self::refactor`] just did. A₁₂ is loaded with the mechanics
+    /// factorization.
+    pub fn update_flow_block(&mut self, jac: &CscMatrix, row_scale: &[f64], var_scale: &[f64]) {
         if let Some(now) = &mut self.a22_now {
             // Only the inner flow solve of `apply_inner` uses the current flow block.
-            now.fill_gathered(&jac.values, &self.a22.source);
+            let r22: Vec<f64> = self.g2.iter().map(|&i| row_scale[i]).collect();
+            let c22: Vec<f64> = self.g2.iter().map(|&i| var_scale[i]).collect();
+            now.fill_gathered_scaled(&jac.values, &self.a22.source, &r22, &c22);
         }
     }
 

@@ -39,6 +39,18 @@ pub trait NonlinearSystem {
         r: &mut [f64],
         jacobian: Option<&mut CscMatrix>,
     ) -> Result<()>;
+    /// [`Self::evaluate`] with the Jacobian, into a `jacobian` that holds the values of an
+    /// earlier evaluation of this system, unmodified since: a system may leave the entries
+    /// that no state or step changes as they are (`TpmSystem`: the constant momentum rows).
+    /// The values must be those `evaluate` would give. Default: `evaluate`.
+    fn evaluate_refresh(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: &mut CscMatrix,
+    ) -> Result<()> {
+        self.evaluate(x, r, Some(jacobian))
+    }
     /// A matrix with the Jacobian's pattern (values are overwritten by `evaluate`).
     fn jacobian_pattern(&self) -> CscMatrix;
     /// Reference magnitude of each unknown (`D_x`, > 0).
@@ -319,6 +331,11 @@ pub struct Newton {
     jac_blocks: Option<BlockCsr>,
     /// How the GMRES products on the CSC matrix `jac` find its rows.
     jac_index: ProductIndex,
+    /// `jac` holds the system's last evaluation in this solve, unscaled and unmodified (the
+    /// next evaluation may refresh it, [`NonlinearSystem::evaluate_refresh`]).
+    jac_evaluated: bool,
+    /// Work vector of the scaled products (D_x v).
+    product_work: Vec<f64>,
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
     /// time in assembly and in linear solves, GMRES iterations, backtracks).
     pub totals: NewtonInfo,
@@ -413,6 +430,8 @@ impl Newton {
             cpr,
             jac_blocks,
             jac_index,
+            jac_evaluated: false,
+            product_work: Vec::new(),
             totals: NewtonInfo::default(),
         }
     }
@@ -465,6 +484,7 @@ impl Newton {
     /// Scale the CSC Jacobian in place to D_r J D_x (by row runs where the pattern has them:
     /// bitwise the same).
     fn scale_jacobian(&mut self) {
+        self.jac_evaluated = false;
         match &self.jac_index {
             ProductIndex::Runs(bs, runs) => {
                 self.jac
@@ -474,9 +494,35 @@ impl Newton {
         }
     }
 
+    /// True when `self.jac` stays unscaled and the scaled system's products and blocks are
+    /// scaled on the fly: the block preconditioner's path (coupled systems), whose Jacobian
+    /// then keeps its constant momentum rows from one evaluation to the next
+    /// ([`NonlinearSystem::evaluate_refresh`]), and the uncoupled CPR path, which scales
+    /// while loading its block rows.
+    fn scales_on_the_fly(&self) -> bool {
+        self.params.linear_solver != LinearSolverChoice::Direct
+            && (self.block.is_some() || self.cpr.is_some())
+    }
+
+    /// Evaluate the residual and Jacobian at `x` into `r` and `self.jac`, refreshing the
+    /// Jacobian when it holds this solve's last evaluation unmodified.
+    fn evaluate_jacobian(
+        &mut self,
+        system: &mut impl NonlinearSystem,
+        x: &[f64],
+        r: &mut [f64],
+    ) -> Result<()> {
+        let result = if self.jac_evaluated {
+            system.evaluate_refresh(x, r, &mut self.jac)
+        } else {
+            system.evaluate(x, r, Some(&mut self.jac))
+        };
+        self.jac_evaluated = result.is_ok();
+        result
+    }
+
     /// Solve the scaled system D_r J D_x dy = `rhs` into `dy` with the chosen strategy
-    /// (`self.jac` holds it scaled, except on the uncoupled CPR path, which scales while
-    /// loading its block rows); `forcing` is the adaptive tolerance of a coupled system's
+    /// (`self.jac` holds it scaled, except where [`Self::scales_on_the_fly`]); `forcing` is the adaptive tolerance of a coupled system's
     /// outer GMRES ([`NewtonParams::krylov_forcing_max`]).
     fn linear_solve(
         &mut self,
@@ -661,12 +707,15 @@ impl Newton {
                 info.factorizations += 1;
                 self.refactor_next = false;
             } else {
-                block.update_flow_block(&self.jac);
+                block.update_flow_block(&self.jac, &self.row_scale, &self.var_scale);
             }
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
             let index = &self.jac_index;
             let row_scale = &self.row_scale;
+            let var_scale = &self.var_scale;
+            let work = &mut self.product_work;
+            work.resize(n, 0.0);
             // Inner flow solves (CPR) to a relative 1e-5, so that the outer iterations are
             // governed by the weak mechanics/flow coupling (measured on the shortened
             // benchmark, 286 Newton iterations: linear-solver time 41 s at 1e-1, 28 s at
@@ -681,7 +730,16 @@ impl Newton {
                 rhs,
                 dy,
                 &params,
-                |v, out| csc_product(jac, index, v, out),
+                // (D_r J D_x) v with `jac` unscaled.
+                |v, out| {
+                    for j in 0..n {
+                        work[j] = v[j] * var_scale[j];
+                    }
+                    csc_product(jac, index, work, out);
+                    for i in 0..n {
+                        out[i] *= row_scale[i];
+                    }
+                },
                 |v, out| {
                     inner_total += block.apply_inner(v, out, row_scale, &inner)?;
                     Ok(())
@@ -708,7 +766,8 @@ impl Newton {
                 return Ok(());
             }
         }
-        // Last resort: the monolithic factorization.
+        // Last resort: the monolithic factorization, of the scaled matrix.
+        self.scale_jacobian();
         self.monolithic_solve(rhs, dy, info)
     }
 
@@ -734,10 +793,12 @@ impl Newton {
         let n = system.len();
         let mut r = vec![0.0; n];
         self.reset_preconditioner();
+        // Every solve starts with a full evaluation (the system may differ from the last
+        // solve's).
+        self.jac_evaluated = false;
         let fail = |iteration, source| NewtonError::Failed { iteration, source };
         let clock = std::time::Instant::now();
-        system
-            .evaluate(x, &mut r, Some(&mut self.jac))
+        self.evaluate_jacobian(system, x, &mut r)
             .map_err(|e| fail(0, e))?;
         info.assembly_seconds += clock.elapsed().as_secs_f64();
         info.evaluations += 1;
@@ -802,7 +863,7 @@ impl Newton {
             // (`BlockCsr::fill_scaled`); the CSC matrix is scaled only for the monolithic LU
             // it may fall back to (Buckley–Leverett column at 800 cells, two alternating
             // pairs: CPU time 8.2–8.3 → 7.6–7.9 s, wall 6.5–6.7 → 6.3–6.4 s; bitwise the same).
-            if self.cpr.is_none() {
+            if !self.scales_on_the_fly() {
                 self.scale_jacobian();
             }
             for i in 0..n {
@@ -852,8 +913,7 @@ impl Newton {
             for attempt in 0..=self.params.max_backtracks {
                 system.trial_point(x, &dx, alpha, &mut x_trial);
                 let clock = std::time::Instant::now();
-                system
-                    .evaluate(&x_trial, &mut r_trial, Some(&mut self.jac))
+                self.evaluate_jacobian(system, &x_trial, &mut r_trial)
                     .map_err(|e| fail(it, e))?;
                 info.assembly_seconds += clock.elapsed().as_secs_f64();
                 info.evaluations += 1;
