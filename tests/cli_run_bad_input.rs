@@ -264,6 +264,12 @@ fn zero_or_negative_physical_values_are_named_with_the_expected_range() {
             "[0, 1)",
         ),
         (
+            "newton.flow_krylov_forcing_max=1",
+            "newton.flow_krylov_forcing_max",
+            "1",
+            "[0, 1)",
+        ),
+        (
             "output.checkpoint_interval_s=-1",
             "output.checkpoint_interval_s",
             "-1",

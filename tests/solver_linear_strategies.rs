@@ -186,3 +186,56 @@ fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
         "rigid Newton and GMRES iterations"
     );
 }
+
+/// The adaptive forcing of the uncoupled CPR-GMRES (`newton.flow_krylov_forcing_max`, default
+/// 1e-5) against the fixed tolerance (0: always `krylov_rel_tol` = 1e-7) on the shortened
+/// rigid run: as for the coupled forcing above, Newton converges every step to the same
+/// tolerances, so the forces agree to 1e-8 relative on the same step sequence, with fewer
+/// GMRES iterations. The key must not touch the coupled solves: the same run bit for bit.
+#[test]
+fn adaptive_flow_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
+    let fixed = short_run(
+        &["mechanics=rigid", "newton.flow_krylov_forcing_max=0"],
+        "rigid-fixed-flow-forcing",
+    );
+    let adaptive = short_run(&["mechanics=rigid"], "rigid-adaptive-flow-forcing");
+    assert_eq!(fixed.rejected_steps, 0);
+    assert_eq!(adaptive.rejected_steps, 0);
+    assert_eq!(adaptive.time_steps, fixed.time_steps, "same steps");
+    let rel = (adaptive.final_injection_force_n - fixed.final_injection_force_n).abs()
+        / fixed.final_injection_force_n;
+    let (k_fixed, k_adaptive) = (
+        fixed.solver_work.krylov_iterations,
+        adaptive.solver_work.krylov_iterations,
+    );
+    eprintln!(
+        "adaptive flow forcing: force rel {rel:.2e}; Newton {} vs {}; GMRES {k_adaptive} vs {k_fixed}; wall {:.2} s vs {:.2} s",
+        adaptive.newton_iterations, fixed.newton_iterations, adaptive.wall_seconds, fixed.wall_seconds
+    );
+    assert!(rel <= 1e-8, "rel {rel:.2e}");
+    assert!(
+        k_adaptive < k_fixed,
+        "{k_adaptive} GMRES iterations with the adaptive forcing, {k_fixed} with the fixed one"
+    );
+    let coupled_fixed = short_run(
+        &["mechanics=coupled", "newton.flow_krylov_forcing_max=0"],
+        "coupled-fixed-flow-forcing",
+    );
+    let coupled = short_run(&["mechanics=coupled"], "coupled-adaptive-flow-forcing");
+    assert_eq!(
+        coupled.final_injection_force_n.to_bits(),
+        coupled_fixed.final_injection_force_n.to_bits(),
+        "coupled force"
+    );
+    assert_eq!(
+        (
+            coupled.newton_iterations,
+            coupled.solver_work.krylov_iterations
+        ),
+        (
+            coupled_fixed.newton_iterations,
+            coupled_fixed.solver_work.krylov_iterations
+        ),
+        "coupled Newton and GMRES iterations"
+    );
+}

@@ -277,6 +277,13 @@ pub fn validate_newton(p: &crate::solver::newton::NewtonParams) -> Result<()> {
             "a largest relative GMRES tolerance in [0, 1) (0: always newton.krylov_rel_tol)",
         ));
     }
+    if !(p.flow_krylov_forcing_max >= 0.0 && p.flow_krylov_forcing_max < 1.0) {
+        return Err(Error::invalid(
+            "newton.flow_krylov_forcing_max",
+            p.flow_krylov_forcing_max,
+            "a largest relative GMRES tolerance in [0, 1) (0: always newton.krylov_rel_tol)",
+        ));
+    }
     if p.balance_tol.is_nan() || p.balance_tol <= 0.0 {
         return Err(Error::invalid(
             "newton.balance_tol",

@@ -164,8 +164,19 @@ pub struct NewtonParams {
     /// the loose test in one GMRES iteration with poor directions, and the shortened coupled
     /// run rejected a step), nor for the uncoupled CPR and lagged-LU solves: with a forcing of
     /// up to 1e-2 the rigid benchmark took 3403 Newton iterations and 110 rejected steps (519
-    /// and 2 without).
+    /// and 2 without; the uncoupled CPR has its own, smaller cap,
+    /// [`Self::flow_krylov_forcing_max`]).
     pub krylov_forcing_max: f64,
+    /// Largest forcing term of the GMRES of uncoupled flow systems preconditioned by CPR
+    /// (`linear_solver = cpr` without mechanics; 0: always `krylov_rel_tol`): the same
+    /// adaptive choice as [`Self::krylov_forcing_max`], capped lower. Default 1e-5: the
+    /// rigid foam benchmark took 516 → 536 Newton and 4873 → 3678 GMRES iterations, wall
+    /// 7.49–8.31 → 7.28–7.66 s in three alternating rounds, the force 7.7e-8 relative away;
+    /// a cap of 1e-4 took 582 Newton iterations, 3 rejected steps instead of 2, and no
+    /// less time (7.26–7.82 s); rigid Cannella 477 → 489 Newton and 4173 → 3102 GMRES
+    /// iterations, Hirasaki–Pope 522 → 530 and 4680 → 3473, their forces unchanged to 1e-15.
+    /// Irrelevant where CPR is exact (one GMRES iteration: the Buckley–Leverett column).
+    pub flow_krylov_forcing_max: f64,
 }
 
 /// How Newton solves its linear systems.
@@ -197,6 +208,7 @@ impl Default for NewtonParams {
             refactor_krylov_iterations: 8,
             krylov_rel_tol: 1e-7,
             krylov_forcing_max: 1e-4,
+            flow_krylov_forcing_max: 1e-5,
         }
     }
 }
@@ -536,7 +548,7 @@ impl Newton {
             return self.block_solve(rhs, dy, forcing, info);
         }
         if self.cpr.is_some() {
-            return self.cpr_solve(rhs, dy, info);
+            return self.cpr_solve(rhs, dy, forcing, info);
         }
         if self.params.linear_solver == LinearSolverChoice::Direct
             || self.lu_row_scale.is_empty()
@@ -632,8 +644,17 @@ impl Newton {
     /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
     /// the CPR switches to its exact pressure stage for good (unless its block ILU(0) is exact
     /// and it has no pressure stage); the monolithic LU is the last resort.
-    fn cpr_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
-        let params = self.krylov_params();
+    fn cpr_solve(
+        &mut self,
+        rhs: &[f64],
+        dy: &mut [f64],
+        forcing: f64,
+        info: &mut NewtonInfo,
+    ) -> Result<()> {
+        let mut params = self.krylov_params();
+        // The adaptive forcing term, never below the fixed tolerance
+        // (`NewtonParams::flow_krylov_forcing_max`).
+        params.rel_tol = params.rel_tol.max(forcing);
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
         jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
         for attempt in 0..2 {
@@ -869,7 +890,11 @@ impl Newton {
             for i in 0..n {
                 rhs[i] = -r[i] * self.row_scale[i];
             }
-            let forcing_max = self.params.krylov_forcing_max;
+            let forcing_max = if self.block.is_some() {
+                self.params.krylov_forcing_max
+            } else {
+                self.params.flow_krylov_forcing_max
+            };
             let forcing = match previous_forcing {
                 None => forcing_max,
                 Some((res_previous, eta_previous)) => {
