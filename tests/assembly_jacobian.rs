@@ -327,6 +327,70 @@ fn refreshed_jacobian_is_the_full_evaluation() {
     }
 }
 
+/// The compact flow block a coupled system offers (`flow_block_values`) is bitwise the flow
+/// rows × flow columns of its Jacobian in that sub-matrix's CSC order, the Dirichlet rows of
+/// pressure and saturation (`x_min`) included, with one and two fluids; a rigid system offers
+/// none (its Jacobian is the flow block).
+#[test]
+fn flow_block_values_are_the_jacobians_flow_block() {
+    for (mechanics, two_phase) in [
+        (Mechanics::Coupled, true),
+        (Mechanics::Coupled, false),
+        (Mechanics::Rigid, true),
+    ] {
+        let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
+        perturb_interior(&mut mesh, 0.2, 11);
+        let geom = BoxGeometry::new(&mesh).unwrap();
+        let prob = problem(mechanics, two_phase, None);
+        let mut sys = TpmSystem::new(&mesh, &geom, &prob, AssemblyOptions::default()).unwrap();
+        let label = format!("{mechanics:?} two_phase={two_phase}");
+        assert!(
+            sys.flow_block_values().is_none(),
+            "{label}: before any evaluation"
+        );
+        let x = random_state(&mut sys, 7, true);
+        let mut jac = sys.jacobian_pattern();
+        let mut r = vec![0.0; sys.len()];
+        sys.evaluate(&x, &mut r, Some(&mut jac)).unwrap();
+        let Some(u) = sys.dofs.u else {
+            assert!(sys.flow_block_values().is_none(), "{label}");
+            continue;
+        };
+        let bs = sys.dofs.block;
+        let is_flow = |i: usize| !(u..u + 3).contains(&(i % bs));
+        let mut expected = Vec::new();
+        let mut dirichlet_diagonals = 0;
+        for j in (0..jac.n).filter(|&j| is_flow(j)) {
+            for k in jac.col_ptr[j]..jac.col_ptr[j + 1] {
+                let i = jac.row_idx[k];
+                if is_flow(i) {
+                    expected.push(jac.values[k]);
+                    // A Dirichlet row's diagonal is 1 with every other entry of its row 0.
+                    dirichlet_diagonals += usize::from(i == j && jac.values[k] == 1.0);
+                }
+            }
+        }
+        assert!(
+            dirichlet_diagonals > 0,
+            "{label}: no Dirichlet flow rows seen"
+        );
+        let got = sys
+            .flow_block_values()
+            .expect("coupled systems offer the flow block");
+        assert_eq!(got.len(), expected.len(), "{label}: length");
+        for (k, (a, b)) in got.iter().zip(&expected).enumerate() {
+            assert!(
+                a.to_bits() == b.to_bits(),
+                "{label}: entry {k}: flow block {a:e}, Jacobian {b:e}"
+            );
+        }
+        // A residual-only evaluation leaves the values of the last Jacobian.
+        let y = random_state(&mut sys, 8, true);
+        sys.evaluate(&y, &mut r, None).unwrap();
+        assert_eq!(sys.flow_block_values(), Some(&expected[..]), "{label}");
+    }
+}
+
 fn models() -> Vec<Option<Arc<dyn Upscaling>>> {
     vec![
         None,

@@ -75,6 +75,37 @@ impl FlowJacobian {
         (&self.col_ptr, &mut self.values)
     }
 
+    /// The values (column (v, f) at `v · nf + f`, neighbour slot `k` at rows `k · nf ..`): the
+    /// flow rows × flow columns of the global Jacobian in that sub-matrix's CSC order, since
+    /// the adjacency is sorted.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Position in [`Self::values`] of row (`w`, flow index `g`) in column (`v`, flow index
+    /// `f`); None when w is no neighbour of v in `pattern` (the pattern of the construction).
+    pub fn position(
+        &self,
+        pattern: &BlockPattern,
+        v: usize,
+        f: usize,
+        w: usize,
+        g: usize,
+    ) -> Option<usize> {
+        let nf = self.offsets.len();
+        let slot = pattern.adjacency[v].binary_search(&(w as u32)).ok()?;
+        Some(self.col_ptr[v * nf + f] + slot * nf + g)
+    }
+
+    /// Set the entries `row` to zero and `diagonal` to one (a Dirichlet row, as the global
+    /// Jacobian gets it).
+    pub fn set_dirichlet_row(&mut self, row: &[usize], diagonal: usize) {
+        for &p in row {
+            self.values[p] = 0.0;
+        }
+        self.values[diagonal] = 1.0;
+    }
+
     /// Set every value to zero.
     pub fn zero(&mut self) {
         self.values.par_iter_mut().for_each(|v| *v = 0.0);

@@ -271,6 +271,9 @@ pub struct TpmSystem<'a> {
     /// (allocating and zeroing them anew took 2 % of the samples of a Buckley–Leverett column
     /// run at 1600 cells). Each cell zeroes the parts the scatter reads before it writes them.
     element_buffers: (Vec<f64>, Vec<f64>),
+    /// The flow block of `constant_jacobian` holds the last evaluation with a Jacobian,
+    /// Dirichlet rows included ([`NonlinearSystem::flow_block_values`]).
+    flow_block_current: bool,
 }
 
 /// Memory budget of the cached element operators of the momentum balance \[bytes\]: 6 KiB per
@@ -413,6 +416,28 @@ impl<'a> TpmSystem<'a> {
                 let offsets: Vec<usize> = (0..dofs.block)
                     .filter(|c| !(uo..uo + 3).contains(c))
                     .collect();
+                let flow = FlowJacobian::new(&pattern, &offsets);
+                let fixed_flow = fixed
+                    .iter()
+                    .filter_map(|f| {
+                        let (v, c) = (f.vertex, f.dof % dofs.block);
+                        let g = offsets.iter().position(|&o| o == c)?;
+                        let row = pattern.adjacency[v]
+                            .iter()
+                            .flat_map(|&j| {
+                                let (flow, pattern) = (&flow, &pattern);
+                                (0..offsets.len()).map(move |fj| {
+                                    flow.position(pattern, j as usize, fj, v, g)
+                                        .expect("symmetric adjacency")
+                                })
+                            })
+                            .collect();
+                        let diagonal = flow
+                            .position(&pattern, v, g, v, g)
+                            .expect("diagonal in pattern");
+                        Some((row, diagonal))
+                    })
+                    .collect();
                 Some(ConstantJacobian {
                     momentum: momentum_jacobian_values(
                         &pattern,
@@ -429,7 +454,8 @@ impl<'a> TpmSystem<'a> {
                         &dofs,
                         uo,
                     ),
-                    flow: FlowJacobian::new(&pattern, &offsets),
+                    flow,
+                    fixed_flow,
                 })
             }
             _ => None,
@@ -456,6 +482,7 @@ impl<'a> TpmSystem<'a> {
             rates: [PhaseRates::default(); 2],
             closure_calls: 0,
             element_buffers: (Vec::new(), Vec::new()),
+            flow_block_current: false,
         })
     }
 
@@ -807,6 +834,10 @@ impl<'a> TpmSystem<'a> {
         // factor s^β/Δt multiplies the summed G once) and scatter the balance rows' flow
         // columns only, into the flow block; all three are stored after the cells' scatter,
         // in one pass (`FlowJacobian::store_into`).
+        if jac.is_some() {
+            // Set again once the flow block holds this evaluation.
+            self.flow_block_current = false;
+        }
         let constant_momentum = match (jac.as_deref_mut(), &self.constant_jacobian) {
             (Some(j), Some(c)) if c.momentum.len() == j.values.len() => true,
             (Some(j), _) => {
@@ -938,8 +969,14 @@ impl<'a> TpmSystem<'a> {
             );
         }
         self.element_buffers = (rl_buf, jl_buf);
-        if let Some(c) = constant {
+        if let Some(mut c) = constant {
             if let Some(j) = jac.as_deref_mut() {
+                // The flow unknowns' Dirichlet rows in the flow block (zeroed again in the
+                // global Jacobian below, with their other entries).
+                for (row, diagonal) in &c.fixed_flow {
+                    c.flow.set_dirichlet_row(row, *diagonal);
+                }
+                self.flow_block_current = true;
                 // Momentum rows, the deformation columns and the flow block, range by range.
                 let sat = DeformationJacobian::saturations(&self.dofs, x);
                 let dt_s = self.dt_s;
@@ -1068,6 +1105,10 @@ struct ConstantJacobian {
     /// The flow rows × flow columns, which the cells scatter into (the scatter touches 4/25
     /// of the entries with two fluids, 5 unknowns per vertex, and 1/16 with one, 4).
     flow: FlowJacobian,
+    /// The Dirichlet rows of flow unknowns in the flow block: their positions and their
+    /// diagonal's, set there before storing as the global Jacobian gets them afterwards, so
+    /// that the flow block is the global one's ([`NonlinearSystem::flow_block_values`]).
+    fixed_flow: Vec<(Vec<usize>, usize)>,
 }
 
 /// The constant factors of the deformation term's Jacobian (see
@@ -1365,6 +1406,15 @@ impl NonlinearSystem for TpmSystem<'_> {
         jacobian: Option<&mut CscMatrix>,
     ) -> Result<()> {
         self.assemble(x, r, jacobian)
+    }
+
+    /// The compact flow block of coupled systems with the constant Jacobian parts (see
+    /// [`ConstantJacobian::flow`]).
+    fn flow_block_values(&self) -> Option<&[f64]> {
+        match &self.constant_jacobian {
+            Some(c) if self.flow_block_current => Some(c.flow.values()),
+            _ => None,
+        }
     }
 
     /// The constant momentum rows stay as an earlier evaluation left them (see

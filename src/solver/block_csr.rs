@@ -174,14 +174,70 @@ impl BlockCsr {
             self.map.len(),
             "block CSR: pattern of the construction"
         );
-        let (bs, b2) = (self.bs, self.bs * self.bs);
         assert!(
-            row.len() == self.nb * bs && col.len() == self.nb * bs,
+            row.len() == self.nb * self.bs && col.len() == self.nb * self.bs,
             "block CSR: scale lengths"
         );
         for (&pos, &s) in self.map.iter().zip(source) {
             self.values[pos as usize] = global[s];
         }
+        self.scale_blocks(row, col);
+    }
+
+    /// Take the values of the construction pattern's entries, in its CSC order, scaled:
+    /// entry k (row i, column j) is `values[k] · (row[i] · col[j])`, as
+    /// [`Self::fill_gathered_scaled`] stores them.
+    pub fn fill_entries_scaled(&mut self, values: &[f64], row: &[f64], col: &[f64]) {
+        assert_eq!(
+            values.len(),
+            self.map.len(),
+            "block CSR: pattern of the construction"
+        );
+        assert!(
+            row.len() == self.nb * self.bs && col.len() == self.nb * self.bs,
+            "block CSR: scale lengths"
+        );
+        for (&pos, &v) in self.map.iter().zip(values) {
+            self.values[pos as usize] = v;
+        }
+        self.scale_blocks(row, col);
+    }
+
+    /// Scale every block: entry (r, c) of block (i, j) by `row[i·bs + r] · col[j·bs + c]`.
+    fn scale_blocks(&mut self, row: &[f64], col: &[f64]) {
+        match self.bs {
+            1 => self.scale_blocks_fixed::<1>(row, col),
+            2 => self.scale_blocks_fixed::<2>(row, col),
+            3 => self.scale_blocks_fixed::<3>(row, col),
+            4 => self.scale_blocks_fixed::<4>(row, col),
+            5 => self.scale_blocks_fixed::<5>(row, col),
+            _ => self.scale_blocks_dyn(row, col),
+        }
+    }
+
+    /// [`Self::scale_blocks`] for a block size known at compile time (the same products:
+    /// on the coupled benchmark's flow block the run-time size took 0.9 ms per fill).
+    fn scale_blocks_fixed<const B: usize>(&mut self, row: &[f64], col: &[f64]) {
+        let b2 = B * B;
+        for (i, ri) in row.chunks_exact(B).enumerate().take(self.nb) {
+            let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            for (&j, block) in self.col[s..e]
+                .iter()
+                .zip(self.values[s * b2..e * b2].chunks_exact_mut(b2))
+            {
+                let j = j as usize;
+                let cj = &col[j * B..(j + 1) * B];
+                for r in 0..B {
+                    for c in 0..B {
+                        block[r * B + c] *= ri[r] * cj[c];
+                    }
+                }
+            }
+        }
+    }
+
+    fn scale_blocks_dyn(&mut self, row: &[f64], col: &[f64]) {
+        let (bs, b2) = (self.bs, self.bs * self.bs);
         for i in 0..self.nb {
             let ri = &row[i * bs..(i + 1) * bs];
             for p in self.row_ptr[i]..self.row_ptr[i + 1] {

@@ -180,13 +180,17 @@ impl BlockPreconditioner {
     }
 
     /// Refactorize the flow block (and the mechanics block if `both` or never done) from the
-    /// current matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale`.
+    /// current matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale`; the
+    /// flow block's values from `flow` when given (the system's own copy of them,
+    /// `NonlinearSystem::flow_block_values`, in the CSC order of the block), else gathered
+    /// from `jac`.
     /// The mechanics block goes through a Cholesky factorization when it is symmetric after
     /// unscaling (linear elasticity), through a sparse LU otherwise. With CPR the flow block
     /// is loaded in block rows, which is also the operator of the inner solves.
     pub fn refactor(
         &mut self,
         jac: &CscMatrix,
+        flow: Option<&[f64]>,
         row_scale: &[f64],
         var_scale: &[f64],
         both: bool,
@@ -217,7 +221,7 @@ impl BlockPreconditioner {
         match (&mut self.cpr22, &mut self.a22_now) {
             (Some(cpr), Some(now)) => {
                 let c22: Vec<f64> = self.g2.iter().map(|&i| var_scale[i]).collect();
-                now.fill_gathered_scaled(&jac.values, &self.a22.source, &self.scale22, &c22);
+                Self::load_flow(now, jac, flow, &self.a22.source, &self.scale22, &c22);
                 cpr.factor(now, &self.scale22)?
             }
             _ => {
@@ -233,12 +237,38 @@ impl BlockPreconditioner {
     /// matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale` before
     /// applying, unless [`Self::refactor`] just did. A₁₂ is loaded with the mechanics
     /// factorization.
-    pub fn update_flow_block(&mut self, jac: &CscMatrix, row_scale: &[f64], var_scale: &[f64]) {
+    pub fn update_flow_block(
+        &mut self,
+        jac: &CscMatrix,
+        flow: Option<&[f64]>,
+        row_scale: &[f64],
+        var_scale: &[f64],
+    ) {
         if let Some(now) = &mut self.a22_now {
             // Only the inner flow solve of `apply_inner` uses the current flow block.
             let r22: Vec<f64> = self.g2.iter().map(|&i| row_scale[i]).collect();
             let c22: Vec<f64> = self.g2.iter().map(|&i| var_scale[i]).collect();
-            now.fill_gathered_scaled(&jac.values, &self.a22.source, &r22, &c22);
+            Self::load_flow(now, jac, flow, &self.a22.source, &r22, &c22);
+        }
+    }
+
+    /// Load the scaled flow block into `now`: from `flow` (its values in the block's CSC
+    /// order) when given with the block's length, else gathered from `jac` through `source`.
+    /// The same values either way: taken from the compact copy, the reads are sequential in a
+    /// 2.5 MB array instead of strided through the 14 MB of `jac` (coupled benchmark).
+    fn load_flow(
+        now: &mut BlockCsr,
+        jac: &CscMatrix,
+        flow: Option<&[f64]>,
+        source: &[usize],
+        r22: &[f64],
+        c22: &[f64],
+    ) {
+        match flow {
+            Some(values) if values.len() == source.len() => {
+                now.fill_entries_scaled(values, r22, c22)
+            }
+            _ => now.fill_gathered_scaled(&jac.values, source, r22, c22),
         }
     }
 

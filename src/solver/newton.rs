@@ -81,6 +81,15 @@ pub trait NonlinearSystem {
     fn balance_defect(&self) -> f64 {
         0.0
     }
+    /// The group-2 rows × group-2 columns of the Jacobian of the last evaluation with a
+    /// Jacobian (the flow block of [`Self::block_split`]), when the system keeps them in a
+    /// compact array of their own: the values in the CSC order of that sub-matrix (its columns
+    /// and, within a column, its rows in increasing global order), Dirichlet rows included,
+    /// bitwise those of the Jacobian. The block preconditioner then takes them from here
+    /// instead of gathering them from the Jacobian. Default: None.
+    fn flow_block_values(&self) -> Option<&[f64]> {
+        None
+    }
     /// Optional split of the unknowns into two groups (true = group 1, e.g. mechanics) for the
     /// block preconditioner of the lagged strategy. Default: no split.
     fn block_split(&self) -> Option<Vec<bool>> {
@@ -541,11 +550,12 @@ impl Newton {
         rhs: &[f64],
         dy: &mut [f64],
         forcing: f64,
+        flow_block: Option<&[f64]>,
         info: &mut NewtonInfo,
     ) -> Result<()> {
         let n = rhs.len();
         if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
-            return self.block_solve(rhs, dy, forcing, info);
+            return self.block_solve(rhs, dy, forcing, flow_block, info);
         }
         if self.cpr.is_some() {
             return self.cpr_solve(rhs, dy, forcing, info);
@@ -704,6 +714,7 @@ impl Newton {
         rhs: &[f64],
         dy: &mut [f64],
         forcing: f64,
+        flow_block: Option<&[f64]>,
         info: &mut NewtonInfo,
     ) -> Result<()> {
         let n = rhs.len();
@@ -724,11 +735,17 @@ impl Newton {
             let block = self.block.as_mut().expect("block preconditioner");
             if block.is_empty() || self.refactor_next || attempt > 0 {
                 // Loads the current flow block as well.
-                block.refactor(&self.jac, &self.row_scale, &self.var_scale, attempt > 1)?;
+                block.refactor(
+                    &self.jac,
+                    flow_block,
+                    &self.row_scale,
+                    &self.var_scale,
+                    attempt > 1,
+                )?;
                 info.factorizations += 1;
                 self.refactor_next = false;
             } else {
-                block.update_flow_block(&self.jac, &self.row_scale, &self.var_scale);
+                block.update_flow_block(&self.jac, flow_block, &self.row_scale, &self.var_scale);
             }
             let block = self.block.as_ref().expect("block preconditioner");
             let jac = &self.jac;
@@ -909,7 +926,7 @@ impl Newton {
                 }
             };
             previous_forcing = Some((res_2, forcing));
-            self.linear_solve(&rhs, &mut dx, forcing, info)
+            self.linear_solve(&rhs, &mut dx, forcing, system.flow_block_values(), info)
                 .map_err(|e| fail(it, e))?;
             info.linear_solver_seconds += clock.elapsed().as_secs_f64();
             for i in 0..n {
