@@ -21,7 +21,8 @@ use vertebrox::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem,
 };
-use vertebrox::solver::newton::NonlinearSystem;
+use vertebrox::solver::csc_matrix::CscMatrix;
+use vertebrox::solver::newton::{LinearSolverChoice, Newton, NewtonParams, NonlinearSystem};
 
 fn cement(upscaling: Option<Arc<dyn Upscaling>>) -> FluidLaw {
     match upscaling {
@@ -388,6 +389,148 @@ fn flow_block_values_are_the_jacobians_flow_block() {
         let y = random_state(&mut sys, 8, true);
         sys.evaluate(&y, &mut r, None).unwrap();
         assert_eq!(sys.flow_block_values(), Some(&expected[..]), "{label}");
+    }
+}
+
+/// A system that checks Newton's side of the refresh contract: every `evaluate_refresh`
+/// receives the Jacobian of the system's last evaluation with a Jacobian, bitwise unmodified.
+struct RefreshChecked<'s, 'm> {
+    inner: &'s mut TpmSystem<'m>,
+    last: Option<Vec<f64>>,
+    full: usize,
+    refreshed: usize,
+}
+
+impl NonlinearSystem for RefreshChecked<'_, '_> {
+    fn len(&self) -> usize {
+        self.inner.len()
+    }
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: Option<&mut CscMatrix>,
+    ) -> vertebrox::error::Result<()> {
+        match jacobian {
+            Some(j) => {
+                self.inner.evaluate(x, r, Some(&mut *j))?;
+                self.full += 1;
+                self.last = Some(j.values.clone());
+                Ok(())
+            }
+            None => self.inner.evaluate(x, r, None),
+        }
+    }
+    fn evaluate_refresh(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: &mut CscMatrix,
+    ) -> vertebrox::error::Result<()> {
+        let last = self
+            .last
+            .as_ref()
+            .expect("a refresh after a full evaluation");
+        assert!(
+            last.iter()
+                .zip(&jacobian.values)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "refresh of a Jacobian changed since the last evaluation"
+        );
+        self.inner.evaluate_refresh(x, r, jacobian)?;
+        self.refreshed += 1;
+        self.last = Some(jacobian.values.clone());
+        Ok(())
+    }
+    fn jacobian_pattern(&self) -> CscMatrix {
+        self.inner.jacobian_pattern()
+    }
+    fn variable_scale(&self) -> Vec<f64> {
+        self.inner.variable_scale()
+    }
+    fn max_step(&self, x: &[f64], dx: &[f64]) -> f64 {
+        self.inner.max_step(x, dx)
+    }
+    fn trial_point(&self, x: &[f64], dx: &[f64], alpha: f64, out: &mut [f64]) {
+        self.inner.trial_point(x, dx, alpha, out)
+    }
+    fn flow_blocks(&self) -> Option<(usize, usize)> {
+        self.inner.flow_blocks()
+    }
+    fn balance_defect(&self) -> f64 {
+        self.inner.balance_defect()
+    }
+    fn flow_block_values(&self) -> Option<&[f64]> {
+        self.inner.flow_block_values()
+    }
+    fn block_split(&self) -> Option<Vec<bool>> {
+        self.inner.block_split()
+    }
+}
+
+/// Newton on a coupled two-phase step refreshes the Jacobian only when it holds the last
+/// evaluation unmodified (checked entry by entry at every refresh), refreshes at all on the
+/// block preconditioner's path (which scales on the fly), and starts every solve with a full
+/// evaluation; with `linear_solver = direct`, which scales the Jacobian in place for its LU,
+/// it never refreshes. Both converge to the same state up to the Newton tolerances.
+#[test]
+fn newton_refreshes_only_an_unmodified_jacobian() {
+    let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
+    perturb_interior(&mut mesh, 0.2, 11);
+    let geom = BoxGeometry::new(&mesh).unwrap();
+    let prob = problem(Mechanics::Coupled, true, None);
+    let mut solutions = Vec::new();
+    let mut pressure_layout = (0, 0);
+    for linear_solver in [LinearSolverChoice::Cpr, LinearSolverChoice::Direct] {
+        let mut sys = TpmSystem::new(&mesh, &geom, &prob, AssemblyOptions::default()).unwrap();
+        pressure_layout = (sys.dofs.block, sys.dofs.p);
+        let x0 = sys.initial_state();
+        sys.x_old = x0.clone();
+        sys.dt_s = 0.1;
+        sys.time_s = 0.1;
+        let mut checked = RefreshChecked {
+            inner: &mut sys,
+            last: None,
+            full: 0,
+            refreshed: 0,
+        };
+        let mut newton = Newton::new(
+            &checked,
+            NewtonParams {
+                linear_solver,
+                ..NewtonParams::default()
+            },
+        );
+        let mut x = x0.clone();
+        let info = newton.solve(&mut checked, &mut x).unwrap();
+        // A second solve from the converged state: again a full first evaluation.
+        let full_before = checked.full;
+        let mut y = x.clone();
+        newton.solve(&mut checked, &mut y).unwrap();
+        assert_eq!(
+            checked.full,
+            full_before + 1,
+            "{linear_solver:?}: second solve"
+        );
+        eprintln!(
+            "{linear_solver:?}: {} Newton iterations, {} full evaluations, {} refreshes",
+            info.iterations, checked.full, checked.refreshed
+        );
+        assert!(info.iterations >= 2, "{linear_solver:?}: a nonlinear step");
+        match linear_solver {
+            LinearSolverChoice::Direct => assert_eq!(checked.refreshed, 0),
+            _ => assert!(checked.refreshed > 0, "{linear_solver:?}: no refresh"),
+        }
+        solutions.push(x);
+    }
+    // After quadratic convergence each solution lies within about the square of its last
+    // scaled update of the root, far below the update tolerance 1e-8 of the pressure scale
+    // (5e6 Pa): their difference is bounded by that tolerance with room.
+    let (bs, po) = (pressure_layout.0, pressure_layout.1);
+    for (i, (a, b)) in solutions[0].iter().zip(&solutions[1]).enumerate() {
+        if i % bs == po {
+            assert!((a - b).abs() <= 1e-8 * 5e6, "pressure dof {i}: {a} vs {b}");
+        }
     }
 }
 

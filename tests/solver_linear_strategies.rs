@@ -190,8 +190,10 @@ fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
 /// The adaptive forcing of the uncoupled CPR-GMRES (`newton.flow_krylov_forcing_max`, default
 /// 1e-5) against the fixed tolerance (0: always `krylov_rel_tol` = 1e-7) on the shortened
 /// rigid run: as for the coupled forcing above, Newton converges every step to the same
-/// tolerances, so the forces agree to 1e-8 relative on the same step sequence, with fewer
-/// GMRES iterations. The key must not touch the coupled solves: the same run bit for bit.
+/// tolerances, so the forces agree to 1e-8 relative on the same step sequence (measured:
+/// 1.2e-16, the same 44 Newton iterations; on the full benchmark, whose adaptive steps
+/// follow the Newton counts, 7.7e-8), with fewer GMRES iterations (measured 277 against 366).
+/// The key must not touch the coupled solves: the same run bit for bit.
 #[test]
 fn adaptive_flow_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
     let fixed = short_run(

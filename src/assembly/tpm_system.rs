@@ -1409,7 +1409,7 @@ impl NonlinearSystem for TpmSystem<'_> {
     }
 
     /// The compact flow block of coupled systems with the constant Jacobian parts (see
-    /// [`ConstantJacobian::flow`]).
+    /// `ConstantJacobian::flow`).
     fn flow_block_values(&self) -> Option<&[f64]> {
         match &self.constant_jacobian {
             Some(c) if self.flow_block_current => Some(c.flow.values()),
@@ -1418,7 +1418,7 @@ impl NonlinearSystem for TpmSystem<'_> {
     }
 
     /// The constant momentum rows stay as an earlier evaluation left them (see
-    /// [`TpmSystem::assemble_with`]).
+    /// `TpmSystem::assemble_with`).
     fn evaluate_refresh(
         &mut self,
         x: &[f64],

@@ -66,7 +66,7 @@ pub struct BlockPreconditioner {
     /// CPR (with CPR emptied after set-up: `a22_now` holds the values).
     a22: SubMatrix,
     /// The flow block of the current Jacobian in block rows (with CPR: the operator of the
-    /// inner GMRES), loaded through `a22.source`.
+    /// inner GMRES), loaded from the system's compact copy of it or through `a22.source`.
     a22_now: Option<BlockCsr>,
     a12: SubMatrix,
     lu11: SparseLu,
@@ -145,15 +145,17 @@ impl BlockPreconditioner {
             .filter(|_| cpr22.is_some())
             .map(|(bs, _)| BlockCsr::new(&a22.m, bs));
         if a22_now.is_some() {
-            // With CPR the flow block lives in `a22_now` (loaded through `a22.source`) and the
-            // CPR's own copies: the CSC sub-matrix is not needed past this point (its values
-            // and row indices are 16 bytes per entry: 0.29 GB at cylinder level 2, 2.3 GB at level 3).
+            // With CPR the flow block lives in `a22_now` (loaded from the system's compact copy
+            // or through `a22.source`) and the CPR's own copies: the CSC sub-matrix and the
+            // entries' columns are not needed past this point (values and row indices are 16
+            // bytes per entry: 0.29 GB at cylinder level 2, 2.3 GB at level 3).
             a22.m = CscMatrix {
                 n: a22.m.n,
                 col_ptr: Vec::new(),
                 row_idx: Vec::new(),
                 values: Vec::new(),
             };
+            a22.source_col = Vec::new();
         }
         BlockPreconditioner {
             group,
@@ -180,10 +182,10 @@ impl BlockPreconditioner {
     }
 
     /// Refactorize the flow block (and the mechanics block if `both` or never done) from the
-    /// current matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale`; the
-    /// flow block's values from `flow` when given (the system's own copy of them,
-    /// `NonlinearSystem::flow_block_values`, in the CSC order of the block), else gathered
-    /// from `jac`.
+    /// current matrix `jac` (unscaled) of the system scaled by `row_scale`, `var_scale`. With
+    /// CPR the flow block's values come from `flow` when given (the system's own copy of
+    /// them, `NonlinearSystem::flow_block_values`, in the CSC order of the block), else they
+    /// are gathered from `jac`; the flow LU always gathers them.
     /// The mechanics block goes through a Cholesky factorization when it is symmetric after
     /// unscaling (linear elasticity), through a sparse LU otherwise. With CPR the flow block
     /// is loaded in block rows, which is also the operator of the inner solves.
@@ -265,10 +267,15 @@ impl BlockPreconditioner {
         c22: &[f64],
     ) {
         match flow {
-            Some(values) if values.len() == source.len() => {
-                now.fill_entries_scaled(values, r22, c22)
+            Some(values) => {
+                debug_assert_eq!(values.len(), source.len(), "the flow block's entries");
+                if values.len() == source.len() {
+                    now.fill_entries_scaled(values, r22, c22)
+                } else {
+                    now.fill_gathered_scaled(&jac.values, source, r22, c22)
+                }
             }
-            _ => now.fill_gathered_scaled(&jac.values, source, r22, c22),
+            None => now.fill_gathered_scaled(&jac.values, source, r22, c22),
         }
     }
 

@@ -85,8 +85,8 @@ pub trait NonlinearSystem {
     /// Jacobian (the flow block of [`Self::block_split`]), when the system keeps them in a
     /// compact array of their own: the values in the CSC order of that sub-matrix (its columns
     /// and, within a column, its rows in increasing global order), Dirichlet rows included,
-    /// bitwise those of the Jacobian. The block preconditioner then takes them from here
-    /// instead of gathering them from the Jacobian. Default: None.
+    /// bitwise those of the Jacobian. The block preconditioner with the CPR flow stage then
+    /// takes them from here instead of gathering them from the Jacobian. Default: None.
     fn flow_block_values(&self) -> Option<&[f64]> {
         None
     }
@@ -152,8 +152,8 @@ pub struct NewtonParams {
     /// iteration limit of every preconditioned strategy.
     pub refactor_krylov_iterations: usize,
     /// GMRES relative tolerance of the preconditioned strategies: the inexact-Newton forcing
-    /// term, and the floor of the adaptive one of coupled systems
-    /// ([`Self::krylov_forcing_max`]).
+    /// term, and the floor of the adaptive ones (coupled systems, [`Self::krylov_forcing_max`];
+    /// uncoupled CPR, [`Self::flow_krylov_forcing_max`]).
     pub krylov_rel_tol: f64,
     /// Largest forcing term of the outer GMRES of coupled systems (mechanics/flow block
     /// preconditioner; 0: always `krylov_rel_tol`). Iteration k solves to the relative
@@ -176,8 +176,9 @@ pub struct NewtonParams {
     /// and 2 without; the uncoupled CPR has its own, smaller cap,
     /// [`Self::flow_krylov_forcing_max`]).
     pub krylov_forcing_max: f64,
-    /// Largest forcing term of the GMRES of uncoupled flow systems preconditioned by CPR
-    /// (`linear_solver = cpr` without mechanics; 0: always `krylov_rel_tol`): the same
+    /// Largest forcing term of the GMRES of systems without a mechanics/flow split
+    /// preconditioned by CPR (`linear_solver = cpr`, rigid skeleton; 0: always
+    /// `krylov_rel_tol`): the same
     /// adaptive choice as [`Self::krylov_forcing_max`], capped lower. Default 1e-5: the
     /// rigid foam benchmark took 516 → 536 Newton and 4873 → 3678 GMRES iterations, wall
     /// 7.49–8.31 → 7.28–7.66 s in three alternating rounds, the force 7.7e-8 relative away;
@@ -543,8 +544,11 @@ impl Newton {
     }
 
     /// Solve the scaled system D_r J D_x dy = `rhs` into `dy` with the chosen strategy
-    /// (`self.jac` holds it scaled, except where [`Self::scales_on_the_fly`]); `forcing` is the adaptive tolerance of a coupled system's
-    /// outer GMRES ([`NewtonParams::krylov_forcing_max`]).
+    /// (`self.jac` holds it scaled, except where [`Self::scales_on_the_fly`]); `forcing` is
+    /// the adaptive tolerance of the coupled outer GMRES ([`NewtonParams::krylov_forcing_max`])
+    /// and of the uncoupled CPR-GMRES ([`NewtonParams::flow_krylov_forcing_max`]);
+    /// `flow_block` the system's copy of its flow block
+    /// ([`NonlinearSystem::flow_block_values`]).
     fn linear_solve(
         &mut self,
         rhs: &[f64],
@@ -860,8 +864,9 @@ impl Newton {
         let mut history: Vec<f64> = vec![res_2];
         // Pending watchdog steps (see `NewtonParams::watchdog_steps`).
         let mut watchdog: Option<Watchdog> = None;
-        // The previous iteration's scaled residual 2-norm and forcing term (outer GMRES of a
-        // coupled system, `NewtonParams::krylov_forcing_max`).
+        // The previous iteration's scaled residual 2-norm and forcing term (coupled outer GMRES
+        // and uncoupled CPR-GMRES, `NewtonParams::krylov_forcing_max` and
+        // `flow_krylov_forcing_max`).
         let mut previous_forcing: Option<(f64, f64)> = None;
         loop {
             // The update test is kept even when the residual is far below its tolerance: the
@@ -898,9 +903,12 @@ impl Newton {
             // Scaled linear system: (D_r J D_x) dy = −D_r r,  dx = D_x dy.
             let clock = std::time::Instant::now();
             // The uncoupled CPR takes the scaled values into its block rows in one pass
-            // (`BlockCsr::fill_scaled`); the CSC matrix is scaled only for the monolithic LU
-            // it may fall back to (Buckley–Leverett column at 800 cells, two alternating
-            // pairs: CPU time 8.2–8.3 → 7.6–7.9 s, wall 6.5–6.7 → 6.3–6.4 s; bitwise the same).
+            // (`BlockCsr::fill_scaled`; Buckley–Leverett column at 800 cells, two alternating
+            // pairs: CPU time 8.2–8.3 → 7.6–7.9 s, wall 6.5–6.7 → 6.3–6.4 s; bitwise the same),
+            // and the block preconditioner's path scales its products and gathered blocks on
+            // the fly: there the CSC matrix stays unscaled (scaled only for the monolithic LU
+            // they may fall back to), so that the next evaluation may refresh it
+            // (`NonlinearSystem::evaluate_refresh`).
             if !self.scales_on_the_fly() {
                 self.scale_jacobian();
             }
