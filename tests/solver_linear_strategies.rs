@@ -133,6 +133,56 @@ fn every_linear_solver_gives_the_same_force() {
     }
 }
 
+/// The forcing key `key` (set to 0 for the fixed tolerance) against its default on the
+/// shortened run with `mechanics`: no rejected step, the same step sequence, forces within
+/// 1e-8 relative and fewer GMRES iterations; and on the run with `untouched` mechanics the key
+/// changes nothing, bit for bit.
+fn check_forcing_key(mechanics: &str, untouched: &str, key: &str) {
+    let with = |m: &str| format!("mechanics={m}");
+    let zero = format!("{key}=0");
+    let fixed = short_run(
+        &[&with(mechanics), &zero],
+        &format!("{mechanics}-fixed-{key}"),
+    );
+    let adaptive = short_run(&[&with(mechanics)], &format!("{mechanics}-adaptive-{key}"));
+    assert_eq!(fixed.rejected_steps, 0, "{key}");
+    assert_eq!(adaptive.rejected_steps, 0, "{key}");
+    assert_eq!(adaptive.time_steps, fixed.time_steps, "{key}: same steps");
+    let rel = (adaptive.final_injection_force_n - fixed.final_injection_force_n).abs()
+        / fixed.final_injection_force_n;
+    let (k_fixed, k_adaptive) = (
+        fixed.solver_work.krylov_iterations,
+        adaptive.solver_work.krylov_iterations,
+    );
+    eprintln!(
+        "{key}, {mechanics}: force rel {rel:.2e}; Newton {} vs {}; GMRES {k_adaptive} vs {k_fixed}; wall {:.2} s vs {:.2} s",
+        adaptive.newton_iterations, fixed.newton_iterations, adaptive.wall_seconds, fixed.wall_seconds
+    );
+    assert!(rel <= 1e-8, "{key}: rel {rel:.2e}");
+    assert!(
+        k_adaptive < k_fixed,
+        "{key}: {k_adaptive} GMRES iterations with the adaptive forcing, {k_fixed} with the fixed one"
+    );
+    let other_fixed = short_run(
+        &[&with(untouched), &zero],
+        &format!("{untouched}-fixed-{key}"),
+    );
+    let other = short_run(&[&with(untouched)], &format!("{untouched}-adaptive-{key}"));
+    assert_eq!(
+        other.final_injection_force_n.to_bits(),
+        other_fixed.final_injection_force_n.to_bits(),
+        "{key}: {untouched} force"
+    );
+    assert_eq!(
+        (other.newton_iterations, other.solver_work.krylov_iterations),
+        (
+            other_fixed.newton_iterations,
+            other_fixed.solver_work.krylov_iterations
+        ),
+        "{key}: {untouched} Newton and GMRES iterations"
+    );
+}
+
 /// The adaptive forcing of the coupled outer GMRES (`newton.krylov_forcing_max`, default
 /// 1e-4) against the fixed tolerance (0: always `krylov_rel_tol` = 1e-7) on the shortened
 /// coupled run. Newton still converges every step to a scaled residual ≤ 1e-10 and a scaled
@@ -144,47 +194,7 @@ fn every_linear_solver_gives_the_same_force() {
 /// bit for bit.
 #[test]
 fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
-    let fixed = short_run(
-        &["mechanics=coupled", "newton.krylov_forcing_max=0"],
-        "coupled-fixed-forcing",
-    );
-    let adaptive = short_run(&["mechanics=coupled"], "coupled-adaptive-forcing");
-    assert_eq!(fixed.rejected_steps, 0);
-    assert_eq!(adaptive.rejected_steps, 0);
-    assert_eq!(adaptive.time_steps, fixed.time_steps, "same steps");
-    let rel = (adaptive.final_injection_force_n - fixed.final_injection_force_n).abs()
-        / fixed.final_injection_force_n;
-    let (k_fixed, k_adaptive) = (
-        fixed.solver_work.krylov_iterations,
-        adaptive.solver_work.krylov_iterations,
-    );
-    eprintln!(
-        "adaptive forcing: force rel {rel:.2e}; Newton {} vs {}; GMRES {k_adaptive} vs {k_fixed}; wall {:.2} s vs {:.2} s",
-        adaptive.newton_iterations, fixed.newton_iterations, adaptive.wall_seconds, fixed.wall_seconds
-    );
-    assert!(rel <= 1e-8, "rel {rel:.2e}");
-    assert!(
-        k_adaptive < k_fixed,
-        "{k_adaptive} GMRES iterations with the adaptive forcing, {k_fixed} with the fixed one"
-    );
-    let rigid_fixed = short_run(
-        &["mechanics=rigid", "newton.krylov_forcing_max=0"],
-        "rigid-fixed-forcing",
-    );
-    let rigid = short_run(&["mechanics=rigid"], "rigid-adaptive-forcing");
-    assert_eq!(
-        rigid.final_injection_force_n.to_bits(),
-        rigid_fixed.final_injection_force_n.to_bits(),
-        "rigid force"
-    );
-    assert_eq!(
-        (rigid.newton_iterations, rigid.solver_work.krylov_iterations),
-        (
-            rigid_fixed.newton_iterations,
-            rigid_fixed.solver_work.krylov_iterations
-        ),
-        "rigid Newton and GMRES iterations"
-    );
+    check_forcing_key("coupled", "rigid", "newton.krylov_forcing_max");
 }
 
 /// The adaptive forcing of the uncoupled CPR-GMRES (`newton.flow_krylov_forcing_max`, default
@@ -196,48 +206,5 @@ fn adaptive_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
 /// The key must not touch the coupled solves: the same run bit for bit.
 #[test]
 fn adaptive_flow_forcing_gives_the_same_force_with_fewer_krylov_iterations() {
-    let fixed = short_run(
-        &["mechanics=rigid", "newton.flow_krylov_forcing_max=0"],
-        "rigid-fixed-flow-forcing",
-    );
-    let adaptive = short_run(&["mechanics=rigid"], "rigid-adaptive-flow-forcing");
-    assert_eq!(fixed.rejected_steps, 0);
-    assert_eq!(adaptive.rejected_steps, 0);
-    assert_eq!(adaptive.time_steps, fixed.time_steps, "same steps");
-    let rel = (adaptive.final_injection_force_n - fixed.final_injection_force_n).abs()
-        / fixed.final_injection_force_n;
-    let (k_fixed, k_adaptive) = (
-        fixed.solver_work.krylov_iterations,
-        adaptive.solver_work.krylov_iterations,
-    );
-    eprintln!(
-        "adaptive flow forcing: force rel {rel:.2e}; Newton {} vs {}; GMRES {k_adaptive} vs {k_fixed}; wall {:.2} s vs {:.2} s",
-        adaptive.newton_iterations, fixed.newton_iterations, adaptive.wall_seconds, fixed.wall_seconds
-    );
-    assert!(rel <= 1e-8, "rel {rel:.2e}");
-    assert!(
-        k_adaptive < k_fixed,
-        "{k_adaptive} GMRES iterations with the adaptive forcing, {k_fixed} with the fixed one"
-    );
-    let coupled_fixed = short_run(
-        &["mechanics=coupled", "newton.flow_krylov_forcing_max=0"],
-        "coupled-fixed-flow-forcing",
-    );
-    let coupled = short_run(&["mechanics=coupled"], "coupled-adaptive-flow-forcing");
-    assert_eq!(
-        coupled.final_injection_force_n.to_bits(),
-        coupled_fixed.final_injection_force_n.to_bits(),
-        "coupled force"
-    );
-    assert_eq!(
-        (
-            coupled.newton_iterations,
-            coupled.solver_work.krylov_iterations
-        ),
-        (
-            coupled_fixed.newton_iterations,
-            coupled_fixed.solver_work.krylov_iterations
-        ),
-        "coupled Newton and GMRES iterations"
-    );
+    check_forcing_key("rigid", "coupled", "newton.flow_krylov_forcing_max");
 }
