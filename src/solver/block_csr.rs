@@ -174,14 +174,7 @@ impl BlockCsr {
             self.map.len(),
             "block CSR: pattern of the construction"
         );
-        assert!(
-            row.len() == self.nb * self.bs && col.len() == self.nb * self.bs,
-            "block CSR: scale lengths"
-        );
-        for (&pos, &s) in self.map.iter().zip(source) {
-            self.values[pos as usize] = global[s];
-        }
-        self.scale_blocks(row, col);
+        self.store_scaled(source.iter().map(|&s| global[s]), row, col);
     }
 
     /// Take the values of the construction pattern's entries, in its CSC order, scaled:
@@ -193,11 +186,17 @@ impl BlockCsr {
             self.map.len(),
             "block CSR: pattern of the construction"
         );
+        self.store_scaled(values.iter().copied(), row, col);
+    }
+
+    /// Store entry k of the construction pattern from `values` (one per entry, in its CSC
+    /// order), then scale every block.
+    fn store_scaled(&mut self, values: impl Iterator<Item = f64>, row: &[f64], col: &[f64]) {
         assert!(
             row.len() == self.nb * self.bs && col.len() == self.nb * self.bs,
             "block CSR: scale lengths"
         );
-        for (&pos, &v) in self.map.iter().zip(values) {
+        for (&pos, v) in self.map.iter().zip(values) {
             self.values[pos as usize] = v;
         }
         self.scale_blocks(row, col);

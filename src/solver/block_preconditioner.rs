@@ -266,16 +266,14 @@ impl BlockPreconditioner {
         r22: &[f64],
         c22: &[f64],
     ) {
+        if let Some(values) = flow {
+            debug_assert_eq!(values.len(), source.len(), "the flow block's entries");
+        }
         match flow {
-            Some(values) => {
-                debug_assert_eq!(values.len(), source.len(), "the flow block's entries");
-                if values.len() == source.len() {
-                    now.fill_entries_scaled(values, r22, c22)
-                } else {
-                    now.fill_gathered_scaled(&jac.values, source, r22, c22)
-                }
+            Some(values) if values.len() == source.len() => {
+                now.fill_entries_scaled(values, r22, c22)
             }
-            None => now.fill_gathered_scaled(&jac.values, source, r22, c22),
+            _ => now.fill_gathered_scaled(&jac.values, source, r22, c22),
         }
     }
 
