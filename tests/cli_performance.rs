@@ -48,6 +48,26 @@ fn quick_performance_report_has_its_fields_and_figure() {
     let fipy = pts.iter().filter(|p| p["code"] == "FiPy").count();
     assert_eq!(fipy, 2, "FiPy note: {}", v["work_precision"]["fipy_note"]);
 
+    // Time-step study: the quick plan's Courant numbers 0.5, 1, 2 at 100 cells. Implicit
+    // Euler's numerical diffusion grows with the step, so the L1 error must grow with the
+    // Courant number; t_end is fixed, so doubling it halves the steps (ceil rounding: ±1).
+    let cfl = v["buckley_leverett_cfl"].as_array().unwrap();
+    assert_eq!(cfl.len(), 3);
+    let get = |p: &serde_json::Value, k: &str| p[k].as_f64().unwrap();
+    for w in cfl.windows(2) {
+        assert!(get(&w[1], "cfl") > get(&w[0], "cfl"));
+        assert!(
+            get(&w[1], "l1_error_m") > get(&w[0], "l1_error_m"),
+            "L1 error must grow with the Courant number: {cfl:?}"
+        );
+        let (s0, s1) = (get(&w[0], "steps"), get(&w[1], "steps"));
+        assert!((s0 / 2.0 - s1).abs() <= 1.0, "steps {s0} -> {s1}");
+    }
+    for p in cfl {
+        assert_eq!(p["cells"], 100);
+        assert!(p["newton_iterations"].as_u64().unwrap() >= p["steps"].as_u64().unwrap());
+    }
+
     // Scaling: levels 0 and 1, rigid and coupled; the parallel assembly is bitwise
     // deterministic; level 0 has a Newton step.
     let rows = v["scaling"].as_array().unwrap();
@@ -78,6 +98,11 @@ fn quick_performance_report_has_its_fields_and_figure() {
         let meta = std::fs::metadata(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(meta.len() > 0, "{f} is empty");
     }
+    let md = std::fs::read_to_string(dir.join("performance.md")).unwrap();
+    assert!(
+        md.contains("**Time step against error** (the same column at 100 cells"),
+        "{md}"
+    );
     let png = std::fs::read(dir.join("work-precision.png")).unwrap();
     assert_eq!(
         &png[..8],

@@ -227,6 +227,39 @@ fn ngsolve_case(s: &mut String, c: &CaseComparison) {
     );
 }
 
+/// The Buckley–Leverett time-step table: one cell count, the error and cost of each Courant
+/// number.
+fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
+    let Some(first) = points.first() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n**Time step against error** (the same column at {} cells, vertebrox alone: implicit \
+         Euler at several Courant numbers, front speed × dt / h; smaller steps add less numerical \
+         diffusion but need more of them).\n",
+        first.cells
+    );
+    let _ = writeln!(
+        s,
+        "| CFL | dt [s] | steps | Newton iterations (per step) | L1 | wall [s] |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for p in points {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3e} | {} | {} ({:.2}) | {:.3e} | {:.3} |",
+            p.cfl,
+            p.dt_s,
+            p.steps,
+            p.newton_iterations,
+            p.newton_iterations as f64 / p.steps.max(1) as f64,
+            p.l1_error_m,
+            p.wall_s
+        );
+    }
+}
+
 /// work-precision.png (and work-precision.csv, the plotted data): log10 wall time against
 /// log10 L1 error, one curve per code.
 pub fn work_precision_figure(w: &WorkPrecision, dir: &Path) -> Result<()> {
@@ -335,6 +368,7 @@ pub fn render(r: &PerformanceReport) -> String {
             list.join(", ")
         );
     }
+    cfl_table(&mut s, &r.buckley_leverett_cfl);
     // Q1 elasticity and Darcy against NGSolve.
     let g = &r.ngsolve_work_precision;
     let _ = writeln!(

@@ -34,6 +34,10 @@ pub struct PerformanceOptions {
 pub struct Plan {
     /// Buckley–Leverett cell counts.
     pub buckley_leverett_cells: Vec<usize>,
+    /// Cells of the Buckley–Leverett time-step study.
+    pub buckley_leverett_cfl_cells: usize,
+    /// Courant numbers of the Buckley–Leverett time-step study.
+    pub buckley_leverett_cfls: Vec<f64>,
     /// Cylinder levels. A level is not attempted for a mechanics whose peak memory, estimated
     /// from the last level measured without the monolithic LU as 8 times (the cells' ratio)
     /// per level, exceeds 90 % of the machine's.
@@ -56,6 +60,8 @@ impl Plan {
         if quick {
             Plan {
                 buckley_leverett_cells: vec![100, 200],
+                buckley_leverett_cfl_cells: 100,
+                buckley_leverett_cfls: vec![0.5, 1.0, 2.0],
                 cylinder_levels: vec![0, 1],
                 lu_max_dofs: 20_000,
                 newton_max_dofs: 20_000,
@@ -66,6 +72,8 @@ impl Plan {
         } else {
             Plan {
                 buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
+                buckley_leverett_cfl_cells: 400,
+                buckley_leverett_cfls: vec![0.25, 0.5, 1.0, 2.0, 4.0],
                 cylinder_levels: vec![0, 1, 2, 3],
                 lu_max_dofs: 50_000,
                 newton_max_dofs: 120_000,
@@ -90,6 +98,8 @@ pub struct PerformanceReport {
     pub machine: machine::Machine,
     /// Buckley–Leverett work against error.
     pub work_precision: work_precision::WorkPrecision,
+    /// Buckley–Leverett at one cell count and several time steps (vertebrox alone).
+    pub buckley_leverett_cfl: Vec<work_precision::CflPoint>,
     /// Q1 elasticity and Darcy work against error, vertebrox (PCG) vs NGSolve.
     pub ngsolve_work_precision: ngsolve_work_precision::NgsolveWorkPrecision,
     /// Two-phase manufactured case, run time against error (vertebrox only).
@@ -127,6 +137,12 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         plan.buckley_leverett_cells
     ));
     let work_precision = work_precision::measure(&plan.buckley_leverett_cells, &work)?;
+    log(&format!(
+        "Buckley–Leverett at {} cells, Courant numbers {:?}",
+        plan.buckley_leverett_cfl_cells, plan.buckley_leverett_cfls
+    ));
+    let buckley_leverett_cfl =
+        work_precision::measure_cfl(plan.buckley_leverett_cfl_cells, &plan.buckley_leverett_cfls)?;
     log(&format!(
         "Q1 elasticity ({:?} cells per direction) and Darcy ({:?}) work–precision against NGSolve",
         plan.ngsolve.elasticity_levels, plan.ngsolve.darcy_levels
@@ -178,6 +194,7 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         plan,
         machine,
         work_precision,
+        buckley_leverett_cfl,
         ngsolve_work_precision,
         two_phase_work_precision,
         scaling: scaling_rows,

@@ -141,15 +141,10 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
     let mut points = Vec::new();
     for &n in levels {
         let run = bl_case::solve(n)?;
-        let (t_end, _) = bl_case::times(&bl, n);
-        let h = 1.0 / n as f64; // the cross-check's column has length 1 m
-        let mut edges = vec![0.0];
-        edges.extend((0..n).map(|i| (i as f64 + 0.5) * h));
-        edges.push(1.0);
         points.push(WorkPoint {
             code: "vertebrox".into(),
             cells: n,
-            l1_error_m: l1_error(&bl, t_end, &edges, &run.cement_saturation)?,
+            l1_error_m: bl_case::vertex_l1_error(&bl, n, &run.cement_saturation)?,
             wall_s: run.wall_seconds,
         });
     }
@@ -207,6 +202,45 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
         time_ratio_at_equal_error,
         fipy_note,
     })
+}
+
+/// One run of the column at one Courant number (vertebrox alone).
+#[derive(Debug, Clone, Serialize)]
+pub struct CflPoint {
+    /// Courant number of the steps (front speed × dt / h).
+    pub cfl: f64,
+    /// Cells of the column.
+    pub cells: usize,
+    /// Time step \[s\].
+    pub dt_s: f64,
+    /// Accepted time steps.
+    pub steps: usize,
+    /// Newton iterations over all steps.
+    pub newton_iterations: u64,
+    /// L1 error of the cement saturation at t_end against the exact averages \[m\].
+    pub l1_error_m: f64,
+    /// Wall time of the time loop \[s\].
+    pub wall_s: f64,
+}
+
+/// The column at `cells` cells at each Courant number of `cfls`: implicit Euler's time error
+/// (numerical diffusion growing with the step) against the cost of more, easier steps.
+pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
+    let bl = bl_case::exact()?;
+    cfls.iter()
+        .map(|&cfl| {
+            let run = bl_case::solve_at(cells, cfl)?;
+            Ok(CflPoint {
+                cfl,
+                cells,
+                dt_s: bl_case::times_at(&bl, cells, cfl).1,
+                steps: run.steps,
+                newton_iterations: run.newton_iterations,
+                l1_error_m: bl_case::vertex_l1_error(&bl, cells, &run.cement_saturation)?,
+                wall_s: run.wall_seconds,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

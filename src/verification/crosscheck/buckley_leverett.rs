@@ -90,12 +90,18 @@ fn bl_err(e: manufactured::Error) -> Error {
     Error::numerical("Buckley-Leverett solution", e.to_string())
 }
 
-/// End time \[s\] (front at `FRONT_AT_M`) and the time step of `n` cells \[s\].
+/// End time \[s\] (front at `FRONT_AT_M`) and the time step of `n` cells \[s\] (CFL 1).
 pub fn times(bl: &BuckleyLeverett, n: usize) -> (f64, f64) {
+    times_at(bl, n, CFL)
+}
+
+/// End time \[s\] and the time step of `n` cells at the Courant number `cfl` (front speed ×
+/// dt / h) \[s\]: the largest step at most `cfl` h / speed that divides t_end evenly.
+pub fn times_at(bl: &BuckleyLeverett, n: usize, cfl: f64) -> (f64, f64) {
     let speed = bl.front_speed();
     let t_end = FRONT_AT_M / speed;
     let h = LENGTH_M / n as f64;
-    let steps = (t_end / (CFL * h / speed) - 1e-9).ceil();
+    let steps = (t_end / (cfl * h / speed) - 1e-9).ceil().max(1.0);
     (t_end, t_end / steps)
 }
 
@@ -173,8 +179,24 @@ pub fn solve(n: usize) -> Result<ColumnRun> {
 
 /// [`solve`] with `watchdog_steps` watchdog steps (0: plain backtracking) and `predictor`.
 pub fn solve_with(n: usize, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
+    solve_case(n, CFL, watchdog_steps, predictor)
+}
+
+/// [`solve`] at the Courant number `cfl` instead of 1 (time steps of [`times_at`]).
+pub fn solve_at(n: usize, cfl: f64) -> Result<ColumnRun> {
+    if !(cfl.is_finite() && cfl > 0.0) {
+        return Err(Error::invalid(
+            "Buckley-Leverett column: Courant number",
+            cfl,
+            "a finite number > 0",
+        ));
+    }
+    solve_case(n, cfl, WATCHDOG_STEPS, PREDICTOR)
+}
+
+fn solve_case(n: usize, cfl: f64, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
     let bl = exact()?;
-    let (t_end, dt) = times(&bl, n);
+    let (t_end, dt) = times_at(&bl, n, cfl);
     let m = column(n, LENGTH_M, WIDTH_M)?;
     let t0 = Instant::now();
     let geom = BoxGeometry::new(&m)?;
@@ -291,6 +313,21 @@ fn l1_error(bl: &BuckleyLeverett, t: f64, edges: &[f64], vals: &[f64]) -> Result
         e += (v - bl.average_over(a, b, t).map_err(bl_err)?).abs() * (b - a);
     }
     Ok(e)
+}
+
+/// L1 error of a column run's cement saturations at the N + 1 stations
+/// ([`ColumnRun::cement_saturation`], `n` cells) at t_end against the exact averages over the
+/// dual cells (the cross-check's measure) \[m\].
+pub fn vertex_l1_error(bl: &BuckleyLeverett, n: usize, cement_saturation: &[f64]) -> Result<f64> {
+    if cement_saturation.len() != n + 1 {
+        return Err(Error::invalid(
+            "Buckley-Leverett column: station saturations",
+            cement_saturation.len(),
+            format!("{} values (n + 1 stations)", n + 1),
+        ));
+    }
+    let (t_end, _) = times(bl, n);
+    l1_error(bl, t_end, &dual_edges(n), cement_saturation)
 }
 
 /// Control-volume edges of the vertex-centred (dual) cells of `n` cells on [0, L].
@@ -478,4 +515,38 @@ pub fn run(dir: &Path, quick: bool) -> Result<CaseReport> {
         extra,
         failures,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// CFL 1 is the cross-check's step; halving the Courant number doubles the steps of the
+    /// fixed t_end (0.6 N steps at CFL 1: the front moves 0.6 m at one cell per step).
+    #[test]
+    fn courant_number_sets_the_steps() {
+        let bl = exact().unwrap();
+        assert_eq!(times_at(&bl, 100, CFL), times(&bl, 100));
+        let (t_end, dt1) = times_at(&bl, 100, 1.0);
+        let (_, dt_half) = times_at(&bl, 100, 0.5);
+        assert!(((t_end / dt1) - 60.0).abs() < 1e-9, "{}", t_end / dt1);
+        assert!(
+            ((t_end / dt_half) - 120.0).abs() < 1e-9,
+            "{}",
+            t_end / dt_half
+        );
+    }
+
+    #[test]
+    fn bad_courant_numbers_and_station_counts_are_refused() {
+        for cfl in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = solve_at(10, cfl).unwrap_err().to_string();
+            assert!(e.contains("Courant number"), "{e}");
+        }
+        let bl = exact().unwrap();
+        let e = vertex_l1_error(&bl, 10, &[0.0; 10])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("11 values"), "{e}");
+    }
 }
