@@ -717,6 +717,17 @@ impl<'a> TpmSystem<'a> {
             let ft = -k_perm
                 * (gp[0] * f.area_normal[0] + gp[1] * f.area_normal[1] + gp[2] * f.area_normal[2]);
             let up = if ft >= 0.0 { i } else { j };
+            // ∂(K∇p·n)/∂p_k, shared by the phases (geometry and permeability only).
+            let mut dft = [0.0; 8];
+            if jl.is_some() {
+                for k in 0..8 {
+                    let gk = f.grad[k];
+                    dft[k] = -k_perm
+                        * (gk[0] * f.area_normal[0]
+                            + gk[1] * f.area_normal[1]
+                            + gk[2] * f.area_normal[2]);
+                }
+            }
             let n_phases = if two_phase { 2 } else { 1 };
             for ph in 0..n_phases {
                 let PhaseAtVertex {
@@ -765,11 +776,7 @@ impl<'a> TpmSystem<'a> {
                     let dlam_dg = -kr / (mu * mu) * dmu_dg;
                     for k in 0..8 {
                         let gk = f.grad[k];
-                        let dft = -k_perm
-                            * (gk[0] * f.area_normal[0]
-                                + gk[1] * f.area_normal[1]
-                                + gk[2] * f.area_normal[2]);
-                        let mut d = lam_b * dft;
+                        let mut d = lam_b * dft[k];
                         if gnorm > 0.0 && dlam_dg != 0.0 {
                             d += ft * dlam_dg * (gp[0] * gk[0] + gp[1] * gk[1] + gp[2] * gk[2])
                                 / gnorm;
@@ -1284,24 +1291,84 @@ fn scatter_batch(
                     continue;
                 };
                 let jl = &jl[e * nl * nl..(e + 1) * nl * nl];
-                let offset = col_ptr[lo * tbs];
-                for b in 0..8 {
-                    if !(lo..hi).contains(&cell[b]) {
-                        continue;
-                    }
-                    for (&cj, &tj) in jacobian_offsets.iter().zip(target_offsets) {
-                        let col = cell[b] * tbs + tj;
-                        let base = col_ptr[col] - offset;
-                        for a in 0..8 {
-                            let pos = base + slots[e][a][b] as usize * tbs;
-                            for (&ci, &ti) in jacobian_offsets.iter().zip(target_offsets) {
-                                values[pos + ti] += jl[(a * bs + ci) * nl + b * bs + cj];
-                            }
-                        }
-                    }
+                let cell_jacobian = CellJacobian {
+                    cell,
+                    slots: &slots[e],
+                    jl,
+                    bs,
+                    col_ptr,
+                    tbs,
+                    offset: col_ptr[lo * tbs],
+                    range: lo..hi,
+                };
+                // The same additions in the same order for every offset count; one or two
+                // offsets (the flow unknowns: p, or p and s) with the offset loops unrolled.
+                match (jacobian_offsets, target_offsets) {
+                    (&[c0], &[t0]) => cell_jacobian.add_to::<1>([c0], [t0], values),
+                    (&[c0, c1], &[t0, t1]) => cell_jacobian.add_to::<2>([c0, c1], [t0, t1], values),
+                    _ => cell_jacobian.add_to_any(jacobian_offsets, target_offsets, values),
                 }
             }
         });
+}
+
+/// One cell's local Jacobian and where its columns lie in one vertex range of the target
+/// ([`scatter_batch`]).
+struct CellJacobian<'a> {
+    cell: &'a [usize; 8],
+    slots: &'a [[u32; 8]; 8],
+    /// Row-major (8·bs)².
+    jl: &'a [f64],
+    bs: usize,
+    col_ptr: &'a [usize],
+    /// Block size of the target.
+    tbs: usize,
+    /// First value of the range's columns.
+    offset: usize,
+    range: std::ops::Range<usize>,
+}
+
+impl CellJacobian<'_> {
+    /// Add the entries of the local offsets `ci` (rows and columns) to the target offsets `ti`
+    /// of the columns inside the range, column by column.
+    #[inline]
+    fn add_to<const N: usize>(&self, ci: [usize; N], ti: [usize; N], values: &mut [f64]) {
+        let (bs, tbs, nl) = (self.bs, self.tbs, 8 * self.bs);
+        for b in 0..8 {
+            if !self.range.contains(&self.cell[b]) {
+                continue;
+            }
+            for (&cj, &tj) in ci.iter().zip(&ti) {
+                let base = self.col_ptr[self.cell[b] * tbs + tj] - self.offset;
+                for a in 0..8 {
+                    let pos = base + self.slots[a][b] as usize * tbs;
+                    let col = &self.jl[a * bs * nl + b * bs + cj..];
+                    for r in 0..N {
+                        values[pos + ti[r]] += col[ci[r] * nl];
+                    }
+                }
+            }
+        }
+    }
+
+    /// [`Self::add_to`] for any number of offsets.
+    fn add_to_any(&self, ci: &[usize], ti: &[usize], values: &mut [f64]) {
+        let (bs, tbs, nl) = (self.bs, self.tbs, 8 * self.bs);
+        for b in 0..8 {
+            if !self.range.contains(&self.cell[b]) {
+                continue;
+            }
+            for (&cj, &tj) in ci.iter().zip(ti) {
+                let base = self.col_ptr[self.cell[b] * tbs + tj] - self.offset;
+                for a in 0..8 {
+                    let pos = base + self.slots[a][b] as usize * tbs;
+                    for (&c, &t) in ci.iter().zip(ti) {
+                        values[pos + t] += self.jl[(a * bs + c) * nl + b * bs + cj];
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// Per-cell fluid quantities for output: viscosity and Darcy velocity of each fluid.
