@@ -592,3 +592,75 @@ fn jacobian_coupled_stabilised() {
         check_with(Mechanics::Coupled, true, m, 61 + k as u64, stab);
     }
 }
+
+/// Faces upwinded on a vertex that holds none of a phase (s = 1: no cement, where the
+/// Brooks–Corey k_r and k_r' of the cement both vanish) add nothing for that phase, and the
+/// assembly skips their rheology closure. Against the same state with δ = 1e-9 of cement at
+/// those vertices: the Jacobian agrees to 1e-7 of each row's ℓ1 norm (its entries move by
+/// O(δ) relative through the mobile phase's k_r), and the residual is the trace state's
+/// linearised, r(x_trace) + J(x_trace)(x − x_trace), to 1e-10 of the row's magnitude
+/// Σ_j |J_ij x_j| + |r_i| (the remainder is O(δ²) and the cement terms at λ_BC = 2,
+/// k_r = δ⁴ = 1e-36, k_r' = 4δ³, lie some 20 orders below). The cement-free state evaluates
+/// fewer closures (Carreau cement and marrow: every face with a mobile upwind phase calls one).
+#[test]
+fn faces_without_the_phase_upwind_add_nothing_and_skip_the_closure() {
+    let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();
+    perturb_interior(&mut mesh, 0.2, 5);
+    let geom = BoxGeometry::new(&mesh).unwrap();
+    let prob = problem(Mechanics::Rigid, true, models()[1].clone());
+    let mut sys = TpmSystem::new(&mesh, &geom, &prob, AssemblyOptions::default()).unwrap();
+    let x = random_state(&mut sys, 5, false);
+    let (bs, so, nv) = (sys.dofs.block, sys.dofs.s.unwrap(), sys.dofs.n_vertices);
+    let with_saturation = |value: f64| {
+        let mut y = x.clone();
+        for v in (0..nv).step_by(2) {
+            y[v * bs + so] = value;
+        }
+        y
+    };
+    let n = sys.len();
+    let mut run = |y: &[f64]| {
+        let mut r = vec![0.0; n];
+        let mut j = sys.jacobian_pattern();
+        let before = sys.closure_calls;
+        sys.evaluate(y, &mut r, Some(&mut j)).unwrap();
+        (r, j, sys.closure_calls - before)
+    };
+    let (x_free, x_trace) = (with_saturation(1.0), with_saturation(1.0 - 1e-9));
+    let (r_free, j_free, calls_free) = run(&x_free);
+    let (r_trace, j_trace, calls_trace) = run(&x_trace);
+    assert!(
+        calls_free < calls_trace,
+        "{calls_free} vs {calls_trace} closures"
+    );
+    let mut row_norm = vec![0.0f64; n];
+    let mut magnitude: Vec<f64> = r_trace.iter().map(|r| r.abs()).collect();
+    let mut linearised = r_trace.clone();
+    for c in 0..n {
+        for k in j_trace.col_ptr[c]..j_trace.col_ptr[c + 1] {
+            let (i, v) = (j_trace.row_idx[k], j_trace.values[k]);
+            row_norm[i] += v.abs();
+            magnitude[i] += (v * x_trace[c]).abs();
+            linearised[i] += v * (x_free[c] - x_trace[c]);
+        }
+    }
+    for i in 0..n {
+        let d = (r_free[i] - linearised[i]).abs();
+        assert!(
+            d <= 1e-10 * magnitude[i],
+            "residual {i}: {d:e} of {:e}",
+            magnitude[i]
+        );
+    }
+    for c in 0..n {
+        for k in j_trace.col_ptr[c]..j_trace.col_ptr[c + 1] {
+            let i = j_trace.row_idx[k];
+            let d = (j_free.values[k] - j_trace.values[k]).abs();
+            assert!(
+                d <= 1e-7 * row_norm[i],
+                "J[{i}][{c}]: {d:e} of {:e}",
+                row_norm[i]
+            );
+        }
+    }
+}

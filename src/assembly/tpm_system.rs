@@ -741,6 +741,14 @@ impl<'a> TpmSystem<'a> {
                     Some(v) => v[ph],
                     None => phase_states(&self.problem.physics.phases, s[up])[ph],
                 };
+                if kr == 0.0 && dkr == 0.0 {
+                    // A phase without mobility at the upwind vertex, to first order too (the
+                    // fluid has not reached it): λ = k_r/μ, its pressure derivatives (∝ k_r)
+                    // and its saturation derivative (k_r'/μ − k_r(…)/μ²) all vanish whatever
+                    // the viscosity, so the face adds nothing for this phase and its rheology
+                    // closure is not needed.
+                    continue;
+                }
                 let row = if ph == 0 { po } else { so.expect("two-phase") };
                 let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
                     (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
