@@ -599,9 +599,11 @@ fn jacobian_coupled_stabilised() {
 /// those vertices: the Jacobian agrees to 1e-7 of each row's ℓ1 norm (its entries move by
 /// O(δ) relative through the mobile phase's k_r), and the residual is the trace state's
 /// linearised, r(x_trace) + J(x_trace)(x − x_trace), to 1e-10 of the row's magnitude
-/// Σ_j |J_ij x_j| + |r_i| (the remainder is O(δ²) and the cement terms at λ_BC = 2,
-/// k_r = δ⁴ = 1e-36, k_r' = 4δ³, lie some 20 orders below). The cement-free state evaluates
-/// fewer closures (Carreau cement and marrow: every face with a mobile upwind phase calls one).
+/// Σ_j |J_ij x_j| + |r_i|. The remainder is O(δ²), and the cement's own terms at the trace
+/// state (λ_BC = 2: k_r = δ²(1 − (1 − δ)²) ≈ 2δ³ = 2e-27, |k_r'| ≈ 6δ² = 6e-18) lie far below
+/// both tolerances, while the marrow's k_r = s⁴ moves the Jacobian by 4δ = 4e-9 relative, 25×
+/// under its tolerance. The cement-free state evaluates fewer closures (Carreau cement and
+/// marrow: every face with a mobile upwind phase calls one).
 #[test]
 fn faces_without_the_phase_upwind_add_nothing_and_skip_the_closure() {
     let mut mesh = structured_box([3, 2, 2], [0.01, 0.008, 0.006]).unwrap();

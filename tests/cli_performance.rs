@@ -50,7 +50,8 @@ fn quick_performance_report_has_its_fields_and_figure() {
 
     // Time-step study: the quick plan's Courant numbers 0.5, 1, 2 at 100 cells. Implicit
     // Euler's numerical diffusion grows with the step, so the L1 error must grow with the
-    // Courant number; t_end is fixed, so doubling it halves the steps (ceil rounding: ±1).
+    // Courant number; t_end is fixed, so doubling it halves the nominal steps (ceil rounding:
+    // ±1), which the accepted steps match unless a step was retried in halves.
     let cfl = v["buckley_leverett_cfl"].as_array().unwrap();
     assert_eq!(cfl.len(), 3);
     let get = |p: &serde_json::Value, k: &str| p[k].as_f64().unwrap();
@@ -61,7 +62,9 @@ fn quick_performance_report_has_its_fields_and_figure() {
             "L1 error must grow with the Courant number: {cfl:?}"
         );
         let (s0, s1) = (get(&w[0], "steps"), get(&w[1], "steps"));
-        assert!((s0 / 2.0 - s1).abs() <= 1.0, "steps {s0} -> {s1}");
+        if get(&w[0], "rejected_steps") == 0.0 && get(&w[1], "rejected_steps") == 0.0 {
+            assert!((s0 / 2.0 - s1).abs() <= 1.0, "steps {s0} -> {s1}");
+        }
     }
     for p in cfl {
         assert_eq!(p["cells"], 100);

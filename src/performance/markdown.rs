@@ -237,21 +237,22 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
         s,
         "\n**Time step against error** (the same column at {} cells, vertebrox alone: implicit \
          Euler at several Courant numbers, front speed × dt / h; smaller steps add less numerical \
-         diffusion but need more of them).\n",
+         diffusion but need more of them; wall = geometry, set-up and time loop).\n",
         first.cells
     );
     let _ = writeln!(
         s,
-        "| CFL | dt [s] | steps | Newton iterations (per step) | L1 | wall [s] |"
+        "| CFL | dt [s] | steps (rejected) | Newton iterations (per accepted step) | L1 | wall [s] |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for p in points {
         let _ = writeln!(
             s,
-            "| {} | {:.3e} | {} | {} ({:.2}) | {:.3e} | {:.3} |",
+            "| {} | {:.3e} | {} ({}) | {} ({:.2}) | {:.3e} | {:.3} |",
             p.cfl,
             p.dt_s,
             p.steps,
+            p.rejected_steps,
             p.newton_iterations,
             p.newton_iterations as f64 / p.steps.max(1) as f64,
             p.l1_error_m,

@@ -1,5 +1,6 @@
 //! `vertebrox performance`: a performance report measured side by side in one run on this
-//! machine — work against error (Buckley–Leverett, vertebrox vs FiPy; Q1 elasticity and
+//! machine — work against error (Buckley–Leverett, vertebrox vs FiPy, and vertebrox's column
+//! over Courant numbers; Q1 elasticity and
 //! Darcy, vertebrox's PCG vs NGSolve's Jacobi-CG and sparse Cholesky), cylinder scaling (time
 //! per Newton iteration split into assembly, factorization and solve; peak memory; assembly
 //! throughput against the measured memory bandwidth; where direct LU stops), and the cost of
@@ -24,8 +25,9 @@ use std::time::Instant;
 pub struct PerformanceOptions {
     /// Output folder.
     pub out_dir: PathBuf,
-    /// The ~2 min variant: levels 0–1, two Buckley–Leverett levels, very short runs, the two
-    /// smallest levels of the NGSolve and two-phase work–precision studies.
+    /// The ~2 min variant: levels 0–1, two Buckley–Leverett levels and the time-step study at
+    /// 100 cells, very short runs, the two smallest levels of the NGSolve and two-phase
+    /// work–precision studies.
     pub quick: bool,
 }
 

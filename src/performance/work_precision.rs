@@ -18,7 +18,8 @@ pub struct WorkPoint {
     pub cells: usize,
     /// L1 error of the cement saturation at t_end against the exact cell averages \[m\].
     pub l1_error_m: f64,
-    /// Wall time of the time loop \[s\].
+    /// Wall time \[s\] (vertebrox: geometry, system set-up and time loop; FiPy: as its script
+    /// reports it).
     pub wall_s: f64,
 }
 
@@ -211,15 +212,17 @@ pub struct CflPoint {
     pub cfl: f64,
     /// Cells of the column.
     pub cells: usize,
-    /// Time step \[s\].
+    /// Nominal (largest) time step \[s\]; rejected attempts retry with half of it.
     pub dt_s: f64,
     /// Accepted time steps.
     pub steps: usize,
-    /// Newton iterations over all steps.
+    /// Rejected step attempts.
+    pub rejected_steps: usize,
+    /// Newton iterations over all steps (those of rejected attempts included).
     pub newton_iterations: u64,
     /// L1 error of the cement saturation at t_end against the exact averages \[m\].
     pub l1_error_m: f64,
-    /// Wall time of the time loop \[s\].
+    /// Wall time of the geometry, the system set-up and the time loop \[s\].
     pub wall_s: f64,
 }
 
@@ -233,8 +236,9 @@ pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
             Ok(CflPoint {
                 cfl,
                 cells,
-                dt_s: bl_case::times_at(&bl, cells, cfl).1,
+                dt_s: bl_case::times_at(&bl, cells, cfl)?.1,
                 steps: run.steps,
+                rejected_steps: run.rejected_steps,
                 newton_iterations: run.newton_iterations,
                 l1_error_m: bl_case::vertex_l1_error(&bl, cells, &run.cement_saturation)?,
                 wall_s: run.wall_seconds,

@@ -92,12 +92,24 @@ fn bl_err(e: manufactured::Error) -> Error {
 
 /// End time \[s\] (front at `FRONT_AT_M`) and the time step of `n` cells \[s\] (CFL 1).
 pub fn times(bl: &BuckleyLeverett, n: usize) -> (f64, f64) {
-    times_at(bl, n, CFL)
+    steps_at(bl, n, CFL)
 }
 
 /// End time \[s\] and the time step of `n` cells at the Courant number `cfl` (front speed ×
-/// dt / h) \[s\]: the largest step at most `cfl` h / speed that divides t_end evenly.
-pub fn times_at(bl: &BuckleyLeverett, n: usize, cfl: f64) -> (f64, f64) {
+/// dt / h, finite and > 0) \[s\]: the largest step at most `cfl` h / speed that divides t_end
+/// evenly.
+pub fn times_at(bl: &BuckleyLeverett, n: usize, cfl: f64) -> Result<(f64, f64)> {
+    if !(cfl.is_finite() && cfl > 0.0) {
+        return Err(Error::invalid(
+            "Buckley-Leverett column: Courant number",
+            cfl,
+            "a finite number > 0",
+        ));
+    }
+    Ok(steps_at(bl, n, cfl))
+}
+
+fn steps_at(bl: &BuckleyLeverett, n: usize, cfl: f64) -> (f64, f64) {
     let speed = bl.front_speed();
     let t_end = FRONT_AT_M / speed;
     let h = LENGTH_M / n as f64;
@@ -144,13 +156,15 @@ pub fn write_inputs(dir: &Path) -> Result<()> {
 pub struct ColumnRun {
     /// Cement saturation at the N + 1 stations at t_end.
     pub cement_saturation: Vec<f64>,
-    /// Wall time \[s\].
+    /// Wall time of the geometry, the system set-up and the time loop \[s\].
     pub wall_seconds: f64,
     /// Unknowns.
     pub dofs: usize,
     /// Accepted time steps.
     pub steps: usize,
-    /// Newton iterations over all steps.
+    /// Rejected step attempts (retried with half the step).
+    pub rejected_steps: usize,
+    /// Newton iterations over all steps (those of rejected attempts included).
     pub newton_iterations: u64,
     /// Residual/Jacobian evaluations over all steps (line-search trials included).
     pub evaluations: u64,
@@ -184,19 +198,13 @@ pub fn solve_with(n: usize, watchdog_steps: u32, predictor: Predictor) -> Result
 
 /// [`solve`] at the Courant number `cfl` instead of 1 (time steps of [`times_at`]).
 pub fn solve_at(n: usize, cfl: f64) -> Result<ColumnRun> {
-    if !(cfl.is_finite() && cfl > 0.0) {
-        return Err(Error::invalid(
-            "Buckley-Leverett column: Courant number",
-            cfl,
-            "a finite number > 0",
-        ));
-    }
+    times_at(&exact()?, n, cfl)?;
     solve_case(n, cfl, WATCHDOG_STEPS, PREDICTOR)
 }
 
 fn solve_case(n: usize, cfl: f64, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
     let bl = exact()?;
-    let (t_end, dt) = times_at(&bl, n, cfl);
+    let (t_end, dt) = times_at(&bl, n, cfl)?;
     let m = column(n, LENGTH_M, WIDTH_M)?;
     let t0 = Instant::now();
     let geom = BoxGeometry::new(&m)?;
@@ -298,6 +306,7 @@ fn solve_case(n: usize, cfl: f64, watchdog_steps: u32, predictor: Predictor) -> 
         wall_seconds: wall,
         dofs: sys.dofs.len(),
         steps: info.steps,
+        rejected_steps: info.rejected_steps,
         newton_iterations: info.newton_iterations,
         evaluations: newton.totals.evaluations.into(),
         backtracks: newton.totals.backtracks.into(),
@@ -526,9 +535,9 @@ mod tests {
     #[test]
     fn courant_number_sets_the_steps() {
         let bl = exact().unwrap();
-        assert_eq!(times_at(&bl, 100, CFL), times(&bl, 100));
-        let (t_end, dt1) = times_at(&bl, 100, 1.0);
-        let (_, dt_half) = times_at(&bl, 100, 0.5);
+        assert_eq!(times_at(&bl, 100, CFL).unwrap(), times(&bl, 100));
+        let (t_end, dt1) = times_at(&bl, 100, 1.0).unwrap();
+        let (_, dt_half) = times_at(&bl, 100, 0.5).unwrap();
         assert!(((t_end / dt1) - 60.0).abs() < 1e-9, "{}", t_end / dt1);
         assert!(
             ((t_end / dt_half) - 120.0).abs() < 1e-9,
@@ -539,11 +548,12 @@ mod tests {
 
     #[test]
     fn bad_courant_numbers_and_station_counts_are_refused() {
+        let bl = exact().unwrap();
         for cfl in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             let e = solve_at(10, cfl).unwrap_err().to_string();
             assert!(e.contains("Courant number"), "{e}");
+            assert!(times_at(&bl, 10, cfl).is_err());
         }
-        let bl = exact().unwrap();
         let e = vertex_l1_error(&bl, 10, &[0.0; 10])
             .unwrap_err()
             .to_string();
