@@ -27,6 +27,8 @@ pub struct Cli {
     command: Command,
 }
 
+/// The subcommands. Those with a long help take it, and their one-line summary (the first
+/// paragraph), from the doc comment of their `Args`; a doc comment here would replace both.
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Effective (Darcy-scale) viscosity of a Carreau fluid against seepage velocity, as CSV.
@@ -37,17 +39,12 @@ enum Command {
     FitRheology(fit_rheology::Args),
     /// Generate a hexahedral mesh (lab-benchmark cylinder or structured box), report or write it.
     Mesh(mesh::Args),
-    /// Run a scenario (default: the air-filled foam benchmark) and write its results.
     Run(run::Args),
     /// List the built-in scenarios, or print one as TOML.
     Scenarios(scenarios::Args),
-    /// Run the numerical stress matrix (extreme rheologies, meshes, steps) and report it.
     Stress(stress::Args),
-    /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
     Verify(verify::Args),
-    /// Reproduce the source paper: benchmark, marrow and parameter studies, figures, report.
     Paper(paper::Args),
-    /// Measure the performance report: work against error, scaling, physics options.
     Performance(performance::Args),
 }
 

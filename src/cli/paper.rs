@@ -4,8 +4,10 @@ use crate::error::Result;
 use crate::paper::{run_paper, PaperOptions};
 use std::path::PathBuf;
 
-/// Run the reproduction of the source paper: the lab benchmark (0.1 and 0.4 ml/s, every
-/// upscaling model), the rheology fit, the bone-with-marrow study and the parameter sweeps.
+/// Reproduce the source paper: benchmark, marrow and parameter studies, figures, report.
+///
+/// Runs the lab benchmark (0.1 and 0.4 ml/s, every upscaling model), the rheology fit, the
+/// bone-with-marrow study and the parameter sweeps.
 ///
 /// Writes `OUT/runs/<id>/` (one scenario run each), OUT/figures/*.png and *.csv,
 /// OUT/findings.json, OUT/REPORT.md and OUT/paper.md. Finished runs are reused when their

@@ -4,10 +4,12 @@ use crate::error::{Error, Result};
 use crate::stress::{self, Outcome};
 use std::path::PathBuf;
 
-/// Run the numerical stress matrix: viscosity ratio resident/cement 1e-7 … 1e3, λ_bc 0.1 … 10,
-/// flow rate 0.01 … 2 ml/s, permeability 1e-12 … 1e-7 m², porosity 0.3 … 0.98, distorted and
-/// elongated meshes, a time step as long as the injection, shear-thinning cement, elastic
-/// skeleton, and combinations of extremes (full matrix).
+/// Run the numerical stress matrix (extreme rheologies, meshes, steps) and report it.
+///
+/// The matrix: viscosity ratio resident/cement 1e-7 … 1e3, λ_bc 0.1 … 10, flow rate
+/// 0.01 … 2 ml/s, permeability 1e-12 … 1e-7 m², porosity 0.3 … 0.98, distorted and elongated
+/// meshes, a time step as long as the injection, shear-thinning cement, elastic skeleton, and
+/// combinations of extremes (full matrix).
 ///
 /// A run passes when it completes with saturations in [0, 1] (± 1e-8), a relative volume
 /// balance ≤ 1e-10 and only finite numbers in its outputs; it may instead stop with a

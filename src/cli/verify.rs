@@ -4,10 +4,21 @@ use crate::error::{Error, Result};
 use crate::verification;
 use std::path::PathBuf;
 
-/// Run verification cases (the real solver against known answers) and write `DIR/<case>.json`.
+/// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
+///
+/// Each case runs the real solver against a known answer (an exact or manufactured solution,
+/// or a committed reference run of FiPy or NGSolve) at several levels, checks its gates
+/// (observed convergence orders, error bounds, balances) and writes DIR/<case>.json; one line
+/// per case on standard output says pass or FAIL with its observed orders. `all` runs every
+/// case in turn.
 ///
 /// The exit code is non-zero if any case fails its gate.
+///
+/// Examples:
+///   vertebrox verify all --quick
+///   vertebrox verify buckley-leverett --out results/verify
 #[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
     /// Case name, or `all`: mms-elasticity, mms-biot, mms-two-phase, time-convergence,
     /// terzaghi, buckley-leverett, buckley-leverett-carreau, equal-order, and the cross-checks
