@@ -40,7 +40,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use super::tpm_system::TpmSystem;
+use super::tpm_system::{LocalLayout, TpmSystem};
 
 /// Which pressure stabilisation the assembly adds (an [`super::tpm_system::AssemblyOptions`]
 /// field; default off: it keeps the measured orders of Terzaghi, Biot and two-phase MMS but
@@ -88,7 +88,7 @@ pub fn metric(coords: &[[f64; 3]; 8]) -> [[f64; 3]; 3] {
 
 /// Add the stabilisation flux of the 12 interior scvfs of cell `c` of `sys` to the local
 /// residual `rl` (8 vertices × block rows, the layout of `TpmSystem::cell_terms`) and its exact
-/// derivative to the row-major local Jacobian `jl` ((8·block)²), at the cell's vertex
+/// derivative to the local Jacobian `jl` (entries where `layout` puts them), at the cell's vertex
 /// pressures `p` \[Pa\] and marrow saturations `s` (1 single-phase) of the evaluated state (the
 /// old pressures from `sys.x_old`). Returns the flux into constrained rows per phase \[m³/s\]
 /// (to add to [`super::tpm_system::PhaseRates::outflow`]). Does nothing (returns zeros) if the option is off,
@@ -100,6 +100,7 @@ pub fn add_cell_terms(
     s: &[f64; 8],
     rl: &mut [f64],
     mut jl: Option<&mut [f64]>,
+    layout: &LocalLayout,
 ) -> [f64; 2] {
     let mut outflow = [0.0; 2];
     let PressureStabilization::FluidPressureLaplacian { factor } =
@@ -111,7 +112,6 @@ pub fn add_cell_terms(
         return outflow;
     }
     let (bs, po, so) = (sys.dofs.block, sys.dofs.p, sys.dofs.s);
-    let nl = 8 * bs;
     let cell = sys.mesh.cells[c];
     let lame = sys.problem.materials[sys.mesh.material[c] as usize].lame;
     let m = lame.lambda_pa + 2.0 * lame.mu_pa;
@@ -159,12 +159,12 @@ pub fn add_cell_terms(
             }
             if let Some(jl) = jl.as_deref_mut() {
                 for k in 0..8 {
-                    jl[(i * bs + row) * nl + k * bs + po] += w * d[k];
-                    jl[(j * bs + row) * nl + k * bs + po] -= w * d[k];
+                    jl[layout.at(i * bs + row, k * bs + po)] += w * d[k];
+                    jl[layout.at(j * bs + row, k * bs + po)] -= w * d[k];
                 }
                 if let Some(so) = so {
-                    jl[(i * bs + row) * nl + up * bs + so] += dw * flux;
-                    jl[(j * bs + row) * nl + up * bs + so] -= dw * flux;
+                    jl[layout.at(i * bs + row, up * bs + so)] += dw * flux;
+                    jl[layout.at(j * bs + row, up * bs + so)] -= dw * flux;
                 }
             }
         }

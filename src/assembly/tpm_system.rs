@@ -181,9 +181,62 @@ struct PhaseAtVertex<'a> {
     dsb: f64,
 }
 
+/// Largest vertex block: three displacements, the pressure and the saturation.
+const MAX_BLOCK: usize = 5;
+
+/// Where a cell's local Jacobian entries lie in its buffer: entry (r, c) of the full local
+/// numbering (8 vertices × the vertex block, vertex-major) at `ix[r] · row + ix[c]`. The full
+/// layout maps every index to itself; when the momentum rows and the balance rows'
+/// displacement columns come from their constant values the cells compute the flow rows and
+/// columns only, and the compact layout packs those into (8 · flow unknowns)² (for the coupled
+/// two-phase block of 5, 256 of the 1600 entries: less to zero and to read back). Indices
+/// outside the layout (displacements, compact) map far out of range: never written.
+#[derive(Debug, Clone, Copy)]
+pub struct LocalLayout {
+    row: usize,
+    ix: [usize; 8 * MAX_BLOCK],
+}
+
+impl LocalLayout {
+    /// Every local index where it is: rows of 8 · `bs`.
+    fn full(bs: usize) -> Self {
+        assert!(bs <= MAX_BLOCK, "vertex block {bs} above {MAX_BLOCK}");
+        LocalLayout {
+            row: 8 * bs,
+            ix: std::array::from_fn(|i| i),
+        }
+    }
+
+    /// The vertex offsets `offsets` of each vertex block only, in their order.
+    fn compact(bs: usize, offsets: &[usize]) -> Self {
+        assert!(bs <= MAX_BLOCK, "vertex block {bs} above {MAX_BLOCK}");
+        let nf = offsets.len();
+        let mut ix = [1 << 40; 8 * MAX_BLOCK];
+        for a in 0..8 {
+            for (f, &c) in offsets.iter().enumerate() {
+                ix[a * bs + c] = a * nf + f;
+            }
+        }
+        LocalLayout { row: 8 * nf, ix }
+    }
+
+    /// Buffer length of one cell.
+    fn len(&self) -> usize {
+        self.row * self.row
+    }
+
+    /// Position of local entry (`r`, `c`) (full numbering) in the cell's buffer.
+    #[inline(always)]
+    pub fn at(&self, r: usize, c: usize) -> usize {
+        self.ix[r] * self.row + self.ix[c]
+    }
+}
+
 /// What one assembly computed once for all cells.
 #[derive(Debug, Clone, Copy)]
 struct AssemblyPass<'p> {
+    /// Where the cells put their local Jacobian entries.
+    layout: LocalLayout,
     /// The momentum rows' Jacobian and the displacement columns of the balance rows come
     /// from [`ConstantJacobian`].
     constant_momentum: bool,
@@ -528,7 +581,8 @@ impl<'a> TpmSystem<'a> {
         ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
     }
 
-    /// Residual and local Jacobian of cell `c`. `jl` is row-major (8·block)²; with
+    /// Residual and local Jacobian of cell `c`. `jl` holds the entries where `pass.layout`
+    /// puts them (row-major (8·block)², or the flow rows and columns alone); with
     /// `pass.constant_momentum` its momentum rows are left out (the assembly stores the
     /// constant ones instead, [`ConstantJacobian`]). `acc` receives the cell's share of the
     /// phase rates and its closure-call count (summed over cells in cell order by [`Self::assemble`]).
@@ -542,11 +596,11 @@ impl<'a> TpmSystem<'a> {
         acc: &mut CellAccumulator,
     ) -> Result<()> {
         let AssemblyPass {
+            layout,
             constant_momentum,
             vertex_phases,
         } = *pass;
         let bs = self.dofs.block;
-        let nl = 8 * bs;
         let cell = self.mesh.cells[c];
         let mat = self.problem.materials[self.mesh.material[c] as usize];
         let inv_dt = if self.dt_s.is_finite() {
@@ -574,7 +628,7 @@ impl<'a> TpmSystem<'a> {
         macro_rules! jadd {
             ($r:expr, $c:expr, $v:expr) => {
                 if let Some(j) = jl.as_deref_mut() {
-                    j[$r * nl + $c] += $v;
+                    j[layout.at($r, $c)] += $v;
                 }
             };
         }
@@ -803,10 +857,9 @@ impl<'a> TpmSystem<'a> {
             }
         }
         // --- Pressure stabilisation of the equal-order u–p pair (option, own file) ---
-        let stab_outflow = super::stabilization::add_cell_terms(self, c, &p, &s, rl, jl);
+        let stab_outflow = super::stabilization::add_cell_terms(self, c, &p, &s, rl, jl, &layout);
         acc.rates[0].outflow += stab_outflow[0];
         acc.rates[1].outflow += stab_outflow[1];
-        let _ = nl;
         Ok(())
     }
 
@@ -887,9 +940,21 @@ impl<'a> TpmSystem<'a> {
         let target_offsets = &target_offsets[..];
         let want_j = jac.is_some();
         let n_cells = self.mesh.cells.len();
-        let batch = assembly_batch_cells(nl, want_j).min(n_cells.max(1));
+        // With the constant parts the cells compute flow rows and columns only: compact.
+        let layout = if constant_momentum {
+            LocalLayout::compact(bs, &jacobian_offsets)
+        } else {
+            LocalLayout::full(bs)
+        };
+        // The local offsets the scatter reads, in the layout's numbering.
+        let local_offsets: Vec<usize> = if constant_momentum {
+            (0..jacobian_offsets.len()).collect()
+        } else {
+            jacobian_offsets.clone()
+        };
+        let batch = assembly_batch_cells(nl, layout.len(), want_j).min(n_cells.max(1));
         // Length of one cell's Jacobian buffer (1 when unused: chunks must not be empty).
-        let nlj = if want_j { nl * nl } else { 1 };
+        let nlj = if want_j { layout.len() } else { 1 };
         let (mut rl_buf, mut jl_buf) = std::mem::take(&mut self.element_buffers);
         rl_buf.resize(batch * nl, 0.0);
         jl_buf.resize(batch * nlj, 0.0);
@@ -897,7 +962,6 @@ impl<'a> TpmSystem<'a> {
         let mut rates = [PhaseRates::default(); 2];
         let mut closure_calls = 0u64;
         let n_parts = rayon::current_num_threads().clamp(1, self.dofs.n_vertices.max(1));
-        let jacobian_offsets = &jacobian_offsets[..];
         // Relative permeabilities per vertex (two-phase only; empty: computed per face).
         let phases = &self.problem.physics.phases;
         let vertex_phases: Vec<[PhaseAtVertex; 2]> = match self.dofs.s {
@@ -908,6 +972,7 @@ impl<'a> TpmSystem<'a> {
             None => Vec::new(),
         };
         let pass = AssemblyPass {
+            layout,
             constant_momentum,
             vertex_phases: &vertex_phases,
         };
@@ -923,14 +988,8 @@ impl<'a> TpmSystem<'a> {
                     rl.iter_mut().for_each(|v| *v = 0.0);
                     *acc = CellAccumulator::default();
                     let jl = if want_j {
-                        // Only the rows the scatter reads (the momentum rows stay unwritten
-                        // when they come from the constant values).
-                        for a in 0..8 {
-                            for &ci in jacobian_offsets {
-                                let row = (a * bs + ci) * nl;
-                                jl[row..row + nl].iter_mut().for_each(|v| *v = 0.0);
-                            }
-                        }
+                        // Every entry of the layout is one the scatter reads.
+                        jl.iter_mut().for_each(|v| *v = 0.0);
                         Some(jl)
                     } else {
                         None
@@ -975,7 +1034,7 @@ impl<'a> TpmSystem<'a> {
                 cells,
                 slots,
                 bs,
-                (jacobian_offsets, target_offsets),
+                (layout.row / 8, &local_offsets, target_offsets),
                 &rl_buf[..m * nl],
                 want_j.then_some(&jl_buf[..m * nlj]),
                 r,
@@ -1046,10 +1105,11 @@ struct CellAccumulator {
     closure_calls: u64,
 }
 
-/// Cells per assembly batch: element buffers of about 4 MiB (cache-sized, bounded memory).
-/// The results do not depend on it (every entry is summed in cell order).
-fn assembly_batch_cells(nl: usize, want_j: bool) -> usize {
-    let per_cell_bytes = 8 * (nl + if want_j { nl * nl } else { 0 });
+/// Cells per assembly batch: element buffers (`nl` residual and `nlj` Jacobian entries per
+/// cell) of about 4 MiB (cache-sized, bounded memory). The results do not depend on it
+/// (every entry is summed in cell order).
+fn assembly_batch_cells(nl: usize, nlj: usize, want_j: bool) -> usize {
+    let per_cell_bytes = 8 * (nl + if want_j { nlj } else { 0 });
     ((4 << 20) / per_cell_bytes).clamp(64, 8192)
 }
 
@@ -1230,29 +1290,31 @@ struct ScatterTarget<'m> {
     block: usize,
 }
 
-/// Add the element residuals `rl` (nl per cell) and Jacobians `jl` (row-major nl², per cell)
+/// Add the element residuals `rl` (nl = 8 · `bs` per cell) and Jacobians `jl` (row-major,
+/// vertex blocks of `offsets.0` entries, per cell: the full or the compact [`LocalLayout`])
 /// of a batch of cells into `r` and `target`, in parallel over `n_parts` contiguous vertex
 /// ranges. A range owns the residual rows and the Jacobian columns (CSC: contiguous values)
 /// of its vertices and visits the cells in their order, so every entry receives its
 /// contributions in cell order whatever `n_parts` is. Only the Jacobian entries whose row and
-/// column offsets within their vertex blocks are both in the first list of `offsets` are
-/// added, at the offsets of the second list (the same offsets for the global Jacobian, their
-/// indices for the flow block).
+/// column offsets within their local vertex blocks are both in the list `offsets.1` are
+/// added, at the offsets of the list `offsets.2` (the same offsets for the global Jacobian,
+/// their indices for the flow block).
 #[allow(clippy::too_many_arguments)]
 fn scatter_batch(
     cells: &[[usize; 8]],
     slots: &[[[u32; 8]; 8]],
     bs: usize,
-    offsets: (&[usize], &[usize]),
+    offsets: (usize, &[usize], &[usize]),
     rl: &[f64],
     jl: Option<&[f64]>,
     r: &mut [f64],
     target: Option<ScatterTarget<'_>>,
     n_parts: usize,
 ) {
-    let (jacobian_offsets, target_offsets) = offsets;
+    let (lbs, jacobian_offsets, target_offsets) = offsets;
     debug_assert_eq!(jacobian_offsets.len(), target_offsets.len());
     let nl = 8 * bs;
+    let lnl = 8 * lbs;
     let n_vertices = r.len() / bs;
     let bounds: Vec<usize> = (0..=n_parts).map(|k| k * n_vertices / n_parts).collect();
     // Split the residual by vertex ranges.
@@ -1298,12 +1360,12 @@ fn scatter_batch(
                 let (Some(values), Some(jl)) = (v_part.as_deref_mut(), jl) else {
                     continue;
                 };
-                let jl = &jl[e * nl * nl..(e + 1) * nl * nl];
+                let jl = &jl[e * lnl * lnl..(e + 1) * lnl * lnl];
                 let cell_jacobian = CellJacobian {
                     cell,
                     slots: &slots[e],
                     jl,
-                    bs,
+                    bs: lbs,
                     col_ptr,
                     tbs,
                     offset: col_ptr[lo * tbs],
@@ -1327,6 +1389,7 @@ struct CellJacobian<'a> {
     slots: &'a [[u32; 8]; 8],
     /// Row-major (8·bs)².
     jl: &'a [f64],
+    /// Block of the local layout (the full vertex block, or the flow unknowns alone).
     bs: usize,
     col_ptr: &'a [usize],
     /// Block size of the target.
