@@ -1,5 +1,9 @@
 //! `vertebrox verify`: run verification cases and write their JSON reports.
 
+// The flag docs are clap help text, where placeholders are written in angle brackets
+// (`<case>`); rustdoc would read those as HTML tags.
+#![allow(rustdoc::invalid_html_tags)]
+
 use crate::error::{Error, Result};
 use crate::verification;
 use std::path::PathBuf;
