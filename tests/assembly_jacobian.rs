@@ -227,6 +227,15 @@ fn cached_and_recomputed_mechanics_assemble_the_same_system() {
             };
             let mut sys = TpmSystem::new(&mesh, &geom, &prob, options).unwrap();
             let kept = sys.distinct_mechanics_operators();
+            // The cached path's cells keep their flow rows and columns alone (compact local
+            // Jacobians: 8 vertices × 2 or 1 flow unknowns), the other path all 8 × block.
+            let flow = if two_phase { 2 } else { 1 };
+            let local = if cache_mechanics {
+                8 * flow
+            } else {
+                8 * (3 + flow)
+            };
+            assert_eq!(sys.local_jacobian_len(), local * local);
             if !cache_mechanics {
                 assert_eq!(kept, 0);
             } else if perturbed {

@@ -20,6 +20,7 @@ fn help(args: &[&str]) -> String {
 
 #[test]
 fn long_help_of_every_report_command_is_shown() {
+    let list = help(&["--help"]);
     // (subcommand, its summary line, a phrase only its long help has)
     for (cmd, summary, detail) in [
         ("run", "Run a scenario: a built-in name", "--resume DIR"),
@@ -55,7 +56,6 @@ fn long_help_of_every_report_command_is_shown() {
             short.starts_with(summary) && !short.contains(detail),
             "{cmd} -h:\n{short}"
         );
-        let list = help(&["--help"]);
         let line = list
             .lines()
             .find(|l| l.trim_start().starts_with(&format!("{cmd} ")))

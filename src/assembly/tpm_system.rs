@@ -545,6 +545,17 @@ impl<'a> TpmSystem<'a> {
         self.mechanics.distinct_len()
     }
 
+    /// Entries of one cell's Jacobian buffer in an assembly with Jacobian: the flow rows and
+    /// columns alone, (8 · flow unknowns)², where the constant momentum parts are kept
+    /// ([`LocalLayout`]), else (8 · block)².
+    pub fn local_jacobian_len(&self) -> usize {
+        let bs = self.dofs.block;
+        match (&self.constant_jacobian, self.dofs.u) {
+            (Some(_), Some(_)) => (8 * (bs - 3)).pow(2),
+            _ => (8 * bs).pow(2),
+        }
+    }
+
     /// True if unknown `dof` carries a Dirichlet condition.
     pub fn is_fixed(&self, dof: usize) -> bool {
         self.is_fixed[dof]

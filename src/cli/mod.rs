@@ -27,8 +27,9 @@ pub struct Cli {
     command: Command,
 }
 
-/// The subcommands. Those with a long help take it, and their one-line summary (the first
-/// paragraph), from the doc comment of their `Args`; a doc comment here would replace both.
+// The subcommands. Those with a long help take it, and their one-line summary (the first
+// paragraph), from the doc comment of their `Args`; a doc comment on a variant would replace
+// both (and one on the enum would be read as help text too).
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Effective (Darcy-scale) viscosity of a Carreau fluid against seepage velocity, as CSV.

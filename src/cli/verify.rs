@@ -1,7 +1,7 @@
 //! `vertebrox verify`: run verification cases and write their JSON reports.
 
-// The flag docs are clap help text, where placeholders are written in angle brackets
-// (`<case>`); rustdoc would read those as HTML tags.
+// The doc comment of `Args` is clap help text, where placeholders are written in angle
+// brackets (`<case>`); rustdoc would read those as HTML tags.
 #![allow(rustdoc::invalid_html_tags)]
 
 use crate::error::{Error, Result};
@@ -11,10 +11,12 @@ use std::path::PathBuf;
 /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
 ///
 /// Each case runs the real solver against a known answer (an exact or manufactured solution,
-/// or a committed reference run of FiPy or NGSolve) at several levels, checks its gates
-/// (observed convergence orders, error bounds, balances) and writes DIR/<case>.json; one line
-/// per case on standard output says pass or FAIL with its observed orders. `all` runs every
-/// case in turn.
+/// or a committed reference run of FiPy or NGSolve) at one or more levels, checks its gates
+/// (observed convergence orders, error bounds, balances) and writes DIR/<case>.json and its
+/// convergence table DIR/<case>.csv (the Buckley–Leverett cases also their saturation
+/// profiles, DIR/*-profile.csv), then regenerates DIR/README.md from all tables there. One
+/// line per case on standard output says pass or FAIL with its observed orders, followed by
+/// one indented line per failed gate. `all` runs every case in turn.
 ///
 /// The exit code is non-zero if any case fails its gate.
 ///

@@ -158,17 +158,26 @@ pub fn benchmark_state(sys: &TpmSystem<'_>) -> Vec<f64> {
 }
 
 /// Modelled memory traffic of one residual + Jacobian assembly \[bytes\], a lower bound of
-/// compulsory traffic: element buffers written and read once (2 · 8 B · cells · (nl² + nl),
-/// nl = 8 · block), global Jacobian values and residual read and written once
+/// compulsory traffic: element buffers written and read once (2 · 8 B · cells · (nlj + nl),
+/// nl = 8 · block, nlj = the entries of a cell's Jacobian buffer,
+/// [`TpmSystem::local_jacobian_len`]), global Jacobian values and residual read and written once
 /// (2 · 8 B · (nnz + dofs)), the cell's unknowns and old unknowns read (2 · 8 B · cells · nl),
 /// and the per-cell geometry read once: 12 face records (8 × 3 gradients, normal, area:
 /// 28 doubles) and, with mechanics, 8 quadrature points (weight, x, 8 shapes, 8 × 3
 /// gradients: 36 doubles).
-pub fn bytes_moved(cells: usize, block: usize, nnz: usize, dofs: usize, mechanics: bool) -> f64 {
+pub fn bytes_moved(
+    cells: usize,
+    block: usize,
+    local_jacobian_len: usize,
+    nnz: usize,
+    dofs: usize,
+    mechanics: bool,
+) -> f64 {
     let nl = (8 * block) as f64;
+    let nlj = local_jacobian_len as f64;
     let c = cells as f64;
     let geometry = 12.0 * 28.0 + if mechanics { 8.0 * 36.0 } else { 0.0 };
-    8.0 * (2.0 * c * (nl * nl + nl) + 2.0 * (nnz + dofs) as f64 + 2.0 * c * nl + c * geometry)
+    8.0 * (2.0 * c * (nlj + nl) + 2.0 * (nnz + dofs) as f64 + 2.0 * c * nl + c * geometry)
 }
 
 fn pool(threads: usize) -> Result<rayon::ThreadPool> {
@@ -235,7 +244,14 @@ pub fn measure(
             .zip(&j2.values)
             .all(|(a, b)| a.to_bits() == b.to_bits());
     let nnz = j1.values.len();
-    let bytes = bytes_moved(cells, sys.dofs.block, nnz, n, sys.dofs.u.is_some());
+    let bytes = bytes_moved(
+        cells,
+        sys.dofs.block,
+        sys.local_jacobian_len(),
+        nnz,
+        n,
+        sys.dofs.u.is_some(),
+    );
     drop(j2);
     let (mut lu_factor_s, mut lu_first_factor_s, mut lu_solve_s, mut lu_note) =
         (None, None, None, None);
