@@ -220,6 +220,15 @@ impl LocalLayout {
         LocalLayout { row: 8 * nf, ix }
     }
 
+    /// The layout of an assembly that uses the constant parts `constant` (compact over their
+    /// flow block's offsets) or computes every entry (`None`: full).
+    fn of(bs: usize, constant: Option<&ConstantJacobian>) -> Self {
+        match constant {
+            Some(c) => LocalLayout::compact(bs, c.flow.offsets()),
+            None => LocalLayout::full(bs),
+        }
+    }
+
     /// Buffer length of one cell.
     fn len(&self) -> usize {
         self.row * self.row
@@ -549,11 +558,7 @@ impl<'a> TpmSystem<'a> {
     /// columns alone, (8 · flow unknowns)², where the constant momentum parts are kept
     /// ([`LocalLayout`]), else (8 · block)².
     pub fn local_jacobian_len(&self) -> usize {
-        let bs = self.dofs.block;
-        match (&self.constant_jacobian, self.dofs.u) {
-            (Some(_), Some(_)) => (8 * (bs - 3)).pow(2),
-            _ => (8 * bs).pow(2),
-        }
+        LocalLayout::of(self.dofs.block, self.constant_jacobian.as_ref()).len()
     }
 
     /// True if unknown `dof` carries a Dirichlet condition.
@@ -952,11 +957,7 @@ impl<'a> TpmSystem<'a> {
         let want_j = jac.is_some();
         let n_cells = self.mesh.cells.len();
         // With the constant parts the cells compute flow rows and columns only: compact.
-        let layout = if constant_momentum {
-            LocalLayout::compact(bs, &jacobian_offsets)
-        } else {
-            LocalLayout::full(bs)
-        };
+        let layout = LocalLayout::of(bs, constant.as_ref());
         // The local offsets the scatter reads, in the layout's numbering.
         let local_offsets: Vec<usize> = if constant_momentum {
             (0..jacobian_offsets.len()).collect()
