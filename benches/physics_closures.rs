@@ -1,13 +1,16 @@
 //! Criterion benchmarks of the pointwise closures the coupled solver calls at every flux face
 //! in every Newton iteration: the capillary-bundle viscosity evaluation and the implicit flux
 //! closure, per model and regime (Carreau plateau, transition, power-law range), plus the
-//! Newtonian path. Set-up stays outside the timed closures.
+//! Newtonian path and the tabulated average-viscosity model of the default scenario (from the
+//! Newtonian start and from a guess 0.1 % off the root, as the assembly starts it from the
+//! last evaluation's flux). Set-up stays outside the timed closures.
 //!
 //! Needs `[[bench]] name = "physics_closures" harness = false` in Cargo.toml; run with
 //! `cargo bench --bench physics_closures`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::sync::Arc;
+use vertebrox::physics::average_viscosity::{AverageViscosity, AverageViscosityTable, Variant};
 use vertebrox::physics::brooks_corey::BrooksCorey;
 use vertebrox::physics::capillary_bundle::CapillaryBundle;
 use vertebrox::physics::carreau::Carreau;
@@ -61,6 +64,28 @@ fn bench_closure(c: &mut Criterion) {
                 b.iter(|| law.closure(black_box(&inp(g)), &params))
             });
         }
+    }
+    // The default scenario's cement model: average viscosity, variant A, r_char = 0.32 mm,
+    // tabulated for the cement (scenarios/foam-benchmark.toml).
+    let table = AverageViscosityTable::new(
+        AverageViscosity::new(0.32e-3, Variant::A).unwrap(),
+        &cement(),
+    )
+    .unwrap();
+    let law = FluidLaw::new(cement(), Some(Arc::new(table))).unwrap();
+    for (regime, g) in [("plateau", 1e3), ("transition", 1e6), ("power-law", 1e9)] {
+        let root = law.closure(&inp(g), &params).unwrap().darcy_flux_m_per_s;
+        c.bench_function(&format!("closure/average-viscosity-table/{regime}"), |b| {
+            b.iter(|| law.closure(black_box(&inp(g)), &params))
+        });
+        c.bench_function(
+            &format!("closure/average-viscosity-table/{regime}/guess"),
+            |b| {
+                b.iter(|| {
+                    law.closure_with_guess(black_box(&inp(g)), &params, black_box(root * 1.001))
+                })
+            },
+        );
     }
 }
 

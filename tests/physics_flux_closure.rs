@@ -505,7 +505,9 @@ proptest! {
     /// (2e-13 + rounding)/(1 + s). 1 + s is not bounded below by the cement's n = 0.3: the
     /// average viscosity of variant A falls faster than the power law, down to 1 + s = 0.226 at
     /// w ≈ 0.69 m/s (scanned on this table), which is why the bound is taken at the root. The
-    /// viscosity is evaluated at those fluxes by the same formula (1e-10).
+    /// viscosity and the shear rate are the table's at those fluxes (the log-space path takes
+    /// them from its last evaluation, the safeguarded one from `effective_viscosity`), so they
+    /// agree like the fluxes, times d ln/d ln w of order 1 (1e-10).
     ///
     /// The derivatives are compared as logarithmic derivatives L (d ln μ/d ln G, d ln μ/d ln k_r,
     /// d ln μ/d ln n^β), each ±s/(1 + s), so |ΔL| ≤ |Δs|/(1 + s)². Δs has two parts: the change
@@ -541,7 +543,7 @@ proptest! {
         let c = fast.closure(&inp, &p).unwrap();
         // The table's slope s at the root and its rate of change s' on either side of it.
         let ln_w = (a.darcy_flux_m_per_s / nb).ln();
-        let slope = |x: f64| table().ln_viscosity_at_ln_seepage(&f, x).map(|[_, s]| s);
+        let slope = |x: f64| table().ln_viscosity_at_ln_seepage(&f, x).map(|[_, s, _]| s);
         // The log-space evaluation applies at the root (inside the table), so `fast` took it.
         let s = slope(ln_w);
         prop_assert!(s.is_some(), "root w = {:e} m/s outside the table", ln_w.exp());
@@ -556,6 +558,8 @@ proptest! {
             prop_assert!(dlnq <= (2e-13 + 8.0 * u) / (1.0 + s),
                 "flux {} vs {} (1 + s = {})", out.darcy_flux_m_per_s, a.darcy_flux_m_per_s, 1.0 + s);
             prop_assert!(r(out.mu_pa_s, a.mu_pa_s) < 1e-10);
+            prop_assert!(r(out.shear_rate_per_s, a.shear_rate_per_s) < 1e-10,
+                "shear rate {} vs {}", out.shear_rate_per_s, a.shear_rate_per_s);
             // Each closure's logarithmic derivative, with its own viscosity.
             let to_log = |d: f64, v: f64, mu: f64| d * v / mu;
             let tol = (s_prime * dlnq + 2.0 * slope_rounding) / (1.0 + s).powi(2);

@@ -352,11 +352,10 @@ impl Upscaling for AverageViscosityTable {
     }
 
     /// The table in log space for variants A and B (μ depends on the seepage velocity alone).
-    fn ln_viscosity_at_ln_seepage(&self, fluid: &Carreau, ln_w: f64) -> Option<[f64; 2]> {
+    fn ln_viscosity_at_ln_seepage(&self, fluid: &Carreau, ln_w: f64) -> Option<[f64; 3]> {
         if *fluid != self.fluid || self.model.variant == Variant::C || !ln_w.is_finite() {
             return None;
         }
         self.interpolate(ln_w)
-            .map(|[ln_mu, slope, _]| [ln_mu, slope])
     }
 }

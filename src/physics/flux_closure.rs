@@ -242,14 +242,27 @@ impl FluidLaw {
         // below from its last iterate.
         let ln_nb = input.phase_fraction.ln();
         for it in 1..=LOG_SPACE_ITERATIONS.min(params.max_iterations) {
-            let Some([ln_mu, slope]) = model.ln_viscosity_at_ln_seepage(fluid, y - ln_nb) else {
+            let Some([ln_mu, slope, ln_g]) = model.ln_viscosity_at_ln_seepage(fluid, y - ln_nb)
+            else {
                 break;
             };
             let f = y + ln_mu - ln_target;
             if f.abs() <= 0.5 * params.rel_tol {
-                // |rel| = |e^F − 1| ≤ 1.01 |F| here; the exact test on the returned state.
+                // |rel| = |e^F − 1| ≤ 1.01 |F| here; the exact test on the returned state, with
+                // the viscosity and its derivative of this evaluation (the model's contract,
+                // `Upscaling::ln_viscosity_at_ln_seepage`): a second evaluation through
+                // `effective_viscosity` (a ln, a table look-up and a dynamic call) was a third
+                // of the closure's time on the rigid benchmark.
                 let q = y.exp();
-                let e = Self::eval(model, fluid, q, input);
+                let mu = ln_mu.exp();
+                let e = EffectiveViscosity {
+                    mu_pa_s: mu,
+                    shear_rate_per_s: ln_g.exp(),
+                    d_mu_d_velocity: mu * slope / (q / input.phase_fraction),
+                    d_mu_d_phase_fraction: 0.0,
+                    d_mu_d_kr: 0.0,
+                    d_mu_d_grad_p: 0.0,
+                };
                 let rel = q * e.mu_pa_s / target - 1.0;
                 if rel.abs() <= params.rel_tol {
                     return finish(self, input, q, &e, it);

@@ -53,13 +53,16 @@ pub trait Upscaling: Send + Sync + std::fmt::Debug {
     /// exactly the constant viscosity (derivatives zero) for a Newtonian `fluid`.
     fn effective_viscosity(&self, fluid: &Carreau, state: &PoreState) -> EffectiveViscosity;
 
-    /// [ln μ_eff, d ln μ_eff / d ln w] at ln w (w the seepage velocity \[m/s\]), for models whose
+    /// [ln μ_eff, d ln μ_eff / d ln w, ln γ̇] at ln w (w the seepage velocity \[m/s\], γ̇ the
+    /// shear rate of [`EffectiveViscosity::shear_rate_per_s`] \[1/s\]), for models whose
     /// viscosity depends on the state through w alone and evaluates in log space without
     /// transcendental functions (the tabulated average viscosity, variants A and B): the flux
-    /// closure then iterates on ln|q| with no exp or ln per iteration. None (the default):
-    /// not available for this model, fluid or w, and the closure uses
-    /// [`Self::effective_viscosity`].
-    fn ln_viscosity_at_ln_seepage(&self, fluid: &Carreau, ln_w: f64) -> Option<[f64; 2]> {
+    /// closure then iterates on ln|q| with no exp or ln per iteration, and takes the viscosity
+    /// at its root from the same evaluation (μ = e^(ln μ), ∂μ/∂w = μ (d ln μ/d ln w)/w, the
+    /// other partial derivatives zero), as [`Self::effective_viscosity`] must give it at
+    /// w = e^(ln w) up to the rounding of ln w. None (the default): not available for this
+    /// model, fluid or w, and the closure uses [`Self::effective_viscosity`].
+    fn ln_viscosity_at_ln_seepage(&self, fluid: &Carreau, ln_w: f64) -> Option<[f64; 3]> {
         let _ = (fluid, ln_w);
         None
     }
