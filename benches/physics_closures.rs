@@ -2,8 +2,9 @@
 //! in every Newton iteration: the capillary-bundle viscosity evaluation and the implicit flux
 //! closure, per model and regime (Carreau plateau, transition, power-law range), plus the
 //! Newtonian path and the tabulated average-viscosity model of the default scenario (from the
-//! Newtonian start and from a guess 0.1 % off the root, as the assembly starts it from the
-//! last evaluation's flux). Set-up stays outside the timed closures.
+//! Newtonian start, as the assembly calls it, and from a guess 0.1 % off the root, as a caller
+//! holding the previous iterate's flux would; on the plateau, |∇p| = 1e3 Pa/m, the root lies
+//! below the table's range and the exact model runs). Set-up stays outside the timed closures.
 //!
 //! Needs `[[bench]] name = "physics_closures" harness = false` in Cargo.toml; run with
 //! `cargo bench --bench physics_closures`.

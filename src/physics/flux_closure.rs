@@ -248,11 +248,11 @@ impl FluidLaw {
             };
             let f = y + ln_mu - ln_target;
             if f.abs() <= 0.5 * params.rel_tol {
-                // |rel| = |e^F − 1| ≤ 1.01 |F| here; the exact test on the returned state, with
-                // the viscosity and its derivative of this evaluation (the model's contract,
-                // `Upscaling::ln_viscosity_at_ln_seepage`): a second evaluation through
-                // `effective_viscosity` (a ln, a table look-up and a dynamic call) was a third
-                // of the closure's time on the rigid benchmark.
+                // |rel| = |e^F − 1| ≤ 1.01 |F| here; the linear-space test of the returned
+                // state, with the viscosity and its derivative of this evaluation (the model's
+                // contract, `Upscaling::ln_viscosity_at_ln_seepage`): a second evaluation
+                // through `effective_viscosity` (a ln, a table look-up and a dynamic call) took
+                // the default cement's closure from 172 to 221 ns per call.
                 let q = y.exp();
                 let mu = ln_mu.exp();
                 let e = EffectiveViscosity {

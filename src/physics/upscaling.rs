@@ -60,7 +60,8 @@ pub trait Upscaling: Send + Sync + std::fmt::Debug {
     /// closure then iterates on ln|q| with no exp or ln per iteration, and takes the viscosity
     /// at its root from the same evaluation (μ = e^(ln μ), ∂μ/∂w = μ (d ln μ/d ln w)/w, the
     /// other partial derivatives zero), as [`Self::effective_viscosity`] must give it at
-    /// w = e^(ln w) up to the rounding of ln w. None (the default): not available for this
+    /// w = e^(ln w) up to the rounding of ln w (which may put w just outside the range where
+    /// `effective_viscosity` uses the same table). None (the default): not available for this
     /// model, fluid or w, and the closure uses [`Self::effective_viscosity`].
     fn ln_viscosity_at_ln_seepage(&self, fluid: &Carreau, ln_w: f64) -> Option<[f64; 3]> {
         let _ = (fluid, ln_w);
