@@ -165,6 +165,12 @@ impl Cpr {
         })
     }
 
+    /// Unknowns of the pressure system A_pp (one per vertex), the size of the exact pressure
+    /// stage's LU.
+    pub fn pressure_unknowns(&self) -> usize {
+        self.nv
+    }
+
     /// The pressure stage in use.
     pub fn pressure_stage(&self) -> PressureStage {
         self.stage

@@ -187,6 +187,36 @@ pub struct NewtonParams {
     /// iterations, Hirasaki–Pope 522 → 530 and 4680 → 3473, their forces unchanged to 1e-15.
     /// Irrelevant where CPR is exact (one GMRES iteration: the Buckley–Leverett column).
     pub flow_krylov_forcing_max: f64,
+    /// Largest system (unknowns) on which a preconditioned strategy may fall back to a direct
+    /// sparse LU when its GMRES fails: CPR's exact pressure stage counts the pressure unknowns
+    /// (one per vertex), the monolithic LU all of them, the lagged LU (one fluid) its whole
+    /// system. Above it, CPR's failed GMRES is retried once with a longer budget
+    /// ([`EXTENDED_KRYLOV_ITERATIONS`] iterations and restart) on the same preconditioner
+    /// instead of its exact pressure stage, and a solve that still fails (or a failed
+    /// mechanics/flow GMRES after its refactorizations) is a Newton failure, which the time
+    /// stepper answers with a shorter step; the run ends with an error naming this key if that
+    /// does not help. An
+    /// explicit `linear_solver = direct` is not limited. Default 50 000: the monolithic LU of
+    /// the rigid cylinder at level 1 (43 970 unknowns) peaked at 6.7 GiB and took 31–48 s to
+    /// factorize; extrapolated, 24 GiB is reached at about 1.1e5 unknowns (the performance
+    /// report's fit), and a rigid level-2 run (339 586 unknowns), whose GMRES failed during
+    /// its first step, was killed by the kernel's out-of-memory killer at 24 GB after
+    /// 8 minutes instead of cutting its step.
+    pub direct_max_unknowns: usize,
+}
+
+/// GMRES iterations (and restart length) of the retry that replaces a direct fallback above
+/// [`NewtonParams::direct_max_unknowns`].
+pub const EXTENDED_KRYLOV_ITERATIONS: usize = 300;
+
+/// The GMRES parameters of the retry that replaces a direct fallback (see
+/// [`NewtonParams::direct_max_unknowns`]).
+fn extended_krylov_params(params: &GmresParams) -> GmresParams {
+    GmresParams {
+        restart: params.restart.max(EXTENDED_KRYLOV_ITERATIONS),
+        max_iterations: params.max_iterations.max(EXTENDED_KRYLOV_ITERATIONS),
+        ..*params
+    }
 }
 
 /// How Newton solves its linear systems.
@@ -219,6 +249,7 @@ impl Default for NewtonParams {
             krylov_rel_tol: 1e-7,
             krylov_forcing_max: 1e-4,
             flow_krylov_forcing_max: 1e-5,
+            direct_max_unknowns: 50_000,
         }
     }
 }
@@ -249,6 +280,9 @@ pub struct NewtonInfo {
     pub krylov_iterations: u32,
     /// Returns to the start of unsuccessful watchdog steps.
     pub watchdog_returns: u32,
+    /// Linear solves retried with the extended GMRES budget instead of a direct fallback
+    /// above [`NewtonParams::direct_max_unknowns`].
+    pub extended_krylov_solves: u32,
 }
 
 impl NewtonInfo {
@@ -263,6 +297,7 @@ impl NewtonInfo {
         self.factorizations += other.factorizations;
         self.krylov_iterations += other.krylov_iterations;
         self.watchdog_returns += other.watchdog_returns;
+        self.extended_krylov_solves += other.extended_krylov_solves;
     }
 }
 
@@ -564,10 +599,11 @@ impl Newton {
         if self.cpr.is_some() {
             return self.cpr_solve(rhs, dy, forcing, info);
         }
-        if self.params.linear_solver == LinearSolverChoice::Direct
-            || self.lu_row_scale.is_empty()
-            || self.refactor_next
-        {
+        if self.params.linear_solver == LinearSolverChoice::Direct {
+            return self.direct_solve(rhs, dy, info);
+        }
+        if self.lu_row_scale.is_empty() || self.refactor_next {
+            self.direct_allowed(n, "the lagged LU of the whole system")?;
             return self.direct_solve(rhs, dy, info);
         }
         // GMRES on D_r J D_x, preconditioned by the last factorization of D_r' J' D_x:
@@ -595,8 +631,28 @@ impl Newton {
                 self.record_krylov(g, info);
                 Ok(())
             }
-            Err(_) => self.direct_solve(rhs, dy, info),
+            Err(_) => {
+                self.direct_allowed(n, "the lagged LU of the whole system")?;
+                self.direct_solve(rhs, dy, info)
+            }
         }
+    }
+
+    /// An error unless a direct factorization of `unknowns` unknowns (`what`) is within
+    /// [`NewtonParams::direct_max_unknowns`].
+    fn direct_allowed(&self, unknowns: usize, what: &str) -> Result<()> {
+        if unknowns <= self.params.direct_max_unknowns {
+            return Ok(());
+        }
+        Err(Error::numerical(
+            "linear solver",
+            format!(
+                "{what} would factorize {unknowns} unknowns, above newton.direct_max_unknowns = {} \
+                 (the memory of a sparse LU grows much faster than the system; raise the key \
+                 only with the memory for it)",
+                self.params.direct_max_unknowns
+            ),
+        ))
     }
 
     /// GMRES parameters of the preconditioned strategies: restart and limit at three times
@@ -671,6 +727,8 @@ impl Newton {
         params.rel_tol = params.rel_tol.max(forcing);
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
         jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
+        let cap = self.params.direct_max_unknowns;
+        let mut extended = false;
         for attempt in 0..2 {
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
             if attempt == 1 {
@@ -681,17 +739,26 @@ impl Newton {
                 // GMRES failed with the ILU(0) pressure stage (for instance a long, thin
                 // domain numbered across its length, where ILU(0) of the pressure Laplacian
                 // drops much fill): use the exact pressure stage from now on, before the
-                // monolithic LU.
+                // monolithic LU, where its LU fits; else a longer GMRES on the same
+                // preconditioner.
                 if cpr.pressure_stage() == PressureStage::Direct {
                     break;
                 }
-                cpr.set_pressure_stage(PressureStage::Direct);
+                if cpr.pressure_unknowns() <= cap {
+                    cpr.set_pressure_stage(PressureStage::Direct);
+                } else {
+                    extended = true;
+                    params = extended_krylov_params(&params);
+                    info.extended_krylov_solves += 1;
+                }
             }
             let jac_blocks = self.jac_blocks.as_ref().expect("block rows with CPR");
-            if cpr.factor(jac_blocks, &self.row_scale).is_err() {
-                break;
+            if !extended {
+                if cpr.factor(jac_blocks, &self.row_scale).is_err() {
+                    break;
+                }
+                info.factorizations += 1;
             }
-            info.factorizations += 1;
             let cpr = self.cpr.as_ref().expect("CPR preconditioner");
             let result = gmres(
                 rhs.len(),
@@ -706,6 +773,10 @@ impl Newton {
                 return Ok(());
             }
         }
+        self.direct_allowed(
+            rhs.len(),
+            "GMRES with CPR did not converge, and the monolithic LU fallback",
+        )?;
         // `self.jac` is still unscaled on this path (see `solve`).
         self.scale_jacobian();
         self.monolithic_solve(rhs, dy, info)
@@ -808,7 +879,11 @@ impl Newton {
                 return Ok(());
             }
         }
-        // Last resort: the monolithic factorization, of the scaled matrix.
+        // Last resort: the monolithic factorization, of the scaled matrix, where it fits.
+        self.direct_allowed(
+            n,
+            "GMRES with the mechanics/flow preconditioner did not converge, and the monolithic LU fallback",
+        )?;
         self.scale_jacobian();
         self.monolithic_solve(rhs, dy, info)
     }

@@ -1,0 +1,90 @@
+//! The direct fallbacks of the preconditioned linear strategies stay within
+//! `newton.direct_max_unknowns` (`NewtonParams::direct_max_unknowns`): above it a failed
+//! CPR-GMRES is retried with a longer budget on the same preconditioner instead of the exact
+//! pressure stage, and a solve that still fails is a clear Newton error, never a sparse LU
+//! that outgrows the machine (a rigid level-2 cylinder run was killed by the out-of-memory
+//! killer at 24 GB that way).
+//!
+//! The system: the default scenario with a rigid skeleton (cylinder level 0, 5890 unknowns),
+//! its first implicit Euler step from rest (dt = 0.01 s, as the scenario starts). A GMRES
+//! budget of 3 iterations (`refactor_krylov_iterations = 1`) makes the normal attempt fail,
+//! so the fallback path runs.
+
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
+use vertebrox::scenario::{build::build, load::load};
+use vertebrox::solver::newton::{Newton, NewtonError, NewtonInfo, NewtonParams, NonlinearSystem};
+
+/// Solve the first step with `params`: the state, what Newton did and the variable scales,
+/// or the Newton error.
+fn first_step(params: NewtonParams) -> Result<(Vec<f64>, NewtonInfo, Vec<f64>), NewtonError> {
+    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()])
+        .unwrap()
+        .scenario;
+    let b = build(&sc, None).unwrap();
+    let mut sys =
+        TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+    let dt = 1e-2;
+    sys.x_old = sys.initial_state();
+    sys.dt_s = dt;
+    sys.time_s = dt;
+    let mut x = sys.initial_state();
+    sys.impose_dirichlet(&mut x, dt);
+    let mut newton = Newton::new(&sys, params);
+    let info = newton.solve(&mut sys, &mut x)?;
+    Ok((x, info, sys.variable_scale()))
+}
+
+#[test]
+fn above_the_cap_a_failed_gmres_is_retried_instead_of_factorized() {
+    let reference = NewtonParams::default();
+    let (x_ref, _, scale) = first_step(reference).unwrap();
+    // A 3-iteration budget fails. Within the cap (the default, 50 000 against 2945 pressure
+    // unknowns) CPR switches to its exact pressure stage and needs no longer GMRES; with no
+    // direct fallback allowed only the longer GMRES can have produced the directions (a
+    // monolithic LU would be an error here).
+    let short = NewtonParams {
+        refactor_krylov_iterations: 1,
+        ..reference
+    };
+    let (_, within, _) = first_step(short).unwrap();
+    assert_eq!(
+        within.extended_krylov_solves, 0,
+        "within the cap: {within:?}"
+    );
+    let (x, info, _) = first_step(NewtonParams {
+        direct_max_unknowns: 0,
+        ..short
+    })
+    .unwrap();
+    assert!(info.extended_krylov_solves > 0, "above the cap: {info:?}");
+    // Both states solve the same step to the same Newton tolerances (scaled residual 1e-10,
+    // update 1e-8 of the variable scales): they agree to the update tolerance, with a factor
+    // 100 for the conditioning between the last update and the error of the state.
+    // Unknowns per vertex: pressure, then saturation.
+    let mut worst = [0.0f64; 2];
+    for (i, ((a, b), s)) in x.iter().zip(&x_ref).zip(&scale).enumerate() {
+        worst[i % 2] = worst[i % 2].max((a - b).abs() / s);
+    }
+    assert!(
+        worst[0] < 1e-6 && worst[1] < 1e-6,
+        "pressure / saturation differ by {worst:?} (scaled)"
+    );
+}
+
+#[test]
+fn a_solve_that_still_fails_is_a_newton_error_naming_the_key() {
+    // A relative GMRES tolerance no solve can reach: the longer budget fails as well.
+    let err = first_step(NewtonParams {
+        refactor_krylov_iterations: 1,
+        krylov_rel_tol: 1e-300,
+        flow_krylov_forcing_max: 0.0,
+        direct_max_unknowns: 0,
+        ..NewtonParams::default()
+    })
+    .unwrap_err();
+    let message = err.to_string();
+    assert!(
+        message.contains("newton.direct_max_unknowns = 0") && message.contains("5890 unknowns"),
+        "{message}"
+    );
+}
