@@ -47,6 +47,16 @@ fn above_the_cap_a_failed_gmres_is_retried_instead_of_factorized() {
         ..reference
     };
     let (_, within, _) = first_step(short).unwrap();
+    // The failures happened (a second CPR set-up, with the exact stage, in some iterations),
+    // and no longer GMRES was needed.
+    assert!(
+        within.factorizations > within.iterations,
+        "within the cap: {within:?}"
+    );
+    assert_eq!(
+        within.extended_krylov_solves, 0,
+        "within the cap: {within:?}"
+    );
     assert_eq!(
         within.extended_krylov_solves, 0,
         "within the cap: {within:?}"

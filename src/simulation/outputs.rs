@@ -198,6 +198,9 @@ pub struct SolverWork {
     pub assembly_wall_seconds: f64,
     /// Wall time in linear solves (factorizations, preconditioners, GMRES) \[s\].
     pub linear_solver_wall_seconds: f64,
+    /// Linear solves retried with the longer GMRES budget instead of a direct fallback above
+    /// `newton.direct_max_unknowns` (`NewtonInfo::extended_krylov_solves`).
+    pub extended_krylov_solves: u64,
 }
 
 impl SolverWork {
@@ -209,6 +212,8 @@ impl SolverWork {
             line_search_backtracks: self.line_search_backtracks + u64::from(n.backtracks),
             assembly_wall_seconds: self.assembly_wall_seconds + n.assembly_seconds,
             linear_solver_wall_seconds: self.linear_solver_wall_seconds + n.linear_solver_seconds,
+            extended_krylov_solves: self.extended_krylov_solves
+                + u64::from(n.extended_krylov_solves),
         }
     }
 }

@@ -189,14 +189,19 @@ pub struct NewtonParams {
     pub flow_krylov_forcing_max: f64,
     /// Largest system (unknowns) on which a preconditioned strategy may fall back to a direct
     /// sparse LU when its GMRES fails: CPR's exact pressure stage counts the pressure unknowns
-    /// (one per vertex), the monolithic LU all of them, the lagged LU (one fluid) its whole
-    /// system. Above it, CPR's failed GMRES is retried once with a longer budget
-    /// ([`EXTENDED_KRYLOV_ITERATIONS`] iterations and restart) on the same preconditioner
-    /// instead of its exact pressure stage, and a solve that still fails (or a failed
-    /// mechanics/flow GMRES after its refactorizations) is a Newton failure, which the time
-    /// stepper answers with a shorter step; the run ends with an error naming this key if that
-    /// does not help. An
-    /// explicit `linear_solver = direct` is not limited. Default 50 000: the monolithic LU of
+    /// (one per vertex), the monolithic LU after a failed CPR or mechanics/flow GMRES all of
+    /// them. Above it CPR's failed GMRES is retried with a longer budget
+    /// ([`EXTENDED_KRYLOV_ITERATIONS`] iterations, restarted every
+    /// [`EXTENDED_KRYLOV_RESTART`]) on the same preconditioner (instead of the exact pressure
+    /// stage, or after it where only the monolithic LU is too large), and a solve that still
+    /// fails, or a failed mechanics/flow GMRES after its refactorizations, is a Newton
+    /// failure, which the time stepper answers with a shorter step; the run ends with an error
+    /// naming this key if that does not help. 0: no direct fallback at all. Not limited: an
+    /// explicit `linear_solver = direct` or `lagged-lu`, and an LU that is a strategy's own
+    /// preconditioner rather than a fallback (one fluid and a rigid skeleton: the lagged LU of
+    /// the whole system; one fluid in a coupled run: the flow block's LU). The exact pressure
+    /// stage within the cap may still be slow (rigid cylinder level 1, 21 985 pressure
+    /// unknowns: a run with it did not finish in 300 s). Default 50 000: the monolithic LU of
     /// the rigid cylinder at level 1 (43 970 unknowns) peaked at 6.7 GiB and took 31–48 s to
     /// factorize; extrapolated, 24 GiB is reached at about 1.1e5 unknowns (the performance
     /// report's fit), and a rigid level-2 run (339 586 unknowns), whose GMRES failed during
@@ -205,15 +210,19 @@ pub struct NewtonParams {
     pub direct_max_unknowns: usize,
 }
 
-/// GMRES iterations (and restart length) of the retry that replaces a direct fallback above
+/// GMRES iterations of the retry that replaces a direct fallback above
 /// [`NewtonParams::direct_max_unknowns`].
 pub const EXTENDED_KRYLOV_ITERATIONS: usize = 300;
+
+/// Restart length of that retry: its Krylov and preconditioned vectors take 2 × 60 vectors of
+/// the system (0.3 GB at the rigid level-2 cylinder's 339 586 unknowns, 2.6 GB at level 3).
+pub const EXTENDED_KRYLOV_RESTART: usize = 60;
 
 /// The GMRES parameters of the retry that replaces a direct fallback (see
 /// [`NewtonParams::direct_max_unknowns`]).
 fn extended_krylov_params(params: &GmresParams) -> GmresParams {
     GmresParams {
-        restart: params.restart.max(EXTENDED_KRYLOV_ITERATIONS),
+        restart: params.restart.max(EXTENDED_KRYLOV_RESTART),
         max_iterations: params.max_iterations.max(EXTENDED_KRYLOV_ITERATIONS),
         ..*params
     }
@@ -599,11 +608,10 @@ impl Newton {
         if self.cpr.is_some() {
             return self.cpr_solve(rhs, dy, forcing, info);
         }
-        if self.params.linear_solver == LinearSolverChoice::Direct {
-            return self.direct_solve(rhs, dy, info);
-        }
-        if self.lu_row_scale.is_empty() || self.refactor_next {
-            self.direct_allowed(n, "the lagged LU of the whole system")?;
+        if self.params.linear_solver == LinearSolverChoice::Direct
+            || self.lu_row_scale.is_empty()
+            || self.refactor_next
+        {
             return self.direct_solve(rhs, dy, info);
         }
         // GMRES on D_r J D_x, preconditioned by the last factorization of D_r' J' D_x:
@@ -631,10 +639,7 @@ impl Newton {
                 self.record_krylov(g, info);
                 Ok(())
             }
-            Err(_) => {
-                self.direct_allowed(n, "the lagged LU of the whole system")?;
-                self.direct_solve(rhs, dy, info)
-            }
+            Err(_) => self.direct_solve(rhs, dy, info),
         }
     }
 
@@ -729,8 +734,18 @@ impl Newton {
         jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
         let cap = self.params.direct_max_unknowns;
         let mut extended = false;
-        for attempt in 0..2 {
+        for attempt in 0..3 {
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
+            if attempt == 2 {
+                // The exact pressure stage failed too: a longer GMRES on that preconditioner
+                // instead of the monolithic LU where that is above the cap.
+                if extended || rhs.len() <= cap {
+                    break;
+                }
+                extended = true;
+                params = extended_krylov_params(&params);
+                info.extended_krylov_solves += 1;
+            }
             if attempt == 1 {
                 // An exact block ILU(0) has no pressure stage to change: straight to the LU.
                 if cpr.is_exact() {
@@ -742,7 +757,8 @@ impl Newton {
                 // monolithic LU, where its LU fits; else a longer GMRES on the same
                 // preconditioner.
                 if cpr.pressure_stage() == PressureStage::Direct {
-                    break;
+                    // Nothing to switch to (the stage was kept from an earlier failure).
+                    continue;
                 }
                 if cpr.pressure_unknowns() <= cap {
                     cpr.set_pressure_stage(PressureStage::Direct);
