@@ -11,16 +11,14 @@
 //! so the fallback path runs.
 
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
-use vertebrox::scenario::{build::build, load::load};
 use vertebrox::solver::newton::{Newton, NewtonError, NewtonInfo, NewtonParams, NonlinearSystem};
+
+mod common;
 
 /// Solve the first step with `params`: the state, what Newton did and the variable scales,
 /// or the Newton error.
 fn first_step(params: NewtonParams) -> Result<(Vec<f64>, NewtonInfo, Vec<f64>), NewtonError> {
-    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()])
-        .unwrap()
-        .scenario;
-    let b = build(&sc, None).unwrap();
+    let b = common::built_benchmark(&["mechanics=rigid"]);
     let mut sys =
         TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
     let dt = 1e-2;

@@ -14,7 +14,6 @@
 //!   discretization, ~1e-4 at these steps, and is checked first).
 
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
-use vertebrox::scenario::{build::build, load::load};
 use vertebrox::solver::cpr::Cpr;
 use vertebrox::solver::gmres::{gmres, GmresParams};
 use vertebrox::solver::newton::NonlinearSystem;
@@ -24,10 +23,7 @@ mod common;
 
 #[test]
 fn cpr_gmres_matches_lu_on_a_benchmark_jacobian() {
-    let sc = load("foam-benchmark", &["mechanics=rigid".to_string()])
-        .unwrap()
-        .scenario;
-    let b = build(&sc, None).unwrap();
+    let b = common::built_benchmark(&["mechanics=rigid"]);
     let mut sys =
         TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
     let mut x = sys.initial_state();

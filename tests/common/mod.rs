@@ -171,6 +171,16 @@ pub const SHORT_RUN: &[&str] = &[
     "time.growth=1.0",
 ];
 
+/// The built-in lab benchmark (`foam-benchmark`) with the `overrides`, built (mesh, geometry,
+/// problem), for tests that assemble or solve its systems directly.
+pub fn built_benchmark(overrides: &[&str]) -> vertebrox::scenario::build::BuiltScenario {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let sc = vertebrox::scenario::load::load("foam-benchmark", &o)
+        .unwrap()
+        .scenario;
+    vertebrox::scenario::build::build(&sc, None).unwrap()
+}
+
 /// Run the built-in lab benchmark (`foam-benchmark`) quietly with field output off, the
 /// `settings` (e.g. a shortened injection and fixed steps) and then the `overrides`, in a
 /// temporary folder named after `tag` (removed afterwards).
