@@ -718,7 +718,9 @@ impl Newton {
     /// 800 cells, where block ILU(0) is the exact LU in the column's station order, from
     /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
     /// the CPR switches to its exact pressure stage for good (unless its block ILU(0) is exact
-    /// and it has no pressure stage); the monolithic LU is the last resort.
+    /// and it has no pressure stage); the monolithic LU is the last resort. Both direct steps
+    /// only within [`NewtonParams::direct_max_unknowns`]; where the monolithic LU is above it,
+    /// a longer GMRES on the last preconditioner instead.
     fn cpr_solve(
         &mut self,
         rhs: &[f64],
@@ -733,43 +735,12 @@ impl Newton {
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
         jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
         let cap = self.params.direct_max_unknowns;
+        let mut refactor = true;
         let mut extended = false;
-        for attempt in 0..3 {
+        loop {
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
-            if attempt == 2 {
-                // The exact pressure stage failed too: a longer GMRES on that preconditioner
-                // instead of the monolithic LU where that is above the cap.
-                if extended || rhs.len() <= cap {
-                    break;
-                }
-                extended = true;
-                params = extended_krylov_params(&params);
-                info.extended_krylov_solves += 1;
-            }
-            if attempt == 1 {
-                // An exact block ILU(0) has no pressure stage to change: straight to the LU.
-                if cpr.is_exact() {
-                    break;
-                }
-                // GMRES failed with the ILU(0) pressure stage (for instance a long, thin
-                // domain numbered across its length, where ILU(0) of the pressure Laplacian
-                // drops much fill): use the exact pressure stage from now on, before the
-                // monolithic LU, where its LU fits; else a longer GMRES on the same
-                // preconditioner.
-                if cpr.pressure_stage() == PressureStage::Direct {
-                    // Nothing to switch to (the stage was kept from an earlier failure).
-                    continue;
-                }
-                if cpr.pressure_unknowns() <= cap {
-                    cpr.set_pressure_stage(PressureStage::Direct);
-                } else {
-                    extended = true;
-                    params = extended_krylov_params(&params);
-                    info.extended_krylov_solves += 1;
-                }
-            }
             let jac_blocks = self.jac_blocks.as_ref().expect("block rows with CPR");
-            if !extended {
+            if refactor {
                 if cpr.factor(jac_blocks, &self.row_scale).is_err() {
                     break;
                 }
@@ -788,6 +759,30 @@ impl Newton {
                 info.krylov_iterations += g.iterations as u32;
                 return Ok(());
             }
+            // GMRES failed. With the ILU(0) pressure stage (for instance a long, thin domain
+            // numbered across its length, where ILU(0) of the pressure Laplacian drops much
+            // fill) the exact pressure stage from now on, where its LU fits; an exact block
+            // ILU(0) has no pressure stage to change. Then the monolithic LU where it fits,
+            // else, once, a longer GMRES on the preconditioner as it is.
+            let cpr = self.cpr.as_mut().expect("CPR preconditioner");
+            if extended {
+                break;
+            }
+            if !cpr.is_exact()
+                && cpr.pressure_stage() == PressureStage::Ilu0
+                && cpr.pressure_unknowns() <= cap
+            {
+                cpr.set_pressure_stage(PressureStage::Direct);
+                refactor = true;
+                continue;
+            }
+            if cpr.is_exact() || rhs.len() <= cap {
+                break;
+            }
+            extended = true;
+            refactor = false;
+            params = extended_krylov_params(&params);
+            info.extended_krylov_solves += 1;
         }
         self.direct_allowed(
             rhs.len(),
