@@ -8,7 +8,8 @@
 //!   worst; 1e-6 is asserted.
 //! - Whole shortened runs (0.02 ml at 0.4 ml/s, five fixed steps of 0.01 s) with `direct`,
 //!   `lagged-lu` and `cpr` (rigid), `lagged-lu` and `cpr` (coupled; the monolithic LU of the
-//!   coupled system takes minutes): Newton converges every step to a scaled residual ≤ 1e-10
+//!   coupled system takes minutes), each with two fluids and with one (where `cpr` is GMRES
+//!   with ILU(0) of the pressure equation, also with every direct fallback forbidden): Newton converges every step to a scaled residual ≤ 1e-10
 //!   whatever the linear solver, so the injection forces agree to ~1e-9 relative; 1e-8 is
 //!   asserted, on the same step sequence (a rejected step would change the time
 //!   discretization, ~1e-4 at these steps, and is checked first).
@@ -98,33 +99,70 @@ fn short_run(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::S
 
 #[test]
 fn every_linear_solver_gives_the_same_force() {
-    for (mech, reference, others) in [
-        ("rigid", "direct", &["lagged-lu", "cpr"][..]),
-        ("coupled", "lagged-lu", &["cpr"][..]),
+    // (mechanics, phases, the reference strategy, the others). With one fluid `cpr` is GMRES
+    // preconditioned by ILU(0) of the pressure equation (CPR's pressure stage alone); its
+    // run is repeated with `newton.direct_max_unknowns = 0`, where any direct fallback would
+    // be an error, so its directions are GMRES ones.
+    let no_fallback = "cpr, newton.direct_max_unknowns=0";
+    for (mech, phases, reference, others) in [
+        ("rigid", "two-phase", "direct", &["lagged-lu", "cpr"][..]),
+        ("coupled", "two-phase", "lagged-lu", &["cpr"][..]),
+        (
+            "rigid",
+            "single-phase",
+            "direct",
+            &["lagged-lu", "cpr", no_fallback][..],
+        ),
+        (
+            "coupled",
+            "single-phase",
+            "lagged-lu",
+            &["cpr", no_fallback][..],
+        ),
     ] {
         let m = format!("mechanics={mech}");
+        let ph = format!("phases={phases}");
         let with = |choice: &str| {
-            short_run(
-                &[&m, &format!("newton.linear_solver=\"{choice}\"")],
-                &format!("{mech}-{choice}"),
-            )
+            let (solver, extra) = choice.split_once(", ").unwrap_or((choice, ""));
+            let solver = format!("newton.linear_solver=\"{solver}\"");
+            let mut o = vec![m.as_str(), ph.as_str(), solver.as_str()];
+            if !extra.is_empty() {
+                o.push(extra);
+            }
+            let tag = format!("{mech}-{phases}-{choice}").replace([' ', ',', '='], "-");
+            short_run(&o, &tag)
         };
         let base = with(reference);
-        assert_eq!(base.rejected_steps, 0, "{mech} {reference}");
+        assert_eq!(base.rejected_steps, 0, "{mech} {phases} {reference}");
+        assert!(
+            base.solver_work.flow_lu_factorizations > 0,
+            "{mech} {phases} {reference}"
+        );
         for &choice in others {
             let s = with(choice);
-            assert_eq!(s.time_steps, base.time_steps, "{mech} {choice}: same steps");
-            assert_eq!(s.rejected_steps, 0, "{mech} {choice}");
+            let what = format!("{mech} {phases} {choice}");
+            assert_eq!(s.time_steps, base.time_steps, "{what}: same steps");
+            assert_eq!(s.rejected_steps, 0, "{what}");
             let rel = (s.final_injection_force_n - base.final_injection_force_n).abs()
                 / base.final_injection_force_n;
             eprintln!(
-                "{mech} {choice}: force {} N vs {reference} {} N (rel {rel:.2e}); wall {:.2} s vs {:.2} s",
+                "{what}: force {} N vs {reference} {} N (rel {rel:.2e}); GMRES {}; wall {:.2} s vs {:.2} s",
                 s.final_injection_force_n,
                 base.final_injection_force_n,
+                s.solver_work.krylov_iterations,
                 s.wall_seconds,
                 base.wall_seconds
             );
-            assert!(rel <= 1e-8, "{mech} {choice}: rel {rel:.2e}");
+            assert!(rel <= 1e-8, "{what}: rel {rel:.2e}");
+            // `cpr` on these short runs never needs a direct fallback: every flow solve is
+            // GMRES, no sparse LU holds a flow unknown; the LU strategies factorize.
+            let lus = s.solver_work.flow_lu_factorizations;
+            if choice.starts_with("cpr") {
+                assert_eq!(lus, 0, "{what}: sparse LUs of flow unknowns");
+                assert!(s.solver_work.krylov_iterations > 0, "{what}: GMRES ran");
+            } else {
+                assert!(lus > 0, "{what}: sparse LUs of flow unknowns");
+            }
         }
     }
 }

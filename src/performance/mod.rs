@@ -78,7 +78,9 @@ impl Plan {
                 buckley_leverett_cfls: vec![0.25, 0.5, 1.0, 2.0, 4.0],
                 cylinder_levels: vec![0, 1, 2, 3],
                 lu_max_dofs: 50_000,
-                newton_max_dofs: 120_000,
+                // Rigid level 2 (339 586 unknowns, about 90 s and 2.2 GiB since the direct
+                // fallbacks are capped), not coupled level 2 (848 965, 6.9 GiB to assemble).
+                newton_max_dofs: 400_000,
                 run_volume_m3: 2e-7,
                 ngsolve: ngsolve_work_precision::NgsolvePlan::new(false),
                 two_phase_levels: vec![8, 16, 32, 64],

@@ -201,6 +201,10 @@ pub struct SolverWork {
     /// Linear solves retried with the longer GMRES budget instead of a direct fallback above
     /// `newton.direct_max_unknowns` (`NewtonInfo::extended_krylov_solves`).
     pub extended_krylov_solves: u64,
+    /// Sparse LU factorizations of matrices holding flow unknowns (monolithic, flow block,
+    /// CPR's exact pressure stage; `NewtonInfo::flow_lu_factorizations`): 0 when every flow
+    /// solve was iterative.
+    pub flow_lu_factorizations: u64,
 }
 
 impl SolverWork {
@@ -214,6 +218,8 @@ impl SolverWork {
             linear_solver_wall_seconds: self.linear_solver_wall_seconds + n.linear_solver_seconds,
             extended_krylov_solves: self.extended_krylov_solves
                 + u64::from(n.extended_krylov_solves),
+            flow_lu_factorizations: self.flow_lu_factorizations
+                + u64::from(n.flow_lu_factorizations),
         }
     }
 }

@@ -34,6 +34,12 @@
 //! 800 cells: 8.6–8.9 → 6.5–6.6 s in three alternating pairs, one GMRES iteration per solve
 //! either way).
 //!
+//! With one fluid (`bs` = 1, the pressure alone) the flow system is its own pressure system,
+//! A_pp = R A C = D_r⁻¹ A, and the preconditioner is the pressure stage alone: one ILU(0)
+//! sweep of A ([`PressureStage::Ilu0`]; ILU(0) of D_r⁻¹ A is D_r⁻¹ times that of A, so the
+//! block ILU(0) with 1×1 blocks serves, and A_pp is not assembled) or the exact LU of A_pp
+//! ([`PressureStage::Direct`], M⁻¹ = A⁻¹); a second stage would repeat the first.
+//!
 //! M⁻¹ is a fixed linear operator between refactorizations, so it preconditions GMRES
 //! (right preconditioning) at the cost of one pressure solve, one ILU sweep and one partial
 //! product per iteration, instead of a factorization of the whole flow matrix whose fill in
@@ -193,8 +199,9 @@ impl Cpr {
                 "the matrix does not have the block pattern of the construction",
             ));
         }
-        if self.ilu.is_exact() {
-            // M⁻¹ = (LU)⁻¹ = A⁻¹: the pressure stage would add work and nothing else.
+        if self.ilu_alone() {
+            // M⁻¹ = (LU)⁻¹ = A⁻¹: the pressure stage would add work and nothing else; or one
+            // fluid with the ILU(0) pressure stage, which is this ILU(0) (module docs).
             self.ilu.factor_blocks(a)?;
             self.factorizations += 1;
             return Ok(());
@@ -220,16 +227,24 @@ impl Cpr {
             PressureStage::Ilu0 => self.pressure_ilu.factor(&self.app)?,
             PressureStage::Direct => self.lu.factor(&self.app)?,
         }
-        self.ilu.factor_blocks(a)?;
+        if self.bs > 1 {
+            self.ilu.factor_blocks(a)?;
+        }
         self.factorizations += 1;
         Ok(())
+    }
+
+    /// True when an application is the block ILU(0) alone: where it is exact, and for one
+    /// fluid with the ILU(0) pressure stage (see the module docs).
+    fn ilu_alone(&self) -> bool {
+        self.ilu.is_exact() || (self.bs == 1 && self.stage == PressureStage::Ilu0)
     }
 
     /// out = M⁻¹ v (the two-stage preconditioner of the last factorization, or its ILU(0)
     /// alone when that is exact).
     pub fn apply(&self, v: &[f64], out: &mut [f64]) -> Result<()> {
         let bs = self.bs;
-        if self.ilu.is_exact() {
+        if self.ilu_alone() {
             self.ilu.solve(v, out);
             return finite(out);
         }
@@ -245,6 +260,11 @@ impl Cpr {
             PressureStage::Ilu0 => self.pressure_ilu.solve_in_place(&mut dp),
             PressureStage::Direct => self.lu.solve_in_place(&mut dp)?,
         }
+        if bs == 1 {
+            // One fluid: A_pp⁻¹ R = A⁻¹, nothing left for a second stage.
+            out.copy_from_slice(&dp);
+            return finite(out);
+        }
         // r₂ = v − A x₁ (only the pressure columns of A act on x₁).
         let mut r2 = v.to_vec();
         self.a_p.sub_mul(&dp, &mut r2);
@@ -254,6 +274,11 @@ impl Cpr {
             out[w * bs + self.p] += dp[w];
         }
         finite(out)
+    }
+
+    /// Whether a set-up factorizes by a sparse LU (the exact pressure stage, unless skipped).
+    pub fn factorizes_directly(&self) -> bool {
+        self.stage == PressureStage::Direct && !self.ilu.is_exact()
     }
 
     /// Whether the pressure stage is skipped because the block ILU(0) is the exact LU (see the
@@ -390,6 +415,92 @@ mod tests {
                     info.iterations
                 );
             }
+        }
+    }
+
+    /// One fluid (bs = 1): the pressure stage alone. On a 12 × 12 grid convection–diffusion
+    /// operator (5-point, upwind convection: non-symmetric, an M-matrix) with rows scaled by
+    /// factors from 1e-3 to 1e3 (as D_r scales the Jacobian), the exact stage is A⁻¹ itself
+    /// (GMRES: one iteration, two for round-off), and the ILU(0) stage, which drops the fill
+    /// of the grid's bandwidth, preconditions GMRES to the exact solution in far fewer
+    /// iterations than the 144 unknowns (measured: 19; 40 allowed).
+    #[test]
+    fn one_fluid_is_the_pressure_stage_alone() {
+        let m = 12;
+        let n = m * m;
+        let mut dense = vec![0.0; n * n];
+        let scale = |i: usize| 10f64.powf(3.0 * ((i as f64 * 0.73).sin()));
+        for (i, j) in (0..m).flat_map(|i| (0..m).map(move |j| (i, j))) {
+            let row = i * m + j;
+            let mut add = |c: usize, v: f64| dense[row * n + c] += v * scale(row);
+            add(row, 4.0 + 0.5); // diffusion, and convection in +x out of the cell
+            if i > 0 {
+                add(row - m, -1.0 - 0.5); // upwind neighbour
+            }
+            if i + 1 < m {
+                add(row + m, -1.0);
+            }
+            if j > 0 {
+                add(row - 1, -1.0);
+            }
+            if j + 1 < m {
+                add(row + 1, -1.0);
+            }
+        }
+        let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+        for c in 0..n {
+            for r in 0..n {
+                if dense[r * n + c] != 0.0 {
+                    row_idx.push(r);
+                    values.push(dense[r * n + c]);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let a = CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        };
+        let row_scale: Vec<f64> = (0..n).map(scale).collect();
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; n];
+        a.mul_vec(&x_true, &mut b);
+        for (stage, bound) in [(PressureStage::Direct, 2), (PressureStage::Ilu0, 40)] {
+            let mut cpr = Cpr::with_pressure_stage(&a, 1, 0, stage).unwrap();
+            assert!(!cpr.is_exact(), "the grid's ILU(0) drops fill");
+            let mut blocks = BlockCsr::new(&a, 1);
+            blocks.fill(&a);
+            cpr.factor(&blocks, &row_scale).unwrap();
+            let mut x = vec![0.0; n];
+            let params = GmresParams {
+                rel_tol: 1e-12,
+                restart: 60,
+                max_iterations: 60,
+            };
+            let info = gmres(
+                n,
+                &b,
+                &mut x,
+                &params,
+                |v, o| a.mul_vec(v, o),
+                |v, o| cpr.apply(v, o),
+            )
+            .unwrap();
+            let err = x
+                .iter()
+                .zip(&x_true)
+                .fold(0.0f64, |e, (u, v)| e.max((u - v).abs()));
+            // Relative residual 1e-12 and cond(A) ≲ 1e8 with the row scales: error ≲ 1e-4;
+            // the unscaled operator is well conditioned (≈ 1e2), so 1e-6 holds with margin.
+            eprintln!("{stage:?}: {} iterations, error {err:.1e}", info.iterations);
+            assert!(err < 1e-6, "{stage:?}: max error {err}");
+            assert!(
+                info.iterations <= bound,
+                "{stage:?}: {} iterations",
+                info.iterations
+            );
         }
     }
 

@@ -197,9 +197,9 @@ pub struct NewtonParams {
     /// fails, or a failed mechanics/flow GMRES after its refactorizations, is a Newton
     /// failure, which the time stepper answers with a shorter step; the run ends with an error
     /// naming this key if that does not help. 0: no direct fallback at all. Not limited: an
-    /// explicit `linear_solver = direct` or `lagged-lu`, and an LU that is a strategy's own
-    /// preconditioner rather than a fallback (one fluid and a rigid skeleton: the lagged LU of
-    /// the whole system; one fluid in a coupled run: the flow block's LU). The exact pressure
+    /// explicit `linear_solver = direct` or `lagged-lu`, whose LU is the strategy rather than
+    /// a fallback. With one fluid, CPR's exact pressure stage is the LU of the whole flow
+    /// system, so it counts all flow unknowns. The exact pressure
     /// stage within the cap may still be slow (rigid cylinder level 1, 21 985 pressure
     /// unknowns: a run with it did not finish in 300 s). Default 50 000: the monolithic LU of
     /// the rigid cylinder at level 1 (43 970 unknowns) peaked at 6.7 GiB and took 31–48 s to
@@ -239,7 +239,9 @@ pub enum LinearSolverChoice {
     /// GMRES with the two-stage CPR preconditioner of the flow unknowns (ILU(0) or exact
     /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU); for
     /// coupled systems inside the mechanics/flow block
-    /// preconditioner. Falls back to the LU strategies when the system has one fluid.
+    /// preconditioner. With one fluid (the pressure alone) its pressure stage alone: GMRES
+    /// with ILU(0) of the pressure equation (or its LU after a failed GMRES, within
+    /// [`NewtonParams::direct_max_unknowns`]).
     Cpr,
 }
 
@@ -292,6 +294,10 @@ pub struct NewtonInfo {
     /// Linear solves retried with the extended GMRES budget instead of a direct fallback
     /// above [`NewtonParams::direct_max_unknowns`].
     pub extended_krylov_solves: u32,
+    /// Sparse LU factorizations of matrices that hold flow unknowns: the monolithic LU, the
+    /// flow block's (`lagged-lu` in coupled runs) and CPR's exact pressure stage; 0 when
+    /// every flow solve was iterative. (Not the mechanics block's factorization, once per run.)
+    pub flow_lu_factorizations: u32,
 }
 
 impl NewtonInfo {
@@ -307,6 +313,7 @@ impl NewtonInfo {
         self.krylov_iterations += other.krylov_iterations;
         self.watchdog_returns += other.watchdog_returns;
         self.extended_krylov_solves += other.extended_krylov_solves;
+        self.flow_lu_factorizations += other.flow_lu_factorizations;
     }
 }
 
@@ -392,6 +399,9 @@ pub struct Newton {
     block: Option<BlockPreconditioner>,
     /// CPR preconditioner (uncoupled flow systems, `linear_solver = cpr`).
     cpr: Option<Cpr>,
+    /// The flow unknowns are the pressure alone (one fluid): CPR is ILU(0) of the pressure
+    /// equation, with the longer GMRES budget of [`Self::flow_krylov_params`].
+    one_fluid: bool,
     /// The scaled Jacobian in block rows, the operator of GMRES with CPR (refilled at every
     /// linear solve; its product gathers per block row instead of scattering per entry).
     jac_blocks: Option<BlockCsr>,
@@ -468,7 +478,7 @@ impl Newton {
         let jac = system.jacobian_pattern();
         let flow = system
             .flow_blocks()
-            .filter(|&(bs, _)| bs >= 2 && params.linear_solver == LinearSolverChoice::Cpr);
+            .filter(|_| params.linear_solver == LinearSolverChoice::Cpr);
         let block = system
             .block_split()
             .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
@@ -496,6 +506,7 @@ impl Newton {
             cpr,
             jac_blocks,
             jac_index,
+            one_fluid: flow.is_some_and(|(bs, _)| bs == 1),
             jac_evaluated: false,
             product_work: Vec::new(),
             totals: NewtonInfo::default(),
@@ -670,6 +681,22 @@ impl Newton {
         }
     }
 
+    /// GMRES parameters of the CPR-preconditioned flow solves (alone, or inner with the
+    /// mechanics/flow preconditioner): [`Self::krylov_params`] for two fluids; for one fluid
+    /// the budget of the retries ([`EXTENDED_KRYLOV_ITERATIONS`], restarted every
+    /// [`EXTENDED_KRYLOV_RESTART`]), since ILU(0) of the elliptic pressure equation needs
+    /// iterations growing with the vertices across the mesh (rigid single-phase cylinder,
+    /// shortened run: 14 per solve at level 0, 26 at level 1, where the two-fluid budget of 24
+    /// sent the run to the exact stage, a sparse LU of 21 985 unknowns: 1.4 s instead of 15.6 s).
+    fn flow_krylov_params(&self) -> GmresParams {
+        let params = self.krylov_params();
+        if self.one_fluid {
+            extended_krylov_params(&params)
+        } else {
+            params
+        }
+    }
+
     /// D_r' / D_r: rescales a vector of the current scaled system to the row scale of the
     /// lagged factorization.
     fn lagged_ratio(&self) -> Vec<f64> {
@@ -698,6 +725,7 @@ impl Newton {
     ) -> Result<()> {
         self.lu.factor(&self.jac)?;
         info.factorizations += 1;
+        info.flow_lu_factorizations += 1;
         dy.copy_from_slice(rhs);
         self.lu.solve_in_place(dy)
     }
@@ -728,7 +756,7 @@ impl Newton {
         forcing: f64,
         info: &mut NewtonInfo,
     ) -> Result<()> {
-        let mut params = self.krylov_params();
+        let mut params = self.flow_krylov_params();
         // The adaptive forcing term, never below the fixed tolerance
         // (`NewtonParams::flow_krylov_forcing_max`).
         params.rel_tol = params.rel_tol.max(forcing);
@@ -745,6 +773,7 @@ impl Newton {
                     break;
                 }
                 info.factorizations += 1;
+                info.flow_lu_factorizations += u32::from(cpr.factorizes_directly());
             }
             let cpr = self.cpr.as_ref().expect("CPR preconditioner");
             let result = gmres(
@@ -776,12 +805,13 @@ impl Newton {
                 refactor = true;
                 continue;
             }
-            if cpr.is_exact() || rhs.len() <= cap {
+            let longer = extended_krylov_params(&params);
+            if cpr.is_exact() || rhs.len() <= cap || longer == params {
                 break;
             }
             extended = true;
             refactor = false;
-            params = extended_krylov_params(&params);
+            params = longer;
             info.extended_krylov_solves += 1;
         }
         self.direct_allowed(
@@ -817,6 +847,7 @@ impl Newton {
             // stall on directions from a stale LU (one GMRES iteration each) and reject a step.
             params.rel_tol = params.rel_tol.max(forcing);
         }
+        let flow_params = self.flow_krylov_params();
         for attempt in 0..3 {
             let block = self.block.as_mut().expect("block preconditioner");
             if block.is_empty() || self.refactor_next || attempt > 0 {
@@ -829,6 +860,7 @@ impl Newton {
                     attempt > 1,
                 )?;
                 info.factorizations += 1;
+                info.flow_lu_factorizations += u32::from(!block.has_cpr());
                 self.refactor_next = false;
             } else {
                 block.update_flow_block(&self.jac, flow_block, &self.row_scale, &self.var_scale);
@@ -846,7 +878,7 @@ impl Newton {
             // 1e-2, 24 s at 1e-3, 22 s from 1e-4 to 1e-7).
             let inner = GmresParams {
                 rel_tol: 1e-5,
-                ..params
+                ..flow_params
             };
             let mut inner_total = 0usize;
             let result = gmres(
