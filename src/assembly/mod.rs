@@ -1,5 +1,6 @@
 //! Assembly of the monolithic TPM system: unknown layout, sparsity, residual and Jacobian.
 
+pub mod column_system;
 pub mod dof_map;
 pub mod flow_jacobian;
 pub mod mechanics_cache;

@@ -132,7 +132,7 @@ fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
 /// own saturation s^β and ds^β/ds. The two relative permeabilities come from one
 /// [`BrooksCorey::evaluate`](crate::physics::brooks_corey::BrooksCorey::evaluate).
 #[inline]
-fn phase_states(phases: &Phases, s: f64) -> [PhaseAtVertex<'_>; 2] {
+pub(crate) fn phase_states(phases: &Phases, s: f64) -> [PhaseAtVertex<'_>; 2] {
     match phases {
         Phases::Single { fluid } => {
             let one = PhaseAtVertex {
@@ -173,12 +173,12 @@ fn phase_states(phases: &Phases, s: f64) -> [PhaseAtVertex<'_>; 2] {
 /// One fluid's state at one vertex's saturation (see [`phase_states`]), computed once per
 /// vertex and assembly instead of at each of the up to 36 faces upwinded on it.
 #[derive(Debug, Clone, Copy)]
-struct PhaseAtVertex<'a> {
-    law: &'a FluidLaw,
-    kr: f64,
-    dkr: f64,
-    sb: f64,
-    dsb: f64,
+pub(crate) struct PhaseAtVertex<'a> {
+    pub(crate) law: &'a FluidLaw,
+    pub(crate) kr: f64,
+    pub(crate) dkr: f64,
+    pub(crate) sb: f64,
+    pub(crate) dsb: f64,
 }
 
 /// Largest vertex block: three displacements, the pressure and the saturation.
@@ -1675,7 +1675,7 @@ impl NonlinearSystem for TpmSystem<'_> {
 /// positive): z_new stays positive, where k_r and its derivative do not vanish, and depends
 /// smoothly on the line-search factor that scales `dz`. Increases, and z ≤ 0, are straight.
 #[inline]
-fn degenerate_step(z: f64, dz: f64, m: f64) -> f64 {
+pub(crate) fn degenerate_step(z: f64, dz: f64, m: f64) -> f64 {
     const TAU: f64 = 0.1;
     if dz >= 0.0 || z <= 0.0 {
         return z + dz;

@@ -2,9 +2,43 @@
 //! easy steps, shrinks and is retried after a failed one, with a bounded number of retries and
 //! a clear error below the minimum step.
 
+use crate::assembly::column_system::ColumnSystem;
 use crate::assembly::tpm_system::TpmSystem;
 use crate::error::{Error, Result};
 use crate::solver::newton::{Newton, NewtonInfo, NonlinearSystem};
+
+/// A system that implicit Euler advances: the nonlinear system of one step, given the state
+/// at its start, the time at its end and its length, and the Dirichlet values at a time.
+pub trait SteppedSystem: NonlinearSystem {
+    /// Set the step: state `x_old` at its start, time `t_s` at its end, length `dt_s`.
+    fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64);
+    /// Overwrite the constrained unknowns of `x` with their Dirichlet values at `t_s`.
+    fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64);
+}
+
+impl SteppedSystem for TpmSystem<'_> {
+    fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64) {
+        self.x_old.copy_from_slice(x_old);
+        self.time_s = t_s;
+        self.dt_s = dt_s;
+    }
+
+    fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64) {
+        self.impose_dirichlet(x, t_s);
+    }
+}
+
+impl SteppedSystem for ColumnSystem<'_> {
+    fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64) {
+        self.x_old.copy_from_slice(x_old);
+        self.time_s = t_s;
+        self.dt_s = dt_s;
+    }
+
+    fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64) {
+        self.impose_dirichlet(x, t_s);
+    }
+}
 
 /// Step-size control parameters \[s\].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -143,15 +177,15 @@ pub struct TimeInfo {
 /// system (holding the step's rates) and the new state. `stops` are times the integration must
 /// hit exactly (output times); `t_end` is always hit.
 #[allow(clippy::too_many_arguments)]
-pub fn integrate(
-    system: &mut TpmSystem<'_>,
+pub fn integrate<S: SteppedSystem>(
+    system: &mut S,
     newton: &mut Newton,
     x: &mut Vec<f64>,
     t_start: f64,
     t_end: f64,
     params: &TimeStepParams,
     stops: &[f64],
-    mut on_step: impl FnMut(&TpmSystem<'_>, &[f64], &StepInfo) -> Result<()>,
+    mut on_step: impl FnMut(&S, &[f64], &StepInfo) -> Result<()>,
 ) -> Result<TimeInfo> {
     params.validate()?;
     let mut info = TimeInfo::default();
@@ -178,9 +212,7 @@ pub fn integrate(
             if next_stop - (t + h) < 0.05 * h {
                 h = next_stop - t;
             }
-            system.x_old.copy_from_slice(x);
-            system.time_s = t + h;
-            system.dt_s = h;
+            system.set_step(x, t + h, h);
             match &previous {
                 Some((x_previous, h_previous)) => {
                     for ((d, a), b) in slope.iter_mut().zip(x.iter()).zip(x_previous) {
@@ -190,7 +222,7 @@ pub fn integrate(
                 }
                 None => trial.copy_from_slice(x),
             }
-            system.impose_dirichlet(&mut trial, t + h);
+            system.impose_dirichlet_at(&mut trial, t + h);
             match newton.solve(system, &mut trial) {
                 Ok(ni) => {
                     info.newton_iterations += u64::from(ni.iterations);

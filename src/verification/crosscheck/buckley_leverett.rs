@@ -25,6 +25,7 @@
 
 use super::{common_fields, reference_label, CommonFields};
 use super::{get_f64, get_rows, write_json, ReferenceRun};
+use crate::assembly::column_system::ColumnSystem;
 use crate::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use crate::error::{Error, Result};
 use crate::fe::BoxGeometry;
@@ -36,7 +37,7 @@ use crate::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem,
 };
-use crate::solver::newton::{Newton, NewtonParams};
+use crate::solver::newton::{Newton, NewtonParams, NonlinearSystem};
 use crate::time::adaptive_euler::{integrate, Predictor, TimeStepParams};
 use crate::verification::report::observed_order;
 use crate::verification::{CaseReport, LevelReport};
@@ -186,30 +187,43 @@ pub const WATCHDOG_STEPS: u32 = 8;
 /// watchdog steps; the same 240 and 480 steps).
 pub const PREDICTOR: Predictor = Predictor::Linear;
 
-/// vertebrox's run on `n` cells.
+/// Which discretization of the column a run solves: the same box scheme either way (see
+/// [`crate::assembly::column_system`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnScheme {
+    /// The hexahedral column `column(N, L, 0.01)` with the 3D system (four vertices per
+    /// station): what the cross-check verifies.
+    Hexahedral,
+    /// One (p, s) pair per station ([`ColumnSystem`]), as FiPy's 1D grid: what the
+    /// performance report times against FiPy.
+    OneDimensional,
+}
+
+/// vertebrox's run on `n` cells (hexahedral column).
 pub fn solve(n: usize) -> Result<ColumnRun> {
     solve_with(n, WATCHDOG_STEPS, PREDICTOR)
 }
 
 /// [`solve`] with `watchdog_steps` watchdog steps (0: plain backtracking) and `predictor`.
 pub fn solve_with(n: usize, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
-    solve_case(n, CFL, watchdog_steps, predictor)
+    solve_case(n, CFL, watchdog_steps, predictor, ColumnScheme::Hexahedral)
 }
 
 /// [`solve`] at the Courant number `cfl` instead of 1 (time steps of [`times_at`]).
 pub fn solve_at(n: usize, cfl: f64) -> Result<ColumnRun> {
-    times_at(&exact()?, n, cfl)?;
-    solve_case(n, cfl, WATCHDOG_STEPS, PREDICTOR)
+    solve_scheme_at(n, cfl, ColumnScheme::Hexahedral)
 }
 
-fn solve_case(n: usize, cfl: f64, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
-    let bl = exact()?;
-    let (t_end, dt) = times_at(&bl, n, cfl)?;
-    let m = column(n, LENGTH_M, WIDTH_M)?;
-    let t0 = Instant::now();
-    let geom = BoxGeometry::new(&m)?;
+/// The run on `n` cells at the Courant number `cfl` with the discretization `scheme`.
+pub fn solve_scheme_at(n: usize, cfl: f64, scheme: ColumnScheme) -> Result<ColumnRun> {
+    times_at(&exact()?, n, cfl)?;
+    solve_case(n, cfl, WATCHDOG_STEPS, PREDICTOR, scheme)
+}
+
+/// The column's problem: rigid, two Newtonian fluids, injection at `x_min`.
+fn column_problem() -> Result<Problem> {
     let fluid = FluidLaw::newtonian(MU_PA_S)?;
-    let problem = Problem {
+    Ok(Problem {
         physics: Physics {
             mechanics: Mechanics::Rigid,
             phases: Phases::Two {
@@ -255,25 +269,32 @@ fn solve_case(n: usize, cfl: f64, watchdog_steps: u32, predictor: Predictor) -> 
         },
         // Δp ≈ v_t μ L / K (unit total mobility).
         pressure_scale_pa: V_T_M_PER_S * MU_PA_S * LENGTH_M / K_M2,
-    };
-    let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
+    })
+}
+
+fn solve_case(
+    n: usize,
+    cfl: f64,
+    watchdog_steps: u32,
+    predictor: Predictor,
+    scheme: ColumnScheme,
+) -> Result<ColumnRun> {
+    let bl = exact()?;
+    let (t_end, dt) = times_at(&bl, n, cfl)?;
+    let problem = column_problem()?;
     // The saturation update limit (0.2 per iteration) needs more than the default 20 iterations
     // where the front enters a fresh cell at CFL 1, and the codes are compared at the same dt.
     // Where even 150 do not suffice (at 800 cells the first step: cement entering boxes of
     // zero cement mobility), the step is retried in halves and dt grows back to the common
     // step after the next easy step (growth 2). With growth 1 dt stayed halved for the rest of
     // the run: 960 instead of 481 steps at 800 cells (5805 instead of 5329 Newton iterations).
-    let mut newton = Newton::new(
-        &sys,
-        NewtonParams {
-            max_iterations: 150,
-            residual_tol: 1e-12,
-            update_tol: 1e-11,
-            watchdog_steps,
-            ..NewtonParams::default()
-        },
-    );
-    let mut x = sys.initial_state();
+    let newton_params = NewtonParams {
+        max_iterations: 150,
+        residual_tol: 1e-12,
+        update_tol: 1e-11,
+        watchdog_steps,
+        ..NewtonParams::default()
+    };
     let params = TimeStepParams {
         dt_initial_s: dt,
         dt_max_s: dt,
@@ -281,35 +302,68 @@ fn solve_case(n: usize, cfl: f64, watchdog_steps: u32, predictor: Predictor) -> 
         predictor,
         ..TimeStepParams::default()
     };
-    let info = integrate(
-        &mut sys,
-        &mut newton,
-        &mut x,
-        0.0,
-        t_end,
-        &params,
-        &[],
-        |_, _, _| Ok(()),
-    )?;
-    let wall = t0.elapsed().as_secs_f64();
-    // Stations: the column's vertices on the axis y = z = 0.
-    let s_c = (0..=n)
-        .map(|i| {
-            1.0 - x[sys
-                .dofs
-                .index(station_vertex(i), Field::Saturation)
-                .expect("two-phase")]
-        })
-        .collect();
+    // The wall time counts the geometry, the system set-up and the time loop (not the mesh).
+    let (s_c, dofs, info, totals, wall) = match scheme {
+        ColumnScheme::Hexahedral => {
+            let m = column(n, LENGTH_M, WIDTH_M)?;
+            let t0 = Instant::now();
+            let geom = BoxGeometry::new(&m)?;
+            let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
+            let mut newton = Newton::new(&sys, newton_params);
+            let mut x = sys.initial_state();
+            let info = integrate(
+                &mut sys,
+                &mut newton,
+                &mut x,
+                0.0,
+                t_end,
+                &params,
+                &[],
+                |_, _, _| Ok(()),
+            )?;
+            let wall = t0.elapsed().as_secs_f64();
+            // Stations: the column's vertices on the axis y = z = 0.
+            let s_c = (0..=n)
+                .map(|i| {
+                    1.0 - x[sys
+                        .dofs
+                        .index(station_vertex(i), Field::Saturation)
+                        .expect("two-phase")]
+                })
+                .collect();
+            (s_c, sys.dofs.len(), info, newton.totals, wall)
+        }
+        ColumnScheme::OneDimensional => {
+            let area = WIDTH_M * WIDTH_M;
+            let t0 = Instant::now();
+            let mut sys =
+                ColumnSystem::new(n, LENGTH_M, area, &problem, AssemblyOptions::default())?;
+            let mut newton = Newton::new(&sys, newton_params);
+            let mut x = sys.initial_state();
+            let info = integrate(
+                &mut sys,
+                &mut newton,
+                &mut x,
+                0.0,
+                t_end,
+                &params,
+                &[],
+                |_, _, _| Ok(()),
+            )?;
+            let wall = t0.elapsed().as_secs_f64();
+            let s_c = sys.saturations(&x).iter().map(|s| 1.0 - s).collect();
+            (s_c, sys.len(), info, newton.totals, wall)
+        }
+    };
     Ok(ColumnRun {
         cement_saturation: s_c,
         wall_seconds: wall,
-        dofs: sys.dofs.len(),
+        dofs,
         steps: info.steps,
         rejected_steps: info.rejected_steps,
         newton_iterations: info.newton_iterations,
-        evaluations: newton.totals.evaluations.into(),
-        backtracks: newton.totals.backtracks.into(),
+        evaluations: totals.evaluations.into(),
+        backtracks: totals.backtracks.into(),
     })
 }
 

@@ -1,0 +1,487 @@
+//! The box scheme of a one-dimensional column (the Buckley–Leverett geometry): rigid skeleton,
+//! two fluids, one (p, s) pair per station.
+//!
+//! On the one-cell-thick hexahedral column of [`crate::mesh::column::column`] with no-flow
+//! lateral walls and data that depend on x alone, the four vertices of a station carry the same
+//! values, a box face normal to y or z carries no flux (the Q1 gradient has no lateral
+//! component), and each of a station's four box balances is a quarter of the balance of the
+//! station's 1D control volume `[x_i − h/2, x_i + h/2] ∩ [0, L]` of cross-section A: the
+//! hexahedral scheme of [`super::tpm_system::TpmSystem`] *is* this scheme, with four copies of
+//! every unknown and the work of 3D cells (twelve faces with gradients of eight vertices per
+//! cell). This system solves it with one pair of unknowns per station and one two-point flux
+//! per cell, built from the same pieces: Brooks–Corey at the upwind station (full upwinding by
+//! the sign of the flux), the fluid laws' flux closure at |∇p| = |p_{i+1} − p_i| / h,
+//! lumped storage, Dirichlet rows, the saturation step map of
+//! [`super::tpm_system::degenerate_step`] and the same per-phase volume accounting for the
+//! balance test. `tests/column_system.rs` checks it against the hexahedral column.
+//!
+//! The unknowns of station i are p at 2i and s (marrow saturation) at 2i + 1, the layout of
+//! the hexahedral system's vertex blocks, so that Newton, its scaling and CPR (here block
+//! tridiagonal: block ILU(0) is the exact LU) act on it as on the column's vertices.
+
+use super::tpm_system::{degenerate_step, phase_states, AssemblyOptions, PhaseRates};
+use crate::error::{Error, Result};
+use crate::physics::flux_closure::ClosureInput;
+use crate::problem::{BoundaryCondition, Field, FieldValue, Mechanics, Phases, Problem};
+use crate::solver::csc_matrix::CscMatrix;
+use crate::solver::newton::NonlinearSystem;
+
+/// Tag of the inflow end x = 0.
+pub const INLET_TAG: &str = "x_min";
+/// Tag of the outflow end x = L.
+pub const OUTLET_TAG: &str = "x_max";
+
+/// A constrained unknown: its index and value.
+#[derive(Debug, Clone)]
+struct Fixed {
+    dof: usize,
+    value: FieldValue,
+}
+
+/// The column's nonlinear system of one implicit Euler step (see the module docs).
+pub struct ColumnSystem<'a> {
+    problem: &'a Problem,
+    options: AssemblyOptions,
+    /// Cells.
+    n: usize,
+    /// Cell length \[m\].
+    h: f64,
+    /// Cross-section \[m²\].
+    area: f64,
+    /// Control volume of each station \[m³\].
+    volume: Vec<f64>,
+    fixed: Vec<Fixed>,
+    is_fixed: Vec<bool>,
+    /// Injection rate into station 0's cement balance \[m³/s\] (0: none).
+    injection_m3_per_s: f64,
+    pattern: CscMatrix,
+    /// State at the start of the step.
+    pub x_old: Vec<f64>,
+    /// Time at the end of the step \[s\].
+    pub time_s: f64,
+    /// Step length \[s\] (∞: steady).
+    pub dt_s: f64,
+    rates: [PhaseRates; 2],
+    /// Rheology closure evaluations so far.
+    pub closure_calls: u64,
+}
+
+impl<'a> ColumnSystem<'a> {
+    /// The column of `n` cells on `[0, length_m]` with cross-section `area_m2` for `problem`:
+    /// a rigid skeleton, two fluids, one material, no volume sources, boundary conditions on
+    /// [`INLET_TAG`] and [`OUTLET_TAG`] alone (the lateral walls are closed: a condition on
+    /// them would make the flow three-dimensional).
+    pub fn new(
+        n: usize,
+        length_m: f64,
+        area_m2: f64,
+        problem: &'a Problem,
+        options: AssemblyOptions,
+    ) -> Result<Self> {
+        if n == 0 {
+            return Err(Error::invalid("n (column cells)", n, "at least 1"));
+        }
+        if !(length_m.is_finite() && length_m > 0.0) {
+            return Err(Error::invalid(
+                "length_m",
+                length_m,
+                "a finite positive length in metres",
+            ));
+        }
+        if !(area_m2.is_finite() && area_m2 > 0.0) {
+            return Err(Error::invalid(
+                "area_m2",
+                area_m2,
+                "a finite positive cross-section in square metres",
+            ));
+        }
+        let unsupported = |what: &str| {
+            Err(Error::numerical(
+                "column system",
+                format!("the 1D column solves a rigid skeleton with two fluids, one material and no volume sources: {what}"),
+            ))
+        };
+        if problem.physics.mechanics != Mechanics::Rigid {
+            return unsupported("the skeleton is not rigid");
+        }
+        if !matches!(problem.physics.phases, Phases::Two { .. }) {
+            return unsupported("one fluid");
+        }
+        if problem.materials.len() != 1 {
+            return unsupported(&format!("{} materials", problem.materials.len()));
+        }
+        if problem.sources.is_some() {
+            return unsupported("volume sources");
+        }
+        let h = length_m / n as f64;
+        let stations = n + 1;
+        let volume: Vec<f64> = (0..stations)
+            .map(|i| {
+                if i == 0 || i == n {
+                    0.5 * h * area_m2
+                } else {
+                    h * area_m2
+                }
+            })
+            .collect();
+        let len = 2 * stations;
+        let mut is_fixed = vec![false; len];
+        let mut fixed = Vec::new();
+        let mut injection_m3_per_s = 0.0;
+        for bc in &problem.boundary {
+            let station = match bc.tag() {
+                INLET_TAG => 0,
+                OUTLET_TAG => n,
+                other => {
+                    if matches!(bc, BoundaryCondition::Traction { .. }) {
+                        continue; // no displacement unknowns (as in the hexahedral system)
+                    }
+                    return Err(Error::numerical(
+                        "column system",
+                        format!(
+                            "boundary condition on '{other}': the 1D column has only the ends '{INLET_TAG}' and '{OUTLET_TAG}'"
+                        ),
+                    ));
+                }
+            };
+            match bc {
+                BoundaryCondition::Dirichlet { field, value, .. } => {
+                    let dof = match field {
+                        Field::Pressure => 2 * station,
+                        Field::Saturation => 2 * station + 1,
+                        _ => continue, // displacement: none with a rigid skeleton
+                    };
+                    if !is_fixed[dof] {
+                        is_fixed[dof] = true;
+                        fixed.push(Fixed {
+                            dof,
+                            value: value.clone(),
+                        });
+                    }
+                }
+                BoundaryCondition::Injection { rate_m3_per_s, .. } => {
+                    if station != 0 {
+                        return Err(Error::numerical(
+                            "column system",
+                            format!(
+                                "injection on '{OUTLET_TAG}': the column injects at '{INLET_TAG}'"
+                            ),
+                        ));
+                    }
+                    injection_m3_per_s += rate_m3_per_s;
+                }
+                BoundaryCondition::Traction { .. } => {}
+            }
+        }
+        Ok(ColumnSystem {
+            problem,
+            options,
+            n,
+            h,
+            area: area_m2,
+            volume,
+            fixed,
+            is_fixed,
+            injection_m3_per_s,
+            pattern: block_tridiagonal_pattern(stations),
+            x_old: vec![0.0; len],
+            time_s: 0.0,
+            dt_s: f64::INFINITY,
+            rates: [PhaseRates::default(); 2],
+            closure_calls: 0,
+        })
+    }
+
+    /// Stations (cells + 1).
+    pub fn stations(&self) -> usize {
+        self.n + 1
+    }
+
+    /// Position of station `i` \[m\] (on the axis: the point at which field values are
+    /// evaluated).
+    pub fn station_point(&self, i: usize) -> [f64; 3] {
+        [i as f64 * self.h, 0.0, 0.0]
+    }
+
+    /// Volume rates of the two phases at the last evaluated state (cement, marrow).
+    pub fn phase_rates(&self) -> [PhaseRates; 2] {
+        self.rates
+    }
+
+    /// True if unknown `dof` carries a Dirichlet condition.
+    pub fn is_fixed(&self, dof: usize) -> bool {
+        self.is_fixed[dof]
+    }
+
+    /// The initial state of the problem with the Dirichlet values at t = 0.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let ini = &self.problem.initial;
+        let mut x = vec![0.0; 2 * self.stations()];
+        for i in 0..self.stations() {
+            let at = self.station_point(i);
+            x[2 * i] = ini.pressure.eval(at, 0.0);
+            x[2 * i + 1] = ini.saturation.eval(at, 0.0);
+        }
+        self.impose_dirichlet(&mut x, 0.0);
+        x
+    }
+
+    /// Overwrite the constrained unknowns of `x` with their Dirichlet values at time `t`.
+    pub fn impose_dirichlet(&self, x: &mut [f64], t: f64) {
+        for f in &self.fixed {
+            x[f.dof] = f.value.eval(self.station_point(f.dof / 2), t);
+        }
+    }
+
+    /// The marrow saturation of every station.
+    pub fn saturations(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.stations()).map(|i| x[2 * i + 1]).collect()
+    }
+
+    fn assemble(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        mut jac: Option<&mut CscMatrix>,
+    ) -> Result<()> {
+        r.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(j) = jac.as_deref_mut() {
+            j.values.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let mat = self.problem.materials[0];
+        let (k_perm, n0) = (mat.permeability_m2, mat.porosity);
+        let inv_dt = if self.dt_s.is_finite() {
+            1.0 / self.dt_s
+        } else {
+            0.0
+        };
+        let mut rates = [PhaseRates::default(); 2];
+        let fixed = &self.is_fixed;
+        macro_rules! jadd {
+            ($r:expr, $c:expr, $v:expr) => {
+                if let Some(j) = jac.as_deref_mut() {
+                    j.values[position(&j.col_ptr, $r, $c)] += $v;
+                }
+            };
+        }
+        // Storage (mass-lumped): −|B| n (s − s_old)/Δt in the cement row, + in the marrow row.
+        for i in 0..self.stations() {
+            let (pi, si) = (2 * i, 2 * i + 1);
+            let v = self.volume[i] * n0 * inv_dt;
+            let ds = x[si] - self.x_old[si];
+            r[pi] -= v * ds;
+            r[si] += v * ds;
+            if !fixed[pi] {
+                rates[0].storage -= v * ds;
+            }
+            if !fixed[si] {
+                rates[1].storage += v * ds;
+            }
+            jadd!(pi, si, -v);
+            jadd!(si, si, v);
+        }
+        // One two-point flux per cell, fully upwind.
+        let phases = &self.problem.physics.phases;
+        let closure_params = self.options.closure;
+        let (h, area) = (self.h, self.area);
+        let mut closure_calls = 0u64;
+        for c in 0..self.n {
+            let (i, j) = (c, c + 1);
+            let gp = (x[2 * j] - x[2 * i]) / h;
+            let gnorm = gp.abs();
+            let ft = -k_perm * gp * area;
+            let up = if ft >= 0.0 { i } else { j };
+            // ∂ft/∂p_i, ∂ft/∂p_j and the shape gradients ∂(∇p)/∂p_k.
+            let dft = [k_perm * area / h, -k_perm * area / h];
+            let gk = [-1.0 / h, 1.0 / h];
+            let states = phase_states(phases, x[2 * up + 1]);
+            for (ph, state) in states.iter().enumerate() {
+                let (kr, dkr, sb, dsb) = (state.kr, state.dkr, state.sb, state.dsb);
+                if kr == 0.0 && dkr == 0.0 {
+                    continue; // no mobility at the upwind station, to first order too
+                }
+                let law = state.law;
+                let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
+                    (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
+                } else {
+                    closure_calls += 1;
+                    let input = ClosureInput {
+                        k_r: kr,
+                        phase_fraction: n0 * sb.max(0.0),
+                        permeability_m2: k_perm,
+                        grad_p_pa_per_m: gnorm,
+                    };
+                    let out = law.closure(&input, &closure_params).map_err(|e| {
+                        Error::numerical("flux closure", format!("column cell {c}: {e}"))
+                    })?;
+                    (
+                        out.mu_pa_s,
+                        out.d_mu_d_kr,
+                        out.d_mu_d_phase_fraction,
+                        out.d_mu_d_grad_p,
+                    )
+                };
+                let (ri, rj) = (2 * i + ph, 2 * j + ph);
+                let lam = kr / mu;
+                let flux = lam * ft;
+                r[ri] += flux;
+                r[rj] -= flux;
+                let (fi, fj) = (fixed[ri], fixed[rj]);
+                if fj && !fi {
+                    rates[ph].outflow += flux;
+                } else if fi && !fj {
+                    rates[ph].outflow -= flux;
+                }
+                if jac.is_some() {
+                    let dlam_dg = -kr / (mu * mu) * dmu_dg;
+                    for (k, station) in [i, j].into_iter().enumerate() {
+                        let mut d = lam * dft[k];
+                        if gnorm > 0.0 && dlam_dg != 0.0 {
+                            d += ft * dlam_dg * (gp * gk[k]) / gnorm;
+                        }
+                        jadd!(ri, 2 * station, d);
+                        jadd!(rj, 2 * station, -d);
+                    }
+                    let dlam_ds = (dkr * mu - kr * (dmu_dkr * dkr + dmu_dn * n0 * dsb)) / (mu * mu);
+                    let d = ft * dlam_ds;
+                    jadd!(ri, 2 * up + 1, d);
+                    jadd!(rj, 2 * up + 1, -d);
+                }
+            }
+        }
+        self.closure_calls += closure_calls;
+        // Injection of cement at the inlet station.
+        if self.injection_m3_per_s != 0.0 {
+            r[0] -= self.injection_m3_per_s;
+            if !fixed[0] {
+                rates[0].injection += self.injection_m3_per_s;
+            }
+        }
+        // Dirichlet rows.
+        for f in &self.fixed {
+            let at = self.station_point(f.dof / 2);
+            r[f.dof] = x[f.dof] - f.value.eval(at, self.time_s);
+            if let Some(j) = jac.as_deref_mut() {
+                let w = f.dof / 2;
+                for col in 2 * w.saturating_sub(1)..(2 * (w + 2)).min(j.n) {
+                    let p = position(&j.col_ptr, f.dof, col);
+                    j.values[p] = 0.0;
+                }
+                j.values[position(&j.col_ptr, f.dof, f.dof)] = 1.0;
+            }
+        }
+        self.rates = rates;
+        Ok(())
+    }
+}
+
+/// The CSC pattern of 2 × 2 blocks coupling each station with itself and its neighbours.
+fn block_tridiagonal_pattern(stations: usize) -> CscMatrix {
+    let n = 2 * stations;
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for col in 0..n {
+        let w = col / 2;
+        for v in w.saturating_sub(1)..(w + 2).min(stations) {
+            row_idx.extend([2 * v, 2 * v + 1]);
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let nnz = row_idx.len();
+    CscMatrix {
+        n,
+        col_ptr,
+        row_idx,
+        values: vec![0.0; nnz],
+    }
+}
+
+/// Position of entry (`row`, `col`) in [`block_tridiagonal_pattern`]: column `col`'s rows are
+/// the two of each station from `max(w − 1, 0)` on, w = col / 2.
+#[inline]
+fn position(col_ptr: &[usize], row: usize, col: usize) -> usize {
+    let first = (col / 2).saturating_sub(1);
+    debug_assert!(
+        row / 2 >= first && row / 2 <= col / 2 + 1,
+        "({row}, {col}) outside the pattern"
+    );
+    col_ptr[col] + 2 * (row / 2 - first) + row % 2
+}
+
+impl NonlinearSystem for ColumnSystem<'_> {
+    fn len(&self) -> usize {
+        2 * self.stations()
+    }
+
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jacobian: Option<&mut CscMatrix>,
+    ) -> Result<()> {
+        self.assemble(x, r, jacobian)
+    }
+
+    fn jacobian_pattern(&self) -> CscMatrix {
+        self.pattern.clone()
+    }
+
+    fn variable_scale(&self) -> Vec<f64> {
+        (0..self.len())
+            .map(|k| {
+                if k % 2 == 0 {
+                    self.problem.pressure_scale_pa
+                } else {
+                    1.0
+                }
+            })
+            .collect()
+    }
+
+    fn flow_blocks(&self) -> Option<(usize, usize)> {
+        Some((2, 0))
+    }
+
+    fn balance_defect(&self) -> f64 {
+        self.rates
+            .iter()
+            .map(PhaseRates::relative_defect)
+            .fold(0.0, f64::max)
+    }
+
+    /// The saturation step map of the hexahedral system (see
+    /// [`super::tpm_system::TpmSystem`]'s `trial_point`).
+    fn trial_point(&self, x: &[f64], dx: &[f64], alpha: f64, out: &mut [f64]) {
+        for ((o, xi), di) in out.iter_mut().zip(x).zip(dx) {
+            *o = xi + alpha * di;
+        }
+        let Phases::Two {
+            relative_permeability: bc,
+            ..
+        } = &self.problem.physics.phases
+        else {
+            return;
+        };
+        let m_marrow = bc.marrow_exponent();
+        let m_cement = 3.0;
+        for i in 0..self.stations() {
+            let k = 2 * i + 1;
+            let (s, ds) = (x[k], alpha * dx[k]);
+            out[k] = if ds < 0.0 {
+                degenerate_step(s, ds, m_marrow)
+            } else {
+                1.0 - degenerate_step(1.0 - s, -ds, m_cement)
+            };
+        }
+    }
+
+    fn max_step(&self, _x: &[f64], dx: &[f64]) -> f64 {
+        let max_ds = (0..self.stations()).fold(0.0f64, |m, i| m.max(dx[2 * i + 1].abs()));
+        if max_ds > self.options.max_saturation_change {
+            self.options.max_saturation_change / max_ds
+        } else {
+            1.0
+        }
+    }
+}

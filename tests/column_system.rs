@@ -1,0 +1,254 @@
+//! The one-dimensional column system (`assembly::column_system`) is the hexahedral box scheme
+//! on the one-cell-thick column, reduced to one (p, s) pair per station.
+//!
+//! - At random states that are uniform over each station (pressures of a few MPa, saturations
+//!   in (0.05, 0.95), an old state and dt = 0.1 s), for the Newtonian law and every upscaling
+//!   model of the shear-thinning cement: each of a station's four vertex balances of the
+//!   hexahedral system is a quarter of the station's 1D balance, and the hexahedral Jacobian
+//!   summed over the four vertices of a station's columns is a quarter of the 1D Jacobian's
+//!   entry (Dirichlet rows: equal). The two assemblies add the same terms in a different
+//!   order (the hexahedral one four faces per cell, and zero-flux lateral faces), so they
+//!   agree to round-off: 1e-11 of each row's ℓ1 norm in the scaled form Newton uses, where a
+//!   modelling difference (a lost factor, another upwind choice, a missing derivative) is
+//!   O(1). The hexahedral Jacobian is checked against finite differences in
+//!   `tests/assembly_jacobian.rs`, so the 1D one is exact too.
+//! - Whole runs of the Buckley–Leverett cross-check column (100 cells, CFL 1, 60 steps): the
+//!   same steps and Newton iterations, the saturations within 1e-10 (each step solved to a
+//!   scaled update of 1e-11; measured 5e-15), with a quarter of the unknowns.
+//! - Problems the reduction does not hold for are refused with the reason.
+
+use std::sync::Arc;
+use vertebrox::assembly::column_system::ColumnSystem;
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
+use vertebrox::fe::BoxGeometry;
+use vertebrox::mesh::column::column;
+use vertebrox::mesh::SplitMix64;
+use vertebrox::physics::average_viscosity::{AverageViscosity, Variant};
+use vertebrox::physics::brooks_corey::BrooksCorey;
+use vertebrox::physics::capillary_bundle::CapillaryBundle;
+use vertebrox::physics::carreau::Carreau;
+use vertebrox::physics::flux_closure::FluidLaw;
+use vertebrox::physics::hooke::LameParameters;
+use vertebrox::physics::upscaling::Upscaling;
+use vertebrox::problem::{
+    BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
+    Problem,
+};
+use vertebrox::solver::newton::NonlinearSystem;
+use vertebrox::verification::crosscheck::buckley_leverett::{solve_scheme_at, ColumnScheme};
+
+const CELLS: usize = 24;
+const LENGTH_M: f64 = 0.03;
+const WIDTH_M: f64 = 0.004;
+
+fn problem(upscaling: Option<Arc<dyn Upscaling>>) -> Problem {
+    let cement = match upscaling {
+        None => FluidLaw::newtonian(50.0).unwrap(),
+        Some(u) => FluidLaw::new(Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap(), Some(u)).unwrap(),
+    };
+    Problem {
+        physics: Physics {
+            mechanics: Mechanics::Rigid,
+            phases: Phases::Two {
+                cement,
+                marrow: FluidLaw::newtonian(2.0).unwrap(),
+                relative_permeability: BrooksCorey::new(2.0).unwrap(),
+            },
+        },
+        materials: vec![Material {
+            permeability_m2: 2.1e-9,
+            porosity: 0.8,
+            lame: LameParameters::new(3.85e6, 5.77e6).unwrap(),
+        }],
+        boundary: vec![
+            BoundaryCondition::Injection {
+                tag: "x_min".into(),
+                rate_m3_per_s: 1e-7,
+            },
+            BoundaryCondition::Dirichlet {
+                tag: "x_min".into(),
+                field: Field::Saturation,
+                value: FieldValue::Constant(0.0),
+            },
+            BoundaryCondition::Dirichlet {
+                tag: "x_max".into(),
+                field: Field::Pressure,
+                value: FieldValue::Constant(0.0),
+            },
+            BoundaryCondition::Dirichlet {
+                tag: "x_max".into(),
+                field: Field::Saturation,
+                value: FieldValue::Constant(1.0),
+            },
+        ],
+        sources: None,
+        initial: InitialState::default(),
+        pressure_scale_pa: 5e6,
+    }
+}
+
+fn models() -> Vec<Option<Arc<dyn Upscaling>>> {
+    vec![
+        None,
+        Some(Arc::new(CapillaryBundle::cannella())),
+        Some(Arc::new(CapillaryBundle::hirasaki_pope())),
+        Some(Arc::new(
+            AverageViscosity::new(0.32e-3, Variant::A).unwrap(),
+        )),
+    ]
+}
+
+#[test]
+fn one_dimensional_assembly_is_the_hexahedral_one_per_station() {
+    let mesh = column(CELLS, LENGTH_M, WIDTH_M).unwrap();
+    let geom = BoxGeometry::new(&mesh).unwrap();
+    for (m, model) in models().into_iter().enumerate() {
+        let problem = problem(model);
+        let mut hex = TpmSystem::new(&mesh, &geom, &problem, AssemblyOptions::default()).unwrap();
+        let mut line = ColumnSystem::new(
+            CELLS,
+            LENGTH_M,
+            WIDTH_M * WIDTH_M,
+            &problem,
+            AssemblyOptions::default(),
+        )
+        .unwrap();
+        let stations = CELLS + 1;
+        assert_eq!(hex.len(), 4 * line.len());
+        for seed in 0..3u64 {
+            let mut rng = SplitMix64::new(1000 * m as u64 + seed);
+            let mut x = vec![0.0; line.len()];
+            let mut x_old = vec![0.0; line.len()];
+            for i in 0..stations {
+                x[2 * i] = 5e6 * (1.0 + rng.next_symmetric());
+                x[2 * i + 1] = 0.5 + 0.45 * rng.next_symmetric();
+                x_old[2 * i + 1] = 0.5 + 0.45 * rng.next_symmetric();
+            }
+            // The hexahedral state: vertex v lies on station v / 4 (`column`'s numbering).
+            let spread = |y: &[f64]| -> Vec<f64> {
+                (0..4 * stations)
+                    .flat_map(|v| [y[2 * (v / 4)], y[2 * (v / 4) + 1]])
+                    .collect()
+            };
+            let (xh, xh_old) = (spread(&x), spread(&x_old));
+            line.x_old = x_old;
+            hex.x_old = xh_old;
+            (line.dt_s, line.time_s, hex.dt_s, hex.time_s) = (0.1, 1.0, 0.1, 1.0);
+            let mut r1 = vec![0.0; line.len()];
+            let mut j1 = line.jacobian_pattern();
+            line.evaluate(&x, &mut r1, Some(&mut j1)).unwrap();
+            let mut rh = vec![0.0; hex.len()];
+            let mut jh = hex.jacobian_pattern();
+            hex.evaluate(&xh, &mut rh, Some(&mut jh)).unwrap();
+            let scale = line.variable_scale();
+            // Row ℓ1 norms of the scaled 1D Jacobian and the hexahedral Jacobian summed over
+            // each station's vertices (dense: 50 × 50).
+            let n1 = line.len();
+            let mut dense1 = vec![0.0; n1 * n1];
+            for c in 0..n1 {
+                for k in j1.col_ptr[c]..j1.col_ptr[c + 1] {
+                    dense1[j1.row_idx[k] * n1 + c] += j1.values[k];
+                }
+            }
+            let mut summed = vec![vec![0.0; n1 * n1]; 4];
+            for c in 0..hex.len() {
+                let (station_col, comp_col) = (c / 2 / 4, c % 2);
+                for k in jh.col_ptr[c]..jh.col_ptr[c + 1] {
+                    let row = jh.row_idx[k];
+                    let (v, comp_row) = (row / 2, row % 2);
+                    let r1d = 2 * (v / 4) + comp_row;
+                    summed[v % 4][r1d * n1 + 2 * station_col + comp_col] += jh.values[k];
+                }
+            }
+            for i in 0..n1 {
+                let row_norm: f64 = (0..n1).map(|c| dense1[i * n1 + c].abs() * scale[c]).sum();
+                let fixed = line.is_fixed(i);
+                let factor = if fixed { 1.0 } else { 4.0 };
+                for (copy, sum) in summed.iter().enumerate() {
+                    let v = 4 * (i / 2) + copy;
+                    let rh_i = rh[2 * v + i % 2];
+                    let dr = (factor * rh_i - r1[i]).abs();
+                    assert!(
+                        dr <= 1e-11 * row_norm,
+                        "model {m}, seed {seed}: residual row {i} (vertex {v}): {} vs {} (row norm {row_norm:.3e})",
+                        factor * rh_i,
+                        r1[i]
+                    );
+                    for c in 0..n1 {
+                        let dj = (factor * sum[i * n1 + c] - dense1[i * n1 + c]).abs() * scale[c];
+                        assert!(
+                            dj <= 1e-11 * row_norm,
+                            "model {m}, seed {seed}: Jacobian ({i}, {c}) (vertex {v}): {} vs {} (row norm {row_norm:.3e})",
+                            factor * sum[i * n1 + c],
+                            dense1[i * n1 + c]
+                        );
+                    }
+                }
+            }
+            // The balance accounting is that of the whole column.
+            assert!(
+                (line.balance_defect() - hex.balance_defect()).abs()
+                    <= 1e-9 * line.balance_defect().max(1e-300),
+                "model {m}: balance defect {} vs {}",
+                line.balance_defect(),
+                hex.balance_defect()
+            );
+        }
+    }
+}
+
+#[test]
+fn buckley_leverett_runs_agree_with_the_hexahedral_column() {
+    let line = solve_scheme_at(100, 1.0, ColumnScheme::OneDimensional).unwrap();
+    let hex = solve_scheme_at(100, 1.0, ColumnScheme::Hexahedral).unwrap();
+    assert_eq!(line.dofs * 4, hex.dofs);
+    assert_eq!(
+        (line.steps, line.rejected_steps),
+        (hex.steps, hex.rejected_steps)
+    );
+    assert_eq!(line.newton_iterations, hex.newton_iterations);
+    let diff = line
+        .cement_saturation
+        .iter()
+        .zip(&hex.cement_saturation)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "1D {:.3} s, hexahedral {:.3} s, {} Newton iterations each, max |Δs_C| = {diff:.1e}",
+        line.wall_seconds, hex.wall_seconds, line.newton_iterations
+    );
+    assert!(diff <= 1e-10, "max |Δs_C| = {diff:e}");
+}
+
+#[test]
+fn problems_outside_the_reduction_are_refused() {
+    let base = problem(None);
+    let refuse = |p: &Problem, what: &str| {
+        let e = ColumnSystem::new(CELLS, LENGTH_M, 1e-5, p, AssemblyOptions::default())
+            .err()
+            .unwrap_or_else(|| panic!("{what}: accepted"));
+        eprintln!("{what}: {e}");
+        e.to_string()
+    };
+    let mut coupled = base.clone();
+    coupled.physics.mechanics = Mechanics::Coupled;
+    assert!(refuse(&coupled, "coupled").contains("not rigid"));
+    let mut single = base.clone();
+    single.physics.phases = Phases::Single {
+        fluid: FluidLaw::newtonian(1.0).unwrap(),
+    };
+    assert!(refuse(&single, "single").contains("one fluid"));
+    let mut lateral = base.clone();
+    lateral.boundary.push(BoundaryCondition::Dirichlet {
+        tag: "y_min".into(),
+        field: Field::Pressure,
+        value: FieldValue::Constant(0.0),
+    });
+    assert!(refuse(&lateral, "lateral").contains("'y_min'"));
+    let mut two = base.clone();
+    two.materials.push(two.materials[0]);
+    assert!(refuse(&two, "materials").contains("2 materials"));
+    let e = ColumnSystem::new(0, LENGTH_M, 1e-5, &base, AssemblyOptions::default())
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("column cells"), "{e}");
+}
