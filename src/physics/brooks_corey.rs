@@ -112,7 +112,9 @@ impl BrooksCorey {
         let inside = (0.0..=1.0).contains(&s_m);
         let s = s_m.clamp(0.0, 1.0);
         let (a, b) = (self.a(), self.b());
-        let s_a1 = s.powf(a - 1.0);
+        // s^(2/λ); at λ = 2 (the Buckley–Leverett cases) the power is s itself (what powf
+        // returns for the exponent 1, without its cost: a fifth of the 1D column's run time).
+        let s_a1 = if a == 2.0 { s } else { s.powf(a - 1.0) };
         let s_a = s_a1 * s;
         let s_b1 = s_a1 * s * s;
         let one_m = 1.0 - s;
