@@ -44,6 +44,19 @@ fn quick_performance_report_has_its_fields_and_figure() {
         .collect();
     assert_eq!(vx.len(), 2);
     assert!(vx[1] < vx[0], "L1 error must fall with refinement: {vx:?}");
+    // The hexahedral column alongside: the same discrete equations (four vertices per
+    // station), each step solved to a scaled update of 1e-11, so its saturations agree with
+    // the 1D ones far below 1e-10 (measured 5e-15 at 100 cells) and so do the L1 errors.
+    let hex: Vec<&serde_json::Value> = pts
+        .iter()
+        .filter(|p| p["code"] == "vertebrox-hexahedral")
+        .collect();
+    assert_eq!(hex.len(), 2);
+    for (h, e) in hex.iter().zip(&vx) {
+        let d = h["max_difference_to_1d"].as_f64().unwrap();
+        assert!(d <= 1e-10, "hexahedral vs 1D: {d:e}");
+        assert!((h["l1_error_m"].as_f64().unwrap() - e).abs() <= 1e-10);
+    }
     // FiPy ran at both levels (the reference environment exists, see above).
     let fipy = pts.iter().filter(|p| p["code"] == "FiPy").count();
     assert_eq!(fipy, 2, "FiPy note: {}", v["work_precision"]["fipy_note"]);

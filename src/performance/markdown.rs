@@ -264,20 +264,27 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
 /// work-precision.png (and work-precision.csv, the plotted data): log10 wall time against
 /// log10 L1 error, one curve per code.
 pub fn work_precision_figure(w: &WorkPrecision, dir: &Path) -> Result<()> {
-    let series = ["vertebrox", "FiPy"]
-        .iter()
-        .map(|code| {
-            Series::marked(
-                *code,
-                w.points
-                    .iter()
-                    .filter(|p| p.code == *code && p.l1_error_m > 0.0 && p.wall_s > 0.0)
-                    .map(|p| (p.l1_error_m.log10(), p.wall_s.log10()))
-                    .collect(),
-            )
-        })
-        .filter(|s| !s.points.is_empty())
-        .collect();
+    let series = [
+        (super::work_precision::VERTEBROX, "vertebrox (1D column)"),
+        (
+            super::work_precision::VERTEBROX_HEXAHEDRAL,
+            "vertebrox (hexahedral column)",
+        ),
+        ("FiPy", "FiPy"),
+    ]
+    .iter()
+    .map(|(code, label)| {
+        Series::marked(
+            *label,
+            w.points
+                .iter()
+                .filter(|p| p.code == *code && p.l1_error_m > 0.0 && p.wall_s > 0.0)
+                .map(|p| (p.l1_error_m.log10(), p.wall_s.log10()))
+                .collect(),
+        )
+    })
+    .filter(|s| !s.points.is_empty())
+    .collect();
     write_figure(
         dir,
         "work-precision",
@@ -324,17 +331,29 @@ pub fn render(r: &PerformanceReport) -> String {
         s,
         "**Work against error** (`{}`: the FiPy cross-check's Buckley–Leverett column, same cell \
          counts and time steps, CFL 1; L1 error of s_C against the exact solution; FiPy with \
-         OMP_NUM_THREADS=1). Figure: `work-precision.png`.\n",
+         OMP_NUM_THREADS=1). vertebrox runs it on a 1D grid as FiPy does (the 1D column system, \
+         one (p, s) pair per station); the hexahedral column (the same scheme on N × 1 × 1 \
+         hexahedra, four vertices per station: what the cross-check verifies) is timed \
+         alongside, with the largest difference of its cement saturations from the 1D ones. \
+         Figure: `work-precision.png`.\n",
         w.case
     );
     if let Some(note) = &w.fipy_note {
         let _ = writeln!(s, "Note: {note}.\n");
     }
-    let _ = writeln!(s, "| cells | vertebrox L1 | vertebrox wall [s] | FiPy L1 | FiPy wall [s] | FiPy / vertebrox at equal cells |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| cells | vertebrox L1 | vertebrox wall [s] | hexahedral column wall [s] (max \\|Δs_C\\| to 1D) | FiPy L1 | FiPy wall [s] | FiPy / vertebrox at equal cells |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for n in &r.plan.buckley_leverett_cells {
         let find = |code: &str| w.points.iter().find(|p| p.code == code && p.cells == *n);
-        let (v, f) = (find("vertebrox"), find("FiPy"));
+        let (v, f) = (find(super::work_precision::VERTEBROX), find("FiPy"));
+        let hex = find(super::work_precision::VERTEBROX_HEXAHEDRAL).map_or("–".into(), |p| {
+            format!(
+                "{:.3} ({})",
+                p.wall_s,
+                p.max_difference_to_1d
+                    .map_or("–".into(), |d| format!("{d:.1e}"))
+            )
+        });
         let cell = |p: Option<&super::work_precision::WorkPoint>, err: bool| {
             p.map_or("–".into(), |p| {
                 if err {
@@ -350,7 +369,7 @@ pub fn render(r: &PerformanceReport) -> String {
         };
         let _ = writeln!(
             s,
-            "| {n} | {} | {} | {} | {} | {ratio} |",
+            "| {n} | {} | {} | {hex} | {} | {} | {ratio} |",
             cell(v, true),
             cell(v, false),
             cell(f, true),

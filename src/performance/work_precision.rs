@@ -2,9 +2,15 @@
 //! ([`crate::verification::crosscheck::buckley_leverett`]) at the same cell counts in vertebrox
 //! and in FiPy (run here, one thread, from the pinned reference environment), L1 error against
 //! the exact solution and wall time of each, and the ratio of run times at equal error.
+//!
+//! vertebrox runs the column as FiPy does, on a 1D grid: the 1D column system
+//! ([`crate::assembly::column_system`], one (p, s) pair per station). The hexahedral column the
+//! cross-check verifies (the same scheme on N × 1 × 1 hexahedra, four vertices per station) is
+//! timed alongside, with the largest difference of its saturations from the 1D ones.
 
 use crate::error::{Error, Result};
 use crate::verification::crosscheck::buckley_leverett as bl_case;
+use bl_case::ColumnScheme;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -12,7 +18,8 @@ use std::process::Command;
 /// One code at one cell count.
 #[derive(Debug, Clone, Serialize)]
 pub struct WorkPoint {
-    /// `vertebrox` or `FiPy`.
+    /// `vertebrox` (the 1D column system), `vertebrox-hexahedral` (the hexahedral column) or
+    /// `FiPy`.
     pub code: String,
     /// Cells of the column.
     pub cells: usize,
@@ -21,7 +28,15 @@ pub struct WorkPoint {
     /// Wall time \[s\] (vertebrox: geometry, system set-up and time loop; FiPy: as its script
     /// reports it).
     pub wall_s: f64,
+    /// Hexahedral column only: the largest |s_C| difference from the 1D run at the same cells
+    /// (the two solve the same discrete equations).
+    pub max_difference_to_1d: Option<f64>,
 }
+
+/// Code label of the 1D column runs.
+pub const VERTEBROX: &str = "vertebrox";
+/// Code label of the hexahedral column runs.
+pub const VERTEBROX_HEXAHEDRAL: &str = "vertebrox-hexahedral";
 
 /// The Buckley–Leverett work–precision study.
 #[derive(Debug, Clone, Serialize)]
@@ -141,13 +156,25 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
     let bl = bl_case::exact()?;
     let mut points = Vec::new();
     for &n in levels {
-        let run = bl_case::solve(n)?;
-        points.push(WorkPoint {
-            code: "vertebrox".into(),
-            cells: n,
-            l1_error_m: bl_case::vertex_l1_error(&bl, n, &run.cement_saturation)?,
-            wall_s: run.wall_seconds,
-        });
+        let line = bl_case::solve_scheme_at(n, 1.0, ColumnScheme::OneDimensional)?;
+        let hex = bl_case::solve_scheme_at(n, 1.0, ColumnScheme::Hexahedral)?;
+        let difference = line
+            .cement_saturation
+            .iter()
+            .zip(&hex.cement_saturation)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        for (code, run, diff) in [
+            (VERTEBROX, line, None),
+            (VERTEBROX_HEXAHEDRAL, hex, Some(difference)),
+        ] {
+            points.push(WorkPoint {
+                code: code.into(),
+                cells: n,
+                l1_error_m: bl_case::vertex_l1_error(&bl, n, &run.cement_saturation)?,
+                wall_s: run.wall_seconds,
+                max_difference_to_1d: diff,
+            });
+        }
     }
     let mut fipy_note = None;
     match reference_python() {
@@ -182,6 +209,7 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
                             .get("wall_seconds")
                             .and_then(|w| w.as_f64())
                             .unwrap_or(f64::NAN),
+                        max_difference_to_1d: None,
                     });
                 }
             }
@@ -194,7 +222,7 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
         .collect();
     let time_ratio_at_equal_error = points
         .iter()
-        .filter(|p| p.code == "vertebrox")
+        .filter(|p| p.code == VERTEBROX)
         .filter_map(|p| time_at_error(&fipy, p.l1_error_m).map(|t| (p.l1_error_m, t / p.wall_s)))
         .collect();
     Ok(WorkPrecision {
@@ -226,13 +254,14 @@ pub struct CflPoint {
     pub wall_s: f64,
 }
 
-/// The column at `cells` cells at each Courant number of `cfls`: implicit Euler's time error
-/// (numerical diffusion growing with the step) against the cost of more, easier steps.
+/// The column (1D column system) at `cells` cells at each Courant number of `cfls`: implicit
+/// Euler's time error (numerical diffusion growing with the step) against the cost of more,
+/// easier steps.
 pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
     let bl = bl_case::exact()?;
     cfls.iter()
         .map(|&cfl| {
-            let run = bl_case::solve_at(cells, cfl)?;
+            let run = bl_case::solve_scheme_at(cells, cfl, ColumnScheme::OneDimensional)?;
             Ok(CflPoint {
                 cfl,
                 cells,
