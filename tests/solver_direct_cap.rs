@@ -55,9 +55,9 @@ fn above_the_cap_a_failed_gmres_is_retried_instead_of_factorized() {
         within.extended_krylov_solves, 0,
         "within the cap: {within:?}"
     );
-    assert_eq!(
-        within.extended_krylov_solves, 0,
-        "within the cap: {within:?}"
+    assert!(
+        within.flow_lu_factorizations > 0,
+        "within the cap the exact pressure stage factorizes: {within:?}"
     );
     let (x, info, _) = first_step(NewtonParams {
         direct_max_unknowns: 0,
@@ -65,6 +65,7 @@ fn above_the_cap_a_failed_gmres_is_retried_instead_of_factorized() {
     })
     .unwrap();
     assert!(info.extended_krylov_solves > 0, "above the cap: {info:?}");
+    assert_eq!(info.flow_lu_factorizations, 0, "above the cap: {info:?}");
     // Both states solve the same step to the same Newton tolerances (scaled residual 1e-10,
     // update 1e-8 of the variable scales): they agree to the update tolerance, with a factor
     // 100 for the conditioning between the last update and the error of the state.
