@@ -185,7 +185,9 @@ fn one_dimensional_assembly_is_the_hexahedral_one_per_station() {
                     }
                 }
             }
-            // The balance accounting is that of the whole column.
+            // The balance accounting is that of the whole column: the same volume rates, summed
+            // in another order (round-off of ~1e-15 of the rates), so the relative defects
+            // agree to 1e-9 of themselves (at a random state the defect is O(1)).
             assert!(
                 (line.balance_defect() - hex.balance_defect()).abs()
                     <= 1e-9 * line.balance_defect().max(1e-300),

@@ -18,7 +18,15 @@ mod common;
 /// Solve the first step with `params`: the state, what Newton did and the variable scales,
 /// or the Newton error.
 fn first_step(params: NewtonParams) -> Result<(Vec<f64>, NewtonInfo, Vec<f64>), NewtonError> {
-    let b = common::built_benchmark(&["mechanics=rigid"]);
+    first_step_of(&["mechanics=rigid"], params)
+}
+
+/// [`first_step`] of the benchmark with `overrides`.
+fn first_step_of(
+    overrides: &[&str],
+    params: NewtonParams,
+) -> Result<(Vec<f64>, NewtonInfo, Vec<f64>), NewtonError> {
+    let b = common::built_benchmark(overrides);
     let mut sys =
         TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
     let dt = 1e-2;
@@ -94,6 +102,45 @@ fn a_solve_that_still_fails_is_a_newton_error_naming_the_key() {
     let message = err.to_string();
     assert!(
         message.contains("newton.direct_max_unknowns = 0") && message.contains("5890 unknowns"),
+        "{message}"
+    );
+}
+
+/// One fluid: GMRES already runs at the longer budget, so a failed solve goes straight to the
+/// exact stage (the LU of the whole flow system, 2945 unknowns) within the cap, and is a
+/// Newton error naming the key above it, never a retry or an LU. The unreachable tolerance
+/// makes every GMRES fail.
+#[test]
+fn one_fluid_falls_back_to_its_lu_only_within_the_cap() {
+    let single = ["mechanics=rigid", "phases=single-phase"];
+    let failing = NewtonParams {
+        krylov_rel_tol: 1e-300,
+        flow_krylov_forcing_max: 0.0,
+        ..NewtonParams::default()
+    };
+    let (_, within, _) = first_step_of(&single, failing).unwrap();
+    assert!(
+        within.flow_lu_factorizations > 0,
+        "within the cap: {within:?}"
+    );
+    assert_eq!(
+        within.extended_krylov_solves, 0,
+        "within the cap: {within:?}"
+    );
+    // The default tolerance needs no LU at all.
+    let (_, plain, _) = first_step_of(&single, NewtonParams::default()).unwrap();
+    assert_eq!(plain.flow_lu_factorizations, 0, "default: {plain:?}");
+    let err = first_step_of(
+        &single,
+        NewtonParams {
+            direct_max_unknowns: 0,
+            ..failing
+        },
+    )
+    .unwrap_err();
+    let message = err.to_string();
+    assert!(
+        message.contains("newton.direct_max_unknowns = 0") && message.contains("2945 unknowns"),
         "{message}"
     );
 }

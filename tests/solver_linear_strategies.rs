@@ -9,7 +9,7 @@
 //! - Whole shortened runs (0.02 ml at 0.4 ml/s, five fixed steps of 0.01 s) with `direct`,
 //!   `lagged-lu` and `cpr` (rigid), `lagged-lu` and `cpr` (coupled; the monolithic LU of the
 //!   coupled system takes minutes), each with two fluids and with one (where `cpr` is GMRES
-//!   with ILU(0) of the pressure equation, also with every direct fallback forbidden): Newton converges every step to a scaled residual ≤ 1e-10
+//!   with ILU(0) of the pressure equation and must factorize no flow LU): Newton converges every step to a scaled residual ≤ 1e-10
 //!   whatever the linear solver, so the injection forces agree to ~1e-9 relative; 1e-8 is
 //!   asserted, on the same step sequence (a rejected step would change the time
 //!   discretization, ~1e-4 at these steps, and is checked first).
@@ -100,37 +100,21 @@ fn short_run(overrides: &[&str], tag: &str) -> vertebrox::simulation::outputs::S
 #[test]
 fn every_linear_solver_gives_the_same_force() {
     // (mechanics, phases, the reference strategy, the others). With one fluid `cpr` is GMRES
-    // preconditioned by ILU(0) of the pressure equation (CPR's pressure stage alone); its
-    // run is repeated with `newton.direct_max_unknowns = 0`, where any direct fallback would
-    // be an error, so its directions are GMRES ones.
-    let no_fallback = "cpr, newton.direct_max_unknowns=0";
+    // preconditioned by ILU(0) of the pressure equation (CPR's pressure stage alone).
     for (mech, phases, reference, others) in [
         ("rigid", "two-phase", "direct", &["lagged-lu", "cpr"][..]),
         ("coupled", "two-phase", "lagged-lu", &["cpr"][..]),
-        (
-            "rigid",
-            "single-phase",
-            "direct",
-            &["lagged-lu", "cpr", no_fallback][..],
-        ),
-        (
-            "coupled",
-            "single-phase",
-            "lagged-lu",
-            &["cpr", no_fallback][..],
-        ),
+        ("rigid", "single-phase", "direct", &["lagged-lu", "cpr"][..]),
+        ("coupled", "single-phase", "lagged-lu", &["cpr"][..]),
     ] {
         let m = format!("mechanics={mech}");
         let ph = format!("phases={phases}");
         let with = |choice: &str| {
-            let (solver, extra) = choice.split_once(", ").unwrap_or((choice, ""));
-            let solver = format!("newton.linear_solver=\"{solver}\"");
-            let mut o = vec![m.as_str(), ph.as_str(), solver.as_str()];
-            if !extra.is_empty() {
-                o.push(extra);
-            }
-            let tag = format!("{mech}-{phases}-{choice}").replace([' ', ',', '='], "-");
-            short_run(&o, &tag)
+            let solver = format!("newton.linear_solver=\"{choice}\"");
+            short_run(
+                &[m.as_str(), ph.as_str(), solver.as_str()],
+                &format!("{mech}-{phases}-{choice}"),
+            )
         };
         let base = with(reference);
         assert_eq!(base.rejected_steps, 0, "{mech} {phases} {reference}");

@@ -11,20 +11,22 @@
 //! cell). This system solves it with one pair of unknowns per station and one two-point flux
 //! per cell, built from the same pieces: Brooks–Corey at the upwind station (full upwinding by
 //! the sign of the flux), the fluid laws' flux closure at |∇p| = |p_{i+1} − p_i| / h,
-//! lumped storage, Dirichlet rows, the saturation step map of
-//! [`super::tpm_system::degenerate_step`] and the same per-phase volume accounting for the
-//! balance test. `tests/column_system.rs` checks it against the hexahedral column.
+//! lumped storage, Dirichlet rows, the same saturation step map and the same per-phase volume
+//! accounting for the balance test. `tests/column_system.rs` checks it against the hexahedral column.
 //!
 //! The unknowns of station i are p at 2i and s (marrow saturation) at 2i + 1, the layout of
 //! the hexahedral system's vertex blocks, so that Newton, its scaling and CPR (here block
 //! tridiagonal: block ILU(0) is the exact LU) act on it as on the column's vertices.
 
-use super::tpm_system::{degenerate_step, phase_states, AssemblyOptions, PhaseRates};
+use super::tpm_system::{
+    phase_states, saturation_step, AssemblyOptions, FaceViscosity, PhaseRates,
+};
 use crate::error::{Error, Result};
-use crate::physics::flux_closure::ClosureInput;
+use crate::mesh::structured_box::BOX_TAGS;
 use crate::problem::{BoundaryCondition, Field, FieldValue, Mechanics, Phases, Problem};
 use crate::solver::csc_matrix::CscMatrix;
 use crate::solver::newton::NonlinearSystem;
+use crate::time::adaptive_euler::SteppedSystem;
 
 /// Tag of the inflow end x = 0.
 pub const INLET_TAG: &str = "x_min";
@@ -95,23 +97,26 @@ impl<'a> ColumnSystem<'a> {
                 "a finite positive cross-section in square metres",
             ));
         }
-        let unsupported = |what: &str| {
+        let unsupported = |what: String| {
             Err(Error::numerical(
                 "column system",
                 format!("the 1D column solves a rigid skeleton with two fluids, one material and no volume sources: {what}"),
             ))
         };
         if problem.physics.mechanics != Mechanics::Rigid {
-            return unsupported("the skeleton is not rigid");
+            return unsupported(format!(
+                "mechanics = {:?}, expected Rigid (the skeleton is not rigid)",
+                problem.physics.mechanics
+            ));
         }
         if !matches!(problem.physics.phases, Phases::Two { .. }) {
-            return unsupported("one fluid");
+            return unsupported("phases = single (one fluid), expected two".into());
         }
         if problem.materials.len() != 1 {
-            return unsupported(&format!("{} materials", problem.materials.len()));
+            return unsupported(format!("{} materials, expected 1", problem.materials.len()));
         }
         if problem.sources.is_some() {
-            return unsupported("volume sources");
+            return unsupported("volume sources given, expected none".into());
         }
         let h = length_m / n as f64;
         let stations = n + 1;
@@ -132,14 +137,16 @@ impl<'a> ColumnSystem<'a> {
             let station = match bc.tag() {
                 INLET_TAG => 0,
                 OUTLET_TAG => n,
+                wall if BOX_TAGS.contains(&wall)
+                    && matches!(bc, BoundaryCondition::Traction { .. }) =>
+                {
+                    continue; // no displacement unknowns (as in the hexahedral system)
+                }
                 other => {
-                    if matches!(bc, BoundaryCondition::Traction { .. }) {
-                        continue; // no displacement unknowns (as in the hexahedral system)
-                    }
                     return Err(Error::numerical(
                         "column system",
                         format!(
-                            "boundary condition on '{other}': the 1D column has only the ends '{INLET_TAG}' and '{OUTLET_TAG}'"
+                            "boundary condition on '{other}': the 1D column takes conditions on its ends '{INLET_TAG}' and '{OUTLET_TAG}' only (its lateral walls are closed; tractions are ignored on any of {BOX_TAGS:?})"
                         ),
                     ));
                 }
@@ -300,29 +307,18 @@ impl<'a> ColumnSystem<'a> {
                 if kr == 0.0 && dkr == 0.0 {
                     continue; // no mobility at the upwind station, to first order too
                 }
-                let law = state.law;
-                let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
-                    (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
-                } else {
-                    closure_calls += 1;
-                    let input = ClosureInput {
-                        k_r: kr,
-                        phase_fraction: n0 * sb.max(0.0),
-                        permeability_m2: k_perm,
-                        grad_p_pa_per_m: gnorm,
-                    };
-                    let out = law.closure(&input, &closure_params).map_err(|e| {
-                        Error::numerical("flux closure", format!("column cell {c}: {e}"))
-                    })?;
-                    (
-                        out.mu_pa_s,
-                        out.d_mu_d_kr,
-                        out.d_mu_d_phase_fraction,
-                        out.d_mu_d_grad_p,
-                    )
-                };
+                closure_calls += u64::from(!state.law.is_newtonian());
+                let visc = FaceViscosity::of(
+                    state.law,
+                    kr,
+                    n0 * sb.max(0.0),
+                    k_perm,
+                    gnorm,
+                    &closure_params,
+                )
+                .map_err(|e| Error::numerical("flux closure", format!("column cell {c}: {e}")))?;
                 let (ri, rj) = (2 * i + ph, 2 * j + ph);
-                let lam = kr / mu;
+                let lam = kr / visc.mu;
                 let flux = lam * ft;
                 r[ri] += flux;
                 r[rj] -= flux;
@@ -333,7 +329,7 @@ impl<'a> ColumnSystem<'a> {
                     rates[ph].outflow -= flux;
                 }
                 if jac.is_some() {
-                    let dlam_dg = -kr / (mu * mu) * dmu_dg;
+                    let dlam_dg = visc.d_lambda_d_grad_p(kr);
                     for (k, station) in [i, j].into_iter().enumerate() {
                         let mut d = lam * dft[k];
                         if gnorm > 0.0 && dlam_dg != 0.0 {
@@ -342,8 +338,7 @@ impl<'a> ColumnSystem<'a> {
                         jadd!(ri, 2 * station, d);
                         jadd!(rj, 2 * station, -d);
                     }
-                    let dlam_ds = (dkr * mu - kr * (dmu_dkr * dkr + dmu_dn * n0 * dsb)) / (mu * mu);
-                    let d = ft * dlam_ds;
+                    let d = ft * visc.d_lambda_d_s(kr, dkr, n0, dsb);
                     jadd!(ri, 2 * up + 1, d);
                     jadd!(rj, 2 * up + 1, -d);
                 }
@@ -463,16 +458,9 @@ impl NonlinearSystem for ColumnSystem<'_> {
         else {
             return;
         };
-        let m_marrow = bc.marrow_exponent();
-        let m_cement = 3.0;
         for i in 0..self.stations() {
             let k = 2 * i + 1;
-            let (s, ds) = (x[k], alpha * dx[k]);
-            out[k] = if ds < 0.0 {
-                degenerate_step(s, ds, m_marrow)
-            } else {
-                1.0 - degenerate_step(1.0 - s, -ds, m_cement)
-            };
+            out[k] = saturation_step(bc, x[k], alpha * dx[k]);
         }
     }
 
@@ -483,5 +471,17 @@ impl NonlinearSystem for ColumnSystem<'_> {
         } else {
             1.0
         }
+    }
+}
+
+impl SteppedSystem for ColumnSystem<'_> {
+    fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64) {
+        self.x_old.copy_from_slice(x_old);
+        self.time_s = t_s;
+        self.dt_s = dt_s;
+    }
+
+    fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64) {
+        self.impose_dirichlet(x, t_s);
     }
 }

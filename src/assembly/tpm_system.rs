@@ -170,6 +170,84 @@ pub(crate) fn phase_states(phases: &Phases, s: f64) -> [PhaseAtVertex<'_>; 2] {
     }
 }
 
+/// A phase's viscosity at a flux face and its derivatives: μ_0 for a Newtonian law, else the
+/// law's flux closure at the upwind k_r, the phase fraction n s^β and |∇p| (shared by the
+/// hexahedral system and the 1D column system, which must assemble the same terms).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FaceViscosity {
+    /// μ \[Pa s\].
+    pub(crate) mu: f64,
+    d_kr: f64,
+    d_phase_fraction: f64,
+    d_grad_p: f64,
+}
+
+impl FaceViscosity {
+    /// The viscosity of `law` at the face (the closure's error unchanged).
+    #[inline]
+    pub(crate) fn of(
+        law: &FluidLaw,
+        kr: f64,
+        phase_fraction: f64,
+        permeability_m2: f64,
+        grad_p_pa_per_m: f64,
+        params: &ClosureParams,
+    ) -> Result<Self> {
+        if law.is_newtonian() {
+            return Ok(FaceViscosity {
+                mu: law.carreau.mu_0_pa_s,
+                d_kr: 0.0,
+                d_phase_fraction: 0.0,
+                d_grad_p: 0.0,
+            });
+        }
+        let input = ClosureInput {
+            k_r: kr,
+            phase_fraction,
+            permeability_m2,
+            grad_p_pa_per_m,
+        };
+        let out = law.closure(&input, params)?;
+        Ok(FaceViscosity {
+            mu: out.mu_pa_s,
+            d_kr: out.d_mu_d_kr,
+            d_phase_fraction: out.d_mu_d_phase_fraction,
+            d_grad_p: out.d_mu_d_grad_p,
+        })
+    }
+
+    /// ∂λ/∂|∇p| of the mobility λ = k_r/μ.
+    #[inline]
+    pub(crate) fn d_lambda_d_grad_p(&self, kr: f64) -> f64 {
+        -kr / (self.mu * self.mu) * self.d_grad_p
+    }
+
+    /// dλ/ds of λ = k_r/μ through k_r(s) and the phase fraction n s^β(s) (`dkr` = dk_r/ds,
+    /// `dsb` = ds^β/ds, `n0` the porosity).
+    #[inline]
+    pub(crate) fn d_lambda_d_s(&self, kr: f64, dkr: f64, n0: f64, dsb: f64) -> f64 {
+        let mu = self.mu;
+        (dkr * mu - kr * (self.d_kr * dkr + self.d_phase_fraction * n0 * dsb)) / (mu * mu)
+    }
+}
+
+/// A saturation step `ds` from the marrow saturation `s` taken toward a degenerate end of the
+/// relative permeabilities in ψ = s^m (see `TpmSystem`'s `trial_point`): toward s = 0 with
+/// the marrow exponent, toward s = 1 with the cement's m = 3.
+#[inline]
+pub(crate) fn saturation_step(
+    bc: &crate::physics::brooks_corey::BrooksCorey,
+    s: f64,
+    ds: f64,
+) -> f64 {
+    const M_CEMENT: f64 = 3.0;
+    if ds < 0.0 {
+        degenerate_step(s, ds, bc.marrow_exponent())
+    } else {
+        1.0 - degenerate_step(1.0 - s, -ds, M_CEMENT)
+    }
+}
+
 /// One fluid's state at one vertex's saturation (see [`phase_states`]), computed once per
 /// vertex and assembly instead of at each of the up to 36 faces upwinded on it.
 #[derive(Debug, Clone, Copy)]
@@ -820,26 +898,13 @@ impl<'a> TpmSystem<'a> {
                     continue;
                 }
                 let row = if ph == 0 { po } else { so.expect("two-phase") };
-                let (mu, dmu_dkr, dmu_dn, dmu_dg) = if law.is_newtonian() {
-                    (law.carreau.mu_0_pa_s, 0.0, 0.0, 0.0)
-                } else {
-                    acc.closure_calls += 1;
-                    let input = ClosureInput {
-                        k_r: kr,
-                        phase_fraction: n0 * sb.max(0.0),
-                        permeability_m2: k_perm,
-                        grad_p_pa_per_m: gnorm,
-                    };
-                    let out = law.closure(&input, &closure_params).map_err(|e| {
-                        Error::numerical("flux closure", format!("cell {c}, face {i}-{j}: {e}"))
-                    })?;
-                    (
-                        out.mu_pa_s,
-                        out.d_mu_d_kr,
-                        out.d_mu_d_phase_fraction,
-                        out.d_mu_d_grad_p,
-                    )
-                };
+                acc.closure_calls += u64::from(!law.is_newtonian());
+                let visc =
+                    FaceViscosity::of(law, kr, n0 * sb.max(0.0), k_perm, gnorm, &closure_params)
+                        .map_err(|e| {
+                            Error::numerical("flux closure", format!("cell {c}, face {i}-{j}: {e}"))
+                        })?;
+                let mu = visc.mu;
                 let lam_b = kr / mu;
                 let flux = lam_b * ft;
                 rl[i * bs + row] += flux;
@@ -851,7 +916,7 @@ impl<'a> TpmSystem<'a> {
                     acc.rates[ph].outflow -= flux;
                 }
                 if jl.is_some() {
-                    let dlam_dg = -kr / (mu * mu) * dmu_dg;
+                    let dlam_dg = visc.d_lambda_d_grad_p(kr);
                     for k in 0..8 {
                         let gk = f.grad[k];
                         let mut d = lam_b * dft[k];
@@ -863,9 +928,7 @@ impl<'a> TpmSystem<'a> {
                         jadd!(j * bs + row, k * bs + po, -d);
                     }
                     if let Some(so) = so {
-                        let dlam_ds =
-                            (dkr * mu - kr * (dmu_dkr * dkr + dmu_dn * n0 * dsb)) / (mu * mu);
-                        let d = ft * dlam_ds;
+                        let d = ft * visc.d_lambda_d_s(kr, dkr, n0, dsb);
                         jadd!(i * bs + row, up * bs + so, d);
                         jadd!(j * bs + row, up * bs + so, -d);
                     }
@@ -1643,17 +1706,10 @@ impl NonlinearSystem for TpmSystem<'_> {
         else {
             return;
         };
-        let m_marrow = bc.marrow_exponent();
-        let m_cement = 3.0;
         let bs = self.dofs.block;
         for v in 0..self.dofs.n_vertices {
             let i = v * bs + so;
-            let (s, ds) = (x[i], alpha * dx[i]);
-            out[i] = if ds < 0.0 {
-                degenerate_step(s, ds, m_marrow)
-            } else {
-                1.0 - degenerate_step(1.0 - s, -ds, m_cement)
-            };
+            out[i] = saturation_step(bc, x[i], alpha * dx[i]);
         }
     }
 

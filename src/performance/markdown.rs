@@ -429,7 +429,7 @@ pub fn render(r: &PerformanceReport) -> String {
     );
     let _ = writeln!(
         s,
-        "| level | mechanics | cells | dofs | assembly 1 thread [ms] | 2 threads [ms] | speed-up | CPU/wall (2 threads) | bitwise equal | GB/s (of {:.1}) | Newton step: iterations (LU) | per iteration: assembly / linear / total [ms] | monolithic LU: factor / solve [ms] | peak RSS |",
+        "| level | mechanics | cells | dofs | assembly 1 thread [ms] | 2 threads [ms] | speed-up | CPU/wall (2 threads) | bitwise equal | GB/s (of {:.1}) | Newton step: iterations (GMRES; flow LUs) | per iteration: assembly / linear / total [ms] | monolithic LU: factor / solve [ms] | peak RSS |",
         m.triad_bandwidth_bytes_per_s / 1e9
     );
     let _ = writeln!(
@@ -439,7 +439,10 @@ pub fn render(r: &PerformanceReport) -> String {
     for x in &r.scaling {
         let (its, per) = match &x.newton_step {
             Some(n) => (
-                format!("{} ({}), dt {:e} s", n.iterations, n.factorizations, n.dt_s),
+                format!(
+                    "{} ({}; {}), dt {:e} s",
+                    n.iterations, n.krylov_iterations, n.flow_lu_factorizations, n.dt_s
+                ),
                 format!(
                     "{:.1} / {:.1} / {:.1}",
                     n.assembly_s_per_iteration * 1e3,

@@ -73,8 +73,11 @@ pub struct NewtonStep {
     pub iterations: u32,
     /// Residual/Jacobian evaluations (line search included).
     pub evaluations: u32,
-    /// Sparse LU factorizations.
+    /// Preconditioner set-ups and factorizations (CPR set-ups included).
     pub factorizations: u32,
+    /// Sparse LU factorizations of matrices holding flow unknowns
+    /// (`NewtonInfo::flow_lu_factorizations`).
+    pub flow_lu_factorizations: u32,
     /// GMRES iterations.
     pub krylov_iterations: u32,
     /// Wall time of the solve \[s\].
@@ -299,6 +302,7 @@ pub fn measure(
                         iterations: info.iterations,
                         evaluations: info.evaluations,
                         factorizations: info.factorizations,
+                        flow_lu_factorizations: info.flow_lu_factorizations,
                         krylov_iterations: info.krylov_iterations,
                         wall_s: wall,
                         assembly_s_per_iteration: info.assembly_seconds / it,

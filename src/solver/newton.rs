@@ -149,7 +149,8 @@ pub struct NewtonParams {
     pub linear_solver: LinearSolverChoice,
     /// GMRES iterations above which the next iteration refactorizes (`lagged-lu`, alone or as
     /// the flow stage of coupled systems); three times this is the GMRES restart length and
-    /// iteration limit of every preconditioned strategy.
+    /// iteration limit of every preconditioned strategy (with one fluid, CPR's GMRES runs at
+    /// the longer budget of [`EXTENDED_KRYLOV_ITERATIONS`] from the start).
     pub refactor_krylov_iterations: usize,
     /// GMRES relative tolerance of the preconditioned strategies: the inexact-Newton forcing
     /// term, and the floor of the adaptive ones (coupled systems, [`Self::krylov_forcing_max`];
@@ -193,7 +194,8 @@ pub struct NewtonParams {
     /// them. Above it CPR's failed GMRES is retried with a longer budget
     /// ([`EXTENDED_KRYLOV_ITERATIONS`] iterations, restarted every
     /// [`EXTENDED_KRYLOV_RESTART`]) on the same preconditioner (instead of the exact pressure
-    /// stage, or after it where only the monolithic LU is too large), and a solve that still
+    /// stage, or after it where only the monolithic LU is too large; with one fluid GMRES
+    /// already ran at that budget, so there is no retry), and a solve that still
     /// fails, or a failed mechanics/flow GMRES after its refactorizations, is a Newton
     /// failure, which the time stepper answers with a shorter step; the run ends with an error
     /// naming this key if that does not help. 0: no direct fallback at all. Not limited: an
@@ -240,8 +242,9 @@ pub enum LinearSolverChoice {
     /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU); for
     /// coupled systems inside the mechanics/flow block
     /// preconditioner. With one fluid (the pressure alone) its pressure stage alone: GMRES
-    /// with ILU(0) of the pressure equation (or its LU after a failed GMRES, within
-    /// [`NewtonParams::direct_max_unknowns`]).
+    /// with ILU(0) of the pressure equation (for a solve whose GMRES failed, the LU of the
+    /// flow system instead, within [`NewtonParams::direct_max_unknowns`]; the next solve
+    /// starts with ILU(0) again).
     Cpr,
 }
 
@@ -746,9 +749,11 @@ impl Newton {
     /// 800 cells, where block ILU(0) is the exact LU in the column's station order, from
     /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
     /// the CPR switches to its exact pressure stage for good (unless its block ILU(0) is exact
-    /// and it has no pressure stage); the monolithic LU is the last resort. Both direct steps
-    /// only within [`NewtonParams::direct_max_unknowns`]; where the monolithic LU is above it,
-    /// a longer GMRES on the last preconditioner instead.
+    /// and it has no pressure stage; with one fluid, whose exact stage is the LU of the whole
+    /// flow system, for that solve only); the monolithic LU is the last resort. Both direct
+    /// steps only within [`NewtonParams::direct_max_unknowns`]; where the monolithic LU is
+    /// above it, a longer GMRES on the last preconditioner instead (not for one fluid, whose
+    /// GMRES has that budget already).
     fn cpr_solve(
         &mut self,
         rhs: &[f64],
@@ -763,6 +768,12 @@ impl Newton {
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
         jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
         let cap = self.params.direct_max_unknowns;
+        if self.one_fluid {
+            // One fluid: the exact stage is the LU of the whole flow system, a remedy for the
+            // solve whose GMRES failed, not a strategy for the rest of the run.
+            let cpr = self.cpr.as_mut().expect("CPR preconditioner");
+            cpr.set_pressure_stage(PressureStage::Ilu0);
+        }
         let mut refactor = true;
         let mut extended = false;
         loop {

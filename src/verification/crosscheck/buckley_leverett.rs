@@ -37,8 +37,8 @@ use crate::problem::{
     BoundaryCondition, Field, FieldValue, InitialState, Material, Mechanics, Phases, Physics,
     Problem,
 };
-use crate::solver::newton::{Newton, NewtonParams, NonlinearSystem};
-use crate::time::adaptive_euler::{integrate, Predictor, TimeStepParams};
+use crate::solver::newton::{Newton, NewtonInfo, NewtonParams, NonlinearSystem};
+use crate::time::adaptive_euler::{integrate, Predictor, SteppedSystem, TimeInfo, TimeStepParams};
 use crate::verification::report::observed_order;
 use crate::verification::{CaseReport, LevelReport};
 use manufactured::{BuckleyLeverett, BuckleyLeverettParams};
@@ -309,18 +309,8 @@ fn solve_case(
             let t0 = Instant::now();
             let geom = BoxGeometry::new(&m)?;
             let mut sys = TpmSystem::new(&m, &geom, &problem, AssemblyOptions::default())?;
-            let mut newton = Newton::new(&sys, newton_params);
-            let mut x = sys.initial_state();
-            let info = integrate(
-                &mut sys,
-                &mut newton,
-                &mut x,
-                0.0,
-                t_end,
-                &params,
-                &[],
-                |_, _, _| Ok(()),
-            )?;
+            let x0 = sys.initial_state();
+            let (x, info, totals) = run_column(&mut sys, x0, newton_params, t_end, &params)?;
             let wall = t0.elapsed().as_secs_f64();
             // Stations: the column's vertices on the axis y = z = 0.
             let s_c = (0..=n)
@@ -331,28 +321,18 @@ fn solve_case(
                         .expect("two-phase")]
                 })
                 .collect();
-            (s_c, sys.dofs.len(), info, newton.totals, wall)
+            (s_c, sys.dofs.len(), info, totals, wall)
         }
         ColumnScheme::OneDimensional => {
             let area = WIDTH_M * WIDTH_M;
             let t0 = Instant::now();
             let mut sys =
                 ColumnSystem::new(n, LENGTH_M, area, &problem, AssemblyOptions::default())?;
-            let mut newton = Newton::new(&sys, newton_params);
-            let mut x = sys.initial_state();
-            let info = integrate(
-                &mut sys,
-                &mut newton,
-                &mut x,
-                0.0,
-                t_end,
-                &params,
-                &[],
-                |_, _, _| Ok(()),
-            )?;
+            let x0 = sys.initial_state();
+            let (x, info, totals) = run_column(&mut sys, x0, newton_params, t_end, &params)?;
             let wall = t0.elapsed().as_secs_f64();
             let s_c = sys.saturations(&x).iter().map(|s| 1.0 - s).collect();
-            (s_c, sys.len(), info, newton.totals, wall)
+            (s_c, sys.len(), info, totals, wall)
         }
     };
     Ok(ColumnRun {
@@ -365,6 +345,29 @@ fn solve_case(
         evaluations: totals.evaluations.into(),
         backtracks: totals.backtracks.into(),
     })
+}
+
+/// Integrate `sys` from `x` at t = 0 to `t_end` with a fresh Newton solver: the final state,
+/// the time stepper's counts and Newton's totals.
+fn run_column<S: SteppedSystem>(
+    sys: &mut S,
+    mut x: Vec<f64>,
+    newton_params: NewtonParams,
+    t_end: f64,
+    params: &TimeStepParams,
+) -> Result<(Vec<f64>, TimeInfo, NewtonInfo)> {
+    let mut newton = Newton::new(sys, newton_params);
+    let info = integrate(
+        sys,
+        &mut newton,
+        &mut x,
+        0.0,
+        t_end,
+        params,
+        &[],
+        |_, _, _| Ok(()),
+    )?;
+    Ok((x, info, newton.totals))
 }
 
 /// L1 error of a piecewise-constant profile with values `vals` on the control volumes
