@@ -7,10 +7,11 @@ use std::path::PathBuf;
 /// Measure the performance report: work against error, scaling, physics options.
 ///
 /// Everything side by side in one run on this machine: Buckley–Leverett work against error
-/// (vertebrox and FiPy, one thread each, at the same cell counts and steps) and vertebrox's
-/// column at 400 cells over Courant numbers 0.25–4; Q1 elasticity and Darcy against NGSolve
-/// (vertebrox's PCG against Jacobi-CG and sparse Cholesky, at equal error); the two-phase
-/// manufactured case's run time against error; cylinder scaling (per Newton iteration:
+/// (vertebrox on a 1D grid and FiPy, one thread each, at the same cell counts and steps, with
+/// vertebrox's hexahedral column alongside) and vertebrox's column at 1600 cells over Courant
+/// numbers 0.125–4; Q1 elasticity and Darcy against NGSolve (vertebrox's PCG against
+/// Jacobi-CG and sparse Cholesky, at equal error); the two-phase manufactured case's run time
+/// against error; cylinder scaling (per Newton iteration, for steps up to 400 000 unknowns:
 /// assembly on 1 and 2 threads, LU factorization, solve; peak RSS; assembly bytes per second
 /// against the measured memory bandwidth; a labelled extrapolation of where direct LU reaches
 /// 24 GiB); and each physics option of the default scenario (per assembly and per shortened
@@ -21,7 +22,7 @@ use std::path::PathBuf;
 /// (+ .csv, the plotted data) and DIR/performance.md. FiPy and NGSolve run from
 /// target/python-reference (the pinned environment the cross-check tests create); without it
 /// the report says so in place of their columns.
-/// The full report takes about 10 min on 2 cores (550 s on 2026-12-21), --quick about 2 min.
+/// The full report takes about 10 min on 2 cores (550 s on 2026-12-22), --quick about 2 min.
 ///
 /// Examples:
 ///   vertebrox performance --quick --out results/performance-quick
