@@ -245,7 +245,33 @@ fn problems_outside_the_reduction_are_refused() {
         field: Field::Pressure,
         value: FieldValue::Constant(0.0),
     });
-    assert!(refuse(&lateral, "lateral").contains("'y_min'"));
+    assert!(refuse(&lateral, "lateral").contains("y_min"));
+    let mut unknown = base.clone();
+    unknown.boundary.push(BoundaryCondition::Traction {
+        tag: "foo".into(),
+        traction_pa: [0.0, 0.0, 1.0],
+    });
+    assert!(refuse(&unknown, "unknown tag").contains("'foo'"));
+    // Tractions and displacement conditions on the column's own tags are ignored (no
+    // displacement unknowns), as in the hexahedral system with a rigid skeleton.
+    let mut mechanical = base.clone();
+    mechanical.boundary.push(BoundaryCondition::Traction {
+        tag: "y_min".into(),
+        traction_pa: [0.0, 0.0, 1.0],
+    });
+    mechanical.boundary.push(BoundaryCondition::Dirichlet {
+        tag: "z_max".into(),
+        field: Field::Displacement(2),
+        value: FieldValue::Constant(0.0),
+    });
+    ColumnSystem::new(
+        CELLS,
+        LENGTH_M,
+        1e-5,
+        &mechanical,
+        AssemblyOptions::default(),
+    )
+    .expect("mechanical conditions are ignored");
     let mut two = base.clone();
     two.materials.push(two.materials[0]);
     assert!(refuse(&two, "materials").contains("2 materials"));

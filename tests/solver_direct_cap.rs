@@ -106,10 +106,12 @@ fn a_solve_that_still_fails_is_a_newton_error_naming_the_key() {
     );
 }
 
-/// One fluid: GMRES already runs at the longer budget, so a failed solve goes straight to the
-/// exact stage (the LU of the whole flow system, 2945 unknowns) within the cap, and is a
-/// Newton error naming the key above it, never a retry or an LU. The unreachable tolerance
-/// makes every GMRES fail.
+/// One fluid: GMRES already runs at the longer budget, so a failed solve takes the exact stage
+/// (the LU of the whole flow system, 2945 unknowns) and then the monolithic LU within the cap
+/// (never a retry), and is a Newton error naming the key above it. The exact stage stays for
+/// the rest of that Newton solve only: two solves of the step with one solver set up ILU(0)
+/// once each (without the reset at the start of a solve, only the first would). The
+/// unreachable tolerance makes every GMRES fail.
 #[test]
 fn one_fluid_falls_back_to_its_lu_only_within_the_cap() {
     let single = ["mechanics=rigid", "phases=single-phase"];
@@ -118,15 +120,31 @@ fn one_fluid_falls_back_to_its_lu_only_within_the_cap() {
         flow_krylov_forcing_max: 0.0,
         ..NewtonParams::default()
     };
-    let (_, within, _) = first_step_of(&single, failing).unwrap();
-    assert!(
-        within.flow_lu_factorizations > 0,
-        "within the cap: {within:?}"
-    );
-    assert_eq!(
-        within.extended_krylov_solves, 0,
-        "within the cap: {within:?}"
-    );
+    let b = common::built_benchmark(&single);
+    let mut sys =
+        TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
+    let dt = 1e-2;
+    sys.x_old = sys.initial_state();
+    sys.dt_s = dt;
+    sys.time_s = dt;
+    let mut newton = Newton::new(&sys, failing);
+    let mut infos = Vec::new();
+    for _ in 0..2 {
+        let mut x = sys.initial_state();
+        sys.impose_dirichlet(&mut x, dt);
+        infos.push(newton.solve(&mut sys, &mut x).unwrap());
+    }
+    for info in &infos {
+        assert!(info.iterations >= 2, "{info:?}");
+        assert!(info.flow_lu_factorizations > 0, "within the cap: {info:?}");
+        assert_eq!(info.extended_krylov_solves, 0, "within the cap: {info:?}");
+        // Set-ups that are not LUs: the ILU(0) of the solve's first iteration alone.
+        assert_eq!(
+            info.factorizations - info.flow_lu_factorizations,
+            1,
+            "one ILU(0) set-up per Newton solve: {info:?}"
+        );
+    }
     // The default tolerance needs no LU at all.
     let (_, plain, _) = first_step_of(&single, NewtonParams::default()).unwrap();
     assert_eq!(plain.flow_lu_factorizations, 0, "default: {plain:?}");

@@ -137,18 +137,33 @@ impl<'a> ColumnSystem<'a> {
             let station = match bc.tag() {
                 INLET_TAG => 0,
                 OUTLET_TAG => n,
+                // No displacement unknowns (as in the hexahedral system with a rigid skeleton):
+                // tractions and displacement conditions on any of the column's tags are ignored.
                 wall if BOX_TAGS.contains(&wall)
-                    && matches!(bc, BoundaryCondition::Traction { .. }) =>
+                    && matches!(
+                        bc,
+                        BoundaryCondition::Traction { .. }
+                            | BoundaryCondition::Dirichlet {
+                                field: Field::Displacement(_),
+                                ..
+                            }
+                    ) =>
                 {
-                    continue; // no displacement unknowns (as in the hexahedral system)
+                    continue;
+                }
+                wall if BOX_TAGS.contains(&wall) => {
+                    return Err(Error::invalid(
+                        "boundary condition tag",
+                        wall,
+                        format!("'{INLET_TAG}' or '{OUTLET_TAG}' for a flow condition (the 1D column's lateral walls are closed)"),
+                    ));
                 }
                 other => {
-                    return Err(Error::numerical(
-                        "column system",
-                        format!(
-                            "boundary condition on '{other}': the 1D column takes conditions on its ends '{INLET_TAG}' and '{OUTLET_TAG}' only (its lateral walls are closed; tractions are ignored on any of {BOX_TAGS:?})"
+                    return Err(Error::Mesh {
+                        message: format!(
+                            "boundary condition on unknown tag '{other}': the column's tags are {BOX_TAGS:?}"
                         ),
-                    ));
+                    });
                 }
             };
             match bc {

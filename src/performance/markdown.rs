@@ -25,12 +25,12 @@ fn opt(v: Option<f64>) -> String {
 /// scaling.csv.
 pub fn scaling_csv(rows: &[ScalingRow]) -> String {
     let mut s = String::from(
-        "level,mechanics,cells,dofs,nnz,assembly_1_thread_s,assembly_2_threads_s,speedup,bitwise_equal,bytes_moved,throughput_bytes_per_s,lu_first_factor_s,lu_factor_s,lu_solve_s,newton_iteration_s,peak_rss_bytes\n",
+        "level,mechanics,cells,dofs,nnz,assembly_1_thread_s,assembly_2_threads_s,speedup,bitwise_equal,bytes_moved,throughput_bytes_per_s,lu_first_factor_s,lu_factor_s,lu_solve_s,newton_iteration_s,newton_krylov_iterations,newton_flow_lu_factorizations,peak_rss_bytes\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{:.6e},{:.6e},{:.4},{},{:.6e},{:.6e},{},{},{},{},{}",
+            "{},{},{},{},{},{:.6e},{:.6e},{:.4},{},{:.6e},{:.6e},{},{},{},{},{},{},{}",
             r.level,
             r.mechanics,
             r.cells,
@@ -46,6 +46,12 @@ pub fn scaling_csv(rows: &[ScalingRow]) -> String {
             opt(r.lu_factor_s),
             opt(r.lu_solve_s),
             opt(r.newton_iteration_s),
+            r.newton_step
+                .as_ref()
+                .map_or(String::new(), |n| n.krylov_iterations.to_string()),
+            r.newton_step
+                .as_ref()
+                .map_or(String::new(), |n| n.flow_lu_factorizations.to_string()),
             r.peak_rss_bytes
         );
     }

@@ -492,11 +492,11 @@ mod tests {
                 .iter()
                 .zip(&x_true)
                 .fold(0.0f64, |e, (u, v)| e.max((u - v).abs()));
-            // Relative residual 1e-12 of the row-scaled operator D A₀ (cond(A₀) ≈ 1e2, the
-            // scales within [1e-3, 1e3], |x| ≤ 1): error ≤ 1e-12 · 1e6 · 1e2 = 1e-4 (measured
-            // 1.9e-15 with the exact stage, 1.5e-11 with ILU(0)).
+            // Relative 2-norm residual 1e-12 of the row-scaled operator D A₀ (cond₂(A₀) ≈ 1e2,
+            // the scales within [1e-3, 1e3], ‖x‖₂ ≤ √144 = 12): ‖e‖∞ ≤ ‖e‖₂ ≤ 1e-12 · 1e6 ·
+            // 1e2 · 12 = 1.2e-3 (measured 1.9e-15 with the exact stage, 1.5e-11 with ILU(0)).
             eprintln!("{stage:?}: {} iterations, error {err:.1e}", info.iterations);
-            assert!(err < 1e-4, "{stage:?}: max error {err}");
+            assert!(err < 1.2e-3, "{stage:?}: max error {err}");
             assert!(
                 info.iterations <= bound,
                 "{stage:?}: {} iterations",

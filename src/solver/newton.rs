@@ -242,9 +242,9 @@ pub enum LinearSolverChoice {
     /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU); for
     /// coupled systems inside the mechanics/flow block
     /// preconditioner. With one fluid (the pressure alone) its pressure stage alone: GMRES
-    /// with ILU(0) of the pressure equation (for a solve whose GMRES failed, the LU of the
-    /// flow system instead, within [`NewtonParams::direct_max_unknowns`]; the next solve
-    /// starts with ILU(0) again).
+    /// with ILU(0) of the pressure equation (after a failed GMRES, the LU of the flow system
+    /// for the rest of that Newton solve, within [`NewtonParams::direct_max_unknowns`]; the
+    /// next time step starts with ILU(0) again).
     Cpr,
 }
 
@@ -534,6 +534,14 @@ impl Newton {
     pub fn reset_preconditioner(&mut self) {
         self.lu_row_scale.clear();
         self.refactor_next = true;
+        if self.one_fluid {
+            // One fluid: the exact stage is the LU of the whole flow system, a remedy for the
+            // Newton solve whose GMRES failed (kept for the rest of it, so that a persistently
+            // failing ILU(0) costs one failed GMRES per solve), not for the rest of the run.
+            if let Some(cpr) = self.cpr.as_mut() {
+                cpr.set_pressure_stage(PressureStage::Ilu0);
+            }
+        }
     }
 
     fn update_row_scale(&mut self) {
@@ -750,7 +758,7 @@ impl Newton {
     /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
     /// the CPR switches to its exact pressure stage for good (unless its block ILU(0) is exact
     /// and it has no pressure stage; with one fluid, whose exact stage is the LU of the whole
-    /// flow system, for that solve only); the monolithic LU is the last resort. Both direct
+    /// flow system, for the rest of that Newton solve); the monolithic LU is the last resort. Both direct
     /// steps only within [`NewtonParams::direct_max_unknowns`]; where the monolithic LU is
     /// above it, a longer GMRES on the last preconditioner instead (not for one fluid, whose
     /// GMRES has that budget already).
@@ -768,12 +776,6 @@ impl Newton {
         let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
         jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
         let cap = self.params.direct_max_unknowns;
-        if self.one_fluid {
-            // One fluid: the exact stage is the LU of the whole flow system, a remedy for the
-            // solve whose GMRES failed, not a strategy for the rest of the run.
-            let cpr = self.cpr.as_mut().expect("CPR preconditioner");
-            cpr.set_pressure_stage(PressureStage::Ilu0);
-        }
         let mut refactor = true;
         let mut extended = false;
         loop {
@@ -801,9 +803,11 @@ impl Newton {
             }
             // GMRES failed. With the ILU(0) pressure stage (for instance a long, thin domain
             // numbered across its length, where ILU(0) of the pressure Laplacian drops much
-            // fill) the exact pressure stage from now on, where its LU fits; an exact block
+            // fill) the exact pressure stage from now on (one fluid: for the rest of this
+            // Newton solve, see `reset_preconditioner`), where its LU fits; an exact block
             // ILU(0) has no pressure stage to change. Then the monolithic LU where it fits,
-            // else, once, a longer GMRES on the preconditioner as it is.
+            // else, once, a longer GMRES on the preconditioner as it is (not for one fluid,
+            // whose GMRES ran at that budget already).
             let cpr = self.cpr.as_mut().expect("CPR preconditioner");
             if extended {
                 break;
