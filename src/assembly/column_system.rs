@@ -19,9 +19,11 @@
 //! tridiagonal: block ILU(0) is the exact LU) act on it as on the column's vertices.
 
 use super::tpm_system::{
-    phase_states, saturation_step, AssemblyOptions, FaceViscosity, PhaseRates,
+    phase_states, saturation_step, saturation_step_limit, AssemblyOptions, FaceViscosity,
+    PhaseRates,
 };
 use crate::error::{Error, Result};
+use crate::mesh::column::validate_column;
 use crate::mesh::structured_box::BOX_TAGS;
 use crate::problem::{BoundaryCondition, Field, FieldValue, Mechanics, Phases, Problem};
 use crate::solver::csc_matrix::CscMatrix;
@@ -80,16 +82,7 @@ impl<'a> ColumnSystem<'a> {
         problem: &'a Problem,
         options: AssemblyOptions,
     ) -> Result<Self> {
-        if n == 0 {
-            return Err(Error::invalid("n (column cells)", n, "at least 1"));
-        }
-        if !(length_m.is_finite() && length_m > 0.0) {
-            return Err(Error::invalid(
-                "length_m",
-                length_m,
-                "a finite positive length in metres",
-            ));
-        }
+        validate_column(n, length_m)?;
         if !(area_m2.is_finite() && area_m2 > 0.0) {
             return Err(Error::invalid(
                 "area_m2",
@@ -481,11 +474,7 @@ impl NonlinearSystem for ColumnSystem<'_> {
 
     fn max_step(&self, _x: &[f64], dx: &[f64]) -> f64 {
         let max_ds = (0..self.stations()).fold(0.0f64, |m, i| m.max(dx[2 * i + 1].abs()));
-        if max_ds > self.options.max_saturation_change {
-            self.options.max_saturation_change / max_ds
-        } else {
-            1.0
-        }
+        saturation_step_limit(self.options.max_saturation_change, max_ds)
     }
 }
 

@@ -248,6 +248,17 @@ pub(crate) fn saturation_step(
     }
 }
 
+/// The step factor that keeps the largest saturation change `max_ds` of a Newton update within
+/// `max_change` (1 when it is).
+#[inline]
+pub(crate) fn saturation_step_limit(max_change: f64, max_ds: f64) -> f64 {
+    if max_ds > max_change {
+        max_change / max_ds
+    } else {
+        1.0
+    }
+}
+
 /// One fluid's state at one vertex's saturation (see [`phase_states`]), computed once per
 /// vertex and assembly instead of at each of the up to 36 faces upwinded on it.
 #[derive(Debug, Clone, Copy)]
@@ -1717,11 +1728,7 @@ impl NonlinearSystem for TpmSystem<'_> {
         let Some(so) = self.dofs.s else { return 1.0 };
         let bs = self.dofs.block;
         let max_ds = (0..self.dofs.n_vertices).fold(0.0f64, |m, v| m.max(dx[v * bs + so].abs()));
-        if max_ds > self.options.max_saturation_change {
-            self.options.max_saturation_change / max_ds
-        } else {
-            1.0
-        }
+        saturation_step_limit(self.options.max_saturation_change, max_ds)
     }
 }
 

@@ -19,16 +19,7 @@ use crate::error::{Error, Result};
 /// CPR-GMRES of the Buckley–Leverett column took 1.4× the wall time (800 cells, the same
 /// Newton iterations).
 pub fn column(n: usize, length_m: f64, width_m: f64) -> Result<HexMesh> {
-    if n == 0 {
-        return Err(Error::invalid("n (column cells)", n, "at least 1"));
-    }
-    if !(length_m.is_finite() && length_m > 0.0) {
-        return Err(Error::invalid(
-            "length_m",
-            length_m,
-            "a finite positive length in metres",
-        ));
-    }
+    validate_column(n, length_m)?;
     if !(width_m.is_finite() && width_m > 0.0) {
         return Err(Error::invalid(
             "width_m",
@@ -54,6 +45,22 @@ pub fn column(n: usize, length_m: f64, width_m: f64) -> Result<HexMesh> {
     }
     mesh.validate()?;
     Ok(mesh)
+}
+
+/// An error unless a column has `n` ≥ 1 cells and a finite positive length `length_m`
+/// (shared with the 1D column system, `crate::assembly::column_system`).
+pub fn validate_column(n: usize, length_m: f64) -> Result<()> {
+    if n == 0 {
+        return Err(Error::invalid("n (column cells)", n, "at least 1"));
+    }
+    if !(length_m.is_finite() && length_m > 0.0) {
+        return Err(Error::invalid(
+            "length_m",
+            length_m,
+            "a finite positive length in metres",
+        ));
+    }
+    Ok(())
 }
 
 /// Id of the vertex of station `i` (x = i h) on the axis y = z = 0 of a [`column()`].
