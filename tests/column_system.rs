@@ -15,6 +15,8 @@
 //! - Whole runs of the Buckley–Leverett cross-check column (100 cells, CFL 1, 60 steps): the
 //!   same steps and Newton iterations, the saturations within 1e-10 (each step solved to a
 //!   scaled update of 1e-11; measured 5e-15), with a quarter of the unknowns.
+//! - Newton with `linear_solver = cpr` solves the column's block tridiagonal system by its
+//!   exact block LU, as the sparse LU does to round-off.
 //! - Problems the reduction does not hold for are refused with the reason.
 
 use std::sync::Arc;
@@ -219,6 +221,63 @@ fn buckley_leverett_runs_agree_with_the_hexahedral_column() {
         line.wall_seconds, hex.wall_seconds, line.newton_iterations
     );
     assert!(diff <= 1e-10, "max |Δs_C| = {diff:e}");
+}
+
+/// One implicit Euler step of the column (Newtonian cement, viscosity ratio 25, from the
+/// marrow-filled column) with `linear_solver = cpr`, which on this block tridiagonal system is
+/// the exact block LU (no GMRES, no sparse LU), and with `direct` (the sparse LU with
+/// pivoting of every Jacobian): the same Newton iterations and states to round-off of the
+/// linear solves (relative 1e-12 of the largest pressure and in saturation; both solve each
+/// iteration exactly and Newton stops at a scaled update of 1e-11).
+#[test]
+fn column_newton_takes_the_block_tridiagonal_lu() {
+    use vertebrox::solver::newton::{LinearSolverChoice, Newton, NewtonParams};
+    use vertebrox::time::adaptive_euler::SteppedSystem;
+    let problem = problem(None);
+    let area = WIDTH_M * WIDTH_M;
+    let step = |choice| {
+        let mut sys =
+            ColumnSystem::new(CELLS, LENGTH_M, area, &problem, AssemblyOptions::default()).unwrap();
+        let x0 = sys.initial_state();
+        let dt = 0.05; // the front crosses about five of the 24 cells
+        sys.set_step(&x0, dt, dt);
+        let mut x = x0.clone();
+        sys.impose_dirichlet_at(&mut x, dt);
+        let params = NewtonParams {
+            linear_solver: choice,
+            residual_tol: 1e-12,
+            update_tol: 1e-11,
+            max_iterations: 100,
+            ..NewtonParams::default()
+        };
+        let mut newton = Newton::new(&sys, params);
+        let info = newton.solve(&mut sys, &mut x).unwrap();
+        (x, info)
+    };
+    let (x_lu, lu) = step(LinearSolverChoice::Direct);
+    let (x_bt, bt) = step(LinearSolverChoice::Cpr);
+    eprintln!(
+        "direct: {} iterations, {} sparse LUs; cpr: {} iterations, {} factorizations, {} GMRES",
+        lu.iterations,
+        lu.flow_lu_factorizations,
+        bt.iterations,
+        bt.factorizations,
+        bt.krylov_iterations
+    );
+    assert!(lu.iterations > 1, "a nonlinear step");
+    assert_eq!(lu.flow_lu_factorizations, lu.iterations);
+    assert_eq!(bt.iterations, lu.iterations);
+    assert_eq!(bt.krylov_iterations, 0, "GMRES taken");
+    assert_eq!(bt.flow_lu_factorizations, 0, "sparse LU taken");
+    assert_eq!(
+        bt.factorizations, bt.iterations,
+        "one block LU per iteration"
+    );
+    let p_max = x_lu.iter().step_by(2).fold(0.0f64, |m, v| m.max(v.abs()));
+    for (k, (a, b)) in x_bt.iter().zip(&x_lu).enumerate() {
+        let scale = if k % 2 == 0 { p_max } else { 1.0 };
+        assert!((a - b).abs() <= 1e-12 * scale, "unknown {k}: {a} vs {b}");
+    }
 }
 
 #[test]

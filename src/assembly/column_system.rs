@@ -15,8 +15,9 @@
 //! accounting for the balance test. `tests/column_system.rs` checks it against the hexahedral column.
 //!
 //! The unknowns of station i are p at 2i and s (marrow saturation) at 2i + 1, the layout of
-//! the hexahedral system's vertex blocks, so that Newton, its scaling and CPR (here block
-//! tridiagonal: block ILU(0) is the exact LU) act on it as on the column's vertices.
+//! the hexahedral system's vertex blocks, so that Newton and its scaling act on it as on the
+//! column's vertices; its Jacobian is block tridiagonal, which `linear_solver = cpr` solves by
+//! its exact block LU ([`crate::solver::block_tridiagonal`]).
 
 use super::tpm_system::{
     phase_states, saturation_step, saturation_step_limit, AssemblyOptions, FaceViscosity,

@@ -1749,7 +1749,18 @@ pub(crate) fn degenerate_step(z: f64, dz: f64, m: f64) -> f64 {
     } else {
         TAU * TAU / (2.0 * TAU - t)
     };
-    z * g.powf(1.0 / m)
+    // g^(1/m): closed forms for the cement end (m = 3) and the marrow end at λ_bc = 2
+    // (m = b = 4, the Buckley–Leverett cases), correctly rounded or within an ulp of powf
+    // (whose exponent 1/m is itself rounded); powf took 8 % of the 1D Buckley–Leverett
+    // column's run time.
+    let root = if m == 3.0 {
+        g.cbrt()
+    } else if m == 4.0 {
+        g.sqrt().sqrt()
+    } else {
+        g.powf(1.0 / m)
+    };
+    z * root
 }
 
 /// The field of unknown `field` as a vector over vertices.

@@ -189,7 +189,15 @@ impl CscMatrix {
     pub fn weighted_row_sums_runs(&self, bs: usize, runs: &[u32], w: &[f64], sum: &mut [f64]) {
         assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
         sum.iter_mut().for_each(|v| *v = 0.0);
-        self.add_runs(bs, runs, w, sum, f64::abs);
+        // The block size as a constant in each arm, as in `mul_vec_runs` (Buckley–Leverett
+        // column, 3202 unknowns: 22 µs per call with the run-time size).
+        match bs {
+            2 => self.add_runs(2, runs, w, sum, f64::abs),
+            3 => self.add_runs(3, runs, w, sum, f64::abs),
+            4 => self.add_runs(4, runs, w, sum, f64::abs),
+            5 => self.add_runs(5, runs, w, sum, f64::abs),
+            _ => self.add_runs(bs, runs, w, sum, f64::abs),
+        }
     }
 
     /// Replace row `row` by the identity row (Dirichlet condition), keeping the pattern.

@@ -1,9 +1,10 @@
-//! Linear and nonlinear solvers: sparse LU (faer), block ILU(0), the CPR and mechanics/flow
+//! Linear and nonlinear solvers: sparse LU (faer), block ILU(0), block tridiagonal LU, the CPR and mechanics/flow
 //! block preconditioners, GMRES and a damped Newton method.
 
 pub mod block_csr;
 pub mod block_ilu;
 pub mod block_preconditioner;
+pub mod block_tridiagonal;
 pub mod cpr;
 pub mod csc_matrix;
 pub mod gmres;

@@ -18,6 +18,7 @@
 
 use super::block_csr::BlockCsr;
 use super::block_preconditioner::BlockPreconditioner;
+use super::block_tridiagonal::BlockTridiagonal;
 use super::cpr::{Cpr, PressureStage};
 use super::csc_matrix::CscMatrix;
 use super::gmres::{gmres, GmresInfo, GmresParams};
@@ -239,7 +240,9 @@ pub enum LinearSolverChoice {
     /// GMRES with the last sparse LU as preconditioner; refactorized when it degrades.
     LaggedLu,
     /// GMRES with the two-stage CPR preconditioner of the flow unknowns (ILU(0) or exact
-    /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU); for
+    /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU; where
+    /// the flow system is block tridiagonal in its unknowns' order, a 1D chain of stations,
+    /// its exact block LU without GMRES); for
     /// coupled systems inside the mechanics/flow block
     /// preconditioner. With one fluid (the pressure alone) its pressure stage alone: GMRES
     /// with ILU(0) of the pressure equation (after a failed GMRES, the LU of the flow system
@@ -402,6 +405,10 @@ pub struct Newton {
     block: Option<BlockPreconditioner>,
     /// CPR preconditioner (uncoupled flow systems, `linear_solver = cpr`).
     cpr: Option<Cpr>,
+    /// The exact block LU of an uncoupled flow system whose Jacobian is block tridiagonal in
+    /// its unknowns' order (a 1D chain of stations), in place of CPR with GMRES
+    /// (`linear_solver = cpr`).
+    tridiagonal: Option<BlockTridiagonal>,
     /// The flow unknowns are the pressure alone (one fluid): CPR is ILU(0) of the pressure
     /// equation, with the longer GMRES budget of [`Self::flow_krylov_params`].
     one_fluid: bool,
@@ -486,8 +493,17 @@ impl Newton {
             .block_split()
             .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
             .map(|g| BlockPreconditioner::new(&jac, g, flow));
-        let cpr = match (&block, flow) {
-            (None, Some((bs, p))) => Cpr::new(&jac, bs, p).ok(),
+        // A chain of stations: CPR's block ILU(0) would be the exact LU (no fill to drop), and
+        // its GMRES would converge in one iteration; the block Thomas algorithm is that LU
+        // without the general machinery (1D Buckley–Leverett column, 1600 cells, CFL 0.125,
+        // the same 24 500 Newton iterations: 3.79-3.81 s with CPR, 2.59-2.62 s with it,
+        // alternating runs).
+        let tridiagonal = match (&block, flow) {
+            (None, Some((bs, _))) => BlockTridiagonal::new(&jac, bs),
+            _ => None,
+        };
+        let cpr = match (&block, flow, &tridiagonal) {
+            (None, Some((bs, p)), None) => Cpr::new(&jac, bs, p).ok(),
             _ => None,
         };
         // The CPR's operator, in the block rows its factorization takes.
@@ -507,6 +523,7 @@ impl Newton {
             refactor_next: false,
             block,
             cpr,
+            tridiagonal,
             jac_blocks,
             jac_index,
             one_fluid: flow.is_some_and(|(bs, _)| bs == 1),
@@ -520,6 +537,11 @@ impl Newton {
     pub fn factorizations(&self) -> usize {
         self.lu.factorizations
             + self.cpr.as_ref().map(|c| c.factorizations).unwrap_or(0)
+            + self
+                .tridiagonal
+                .as_ref()
+                .map(|t| t.factorizations)
+                .unwrap_or(0)
             + self
                 .block
                 .as_ref()
@@ -589,7 +611,7 @@ impl Newton {
     /// while loading its block rows.
     fn scales_on_the_fly(&self) -> bool {
         self.params.linear_solver != LinearSolverChoice::Direct
-            && (self.block.is_some() || self.cpr.is_some())
+            && (self.block.is_some() || self.cpr.is_some() || self.tridiagonal.is_some())
     }
 
     /// Evaluate the residual and Jacobian at `x` into `r` and `self.jac`, refreshing the
@@ -626,6 +648,9 @@ impl Newton {
         let n = rhs.len();
         if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
             return self.block_solve(rhs, dy, forcing, flow_block, info);
+        }
+        if self.tridiagonal.is_some() {
+            return self.tridiagonal_solve(rhs, dy, info);
         }
         if self.cpr.is_some() {
             return self.cpr_solve(rhs, dy, forcing, info);
@@ -832,6 +857,37 @@ impl Newton {
         self.direct_allowed(
             rhs.len(),
             "GMRES with CPR did not converge, and the monolithic LU fallback",
+        )?;
+        // `self.jac` is still unscaled on this path (see `solve`).
+        self.scale_jacobian();
+        self.monolithic_solve(rhs, dy, info)
+    }
+
+    /// The exact block LU of a block tridiagonal flow system, checked as GMRES's first
+    /// iteration would check it: the scaled linear residual must be within
+    /// [`NewtonParams::krylov_rel_tol`] of the right-hand side (round-off unless a pivot block
+    /// is ill-conditioned; there is no pivoting across blocks). Otherwise, or on a singular
+    /// pivot block, the monolithic LU (with pivoting) where it fits.
+    fn tridiagonal_solve(
+        &mut self,
+        rhs: &[f64],
+        dy: &mut [f64],
+        info: &mut NewtonInfo,
+    ) -> Result<()> {
+        let t = self.tridiagonal.as_mut().expect("block tridiagonal system");
+        t.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
+        if t.factor().is_ok() {
+            info.factorizations += 1;
+            t.solve(rhs, dy);
+            let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let residual = t.residual_norm(dy, rhs);
+            if residual <= self.params.krylov_rel_tol * rhs_norm {
+                return Ok(());
+            }
+        }
+        self.direct_allowed(
+            rhs.len(),
+            "the block tridiagonal LU failed (a singular or ill-conditioned pivot block), and the monolithic LU fallback",
         )?;
         // `self.jac` is still unscaled on this path (see `solve`).
         self.scale_jacobian();
@@ -1482,6 +1538,86 @@ mod tests {
         assert!(plain_defect > 1e-10, "{plain_defect:e}");
         assert!(defect <= 1e-10, "{defect:e}");
         assert_eq!(balanced, plain + 1);
+    }
+
+    /// r = A x − b with a dense 2×2 A, offered as a one-fluid flow system (blocks of 1): in
+    /// blocks of 1 the pattern is tridiagonal, so `linear_solver = cpr` takes the block
+    /// tridiagonal LU.
+    struct Linear2 {
+        a: [f64; 4],
+        b: [f64; 2],
+    }
+
+    impl NonlinearSystem for Linear2 {
+        fn len(&self) -> usize {
+            2
+        }
+        fn evaluate(
+            &mut self,
+            x: &[f64],
+            r: &mut [f64],
+            jac: Option<&mut CscMatrix>,
+        ) -> Result<()> {
+            let a = self.a;
+            r[0] = a[0] * x[0] + a[1] * x[1] - self.b[0];
+            r[1] = a[2] * x[0] + a[3] * x[1] - self.b[1];
+            if let Some(j) = jac {
+                // Column-major: (0,0), (1,0), (0,1), (1,1).
+                j.values.copy_from_slice(&[a[0], a[2], a[1], a[3]]);
+            }
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> CscMatrix {
+            CscMatrix {
+                n: 2,
+                col_ptr: vec![0, 2, 4],
+                row_idx: vec![0, 1, 0, 1],
+                values: vec![0.0; 4],
+            }
+        }
+        fn variable_scale(&self) -> Vec<f64> {
+            vec![1.0; 2]
+        }
+        fn flow_blocks(&self) -> Option<(usize, usize)> {
+            Some((1, 0))
+        }
+    }
+
+    /// The block tridiagonal LU pivots within blocks alone. A well-conditioned matrix is
+    /// solved by it (one Newton iteration of a linear system, no GMRES, no sparse LU); one
+    /// whose first pivot is zero (refused) or tiny (accepted, but the elimination's growth
+    /// 1e13 leaves a linear residual of ~1e-3, above `krylov_rel_tol`) goes to the sparse LU
+    /// with pivoting, which solves it. Without the residual check the tiny pivot would give
+    /// no sparse LU and a wrong first update.
+    #[test]
+    fn block_tridiagonal_lu_falls_back_to_the_pivoting_lu() {
+        let x_true = [0.3, -1.7];
+        for (a, fallback) in [
+            ([4.0, 1.0, -1.0, 3.0], false),
+            ([0.0, 1.0, 1.0, 0.0], true),
+            ([1e-13, 1.0, 1.0, 1.0], true),
+        ] {
+            let b = [
+                a[0] * x_true[0] + a[1] * x_true[1],
+                a[2] * x_true[0] + a[3] * x_true[1],
+            ];
+            let mut sys = Linear2 { a, b };
+            let mut newton = Newton::new(&sys, NewtonParams::default());
+            assert!(newton.tridiagonal.is_some() && newton.cpr.is_none());
+            let mut x = vec![0.0; 2];
+            let info = newton.solve(&mut sys, &mut x).unwrap();
+            // The fallback is decided per linear solve (the first one at least; a confirming
+            // solve of a round-off residual may pass the check).
+            let flow_lus = info.flow_lu_factorizations;
+            assert_eq!(flow_lus > 0, fallback, "{a:?}: {flow_lus} sparse LUs");
+            assert_eq!(info.krylov_iterations, 0, "{a:?}");
+            // One iteration solves a linear system to round-off (entries O(1), condition
+            // number ≤ 10): a second one only confirms the update.
+            assert!(info.iterations <= 2, "{a:?}: {}", info.iterations);
+            for (u, v) in x.iter().zip(x_true) {
+                assert!((u - v).abs() <= 1e-14, "{a:?}: {u} vs {v}");
+            }
+        }
     }
 
     #[test]
