@@ -25,13 +25,19 @@ use crate::error::{Error, Result};
 /// Largest block size with a compiled kernel (that of the flow systems: 1 or 2).
 const MAX_BLOCK: usize = 5;
 
+/// A block entry outside the source pattern.
+const MISSING: u32 = u32::MAX;
+
 /// The blocks and factors of a block tridiagonal matrix of a fixed pattern.
 #[derive(Debug, Clone)]
 pub struct BlockTridiagonal {
     bs: usize,
     nb: usize,
-    /// Where CSC entry k of the source pattern goes in `blocks`.
-    map: Vec<u32>,
+    /// For every entry of `blocks`, the CSC entry of the source pattern it holds
+    /// ([`MISSING`]: none, a structural zero).
+    gather: Vec<u32>,
+    /// Entries of the source pattern.
+    nnz: usize,
     /// The (scaled) matrix: per block row i the blocks L_i, D_i, U_i, each row-major bs×bs
     /// (L_0 and U_{nb−1} stay zero).
     blocks: Vec<f64>,
@@ -55,21 +61,26 @@ impl BlockTridiagonal {
             return None;
         }
         let bb = bs * bs;
-        let mut map = Vec::with_capacity(pattern.nnz());
+        let nb = n / bs;
+        if u32::try_from(pattern.nnz()).is_err() {
+            return None;
+        }
+        let mut gather = vec![MISSING; 3 * nb * bb];
         for j in 0..n {
             let bj = j / bs;
-            for &i in &pattern.row_idx[pattern.col_ptr[j]..pattern.col_ptr[j + 1]] {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
                 let bi = i / bs;
                 // Slot 0: L (column block bi − 1), 1: D, 2: U (bi + 1).
                 let slot = (bj + 1).checked_sub(bi).filter(|&s| s <= 2)?;
-                map.push(((3 * bi + slot) * bb + (i % bs) * bs + j % bs) as u32);
+                gather[(3 * bi + slot) * bb + (i % bs) * bs + j % bs] = k as u32;
             }
         }
-        let nb = n / bs;
         Some(BlockTridiagonal {
             bs,
             nb,
-            map,
+            gather,
+            nnz: pattern.nnz(),
             blocks: vec![0.0; 3 * nb * bb],
             inv: vec![0.0; nb * bb],
             w: vec![0.0; nb * bb],
@@ -83,35 +94,55 @@ impl BlockTridiagonal {
     }
 
     /// Load the blocks of `D_r A D_x` (`a` of the pattern given to [`Self::new`], row scale
-    /// `row_scale`, column scale `col_scale`).
-    pub fn fill_scaled(&mut self, a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) {
-        assert_eq!(a.nnz(), self.map.len(), "matrix of another pattern");
-        for j in 0..a.n {
-            let cs = col_scale[j];
-            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
-                self.blocks[self.map[k] as usize] = row_scale[a.row_idx[k]] * a.values[k] * cs;
-            }
-        }
-    }
-
-    /// Load the blocks of `a` unscaled.
-    pub fn fill(&mut self, a: &CscMatrix) {
-        assert_eq!(a.nnz(), self.map.len(), "matrix of another pattern");
-        for (k, v) in a.values.iter().enumerate() {
-            self.blocks[self.map[k] as usize] = *v;
-        }
-    }
-
-    /// Factorize the loaded blocks. Errors on a pivot block that is singular relative to its
-    /// entries or not finite (the factors are then unusable until the next factorization).
-    pub fn factor(&mut self) -> Result<()> {
+    /// `row_scale`, column scale `col_scale`) and factorize them. Errors on a pivot block that
+    /// is singular relative to its entries or not finite (the factors are then unusable until
+    /// the next factorization). Each block row is loaded as the elimination reaches it: the
+    /// loads do not depend on the elimination's chain and run alongside it.
+    pub fn factor_scaled(
+        &mut self,
+        a: &CscMatrix,
+        row_scale: &[f64],
+        col_scale: &[f64],
+    ) -> Result<()> {
+        assert_eq!(a.nnz(), self.nnz, "matrix of another pattern");
+        assert_eq!(row_scale.len(), a.n, "row scale of another size");
+        assert_eq!(col_scale.len(), a.n, "column scale of another size");
         self.factorizations += 1;
         match self.bs {
-            1 => self.factor_fixed::<1>(),
-            2 => self.factor_2(),
-            3 => self.factor_fixed::<3>(),
-            4 => self.factor_fixed::<4>(),
-            _ => self.factor_fixed::<5>(),
+            1 => self.factor_fixed::<1>(a, row_scale, col_scale),
+            2 => self.factor_2(a, row_scale, col_scale),
+            3 => self.factor_fixed::<3>(a, row_scale, col_scale),
+            4 => self.factor_fixed::<4>(a, row_scale, col_scale),
+            _ => self.factor_fixed::<5>(a, row_scale, col_scale),
+        }
+    }
+
+    /// Load block row `i` of D_r A D_x into `row` (its L, D and U blocks).
+    #[inline(always)]
+    fn load_row<const B: usize>(
+        gather: &[u32],
+        i: usize,
+        a: &CscMatrix,
+        row_scale: &[f64],
+        col_scale: &[f64],
+        row: &mut [f64],
+    ) {
+        let bb = B * B;
+        let g = &gather[3 * i * bb..3 * (i + 1) * bb];
+        for slot in 0..3 {
+            for r in 0..B {
+                for c in 0..B {
+                    let t = slot * bb + r * B + c;
+                    let k = g[t];
+                    row[t] = if k == MISSING {
+                        0.0
+                    } else {
+                        // Block column i − 1 + slot (present wherever an entry is).
+                        let col = (i + slot - 1) * B + c;
+                        row_scale[i * B + r] * a.values[k as usize] * col_scale[col]
+                    };
+                }
+            }
         }
     }
 
@@ -121,11 +152,12 @@ impl BlockTridiagonal {
     /// alongside the determinant's division rather than after it, and W_{i−1} in registers
     /// (1601 blocks, the 1600-cell column: 24 µs per factorization with the general
     /// kernel, 15 µs with this one).
-    fn factor_2(&mut self) -> Result<()> {
+    fn factor_2(&mut self, a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> Result<()> {
         let (mut w0, mut w1, mut w2, mut w3) = (0.0, 0.0, 0.0, 0.0);
-        let rows = self.blocks.chunks_exact(12);
+        let rows = self.blocks.chunks_exact_mut(12);
         let factors = self.inv.chunks_exact_mut(4).zip(self.w.chunks_exact_mut(4));
         for (i, (row, (inv, w))) in rows.zip(factors).enumerate() {
+            Self::load_row::<2>(&self.gather, i, a, row_scale, col_scale, row);
             let (l, dg, u) = (&row[..4], &row[4..8], &row[8..12]);
             let d0 = dg[0] - (l[0] * w0 + l[1] * w2);
             let d1 = dg[1] - (l[0] * w1 + l[1] * w3);
@@ -151,15 +183,22 @@ impl BlockTridiagonal {
         Ok(())
     }
 
-    fn factor_fixed<const B: usize>(&mut self) -> Result<()> {
+    fn factor_fixed<const B: usize>(
+        &mut self,
+        a: &CscMatrix,
+        row_scale: &[f64],
+        col_scale: &[f64],
+    ) -> Result<()> {
         let bb = B * B;
         let mut w_prev = [0.0f64; 25];
-        let rows = self.blocks.chunks_exact(3 * bb);
+        let rows = self.blocks.chunks_exact_mut(3 * bb);
         let factors = self
             .inv
             .chunks_exact_mut(bb)
             .zip(self.w.chunks_exact_mut(bb));
         for (i, (row, (inv, w))) in rows.zip(factors).enumerate() {
+            Self::load_row::<B>(&self.gather, i, a, row_scale, col_scale, row);
+            let row = &*row;
             let (l, rest) = row.split_at(bb);
             let (diag, u) = rest.split_at(bb);
             // D'_i = D_i − L_i W_{i−1} (W_{−1} = 0).
@@ -194,7 +233,7 @@ impl BlockTridiagonal {
         Ok(())
     }
 
-    /// x = A⁻¹ b with the factors of the last successful [`Self::factor`].
+    /// x = A⁻¹ b with the factors of the last successful [`Self::factor_scaled`].
     pub fn solve(&self, b: &[f64], x: &mut [f64]) {
         match self.bs {
             1 => self.solve_fixed::<1>(b, x),
@@ -255,7 +294,7 @@ impl BlockTridiagonal {
         }
     }
 
-    /// ‖b − A x‖₂ with the loaded (unfactored) blocks.
+    /// ‖b − A x‖₂ with the blocks of the last factorization (A = D_r A D_x there).
     pub fn residual_norm(&self, x: &[f64], b: &[f64]) -> f64 {
         match self.bs {
             1 => self.residual_fixed::<1>(x, b),
@@ -397,8 +436,8 @@ mod tests {
                 let mut b = vec![0.0; n];
                 a.mul_vec(&x_true, &mut b);
                 let mut t = BlockTridiagonal::new(&a, bs).expect("block tridiagonal");
-                t.fill(&a);
-                t.factor().unwrap();
+                let ones = vec![1.0; n];
+                t.factor_scaled(&a, &ones, &ones).unwrap();
                 let mut x = vec![0.0; n];
                 t.solve(&b, &mut x);
                 // Diagonally dominant blocks (condition number O(1)): round-off of a few ulps
@@ -410,8 +449,7 @@ mod tests {
                 // Scaled: D_r A D_x y = D_r b has the solution y = D_x⁻¹ x.
                 let rs: Vec<f64> = (0..n).map(|i| 10f64.powi(i as i32 % 5 - 2)).collect();
                 let cs: Vec<f64> = (0..n).map(|i| 10f64.powi(2 - i as i32 % 3)).collect();
-                t.fill_scaled(&a, &rs, &cs);
-                t.factor().unwrap();
+                t.factor_scaled(&a, &rs, &cs).unwrap();
                 let rb: Vec<f64> = b.iter().zip(&rs).map(|(v, s)| v * s).collect();
                 let mut y = vec![0.0; n];
                 t.solve(&rb, &mut y);
@@ -455,14 +493,13 @@ mod tests {
         dense[n + 1] = 4.0;
         let a = csc_of(&dense, n);
         let mut t = BlockTridiagonal::new(&a, 2).unwrap();
-        t.fill(&a);
-        let e = t.factor().unwrap_err();
+        let ones = vec![1.0; n];
+        let e = t.factor_scaled(&a, &ones, &ones).unwrap_err();
         assert!(e.to_string().contains("block row 0"), "{e}");
         let (_, mut a) = chain(3, 2, &mut rng);
         let mut t = BlockTridiagonal::new(&a, 2).unwrap();
         a.values[4] = f64::NAN;
-        t.fill(&a);
-        assert!(t.factor().is_err());
+        assert!(t.factor_scaled(&a, &ones, &ones).is_err());
     }
 
     /// The closed-form 2×2 inverse agrees with Gauss–Jordan elimination to round-off and
