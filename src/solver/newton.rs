@@ -1373,6 +1373,61 @@ mod tests {
         assert!(info.iterations < 20);
     }
 
+    /// x³ + x = 1010 (root 10) from 9 with the direct LU (exact solves): Newton stops on the
+    /// quadratic error estimate one iteration before the Deuflhard estimate θ/(1 − θ)‖Δx‖
+    /// alone would let it, at an iterate within the update tolerance of the root. The
+    /// iteration each rule stops at comes from the same scalar Newton iteration done here by
+    /// hand (full steps; the row scale 1/|J(9)| = 1/244 of Newton's first Jacobian).
+    #[test]
+    fn quadratic_estimate_spares_the_confirming_iteration_of_exact_solves() {
+        let (root, x0) = (10.0f64, 9.0f64);
+        let b = root.powi(3) + root;
+        let (residual_tol, update_tol) = (1e-10, 1e-12);
+        let row_scale = 1.0 / (3.0 * x0 * x0 + 1.0);
+        // Iterates: scaled residual and update of each iteration.
+        let (mut x, mut steps) = (x0, Vec::new());
+        for _ in 0..8 {
+            let dx = -(x.powi(3) + x - b) / (3.0 * x * x + 1.0);
+            x += dx;
+            steps.push(((x.powi(3) + x - b).abs() * row_scale, dx.abs()));
+        }
+        let stop = |quadratic: bool| {
+            (1..steps.len())
+                .find(|&k| {
+                    let (res, u) = steps[k];
+                    let theta = u / steps[k - 1].1;
+                    let mut est = if theta <= 0.5 {
+                        theta / (1.0 - theta) * u
+                    } else {
+                        f64::INFINITY
+                    };
+                    if quadratic {
+                        est = est.min(QUADRATIC_ESTIMATE_SAFETY * theta * theta * u);
+                    }
+                    res <= residual_tol
+                        && (u <= update_tol
+                            || (est <= update_tol
+                                && res <= ESTIMATE_RESIDUAL_FACTOR * residual_tol))
+                })
+                .map(|k| k as u32 + 1)
+                .unwrap()
+        };
+        let (with, without) = (stop(true), stop(false));
+        assert_eq!(with + 1, without, "the case separates the two rules");
+        let mut sys = Cubic { b: vec![b] };
+        let params = NewtonParams {
+            linear_solver: LinearSolverChoice::Direct,
+            residual_tol,
+            update_tol,
+            ..NewtonParams::default()
+        };
+        let mut newton = Newton::new(&sys, params);
+        let mut x = vec![x0];
+        let info = newton.solve(&mut sys, &mut x).unwrap();
+        assert_eq!(info.iterations, with);
+        assert!((x[0] - root).abs() <= update_tol, "{}", x[0] - root);
+    }
+
     /// r = (atan x₀, 3 (x₁ − 1)) from (1.4, 0): Newton on atan overshoots from |x| > 1.39,
     /// so its residual grows by about 1 % per full step (|atan| 0.9505 → 0.9551 → 0.9671)
     /// while the linear part is solved in the first step (‖r‖ 3.147 → 0.9551).
