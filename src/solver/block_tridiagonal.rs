@@ -8,13 +8,17 @@
 //! z_i = D'_i⁻¹ (b_i − L_i z_{i−1}) and the backward sweep x_i = z_i − W_i x_{i+1}. It is the
 //! block ILU(0) of such a matrix ([`super::block_ilu`], which drops no fill there) without the
 //! general block-CSR machinery: no schedule, no column look-ups, fixed-size block kernels and
-//! the closed-form inverse of 2×2 blocks. A singular or non-finite pivot block is an error,
+//! the closed-form inverse of 2×2 blocks; 2×2 blocks (the two-fluid column) are eliminated
+//! from both ends at once (see `factor_2`). A singular or non-finite pivot block is an error,
 //! never a NaN.
 //!
-//! Measured on the 1600-cell Buckley–Leverett column (1601 blocks of 2), per call: loading
-//! the scaled blocks 10.6 µs, factorization 15 µs, solve 8.6 µs, residual 3.7 µs; the
-//! factorization and the sweeps are chains of dependent operations, so their latency, not
-//! the memory traffic, is what they cost.
+//! The factorization and the sweeps are chains of dependent operations, so their latency is
+//! what they cost. Measured on the 1600-cell Buckley–Leverett column (1601 blocks of 2), per
+//! call, alternating builds: the block ILU(0) set-up with its scaled block rows 25 µs and
+//! its solve 19 µs before; here, first loading then factorizing from one end 10.6 + 24 µs
+//! (the generic 2×2 kernel), 10.6 + 15 µs (written out), loads interleaved with the
+//! elimination 14.8 µs, from both ends with the scaled loads 16.6 µs, unscaled 9.5 µs; the
+//! solve 8.6 µs from one end, 5.4 µs from both; the residual check 3.7 µs.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
@@ -93,102 +97,141 @@ impl BlockTridiagonal {
         self.bs
     }
 
-    /// Load the blocks of `D_r A D_x` (`a` of the pattern given to [`Self::new`], row scale
-    /// `row_scale`, column scale `col_scale`) and factorize them. Errors on a pivot block that
-    /// is singular relative to its entries or not finite (the factors are then unusable until
-    /// the next factorization). Each block row is loaded as the elimination reaches it: the
-    /// loads do not depend on the elimination's chain and run alongside it.
-    pub fn factor_scaled(
-        &mut self,
-        a: &CscMatrix,
-        row_scale: &[f64],
-        col_scale: &[f64],
-    ) -> Result<()> {
+    /// Load the blocks of `a` (of the pattern given to [`Self::new`]) and factorize them.
+    /// Errors on a pivot block that is singular relative to its entries or not finite (the
+    /// factors are then unusable until the next factorization). Each block row is loaded as
+    /// the elimination reaches it: the loads do not depend on the elimination's chain and run
+    /// alongside it.
+    ///
+    /// A system scaled by diagonal matrices, D_r A D_x, needs no factorization of its own:
+    /// the block LU without pivoting across blocks commutes with diagonal scaling (its
+    /// blocks and factors are those of A scaled, entry by entry, so their relative
+    /// rounding is the same, and the pivot test of a 2×2 block is invariant), so it is
+    /// solved as A z = D_r⁻¹ b, y = D_x⁻¹ z. Loading the scaled entries instead took 16.6
+    /// rather than 9.6 µs per factorization of the 1600-cell column.
+    pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
         assert_eq!(a.nnz(), self.nnz, "matrix of another pattern");
-        assert_eq!(row_scale.len(), a.n, "row scale of another size");
-        assert_eq!(col_scale.len(), a.n, "column scale of another size");
         self.factorizations += 1;
         match self.bs {
-            1 => self.factor_fixed::<1>(a, row_scale, col_scale),
-            2 => self.factor_2(a, row_scale, col_scale),
-            3 => self.factor_fixed::<3>(a, row_scale, col_scale),
-            4 => self.factor_fixed::<4>(a, row_scale, col_scale),
-            _ => self.factor_fixed::<5>(a, row_scale, col_scale),
+            1 => self.factor_fixed::<1>(a),
+            2 => self.factor_2(a),
+            3 => self.factor_fixed::<3>(a),
+            4 => self.factor_fixed::<4>(a),
+            _ => self.factor_fixed::<5>(a),
         }
     }
 
-    /// Load block row `i` of D_r A D_x into `row` (its L, D and U blocks).
+    /// Load block row `i` of `a` into `row` (its L, D and U blocks).
     #[inline(always)]
-    fn load_row<const B: usize>(
-        gather: &[u32],
-        i: usize,
-        a: &CscMatrix,
-        row_scale: &[f64],
-        col_scale: &[f64],
-        row: &mut [f64],
-    ) {
-        let bb = B * B;
-        let g = &gather[3 * i * bb..3 * (i + 1) * bb];
-        for slot in 0..3 {
-            for r in 0..B {
-                for c in 0..B {
-                    let t = slot * bb + r * B + c;
-                    let k = g[t];
-                    row[t] = if k == MISSING {
-                        0.0
-                    } else {
-                        // Block column i − 1 + slot (present wherever an entry is).
-                        let col = (i + slot - 1) * B + c;
-                        row_scale[i * B + r] * a.values[k as usize] * col_scale[col]
-                    };
-                }
-            }
+    fn load_row<const B: usize>(gather: &[u32], i: usize, a: &CscMatrix, row: &mut [f64]) {
+        let g = &gather[3 * i * B * B..3 * (i + 1) * B * B];
+        for (v, &k) in row.iter_mut().zip(g) {
+            *v = if k == MISSING {
+                0.0
+            } else {
+                a.values[k as usize]
+            };
         }
     }
 
-    /// [`Self::factor_fixed`] for 2×2 blocks, written out: the recurrence is a chain of
-    /// dependent operations (each pivot block needs the previous W), so its length is what
-    /// the factorization costs. Here W_i = adj(D'_i) U_i / det D'_i, the adjugate product
-    /// alongside the determinant's division rather than after it, and W_{i−1} in registers
-    /// (1601 blocks, the 1600-cell column: 24 µs per factorization with the general
-    /// kernel, 15 µs with this one).
-    fn factor_2(&mut self, a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> Result<()> {
-        let (mut w0, mut w1, mut w2, mut w3) = (0.0, 0.0, 0.0, 0.0);
-        let rows = self.blocks.chunks_exact_mut(12);
-        let factors = self.inv.chunks_exact_mut(4).zip(self.w.chunks_exact_mut(4));
-        for (i, (row, (inv, w))) in rows.zip(factors).enumerate() {
-            Self::load_row::<2>(&self.gather, i, a, row_scale, col_scale, row);
-            let (l, dg, u) = (&row[..4], &row[4..8], &row[8..12]);
-            let d0 = dg[0] - (l[0] * w0 + l[1] * w2);
-            let d1 = dg[1] - (l[0] * w1 + l[1] * w3);
-            let d2 = dg[2] - (l[2] * w0 + l[3] * w2);
-            let d3 = dg[3] - (l[2] * w1 + l[3] * w3);
-            let (p, q) = (d0 * d3, d1 * d2);
-            let det = p - q;
-            if !regular_2x2(p, q, det) {
-                return Err(Error::numerical(
-                    "block tridiagonal LU",
-                    format!("singular or non-finite pivot block at block row {i}"),
-                ));
+    /// [`Self::factor_fixed`] for 2×2 blocks, written out and twisted: the recurrence is a
+    /// chain of dependent operations (each pivot block needs the previous one), so its
+    /// length is what the factorization costs. Here it runs from both ends at once, two
+    /// independent chains the processor overlaps, to meet at the middle block row m = ⌊nb/2⌋
+    /// (the twisted, or "burn at both ends", factorization; e.g. Meurant, SIAM J. Matrix
+    /// Anal. Appl. 13, 1992): above m as in the module docs, D'_i = D_i − L_i W_{i−1} and
+    /// W_i = D'_i⁻¹ U_i; below m from the last row up, E'_i = D_i − U_i V_{i+1} and
+    /// V_i = E'_i⁻¹ L_i; at m, M = D_m − L_m W_{m−1} − U_m V_{m+1}. Each W (or V) as
+    /// adj(D') U / det D', the adjugate product alongside the determinant's division rather
+    /// than after it. 1601 blocks (the 1600-cell column), per factorization: 24 µs with the
+    /// general kernel, 15 µs written out and from one end, 9.6 µs twisted.
+    fn factor_2(&mut self, a: &CscMatrix) -> Result<()> {
+        let nb = self.nb;
+        let m = nb / 2;
+        let (gather, blocks) = (&self.gather, &mut self.blocks);
+        let (inv, w) = (&mut self.inv, &mut self.w);
+        let singular = |i: usize| {
+            Error::numerical(
+                "block tridiagonal LU",
+                format!("singular or non-finite pivot block at block row {i}"),
+            )
+        };
+        // W_{i−1} of the upper chain, V_{j+1} of the lower one.
+        let (mut w_up, mut v_down) = ([0.0f64; 4], [0.0f64; 4]);
+        for t in 0..m {
+            let i = t;
+            let row = &mut blocks[12 * i..12 * i + 12];
+            Self::load_row::<2>(gather, i, a, row);
+            let d = minus_product_2(&row[4..8], &row[..4], &w_up);
+            let (di, wi) = eliminate_2(&d, &row[8..12]).ok_or_else(|| singular(i))?;
+            inv[4 * i..4 * i + 4].copy_from_slice(&di);
+            w[4 * i..4 * i + 4].copy_from_slice(&wi);
+            w_up = wi;
+            let j = nb - 1 - t;
+            if j > m {
+                let row = &mut blocks[12 * j..12 * j + 12];
+                Self::load_row::<2>(gather, j, a, row);
+                let e = minus_product_2(&row[4..8], &row[8..12], &v_down);
+                let (ej, vj) = eliminate_2(&e, &row[..4]).ok_or_else(|| singular(j))?;
+                inv[4 * j..4 * j + 4].copy_from_slice(&ej);
+                w[4 * j..4 * j + 4].copy_from_slice(&vj);
+                v_down = vj;
             }
-            let r = 1.0 / det;
-            let a0 = d3 * u[0] - d1 * u[2];
-            let a1 = d3 * u[1] - d1 * u[3];
-            let a2 = d0 * u[2] - d2 * u[0];
-            let a3 = d0 * u[3] - d2 * u[1];
-            inv.copy_from_slice(&[d3 * r, -d1 * r, -d2 * r, d0 * r]);
-            (w0, w1, w2, w3) = (a0 * r, a1 * r, a2 * r, a3 * r);
-            w.copy_from_slice(&[w0, w1, w2, w3]);
         }
+        let row = &mut blocks[12 * m..12 * m + 12];
+        Self::load_row::<2>(gather, m, a, row);
+        // Absent neighbours leave w_up or v_down zero (and their blocks are zero).
+        let d = minus_product_2(&row[4..8], &row[..4], &w_up);
+        let d = minus_product_2(&d, &row[8..12], &v_down);
+        let (dm, _) = eliminate_2(&d, &[0.0; 4]).ok_or_else(|| singular(m))?;
+        inv[4 * m..4 * m + 4].copy_from_slice(&dm);
+        w[4 * m..4 * m + 4].fill(0.0);
         Ok(())
     }
 
-    fn factor_fixed<const B: usize>(
-        &mut self,
-        a: &CscMatrix,
-        row_scale: &[f64],
-        col_scale: &[f64],
-    ) -> Result<()> {
+    /// The solve with the twisted factors of [`Self::factor_2`]: forward from both ends to
+    /// the middle row (z_i = D'_i⁻¹ (b_i − L_i z_{i−1}) above it, z_j = E'_j⁻¹ (b_j −
+    /// U_j z_{j+1}) below), x_m there, and back out to both ends (x_i = z_i − W_i x_{i+1},
+    /// x_j = z_j − V_j x_{j−1}).
+    fn solve_2(&self, b: &[f64], x: &mut [f64]) {
+        let nb = self.nb;
+        assert_eq!(b.len(), 2 * nb, "right-hand side of another size");
+        assert_eq!(x.len(), 2 * nb, "solution of another size");
+        let m = nb / 2;
+        let (blocks, inv, w) = (&self.blocks, &self.inv, &self.w);
+        let (mut z_up, mut z_down) = ([0.0f64; 2], [0.0f64; 2]);
+        for t in 0..m {
+            let i = t;
+            let y = minus_apply_2(&b[2 * i..2 * i + 2], &blocks[12 * i..12 * i + 4], &z_up);
+            z_up = apply_2(&inv[4 * i..4 * i + 4], &y);
+            x[2 * i..2 * i + 2].copy_from_slice(&z_up);
+            let j = nb - 1 - t;
+            if j > m {
+                let u = &blocks[12 * j + 8..12 * j + 12];
+                let y = minus_apply_2(&b[2 * j..2 * j + 2], u, &z_down);
+                z_down = apply_2(&inv[4 * j..4 * j + 4], &y);
+                x[2 * j..2 * j + 2].copy_from_slice(&z_down);
+            }
+        }
+        let row = &blocks[12 * m..12 * m + 12];
+        let y = minus_apply_2(&b[2 * m..2 * m + 2], &row[..4], &z_up);
+        let y = minus_apply_2(&y, &row[8..12], &z_down);
+        let xm = apply_2(&inv[4 * m..4 * m + 4], &y);
+        x[2 * m..2 * m + 2].copy_from_slice(&xm);
+        let (mut x_up, mut x_down) = (xm, xm);
+        for t in 1..=m {
+            let i = m - t;
+            x_up = minus_apply_2(&x[2 * i..2 * i + 2], &w[4 * i..4 * i + 4], &x_up);
+            x[2 * i..2 * i + 2].copy_from_slice(&x_up);
+            let j = m + t;
+            if j < nb {
+                x_down = minus_apply_2(&x[2 * j..2 * j + 2], &w[4 * j..4 * j + 4], &x_down);
+                x[2 * j..2 * j + 2].copy_from_slice(&x_down);
+            }
+        }
+    }
+
+    fn factor_fixed<const B: usize>(&mut self, a: &CscMatrix) -> Result<()> {
         let bb = B * B;
         let mut w_prev = [0.0f64; 25];
         let rows = self.blocks.chunks_exact_mut(3 * bb);
@@ -197,7 +240,7 @@ impl BlockTridiagonal {
             .chunks_exact_mut(bb)
             .zip(self.w.chunks_exact_mut(bb));
         for (i, (row, (inv, w))) in rows.zip(factors).enumerate() {
-            Self::load_row::<B>(&self.gather, i, a, row_scale, col_scale, row);
+            Self::load_row::<B>(&self.gather, i, a, row);
             let row = &*row;
             let (l, rest) = row.split_at(bb);
             let (diag, u) = rest.split_at(bb);
@@ -233,11 +276,11 @@ impl BlockTridiagonal {
         Ok(())
     }
 
-    /// x = A⁻¹ b with the factors of the last successful [`Self::factor_scaled`].
+    /// x = A⁻¹ b with the factors of the last successful [`Self::factor`].
     pub fn solve(&self, b: &[f64], x: &mut [f64]) {
         match self.bs {
             1 => self.solve_fixed::<1>(b, x),
-            2 => self.solve_fixed::<2>(b, x),
+            2 => self.solve_2(b, x),
             3 => self.solve_fixed::<3>(b, x),
             4 => self.solve_fixed::<4>(b, x),
             _ => self.solve_fixed::<5>(b, x),
@@ -294,26 +337,29 @@ impl BlockTridiagonal {
         }
     }
 
-    /// ‖b − A x‖₂ with the blocks of the last factorization (A = D_r A D_x there).
-    pub fn residual_norm(&self, x: &[f64], b: &[f64]) -> f64 {
+    /// ‖D (b − A x)‖₂ with the matrix of the last factorization and the row weights `d`
+    /// (the residual of the scaled system D A D_x y = D b at y = D_x⁻¹ x).
+    pub fn residual_norm(&self, x: &[f64], b: &[f64], d: &[f64]) -> f64 {
+        assert_eq!(d.len(), self.nb * self.bs, "row weights of another size");
         match self.bs {
-            1 => self.residual_fixed::<1>(x, b),
-            2 => self.residual_fixed::<2>(x, b),
-            3 => self.residual_fixed::<3>(x, b),
-            4 => self.residual_fixed::<4>(x, b),
-            _ => self.residual_fixed::<5>(x, b),
+            1 => self.residual_fixed::<1>(x, b, d),
+            2 => self.residual_fixed::<2>(x, b, d),
+            3 => self.residual_fixed::<3>(x, b, d),
+            4 => self.residual_fixed::<4>(x, b, d),
+            _ => self.residual_fixed::<5>(x, b, d),
         }
     }
 
-    fn residual_fixed<const B: usize>(&self, x: &[f64], b: &[f64]) -> f64 {
+    fn residual_fixed<const B: usize>(&self, x: &[f64], b: &[f64], d: &[f64]) -> f64 {
         let bb = B * B;
         assert_eq!(b.len(), self.nb * B, "right-hand side of another size");
         assert_eq!(x.len(), self.nb * B, "solution of another size");
         let mut sum = 0.0;
-        for (i, (row, bi)) in self
+        for (i, ((row, bi), di)) in self
             .blocks
             .chunks_exact(3 * bb)
             .zip(b.chunks_exact(B))
+            .zip(d.chunks_exact(B))
             .enumerate()
         {
             // Block columns i − 1, i, i + 1 where they exist.
@@ -330,10 +376,62 @@ impl BlockTridiagonal {
                     }
                 }
             }
-            sum += v[..B].iter().map(|t| t * t).sum::<f64>();
+            sum += v[..B]
+                .iter()
+                .zip(di)
+                .map(|(t, w)| (t * w) * (t * w))
+                .sum::<f64>();
         }
         sum.sqrt()
     }
+}
+
+/// d − l w for row-major 2×2 blocks.
+#[inline(always)]
+fn minus_product_2(d: &[f64], l: &[f64], w: &[f64; 4]) -> [f64; 4] {
+    [
+        d[0] - (l[0] * w[0] + l[1] * w[2]),
+        d[1] - (l[0] * w[1] + l[1] * w[3]),
+        d[2] - (l[2] * w[0] + l[3] * w[2]),
+        d[3] - (l[2] * w[1] + l[3] * w[3]),
+    ]
+}
+
+/// (d⁻¹, d⁻¹ u) of a 2×2 pivot block d, the product as adj(d) u / det d; None when d is
+/// singular ([`regular_2x2`]).
+#[inline(always)]
+fn eliminate_2(d: &[f64; 4], u: &[f64]) -> Option<([f64; 4], [f64; 4])> {
+    let (p, q) = (d[0] * d[3], d[1] * d[2]);
+    let det = p - q;
+    if !regular_2x2(p, q, det) {
+        return None;
+    }
+    let r = 1.0 / det;
+    let a = [
+        d[3] * u[0] - d[1] * u[2],
+        d[3] * u[1] - d[1] * u[3],
+        d[0] * u[2] - d[2] * u[0],
+        d[0] * u[3] - d[2] * u[1],
+    ];
+    Some((
+        [d[3] * r, -d[1] * r, -d[2] * r, d[0] * r],
+        [a[0] * r, a[1] * r, a[2] * r, a[3] * r],
+    ))
+}
+
+/// b − l z for a row-major 2×2 block l.
+#[inline(always)]
+fn minus_apply_2(b: &[f64], l: &[f64], z: &[f64; 2]) -> [f64; 2] {
+    [
+        b[0] - (l[0] * z[0] + l[1] * z[1]),
+        b[1] - (l[2] * z[0] + l[3] * z[1]),
+    ]
+}
+
+/// a y for a row-major 2×2 block a.
+#[inline(always)]
+fn apply_2(a: &[f64], y: &[f64; 2]) -> [f64; 2] {
+    [a[0] * y[0] + a[1] * y[1], a[2] * y[0] + a[3] * y[1]]
 }
 
 /// A 2×2 block with the products p = a₀₀a₁₁ and q = a₀₁a₁₀ of its determinant det = p − q is
@@ -424,7 +522,8 @@ mod tests {
     }
 
     /// The solve reproduces a known x to round-off (the factorization is exact: block
-    /// tridiagonal matrices have no fill), for every compiled block size, scaled and not.
+    /// tridiagonal matrices have no fill), for every compiled block size (2: the twisted
+    /// kernel, at odd and even block counts); the weighted residual norm.
     #[test]
     fn solves_block_tridiagonal_systems_exactly() {
         let mut rng = SplitMix64::new(5);
@@ -436,8 +535,7 @@ mod tests {
                 let mut b = vec![0.0; n];
                 a.mul_vec(&x_true, &mut b);
                 let mut t = BlockTridiagonal::new(&a, bs).expect("block tridiagonal");
-                let ones = vec![1.0; n];
-                t.factor_scaled(&a, &ones, &ones).unwrap();
+                t.factor(&a).unwrap();
                 let mut x = vec![0.0; n];
                 t.solve(&b, &mut x);
                 // Diagonally dominant blocks (condition number O(1)): round-off of a few ulps
@@ -445,20 +543,25 @@ mod tests {
                 for (u, v) in x.iter().zip(&x_true) {
                     assert!((u - v).abs() < 1e-13, "bs {bs} nb {nb}: {u} vs {v}");
                 }
-                assert!(t.residual_norm(&x, &b) < 1e-13, "bs {bs} nb {nb}");
-                // Scaled: D_r A D_x y = D_r b has the solution y = D_x⁻¹ x.
-                let rs: Vec<f64> = (0..n).map(|i| 10f64.powi(i as i32 % 5 - 2)).collect();
-                let cs: Vec<f64> = (0..n).map(|i| 10f64.powi(2 - i as i32 % 3)).collect();
-                t.factor_scaled(&a, &rs, &cs).unwrap();
-                let rb: Vec<f64> = b.iter().zip(&rs).map(|(v, s)| v * s).collect();
-                let mut y = vec![0.0; n];
-                t.solve(&rb, &mut y);
-                for ((yi, ci), xi) in y.iter().zip(&cs).zip(&x_true) {
-                    assert!(
-                        (yi * ci - xi).abs() < 1e-12 * xi.abs().max(1.0),
-                        "bs {bs} nb {nb} scaled"
-                    );
-                }
+                let ones = vec![1.0; n];
+                assert!(t.residual_norm(&x, &b, &ones) < 1e-13, "bs {bs} nb {nb}");
+                // The weighted residual is the weighted ℓ2 norm of b − A x.
+                let e: Vec<f64> = x.iter().map(|v| v + 1e-3).collect();
+                let mut ae = vec![0.0; n];
+                a.mul_vec(&e, &mut ae);
+                let d: Vec<f64> = (0..n).map(|i| 10f64.powi(i as i32 % 5 - 2)).collect();
+                let direct = b
+                    .iter()
+                    .zip(&ae)
+                    .zip(&d)
+                    .map(|((bi, ai), di)| ((bi - ai) * di).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let weighted = t.residual_norm(&e, &b, &d);
+                assert!(
+                    (weighted - direct).abs() <= 1e-12 * direct,
+                    "bs {bs} nb {nb}"
+                );
             }
         }
     }
@@ -493,13 +596,12 @@ mod tests {
         dense[n + 1] = 4.0;
         let a = csc_of(&dense, n);
         let mut t = BlockTridiagonal::new(&a, 2).unwrap();
-        let ones = vec![1.0; n];
-        let e = t.factor_scaled(&a, &ones, &ones).unwrap_err();
+        let e = t.factor(&a).unwrap_err();
         assert!(e.to_string().contains("block row 0"), "{e}");
         let (_, mut a) = chain(3, 2, &mut rng);
         let mut t = BlockTridiagonal::new(&a, 2).unwrap();
         a.values[4] = f64::NAN;
-        assert!(t.factor_scaled(&a, &ones, &ones).is_err());
+        assert!(t.factor(&a).is_err());
     }
 
     /// The closed-form 2×2 inverse agrees with Gauss–Jordan elimination to round-off and

@@ -416,6 +416,11 @@ pub struct Newton {
     /// its unknowns' order (a 1D chain of stations), in place of CPR with GMRES
     /// (`linear_solver = cpr`).
     tridiagonal: Option<BlockTridiagonal>,
+    /// With `tridiagonal`: 1/D_r (set with the row scale) and 1/D_x, and the unscaled
+    /// right-hand side D_r⁻¹ rhs.
+    inv_row_scale: Vec<f64>,
+    inv_var_scale: Vec<f64>,
+    tridiagonal_rhs: Vec<f64>,
     /// The flow unknowns are the pressure alone (one fluid): CPR is ILU(0) of the pressure
     /// equation, with the longer GMRES budget of [`Self::flow_krylov_params`].
     one_fluid: bool,
@@ -523,6 +528,10 @@ impl Newton {
             _ => None,
         };
         let jac_index = ProductIndex::of(&jac);
+        let inv_var_scale = match &tridiagonal {
+            Some(_) => var_scale.iter().map(|s| 1.0 / s).collect(),
+            None => Vec::new(),
+        };
         Newton {
             params,
             jac,
@@ -535,6 +544,9 @@ impl Newton {
             block,
             cpr,
             tridiagonal,
+            inv_row_scale: Vec::new(),
+            inv_var_scale,
+            tridiagonal_rhs: Vec::new(),
             jac_blocks,
             jac_index,
             one_fluid: flow.is_some_and(|(bs, _)| bs == 1),
@@ -594,12 +606,17 @@ impl Newton {
                 }
             }
         }
-        for (rs, s) in self.row_scale.iter_mut().zip(sum) {
-            *rs = if s > 0.0 && s.is_finite() {
+        for (rs, s) in self.row_scale.iter_mut().zip(&sum) {
+            *rs = if *s > 0.0 && s.is_finite() {
                 1.0 / s
             } else {
                 1.0
             };
+        }
+        if self.tridiagonal.is_some() {
+            self.inv_row_scale.clear();
+            self.inv_row_scale
+                .extend(self.row_scale.iter().map(|rs| 1.0 / rs));
         }
     }
 
@@ -891,14 +908,22 @@ impl Newton {
         dy: &mut [f64],
         info: &mut NewtonInfo,
     ) -> Result<()> {
+        // The unscaled Jacobian's factors solve the scaled system (see
+        // `BlockTridiagonal::factor`): J z = D_r⁻¹ rhs, dy = D_x⁻¹ z.
         let t = self.tridiagonal.as_mut().expect("block tridiagonal system");
-        if t.factor_scaled(&self.jac, &self.row_scale, &self.var_scale)
-            .is_ok()
-        {
+        if t.factor(&self.jac).is_ok() {
             info.factorizations += 1;
-            t.solve(rhs, dy);
+            let b = &mut self.tridiagonal_rhs;
+            b.resize(rhs.len(), 0.0);
+            for ((bi, ri), si) in b.iter_mut().zip(rhs).zip(&self.inv_row_scale) {
+                *bi = ri * si;
+            }
+            t.solve(b, dy);
+            let residual = t.residual_norm(dy, b, &self.row_scale);
+            for (d, si) in dy.iter_mut().zip(&self.inv_var_scale) {
+                *d *= si;
+            }
             let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let residual = t.residual_norm(dy, rhs);
             if residual <= self.params.krylov_rel_tol * rhs_norm {
                 self.exact_solve = true;
                 return Ok(());
