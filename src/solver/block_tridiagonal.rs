@@ -528,7 +528,7 @@ mod tests {
     fn solves_block_tridiagonal_systems_exactly() {
         let mut rng = SplitMix64::new(5);
         for bs in 1..=5 {
-            for nb in [1, 2, 7] {
+            for nb in [1, 2, 3, 7, 8] {
                 let (_, a) = chain(nb, bs, &mut rng);
                 let n = nb * bs;
                 let x_true: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin() + 0.5).collect();
