@@ -265,6 +265,33 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
             p.wall_s
         );
     }
+    use super::work_precision::{ISSUE_CPP_SECONDS, ISSUE_GOAL_SECONDS, ISSUE_L1_M};
+    // The largest Courant number of the table that reaches the issue's error.
+    let at_goal = points
+        .iter()
+        .filter(|p| p.l1_error_m <= ISSUE_L1_M)
+        .max_by(|a, b| a.cfl.total_cmp(&b.cfl));
+    let _ = match at_goal {
+        Some(p) => writeln!(
+            s,
+            "\nAt the performance issue's error (L1 ≤ {ISSUE_L1_M:.1e}): CFL {} in {:.2} s, \
+             {} the issue's {ISSUE_GOAL_SECONDS} s and {:.1}× below the {ISSUE_CPP_SECONDS} s \
+             it quotes for a C++ box-method code at that error (its figure, not run here).",
+            p.cfl,
+            p.wall_s,
+            if p.wall_s <= ISSUE_GOAL_SECONDS {
+                "within"
+            } else {
+                "above"
+            },
+            ISSUE_CPP_SECONDS / p.wall_s
+        ),
+        None => writeln!(
+            s,
+            "\nNo Courant number of the table reaches the performance issue's error (L1 ≤ \
+             {ISSUE_L1_M:.1e})."
+        ),
+    };
 }
 
 /// work-precision.png (and work-precision.csv, the plotted data): log10 wall time against

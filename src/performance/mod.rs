@@ -74,9 +74,11 @@ impl Plan {
         } else {
             Plan {
                 buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
-                // The cell count, down to the Courant number that reaches its error.
+                // The cell count, down to the Courant number that reaches its error:
+                // 0.16 is the largest that does (measured at 0.15 / 0.16 / 0.17: L1
+                // 1.382e-3 / 1.392e-3 / 1.402e-3 against the 1.4e-3).
                 buckley_leverett_cfl_cells: 1600,
-                buckley_leverett_cfls: vec![0.125, 0.25, 0.5, 1.0, 2.0, 4.0],
+                buckley_leverett_cfls: vec![0.125, 0.16, 0.25, 0.5, 1.0, 2.0, 4.0],
                 cylinder_levels: vec![0, 1, 2, 3],
                 lu_max_dofs: 50_000,
                 // Rigid level 2 (339 586 unknowns, about 90 s and 2.2 GiB since the direct

@@ -35,6 +35,13 @@ pub struct WorkPoint {
 
 /// Code label of the 1D column runs.
 pub const VERTEBROX: &str = "vertebrox";
+/// The L1 error at 1600 cells the performance issue sets the goal at (that of a mature C++
+/// box-method code, ≈ 1.4e-3; it quotes 60 s for it) \[m\].
+pub const ISSUE_L1_M: f64 = 1.4e-3;
+/// The issue's run time for that error (the C++ code's, quoted, not run here) \[s\].
+pub const ISSUE_CPP_SECONDS: f64 = 60.0;
+/// The issue's run-time goal at that error \[s\].
+pub const ISSUE_GOAL_SECONDS: f64 = 2.0;
 /// Code label of the hexahedral column runs.
 pub const VERTEBROX_HEXAHEDRAL: &str = "vertebrox-hexahedral";
 
