@@ -26,6 +26,20 @@ fn first_step_of(
     overrides: &[&str],
     params: NewtonParams,
 ) -> Result<(Vec<f64>, NewtonInfo, Vec<f64>), NewtonError> {
+    let (x, mut infos, scale) = first_steps_of(overrides, params, 1)?;
+    Ok((x, infos.remove(0), scale))
+}
+
+/// The last solution, every solve's counts and the variable scale.
+type Steps = (Vec<f64>, Vec<NewtonInfo>, Vec<f64>);
+
+/// [`first_step_of`] solved `solves` times by one Newton solver (each from the initial
+/// state): the last solution, every solve's counts and the variable scale.
+fn first_steps_of(
+    overrides: &[&str],
+    params: NewtonParams,
+    solves: usize,
+) -> Result<Steps, NewtonError> {
     let b = common::built_benchmark(overrides);
     let mut sys =
         TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
@@ -33,11 +47,14 @@ fn first_step_of(
     sys.x_old = sys.initial_state();
     sys.dt_s = dt;
     sys.time_s = dt;
-    let mut x = sys.initial_state();
-    sys.impose_dirichlet(&mut x, dt);
     let mut newton = Newton::new(&sys, params);
-    let info = newton.solve(&mut sys, &mut x)?;
-    Ok((x, info, sys.variable_scale()))
+    let (mut x, mut infos) = (Vec::new(), Vec::new());
+    for _ in 0..solves {
+        x = sys.initial_state();
+        sys.impose_dirichlet(&mut x, dt);
+        infos.push(newton.solve(&mut sys, &mut x)?);
+    }
+    Ok((x, infos, sys.variable_scale()))
 }
 
 #[test]
@@ -120,20 +137,8 @@ fn one_fluid_falls_back_to_its_lu_only_within_the_cap() {
         flow_krylov_forcing_max: 0.0,
         ..NewtonParams::default()
     };
-    let b = common::built_benchmark(&single);
-    let mut sys =
-        TpmSystem::new(&b.mesh, &b.geometry, &b.problem, AssemblyOptions::default()).unwrap();
-    let dt = 1e-2;
-    sys.x_old = sys.initial_state();
-    sys.dt_s = dt;
-    sys.time_s = dt;
-    let mut newton = Newton::new(&sys, failing);
-    let mut infos = Vec::new();
-    for _ in 0..2 {
-        let mut x = sys.initial_state();
-        sys.impose_dirichlet(&mut x, dt);
-        infos.push(newton.solve(&mut sys, &mut x).unwrap());
-    }
+    // Two solves by one Newton solver: the LU of the first must not carry over.
+    let (_, infos, _) = first_steps_of(&single, failing, 2).unwrap();
     for info in &infos {
         assert!(info.iterations >= 2, "{info:?}");
         assert!(info.flow_lu_factorizations > 0, "within the cap: {info:?}");

@@ -485,24 +485,7 @@ mod tests {
                 }
             }
         }
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                if dense[i * n + j] != 0.0 {
-                    row_idx.push(i);
-                    values.push(dense[i * n + j]);
-                }
-            }
-            col_ptr.push(row_idx.len());
-        }
-        let a = CscMatrix {
-            n,
-            col_ptr,
-            row_idx,
-            values,
-        };
+        let a = CscMatrix::from_dense(n, &dense);
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 0.5).collect();
         let mut b = vec![0.0; n];
         a.mul_vec(&x_true, &mut b);

@@ -501,24 +501,7 @@ mod tests {
     }
 
     fn csc_of(dense: &[f64], n: usize) -> CscMatrix {
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                if dense[i * n + j] != 0.0 {
-                    row_idx.push(i);
-                    values.push(dense[i * n + j]);
-                }
-            }
-            col_ptr.push(row_idx.len());
-        }
-        CscMatrix {
-            n,
-            col_ptr,
-            row_idx,
-            values,
-        }
+        CscMatrix::from_dense(n, dense)
     }
 
     /// The solve reproduces a known x to round-off (the factorization is exact: block

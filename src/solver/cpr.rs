@@ -334,28 +334,50 @@ mod tests {
         }
         let p0 = order(0) * bs;
         dense[p0 * n + p0] += 1.0; // a Dirichlet-like anchor for the pressure
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                if dense[i * n + j] != 0.0 || i / bs == j / bs {
-                    row_idx.push(i);
-                    values.push(dense[i * n + j]);
-                }
-            }
-            col_ptr.push(row_idx.len());
-        }
-        let a = CscMatrix {
-            n,
-            col_ptr,
-            row_idx,
-            values,
-        };
+                                   // Whole vertex blocks (explicit zeros within them), as the systems' patterns have.
+        let a = CscMatrix::from_dense_with(n, &dense, |i, j| i / bs == j / bs);
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).cos()).collect();
         let mut b = vec![0.0; n];
         a.mul_vec(&x_true, &mut b);
         (a, b, x_true)
+    }
+
+    /// Factor `cpr` for `a` (row scale `row_scale`), solve A x = b by GMRES preconditioned
+    /// with it (relative residual 1e-12, at most 60 iterations, no restart) and return the
+    /// GMRES iterations and the largest error against `x_true`.
+    fn gmres_error(
+        a: &CscMatrix,
+        b: &[f64],
+        x_true: &[f64],
+        cpr: &mut Cpr,
+        bs: usize,
+        row_scale: &[f64],
+    ) -> (usize, f64) {
+        let n = a.n;
+        let mut blocks = BlockCsr::new(a, bs);
+        blocks.fill(a);
+        cpr.factor(&blocks, row_scale).unwrap();
+        let mut x = vec![0.0; n];
+        let params = GmresParams {
+            rel_tol: 1e-12,
+            restart: 60,
+            max_iterations: 60,
+        };
+        let cpr = &*cpr;
+        let info = gmres(
+            n,
+            b,
+            &mut x,
+            &params,
+            |v, o| a.mul_vec(v, o),
+            |v, o| cpr.apply(v, o),
+        )
+        .unwrap();
+        let err = x
+            .iter()
+            .zip(x_true)
+            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+        (info.iterations, err)
     }
 
     /// GMRES preconditioned by CPR reproduces the exact solution of [`chain_system`], with
@@ -376,33 +398,11 @@ mod tests {
             for stage in [PressureStage::Ilu0, PressureStage::Direct] {
                 let mut cpr = Cpr::with_pressure_stage(&a, bs, 0, stage).unwrap();
                 assert_eq!(cpr.is_exact(), exact, "{name}");
-                let mut blocks = BlockCsr::new(&a, bs);
-                blocks.fill(&a);
-                cpr.factor(&blocks, &vec![1.0; n]).unwrap();
-                let mut x = vec![0.0; n];
-                let params = GmresParams {
-                    rel_tol: 1e-12,
-                    restart: 60,
-                    max_iterations: 60,
-                };
-                let info = gmres(
-                    n,
-                    &b,
-                    &mut x,
-                    &params,
-                    |v, o| a.mul_vec(v, o),
-                    |v, o| cpr.apply(v, o),
-                )
-                .unwrap();
-                let err = x
-                    .iter()
-                    .zip(&x_true)
-                    .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+                let (iterations, err) = gmres_error(&a, &b, &x_true, &mut cpr, bs, &vec![1.0; n]);
                 // The relative residual 1e-12 bounds the error by cond(A)·1e-12; cond ≈ 1e6.
                 assert!(
                     err < 1e-5,
-                    "{name}, {stage:?}: max error {err}, {} iterations",
-                    info.iterations
+                    "{name}, {stage:?}: max error {err}, {iterations} iterations"
                 );
                 // Exact: M⁻¹ = A⁻¹ up to round-off (measured: one iteration; two allowed for
                 // round-off of cond(A)·ε ≈ 1e-10). Red–black: a preconditioner, not a solver
@@ -410,9 +410,8 @@ mod tests {
                 // one; 30 leaves room for round-off, half the 80 unknowns).
                 let bound = if exact { 2 } else { 30 };
                 assert!(
-                    info.iterations <= bound,
-                    "{name}, {stage:?}: {} iterations",
-                    info.iterations
+                    iterations <= bound,
+                    "{name}, {stage:?}: {iterations} iterations"
                 );
             }
         }
@@ -447,22 +446,7 @@ mod tests {
                 add(row + 1, -1.0);
             }
         }
-        let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
-        for c in 0..n {
-            for r in 0..n {
-                if dense[r * n + c] != 0.0 {
-                    row_idx.push(r);
-                    values.push(dense[r * n + c]);
-                }
-            }
-            col_ptr.push(row_idx.len());
-        }
-        let a = CscMatrix {
-            n,
-            col_ptr,
-            row_idx,
-            values,
-        };
+        let a = CscMatrix::from_dense(n, &dense);
         let row_scale: Vec<f64> = (0..n).map(scale).collect();
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut b = vec![0.0; n];
@@ -470,38 +454,13 @@ mod tests {
         for (stage, bound) in [(PressureStage::Direct, 2), (PressureStage::Ilu0, 40)] {
             let mut cpr = Cpr::with_pressure_stage(&a, 1, 0, stage).unwrap();
             assert!(!cpr.is_exact(), "the grid's ILU(0) drops fill");
-            let mut blocks = BlockCsr::new(&a, 1);
-            blocks.fill(&a);
-            cpr.factor(&blocks, &row_scale).unwrap();
-            let mut x = vec![0.0; n];
-            let params = GmresParams {
-                rel_tol: 1e-12,
-                restart: 60,
-                max_iterations: 60,
-            };
-            let info = gmres(
-                n,
-                &b,
-                &mut x,
-                &params,
-                |v, o| a.mul_vec(v, o),
-                |v, o| cpr.apply(v, o),
-            )
-            .unwrap();
-            let err = x
-                .iter()
-                .zip(&x_true)
-                .fold(0.0f64, |e, (u, v)| e.max((u - v).abs()));
+            let (iterations, err) = gmres_error(&a, &b, &x_true, &mut cpr, 1, &row_scale);
             // Relative 2-norm residual 1e-12 of the row-scaled operator D A₀ (cond₂(A₀) ≈ 1e2,
             // the scales within [1e-3, 1e3], ‖x‖₂ ≤ √144 = 12): ‖e‖∞ ≤ ‖e‖₂ ≤ 1e-12 · 1e6 ·
             // 1e2 · 12 = 1.2e-3 (measured 1.9e-15 with the exact stage, 1.5e-11 with ILU(0)).
-            eprintln!("{stage:?}: {} iterations, error {err:.1e}", info.iterations);
+            eprintln!("{stage:?}: {iterations} iterations, error {err:.1e}");
             assert!(err < 1.2e-3, "{stage:?}: max error {err}");
-            assert!(
-                info.iterations <= bound,
-                "{stage:?}: {} iterations",
-                info.iterations
-            );
+            assert!(iterations <= bound, "{stage:?}: {iterations} iterations");
         }
     }
 

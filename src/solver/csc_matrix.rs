@@ -18,6 +18,36 @@ pub struct CscMatrix {
 }
 
 impl CscMatrix {
+    /// The `n` × `n` matrix of the row-major `dense` array, storing its nonzero entries and
+    /// those (i, j) for which `keep(i, j)` holds (explicit zeros of a wider pattern).
+    pub fn from_dense_with(n: usize, dense: &[f64], keep: impl Fn(usize, usize) -> bool) -> Self {
+        assert_eq!(dense.len(), n * n, "dense array of another size");
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let v = dense[i * n + j];
+                if v != 0.0 || keep(i, j) {
+                    row_idx.push(i);
+                    values.push(v);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        }
+    }
+
+    /// [`Self::from_dense_with`] storing the nonzero entries alone.
+    pub fn from_dense(n: usize, dense: &[f64]) -> Self {
+        Self::from_dense_with(n, dense, |_, _| false)
+    }
+
     /// Number of stored entries.
     pub fn nnz(&self) -> usize {
         self.row_idx.len()
@@ -240,6 +270,23 @@ fn column_ranges<'v>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// From a dense array: the nonzeros in column order with sorted rows, the kept zeros
+    /// added to the pattern, and the product that of the dense matrix.
+    #[test]
+    fn from_dense_keeps_the_nonzeros_and_the_asked_pattern() {
+        let dense = [2.0, 0.0, -1.0, 0.0, 3.0, 0.0, 4.0, 0.0, 5.0];
+        let a = CscMatrix::from_dense(3, &dense);
+        assert_eq!(a.col_ptr, vec![0, 2, 3, 5]);
+        assert_eq!(a.row_idx, vec![0, 2, 1, 0, 2]);
+        assert_eq!(a.values, vec![2.0, 4.0, 3.0, -1.0, 5.0]);
+        let mut y = vec![0.0; 3];
+        a.mul_vec(&[1.0, 2.0, 3.0], &mut y);
+        assert_eq!(y, vec![2.0 - 3.0, 6.0, 4.0 + 15.0]);
+        let b = CscMatrix::from_dense_with(3, &dense, |i, j| i == 1 && j == 0);
+        assert_eq!(b.row_idx, vec![0, 1, 2, 1, 0, 2]);
+        assert_eq!(b.values[1], 0.0);
+    }
 
     /// The product with 32-bit row indices is bitwise the product with the usize ones (the
     /// same additions in the same order), on a matrix with repeated rows per column range.
