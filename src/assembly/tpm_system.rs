@@ -1772,3 +1772,43 @@ pub fn vertex_field(dofs: &DofMap, x: &[f64], field: Field) -> Option<Vec<f64>> 
             .collect(),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::SplitMix64;
+
+    /// The saturation step in ψ = z^m: the closed-form roots (m = 3, 4) equal powf's to
+    /// round-off (both within an ulp or two of g^(1/m); powf's exponent 1/m is itself
+    /// rounded, 2e-16 relative), every m keeps z positive, the step agrees with the straight
+    /// one to first order, and increases are straight. First order: z_new = z (1 + m δ)^(1/m)
+    /// with δ = dz/z, whose second δ-derivative is −(m − 1)(1 + m δ)^(1/m − 2), at most
+    /// 4 (m − 1) in size for m |δ| ≤ 1/2; so |z_new − (z + dz)| ≤ 2 (m − 1) dz²/z there.
+    #[test]
+    fn degenerate_step_roots_and_first_order() {
+        let mut rng = SplitMix64::new(23);
+        for m in [3.0, 4.0, 11.0 / 3.0, 5.0] {
+            for _ in 0..2000 {
+                let z = 0.5 * (rng.next_symmetric() + 1.0) + 1e-6;
+                let dz = -z * 1.5 * 0.5 * (rng.next_symmetric() + 1.0);
+                let new = degenerate_step(z, dz, m);
+                let t = 1.0 + m * dz / z;
+                let g = if t >= 0.1 { t } else { 0.01 / (0.2 - t) };
+                let reference = z * g.powf(1.0 / m);
+                assert!(
+                    (new - reference).abs() <= 1e-15 * reference,
+                    "m {m}, z {z}, dz {dz}: {new} vs {reference}"
+                );
+                assert!(new > 0.0, "m {m}, z {z}, dz {dz}");
+                if m * dz.abs() / z <= 0.5 {
+                    let second = 2.0 * (m - 1.0) * dz * dz / z;
+                    assert!(
+                        (new - (z + dz)).abs() <= second + 1e-15,
+                        "m {m}, z {z}, dz {dz}"
+                    );
+                }
+                assert_eq!(degenerate_step(z, -dz, m), z - dz, "increase");
+            }
+        }
+    }
+}

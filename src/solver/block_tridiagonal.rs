@@ -26,7 +26,7 @@ use super::block_ilu::invert_small;
 use super::csc_matrix::CscMatrix;
 use crate::error::{Error, Result};
 
-/// Largest block size with a compiled kernel (that of the flow systems: 1 or 2).
+/// Largest block size with a compiled kernel (the flow systems have 1 or 2).
 const MAX_BLOCK: usize = 5;
 
 /// A block entry outside the source pattern.
@@ -42,14 +42,16 @@ pub struct BlockTridiagonal {
     gather: Vec<u32>,
     /// Entries of the source pattern.
     nnz: usize,
-    /// The (scaled) matrix: per block row i the blocks L_i, D_i, U_i, each row-major bs×bs
-    /// (L_0 and U_{nb−1} stay zero).
+    /// The matrix of the last factorization: per block row i the blocks L_i, D_i, U_i, each
+    /// row-major bs×bs (L_0 and U_{nb−1} stay zero).
     blocks: Vec<f64>,
-    /// D'_i⁻¹ per block row.
+    /// The inverse pivot block of each block row: D'_i⁻¹ (one-sided kernel; for 2×2 blocks,
+    /// twisted, D'_i⁻¹ above the middle row m, E'_i⁻¹ below it and M⁻¹ at it).
     inv: Vec<f64>,
-    /// W_i = D'_i⁻¹ U_i per block row.
+    /// The eliminated coupling of each block row: W_i = D'_i⁻¹ U_i (for 2×2 blocks above m;
+    /// below m V_i = E'_i⁻¹ L_i, at m zero).
     w: Vec<f64>,
-    /// Factorizations so far.
+    /// Successful factorizations so far.
     pub factorizations: usize,
 }
 
@@ -74,6 +76,9 @@ impl BlockTridiagonal {
             let bj = j / bs;
             for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
                 let i = pattern.row_idx[k];
+                if i >= n {
+                    return None; // not a square pattern of size n
+                }
                 let bi = i / bs;
                 // Slot 0: L (column block bi − 1), 1: D, 2: U (bi + 1).
                 let slot = (bj + 1).checked_sub(bi).filter(|&s| s <= 2)?;
@@ -103,22 +108,26 @@ impl BlockTridiagonal {
     /// the elimination reaches it: the loads do not depend on the elimination's chain and run
     /// alongside it.
     ///
-    /// A system scaled by diagonal matrices, D_r A D_x, needs no factorization of its own:
-    /// the block LU without pivoting across blocks commutes with diagonal scaling (its
-    /// blocks and factors are those of A scaled, entry by entry, so their relative
-    /// rounding is the same, and the pivot test of a 2×2 block is invariant), so it is
-    /// solved as A z = D_r⁻¹ b, y = D_x⁻¹ z. Loading the scaled entries instead took 16.6
-    /// rather than 9.6 µs per factorization of the 1600-cell column.
+    /// A system scaled by diagonal matrices, D_r A D_x, needs no factorization of its own
+    /// for blocks of 1 and 2: the block LU without pivoting across blocks commutes with
+    /// diagonal scaling (its blocks and factors are those of A scaled, entry by entry, so
+    /// their relative rounding is the same, and the closed-form pivot tests of 1×1 and 2×2
+    /// blocks are invariant), so it is solved as A z = D_r⁻¹ b, y = D_x⁻¹ z. (Blocks of 3 to
+    /// 5 are inverted by Gauss–Jordan elimination with partial pivoting, whose pivot choice
+    /// and test are not scaling-invariant.) Loading the scaled entries instead took 16.6
+    /// rather than 9.5 µs per factorization of the 1600-cell column.
     pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
+        assert_eq!(a.n, self.nb * self.bs, "matrix of another size");
         assert_eq!(a.nnz(), self.nnz, "matrix of another pattern");
-        self.factorizations += 1;
-        match self.bs {
+        let result = match self.bs {
             1 => self.factor_fixed::<1>(a),
             2 => self.factor_2(a),
             3 => self.factor_fixed::<3>(a),
             4 => self.factor_fixed::<4>(a),
             _ => self.factor_fixed::<5>(a),
-        }
+        };
+        self.factorizations += usize::from(result.is_ok());
+        result
     }
 
     /// Load block row `i` of `a` into `row` (its L, D and U blocks).
@@ -144,7 +153,7 @@ impl BlockTridiagonal {
     /// V_i = E'_i⁻¹ L_i; at m, M = D_m − L_m W_{m−1} − U_m V_{m+1}. Each W (or V) as
     /// adj(D') U / det D', the adjugate product alongside the determinant's division rather
     /// than after it. 1601 blocks (the 1600-cell column), per factorization: 24 µs with the
-    /// general kernel, 15 µs written out and from one end, 9.6 µs twisted.
+    /// general kernel, 15 µs written out and from one end, 9.5 µs twisted.
     fn factor_2(&mut self, a: &CscMatrix) -> Result<()> {
         let nb = self.nb;
         let m = nb / 2;
@@ -482,6 +491,19 @@ mod tests {
     /// A dense block tridiagonal matrix of `nb` blocks of `bs` (diagonally weighted so that
     /// no pivot block is near singular) and its CSC form.
     fn chain(nb: usize, bs: usize, rng: &mut SplitMix64) -> (Vec<f64>, CscMatrix) {
+        chain_with(nb, bs, rng, false)
+    }
+
+    /// [`chain`], with `sparse` about a third of the off-diagonal entries zero (structural
+    /// zeros inside the blocks, absent from the CSC pattern). Off-diagonal entries in
+    /// [−1, 1), at most 3 bs − 1 per row, and a diagonal of 3 bs + 1 ± 1: strictly
+    /// diagonally dominant, so every pivot block is regular and well-conditioned.
+    fn chain_with(
+        nb: usize,
+        bs: usize,
+        rng: &mut SplitMix64,
+        sparse: bool,
+    ) -> (Vec<f64>, CscMatrix) {
         let n = nb * bs;
         let mut dense = vec![0.0; n * n];
         for i in 0..nb {
@@ -490,7 +512,9 @@ mod tests {
                     for c in 0..bs {
                         let mut v = rng.next_symmetric();
                         if i == j && r == c {
-                            v += 4.0;
+                            v += 3.0 * bs as f64 + 1.0;
+                        } else if sparse && rng.next_u64() % 3 == 0 {
+                            v = 0.0;
                         }
                         dense[(i * bs + r) * n + j * bs + c] = v;
                     }
@@ -506,46 +530,48 @@ mod tests {
 
     /// The solve reproduces a known x to round-off (the factorization is exact: block
     /// tridiagonal matrices have no fill), for every compiled block size (2: the twisted
-    /// kernel, at odd and even block counts); the weighted residual norm.
+    /// kernel, at odd and even block counts), with full blocks and with structural zeros
+    /// inside them; the weighted residual norm.
     #[test]
     fn solves_block_tridiagonal_systems_exactly() {
         let mut rng = SplitMix64::new(5);
-        for bs in 1..=5 {
-            for nb in [1, 2, 3, 7, 8] {
-                let (_, a) = chain(nb, bs, &mut rng);
-                let n = nb * bs;
-                let x_true: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin() + 0.5).collect();
-                let mut b = vec![0.0; n];
-                a.mul_vec(&x_true, &mut b);
-                let mut t = BlockTridiagonal::new(&a, bs).expect("block tridiagonal");
-                t.factor(&a).unwrap();
-                let mut x = vec![0.0; n];
-                t.solve(&b, &mut x);
-                // Diagonally dominant blocks (condition number O(1)): round-off of a few ulps
-                // per sweep.
-                for (u, v) in x.iter().zip(&x_true) {
-                    assert!((u - v).abs() < 1e-13, "bs {bs} nb {nb}: {u} vs {v}");
-                }
-                let ones = vec![1.0; n];
-                assert!(t.residual_norm(&x, &b, &ones) < 1e-13, "bs {bs} nb {nb}");
-                // The weighted residual is the weighted ℓ2 norm of b − A x.
-                let e: Vec<f64> = x.iter().map(|v| v + 1e-3).collect();
-                let mut ae = vec![0.0; n];
-                a.mul_vec(&e, &mut ae);
-                let d: Vec<f64> = (0..n).map(|i| 10f64.powi(i as i32 % 5 - 2)).collect();
-                let direct = b
-                    .iter()
-                    .zip(&ae)
-                    .zip(&d)
-                    .map(|((bi, ai), di)| ((bi - ai) * di).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                let weighted = t.residual_norm(&e, &b, &d);
-                assert!(
-                    (weighted - direct).abs() <= 1e-12 * direct,
-                    "bs {bs} nb {nb}"
-                );
+        for (bs, nb, sparse) in (1..=5)
+            .flat_map(|bs| [1, 2, 3, 7, 8].map(|nb| (bs, nb)))
+            .flat_map(|(bs, nb)| [false, true].map(|sparse| (bs, nb, sparse)))
+        {
+            let (_, a) = chain_with(nb, bs, &mut rng, sparse);
+            let n = nb * bs;
+            let x_true: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin() + 0.5).collect();
+            let mut b = vec![0.0; n];
+            a.mul_vec(&x_true, &mut b);
+            let mut t = BlockTridiagonal::new(&a, bs).expect("block tridiagonal");
+            t.factor(&a).unwrap();
+            let mut x = vec![0.0; n];
+            t.solve(&b, &mut x);
+            // Strictly diagonally dominant (condition number O(1)): round-off of a few
+            // ulps per sweep.
+            for (u, v) in x.iter().zip(&x_true) {
+                assert!((u - v).abs() < 1e-13, "bs {bs} nb {nb}: {u} vs {v}");
             }
+            let ones = vec![1.0; n];
+            assert!(t.residual_norm(&x, &b, &ones) < 1e-13, "bs {bs} nb {nb}");
+            // The weighted residual is the weighted ℓ2 norm of b − A x.
+            let e: Vec<f64> = x.iter().map(|v| v + 1e-3).collect();
+            let mut ae = vec![0.0; n];
+            a.mul_vec(&e, &mut ae);
+            let d: Vec<f64> = (0..n).map(|i| 10f64.powi(i as i32 % 5 - 2)).collect();
+            let direct = b
+                .iter()
+                .zip(&ae)
+                .zip(&d)
+                .map(|((bi, ai), di)| ((bi - ai) * di).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let weighted = t.residual_norm(&e, &b, &d);
+            assert!(
+                (weighted - direct).abs() <= 1e-12 * direct,
+                "bs {bs} nb {nb}"
+            );
         }
     }
 
@@ -567,7 +593,8 @@ mod tests {
         assert!(BlockTridiagonal::new(&csc_of(&dense, 8), 2).is_none());
     }
 
-    /// A singular pivot block (here the first, rank one) and a NaN are errors.
+    /// A singular pivot block (rank one; the first, and the last, where the twisted kernel's
+    /// lower chain starts) and a NaN are errors.
     #[test]
     fn singular_or_nan_pivot_is_an_error() {
         let mut rng = SplitMix64::new(3);
@@ -581,10 +608,27 @@ mod tests {
         let mut t = BlockTridiagonal::new(&a, 2).unwrap();
         let e = t.factor(&a).unwrap_err();
         assert!(e.to_string().contains("block row 0"), "{e}");
+        // The twisted kernel's lower chain starts at the last block row (here 6 of 7).
+        let (mut dense, _) = chain(7, 2, &mut rng);
+        let n = 14;
+        let (r, c) = (12, 12);
+        dense[r * n + c] = 1.0;
+        dense[r * n + c + 1] = 2.0;
+        dense[(r + 1) * n + c] = 2.0;
+        dense[(r + 1) * n + c + 1] = 4.0;
+        let a = csc_of(&dense, n);
+        let mut t = BlockTridiagonal::new(&a, 2).unwrap();
+        let e = t.factor(&a).unwrap_err();
+        assert!(e.to_string().contains("block row 6"), "{e}");
+        assert_eq!(t.factorizations, 0, "failed factorizations are not counted");
         let (_, mut a) = chain(3, 2, &mut rng);
         let mut t = BlockTridiagonal::new(&a, 2).unwrap();
         a.values[4] = f64::NAN;
         assert!(t.factor(&a).is_err());
+        // A pattern with a row index outside the matrix is refused, not a panic.
+        let mut bad = chain(3, 2, &mut rng).1;
+        bad.row_idx[0] = 6;
+        assert!(BlockTridiagonal::new(&bad, 2).is_none());
     }
 
     /// The closed-form 2×2 inverse agrees with Gauss–Jordan elimination to round-off and

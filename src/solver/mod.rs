@@ -1,5 +1,5 @@
-//! Linear and nonlinear solvers: sparse LU (faer), block ILU(0), block tridiagonal LU, the CPR and mechanics/flow
-//! block preconditioners, GMRES and a damped Newton method.
+//! Linear and nonlinear solvers: sparse LU (faer), block ILU(0), block tridiagonal LU, the
+//! CPR and mechanics/flow block preconditioners, GMRES and a damped Newton method.
 
 pub mod block_csr;
 pub mod block_ilu;

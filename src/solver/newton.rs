@@ -387,7 +387,15 @@ const ESTIMATE_RESIDUAL_FACTOR: f64 = 1e-2;
 /// CFL 0.17, 4980 pairs of iterations with θ ≤ 1/100 and a next update above round-off) the
 /// next update was at most 19.8 times θ² ‖Δx_k‖ (median 2.8): the constant of quadratic
 /// convergence varies from one iteration to the next where a saturation front sits in a box.
+/// It applies wherever both linear solves were exact (the block tridiagonal LU, the sparse
+/// LU of the `direct` strategy and of every fallback), with the residual test of
+/// [`ESTIMATE_RESIDUAL_FACTOR`]; the margin is that measured on the column.
 const QUADRATIC_ESTIMATE_SAFETY: f64 = 100.0;
+
+/// A linear solve counts as exact (for [`QUADRATIC_ESTIMATE_SAFETY`]) when its relative
+/// residual is at most this: round-off, far below the Krylov tolerances (1e-7 to 1e-5), so
+/// that the next update is governed by Newton's quadratic term, not by the linear error.
+const EXACT_SOLVE_RESIDUAL: f64 = 1e-12;
 
 /// A scaled update below which the state no longer changes but by round-off (a few ulps of
 /// unknowns of order one): the balance test is then waived, as iterating cannot help.
@@ -434,8 +442,9 @@ pub struct Newton {
     jac_evaluated: bool,
     /// Work vector of the scaled products (D_x v).
     product_work: Vec<f64>,
-    /// The last linear solve was exact to round-off (a direct factorization, or GMRES with
-    /// an exact LU as its preconditioner): Newton's convergence is then quadratic (see
+    /// The last linear solve was exact to round-off (the sparse LU; the block tridiagonal LU
+    /// or GMRES with an exact LU as its preconditioner, each with a relative residual within
+    /// [`EXACT_SOLVE_RESIDUAL`]): Newton's convergence is then quadratic (see
     /// [`QUADRATIC_ESTIMATE_SAFETY`]).
     exact_solve: bool,
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
@@ -636,8 +645,9 @@ impl Newton {
     /// True when `self.jac` stays unscaled and the scaled system's products and blocks are
     /// scaled on the fly: the block preconditioner's path (coupled systems), whose Jacobian
     /// then keeps its constant momentum rows from one evaluation to the next
-    /// ([`NonlinearSystem::evaluate_refresh`]), and the uncoupled CPR path, which scales
-    /// while loading its block rows.
+    /// ([`NonlinearSystem::evaluate_refresh`]), the uncoupled CPR path, which scales while
+    /// loading its block rows, and the block tridiagonal LU, which factorizes the unscaled
+    /// Jacobian.
     fn scales_on_the_fly(&self) -> bool {
         self.params.linear_solver != LinearSolverChoice::Direct
             && (self.block.is_some() || self.cpr.is_some() || self.tridiagonal.is_some())
@@ -679,10 +689,13 @@ impl Newton {
         if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
             return self.block_solve(rhs, dy, forcing, flow_block, info);
         }
-        if self.tridiagonal.is_some() {
+        // (`Self::new` sets up CPR and the block tridiagonal LU only for `cpr`; the test
+        // keeps a later change of the choice from handing them a scaled Jacobian.)
+        let iterative = self.params.linear_solver != LinearSolverChoice::Direct;
+        if iterative && self.tridiagonal.is_some() {
             return self.tridiagonal_solve(rhs, dy, info);
         }
-        if self.cpr.is_some() {
+        if iterative && self.cpr.is_some() {
             return self.cpr_solve(rhs, dy, forcing, info);
         }
         if self.params.linear_solver == LinearSolverChoice::Direct
@@ -856,8 +869,9 @@ impl Newton {
             );
             if let Ok(g) = result {
                 info.krylov_iterations += g.iterations as u32;
-                // With the exact LU as preconditioner GMRES's solution is exact to round-off.
-                self.exact_solve = cpr.is_exact();
+                // With the exact LU as preconditioner GMRES's solution is exact to round-off
+                // (its residual says so; it may stop anywhere below its tolerance).
+                self.exact_solve = cpr.is_exact() && g.rel_residual <= EXACT_SOLVE_RESIDUAL;
                 return Ok(());
             }
             // GMRES failed. With the ILU(0) pressure stage (for instance a long, thin domain
@@ -913,6 +927,7 @@ impl Newton {
         let t = self.tridiagonal.as_mut().expect("block tridiagonal system");
         if t.factor(&self.jac).is_ok() {
             info.factorizations += 1;
+            debug_assert_eq!(self.inv_row_scale.len(), rhs.len(), "row scale not set");
             let b = &mut self.tridiagonal_rhs;
             b.resize(rhs.len(), 0.0);
             for ((bi, ri), si) in b.iter_mut().zip(rhs).zip(&self.inv_row_scale) {
@@ -925,7 +940,7 @@ impl Newton {
             }
             let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
             if residual <= self.params.krylov_rel_tol * rhs_norm {
-                self.exact_solve = true;
+                self.exact_solve = residual <= EXACT_SOLVE_RESIDUAL * rhs_norm;
                 return Ok(());
             }
         }
@@ -1143,7 +1158,8 @@ impl Newton {
             // and the block preconditioner's path scales its products and gathered blocks on
             // the fly: there the CSC matrix stays unscaled (scaled only for the monolithic LU
             // they may fall back to), so that the next evaluation may refresh it
-            // (`NonlinearSystem::evaluate_refresh`).
+            // (`NonlinearSystem::evaluate_refresh`); the block tridiagonal LU factorizes the
+            // unscaled matrix and scales the right-hand side and the solution instead.
             if !self.scales_on_the_fly() {
                 self.scale_jacobian();
             }
@@ -1256,6 +1272,8 @@ impl Newton {
                         history.truncate(w.history_len);
                         info.watchdog_returns += 1;
                         returned = true;
+                        // The direction restored is not the last solve's.
+                        previous_exact = false;
                         alpha = w.alpha_max * 0.5;
                         info.backtracks += 1;
                         continue;
