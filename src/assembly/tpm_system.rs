@@ -92,9 +92,21 @@ struct ScvPoint {
 
 /// 2×2×2 Gauss points in each of the 8 sub-control volumes of cell `c` (each scv is an octant
 /// of the reference cube; math-reference §6.2 asks for at least 2×2 Gauss points per scv).
+///
+/// A parallelepiped cell (every cell of a structured box) has a constant Jacobian and an
+/// affine map: det J once and x = x₀ + J ξ instead of the trilinear map and Jacobian at each
+/// of the 64 points, the same to round-off (Darcy 64³ box, 262 144 cells: the system set-up
+/// took 0.85–1.96 s with the general path, against 0.2 s without sources).
 fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
     let x = mesh.cell_coords(c);
     let edges = crate::fe::q1::CellEdges::new(&x);
+    let inverted = || Error::Mesh {
+        message: format!("cell {c} is inverted or degenerate"),
+    };
+    let affine = match edges.affine_jacobian() {
+        Some(j) => Some((j, crate::fe::q1::positive_det(&j).ok_or_else(inverted)?)),
+        None => None,
+    };
     let g = crate::fe::quadrature::gauss_legendre_01(2)?;
     let mut out = [[ScvPoint::default(); 8]; 8];
     for (a, corner) in crate::fe::q1::REF_VERTICES.iter().enumerate() {
@@ -107,16 +119,23 @@ fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
                         0.5 * (corner[1] + gy),
                         0.5 * (corner[2] + gz),
                     ];
-                    // det J alone (what `shape_and_gradients` checks and returns, without
-                    // the gradients it would compute for 64 points per cell).
-                    let det =
-                        crate::fe::q1::positive_det(&edges.jacobian(xi)).ok_or_else(|| {
-                            Error::Mesh {
-                                message: format!("cell {c} is inverted or degenerate"),
-                            }
-                        })?;
+                    let (point, det) = match &affine {
+                        Some((j, det)) => (
+                            std::array::from_fn(|r| {
+                                x[0][r] + j[r][0] * xi[0] + j[r][1] * xi[1] + j[r][2] * xi[2]
+                            }),
+                            *det,
+                        ),
+                        // det J alone (what `shape_and_gradients` checks and returns,
+                        // without the gradients it would compute for 64 points per cell).
+                        None => (
+                            crate::fe::q1::map_point(&x, xi),
+                            crate::fe::q1::positive_det(&edges.jacobian(xi))
+                                .ok_or_else(inverted)?,
+                        ),
+                    };
                     out[a][k] = ScvPoint {
-                        x: crate::fe::q1::map_point(&x, xi),
+                        x: point,
                         w: wx * wy * wz * 0.125 * det,
                     };
                     k += 1;

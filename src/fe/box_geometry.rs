@@ -212,6 +212,11 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
 /// sub-cube, exact for the trilinear map).
 pub fn scv_volumes(x: &[[f64; 3]; 8]) -> [f64; 8] {
     let edges = q1::CellEdges::new(x);
+    // A parallelepiped: det J constant, each octant an eighth of the cell (the same to
+    // round-off as the quadrature below, which is exact for it).
+    if let Some(j) = edges.affine_jacobian() {
+        return [q1::det3(&j) / 8.0; 8];
+    }
     let g = 0.5 / 3f64.sqrt(); // Gauss points of [0, ½]: ¼ ∓ (¼)/√3
     let pts = [0.25 - 0.5 * g, 0.25 + 0.5 * g];
     let mut v = [0.0; 8];
@@ -378,6 +383,53 @@ mod tests {
         assert_eq!(scvf_integration_point(&x, 3), [0.75, 0.75, 0.5]);
         for v in scv_volumes(&x) {
             assert!((v - 0.125).abs() < 1e-15);
+        }
+    }
+
+    /// The octant volumes of a parallelepiped (its shortcut: det A / 8 each) and those of
+    /// the same cell with one corner moved by ε (the trilinear quadrature) agree to O(ε):
+    /// moving a corner by ε changes each octant by at most ε times its face areas (≤ 0.25²
+    /// here), so 1e-9 · 1 bounds the difference at ε = 1e-9 with room for round-off.
+    #[test]
+    fn parallelepiped_octants_match_the_trilinear_quadrature() {
+        // Dyadic entries: every corner and edge vector is exact, so the four edges along each
+        // axis are equal bitwise (as on a structured box's grid).
+        let a = [
+            [0.5, 0.125, 0.0],
+            [0.0625, 0.25, 0.03125],
+            [0.0, -0.03125, 0.125],
+        ];
+        let x: [[f64; 3]; 8] = std::array::from_fn(|k| {
+            let v = q1::REF_VERTICES[k];
+            std::array::from_fn(|r| a[r][0] * v[0] + a[r][1] * v[1] + a[r][2] * v[2])
+        });
+        let det = q1::det3(&a);
+        let v = scv_volumes(&x);
+        assert!(v.iter().all(|&vk| (vk - det / 8.0).abs() <= 1e-17));
+        let mut bent = x;
+        bent[6][2] += 1e-9;
+        assert!(q1::CellEdges::new(&bent).affine_jacobian().is_none());
+        let vb = scv_volumes(&bent);
+        for (p, q) in v.iter().zip(&vb) {
+            assert!((p - q).abs() <= 1e-9, "{p} vs {q}");
+        }
+        assert!(
+            vb.iter().sum::<f64>() > det,
+            "the moved corner enlarges the cell"
+        );
+    }
+
+    /// Every cell of a structured box (the verification and Darcy meshes) takes the
+    /// parallelepiped shortcut: its grid coordinates make the edge vectors equal bitwise.
+    #[test]
+    fn structured_box_cells_are_parallelepipeds() {
+        let mesh = crate::mesh::structured_box::structured_box([7, 5, 3], [0.3, 0.7, 1.1]).unwrap();
+        for c in 0..mesh.cells.len() {
+            let x = mesh.cell_coords(c);
+            assert!(
+                q1::CellEdges::new(&x).affine_jacobian().is_some(),
+                "cell {c}"
+            );
         }
     }
 }

@@ -155,6 +155,17 @@ impl CellEdges {
         }))
     }
 
+    /// The constant Jacobian of a parallelepiped cell (the four edge vectors along each
+    /// reference axis equal, bitwise: the cells of a structured box), whose map is affine,
+    /// x(ξ) = x₀ + J ξ; None for any other cell. [`Self::jacobian`] gives the same matrix to
+    /// round-off at every point of such a cell (its weights sum to 1).
+    pub fn affine_jacobian(&self) -> Option<[[f64; 3]; 3]> {
+        let e = &self.0;
+        (0..3)
+            .all(|d| e[d][1..].iter().all(|v| *v == e[d][0]))
+            .then(|| std::array::from_fn(|a| std::array::from_fn(|d| e[d][0][a])))
+    }
+
     /// The Jacobian at reference point `xi` ([`jacobian`]).
     pub fn jacobian(&self, xi: [f64; 3]) -> [[f64; 3]; 3] {
         let [s, t, u] = xi;
@@ -256,6 +267,40 @@ pub fn min_corner_det_j(x: &[[f64; 3]; 8]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A sheared, stretched parallelepiped (x = x₀ + A ξ) is recognised as affine, with the
+    /// constant Jacobian A, equal to the pointwise Jacobian to round-off; moving one corner
+    /// off the parallelepiped makes it trilinear (None).
+    #[test]
+    fn parallelepipeds_have_a_constant_jacobian() {
+        let x0 = [0.25, -0.5, 0.375];
+        // Dyadic entries: every corner and edge vector is exact, so the four edges along each
+        // axis are equal bitwise (as on a structured box's grid).
+        let a = [
+            [0.5, 0.125, 0.0],
+            [0.0625, 0.25, 0.03125],
+            [0.0, -0.03125, 0.125],
+        ];
+        let x: [[f64; 3]; 8] = std::array::from_fn(|k| {
+            let v = REF_VERTICES[k];
+            std::array::from_fn(|r| x0[r] + a[r][0] * v[0] + a[r][1] * v[1] + a[r][2] * v[2])
+        });
+        let edges = CellEdges::new(&x);
+        let j = edges.affine_jacobian().expect("a parallelepiped");
+        for xi in [[0.2, 0.7, 0.4], [0.0, 1.0, 0.5], [0.9, 0.1, 0.3]] {
+            let jp = edges.jacobian(xi);
+            for r in 0..3 {
+                for c in 0..3 {
+                    // Entries of size ≤ 0.5 blended with weights summing to 1: a few ulps.
+                    assert!((jp[r][c] - j[r][c]).abs() <= 1e-15, "{xi:?} [{r}][{c}]");
+                    assert!((j[r][c] - a[r][c]).abs() <= 1e-15);
+                }
+            }
+        }
+        let mut bent = x;
+        bent[6][2] += 1e-3;
+        assert!(CellEdges::new(&bent).affine_jacobian().is_none());
+    }
 
     #[test]
     fn partition_of_unity_and_kronecker() {
