@@ -84,6 +84,25 @@ fn quick_performance_report_has_its_fields_and_figure() {
         assert!(p["newton_iterations"].as_u64().unwrap() >= p["steps"].as_u64().unwrap());
     }
 
+    // One time step over cell counts: the quick plan's 100 and 200 cells at the CFL-1 step of
+    // 100 cells, so the same dt (the same nominal steps) at twice the Courant number, and
+    // the same t_end: the 200-cell run's L1 error is smaller (finer cells at the same step;
+    // measured 2.06e-2 and 1.63e-2).
+    let fixed = v["buckley_leverett_fixed_dt"].as_array().unwrap();
+    assert_eq!(fixed.len(), 2);
+    assert_eq!(
+        (fixed[0]["cells"].clone(), fixed[1]["cells"].clone()),
+        (100.into(), 200.into())
+    );
+    assert_eq!((get(&fixed[0], "cfl"), get(&fixed[1], "cfl")), (1.0, 2.0));
+    assert!(
+        (get(&fixed[0], "dt_s") - get(&fixed[1], "dt_s")).abs() <= 1e-12 * get(&fixed[0], "dt_s")
+    );
+    assert!(
+        get(&fixed[1], "l1_error_m") < get(&fixed[0], "l1_error_m"),
+        "{fixed:?}"
+    );
+
     // Scaling: levels 0 and 1, rigid and coupled; the parallel assembly is bitwise
     // deterministic; level 0 has a Newton step.
     let rows = v["scaling"].as_array().unwrap();

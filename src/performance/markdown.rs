@@ -294,6 +294,45 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     };
 }
 
+/// The Buckley–Leverett table at one time step over cell counts: cost per doubling of N.
+fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
+    let Some(first) = points.first() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n**Cells at one time step** (the same column, vertebrox alone, every count at dt = \
+         {:.3e} s, the CFL-1 step of {} cells, so the Courant number grows with N: the cost \
+         per step grows with N and the steps do not, so the cost grows linearly in N where \
+         the Newton iterations per step do not grow with the Courant number).\n",
+        first.dt_s, first.cells
+    );
+    let _ = writeln!(
+        s,
+        "| cells | CFL | steps (rejected) | Newton iterations (per accepted step) | L1 | wall [s] | wall × per doubling |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for (k, p) in points.iter().enumerate() {
+        let growth = match k.checked_sub(1).map(|j| &points[j]) {
+            Some(q) if q.wall_s > 0.0 => format!("{:.2}", p.wall_s / q.wall_s),
+            _ => "–".into(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} ({}) | {} ({:.2}) | {:.3e} | {:.3} | {} |",
+            p.cells,
+            p.cfl,
+            p.steps,
+            p.rejected_steps,
+            p.newton_iterations,
+            p.newton_iterations as f64 / p.steps.max(1) as f64,
+            p.l1_error_m,
+            p.wall_s,
+            growth
+        );
+    }
+}
+
 /// work-precision.png (and work-precision.csv, the plotted data): log10 wall time against
 /// log10 L1 error, one curve per code.
 pub fn work_precision_figure(w: &WorkPrecision, dir: &Path) -> Result<()> {
@@ -422,6 +461,7 @@ pub fn render(r: &PerformanceReport) -> String {
         );
     }
     cfl_table(&mut s, &r.buckley_leverett_cfl);
+    fixed_dt_table(&mut s, &r.buckley_leverett_fixed_dt);
     // Q1 elasticity and Darcy against NGSolve.
     let g = &r.ngsolve_work_precision;
     let _ = writeln!(

@@ -40,6 +40,9 @@ pub struct Plan {
     pub buckley_leverett_cfl_cells: usize,
     /// Courant numbers of the Buckley–Leverett time-step study.
     pub buckley_leverett_cfls: Vec<f64>,
+    /// Cell counts of the Buckley–Leverett study at one fixed time step (the CFL-1 step of
+    /// the first count).
+    pub buckley_leverett_fixed_dt_cells: Vec<usize>,
     /// Cylinder levels. A level is not attempted for a mechanics whose peak memory, estimated
     /// from the last level measured without the monolithic LU as 8 times (the cells' ratio)
     /// per level, exceeds 90 % of the machine's.
@@ -64,6 +67,7 @@ impl Plan {
                 buckley_leverett_cells: vec![100, 200],
                 buckley_leverett_cfl_cells: 100,
                 buckley_leverett_cfls: vec![0.5, 1.0, 2.0],
+                buckley_leverett_fixed_dt_cells: vec![100, 200],
                 cylinder_levels: vec![0, 1],
                 lu_max_dofs: 20_000,
                 newton_max_dofs: 20_000,
@@ -79,6 +83,7 @@ impl Plan {
                 // 1.382e-3 / 1.392e-3 / 1.402e-3 against the 1.4e-3).
                 buckley_leverett_cfl_cells: 1600,
                 buckley_leverett_cfls: vec![0.125, 0.16, 0.25, 0.5, 1.0, 2.0, 4.0],
+                buckley_leverett_fixed_dt_cells: vec![100, 200, 400, 800, 1600],
                 cylinder_levels: vec![0, 1, 2, 3],
                 lu_max_dofs: 50_000,
                 // Rigid level 2 (339 586 unknowns, about 90 s and 2.2 GiB since the direct
@@ -107,6 +112,8 @@ pub struct PerformanceReport {
     pub work_precision: work_precision::WorkPrecision,
     /// Buckley–Leverett at one cell count and several time steps (vertebrox alone).
     pub buckley_leverett_cfl: Vec<work_precision::CflPoint>,
+    /// Buckley–Leverett at several cell counts and one time step (vertebrox alone).
+    pub buckley_leverett_fixed_dt: Vec<work_precision::CflPoint>,
     /// Q1 elasticity and Darcy work against error, vertebrox (PCG) vs NGSolve.
     pub ngsolve_work_precision: ngsolve_work_precision::NgsolveWorkPrecision,
     /// Two-phase manufactured case, run time against error (vertebrox only).
@@ -150,6 +157,12 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
     ));
     let buckley_leverett_cfl =
         work_precision::measure_cfl(plan.buckley_leverett_cfl_cells, &plan.buckley_leverett_cfls)?;
+    log(&format!(
+        "Buckley–Leverett at {:?} cells and one time step",
+        plan.buckley_leverett_fixed_dt_cells
+    ));
+    let buckley_leverett_fixed_dt =
+        work_precision::measure_fixed_dt(&plan.buckley_leverett_fixed_dt_cells)?;
     log(&format!(
         "Q1 elasticity ({:?} cells per direction) and Darcy ({:?}) work–precision against NGSolve",
         plan.ngsolve.elasticity_levels, plan.ngsolve.darcy_levels
@@ -202,6 +215,7 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         machine,
         work_precision,
         buckley_leverett_cfl,
+        buckley_leverett_fixed_dt,
         ngsolve_work_precision,
         two_phase_work_precision,
         scaling: scaling_rows,

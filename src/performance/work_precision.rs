@@ -283,6 +283,34 @@ pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
         .collect()
 }
 
+/// The column (1D column system) at each cell count of `cells` with one time step, the CFL-1
+/// step of the first count (so the Courant number grows with the cells): the cost per step
+/// grows with N, the steps do not, so a solver whose Newton iterations per step do not grow
+/// with the Courant number costs about linearly in N.
+pub fn measure_fixed_dt(cells: &[usize]) -> Result<Vec<CflPoint>> {
+    let Some(&first) = cells.first() else {
+        return Ok(Vec::new());
+    };
+    let bl = bl_case::exact()?;
+    cells
+        .iter()
+        .map(|&n| {
+            let cfl = n as f64 / first as f64;
+            let run = bl_case::solve_scheme_at(n, cfl, ColumnScheme::OneDimensional)?;
+            Ok(CflPoint {
+                cfl,
+                cells: n,
+                dt_s: bl_case::times_at(&bl, n, cfl)?.1,
+                steps: run.steps,
+                rejected_steps: run.rejected_steps,
+                newton_iterations: run.newton_iterations,
+                l1_error_m: bl_case::vertex_l1_error(&bl, n, &run.cement_saturation)?,
+                wall_s: run.wall_seconds,
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
