@@ -95,9 +95,8 @@ fn quick_performance_report_has_its_fields_and_figure() {
         (100.into(), 200.into())
     );
     assert_eq!((get(&fixed[0], "cfl"), get(&fixed[1], "cfl")), (1.0, 2.0));
-    assert!(
-        (get(&fixed[0], "dt_s") - get(&fixed[1], "dt_s")).abs() <= 1e-12 * get(&fixed[0], "dt_s")
-    );
+    // t_end over the same whole number of steps: bitwise the same step.
+    assert_eq!(get(&fixed[0], "dt_s"), get(&fixed[1], "dt_s"));
     assert!(
         get(&fixed[1], "l1_error_m") < get(&fixed[0], "l1_error_m"),
         "{fixed:?}"

@@ -96,14 +96,19 @@ struct ScvPoint {
 /// A parallelepiped cell (every cell of a structured box) has a constant Jacobian and an
 /// affine map: det J once and x = x₀ + J ξ instead of the trilinear map and Jacobian at each
 /// of the 64 points, the same to round-off (Darcy 64³ box, 262 144 cells: the system set-up
-/// took 0.85–1.96 s with the general path, against 0.2 s without sources).
+/// took 0.85–1.96 s with the general path, 0.46 s with this one, 0.2 s without sources).
 fn scv_quadrature_of(mesh: &HexMesh, c: usize) -> Result<[[ScvPoint; 8]; 8]> {
+    scv_quadrature_with(mesh, c, true)
+}
+
+/// [`scv_quadrature_of`], with the parallelepiped shortcut only where `shortcut`.
+fn scv_quadrature_with(mesh: &HexMesh, c: usize, shortcut: bool) -> Result<[[ScvPoint; 8]; 8]> {
     let x = mesh.cell_coords(c);
     let edges = crate::fe::q1::CellEdges::new(&x);
     let inverted = || Error::Mesh {
         message: format!("cell {c} is inverted or degenerate"),
     };
-    let affine = match edges.affine_jacobian() {
+    let affine = match edges.affine_jacobian().filter(|_| shortcut) {
         Some(j) => Some((j, crate::fe::q1::positive_det(&j).ok_or_else(inverted)?)),
         None => None,
     };
@@ -1803,6 +1808,29 @@ mod tests {
     /// one to first order, and increases are straight. First order: z_new = z (1 + m δ)^(1/m)
     /// with δ = dz/z, whose second δ-derivative is −(m − 1)(1 + m δ)^(1/m − 2), at most
     /// 4 (m − 1) in size for m |δ| ≤ 1/2; so |z_new − (z + dz)| ≤ 2 (m − 1) dz²/z there.
+    /// The sources' quadrature of a structured box's cells (parallelepipeds) by the affine
+    /// shortcut equals the general trilinear path to round-off: points within 1e-15 of the
+    /// box size, weights within 1e-15 relative (both are exact formulas for such a cell).
+    #[test]
+    fn scv_quadrature_shortcut_equals_the_trilinear_path() {
+        let mesh = crate::mesh::structured_box::structured_box([3, 2, 2], [0.3, 0.7, 1.1]).unwrap();
+        for c in 0..mesh.cells.len() {
+            let fast = scv_quadrature_with(&mesh, c, true).unwrap();
+            let general = scv_quadrature_with(&mesh, c, false).unwrap();
+            for (a, b) in fast.iter().flatten().zip(general.iter().flatten()) {
+                for r in 0..3 {
+                    assert!((a.x[r] - b.x[r]).abs() <= 1e-15 * 1.1, "cell {c}");
+                }
+                assert!(
+                    (a.w - b.w).abs() <= 1e-15 * b.w,
+                    "cell {c}: {} vs {}",
+                    a.w,
+                    b.w
+                );
+            }
+        }
+    }
+
     #[test]
     fn degenerate_step_roots_and_first_order() {
         let mut rng = SplitMix64::new(23);

@@ -213,10 +213,15 @@ pub fn cell_scvfs(x: &[[f64; 3]; 8], cell: usize) -> Result<[Scvf; 12]> {
 pub fn scv_volumes(x: &[[f64; 3]; 8]) -> [f64; 8] {
     let edges = q1::CellEdges::new(x);
     // A parallelepiped: det J constant, each octant an eighth of the cell (the same to
-    // round-off as the quadrature below, which is exact for it).
+    // round-off as the quadrature, which is exact for it).
     if let Some(j) = edges.affine_jacobian() {
         return [q1::det3(&j) / 8.0; 8];
     }
+    scv_volumes_by_quadrature(&edges)
+}
+
+/// [`scv_volumes`] by its quadrature, for any cell.
+fn scv_volumes_by_quadrature(edges: &q1::CellEdges) -> [f64; 8] {
     let g = 0.5 / 3f64.sqrt(); // Gauss points of [0, ½]: ¼ ∓ (¼)/√3
     let pts = [0.25 - 0.5 * g, 0.25 + 0.5 * g];
     let mut v = [0.0; 8];
@@ -386,10 +391,11 @@ mod tests {
         }
     }
 
-    /// The octant volumes of a parallelepiped (its shortcut: det A / 8 each) and those of
-    /// the same cell with one corner moved by ε (the trilinear quadrature) agree to O(ε):
-    /// moving a corner by ε changes each octant by at most ε times its face areas (≤ 0.25²
-    /// here), so 1e-9 · 1 bounds the difference at ε = 1e-9 with room for round-off.
+    /// The octant volumes of a parallelepiped by the shortcut (det A / 8 each) equal those of
+    /// the quadrature on the same cell to round-off (volumes of 2e-3: 1e-17), and those of
+    /// the cell with one corner moved by ε (the quadrature's path) agree to O(ε): moving a
+    /// corner by ε changes a volume by at most ε times the largest face of the cell (here
+    /// 0.5 × 0.25), so 1.3e-10 bounds the difference at ε = 1e-9.
     #[test]
     fn parallelepiped_octants_match_the_trilinear_quadrature() {
         // Dyadic entries: every corner and edge vector is exact, so the four edges along each
@@ -406,12 +412,16 @@ mod tests {
         let det = q1::det3(&a);
         let v = scv_volumes(&x);
         assert!(v.iter().all(|&vk| (vk - det / 8.0).abs() <= 1e-17));
+        let quadrature = scv_volumes_by_quadrature(&q1::CellEdges::new(&x));
+        for (p, q) in v.iter().zip(&quadrature) {
+            assert!((p - q).abs() <= 1e-17, "{p} vs {q}");
+        }
         let mut bent = x;
         bent[6][2] += 1e-9;
         assert!(q1::CellEdges::new(&bent).affine_jacobian().is_none());
         let vb = scv_volumes(&bent);
         for (p, q) in v.iter().zip(&vb) {
-            assert!((p - q).abs() <= 1e-9, "{p} vs {q}");
+            assert!((p - q).abs() <= 1.3e-10, "{p} vs {q}");
         }
         assert!(
             vb.iter().sum::<f64>() > det,

@@ -294,7 +294,7 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     };
 }
 
-/// The Buckley–Leverett table at one time step over cell counts: cost per doubling of N.
+/// The Buckley–Leverett table at one time step over cell counts: the cost against N.
 fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     let Some(first) = points.first() else {
         return;
@@ -303,13 +303,14 @@ fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
         s,
         "\n**Cells at one time step** (the same column, vertebrox alone, every count at dt = \
          {:.3e} s, the CFL-1 step of {} cells, so the Courant number grows with N: the cost \
-         per step grows with N and the steps do not, so the cost grows linearly in N where \
-         the Newton iterations per step do not grow with the Courant number).\n",
+         per step grows with N and the nominal steps do not, so the cost grows linearly in N \
+         where the solver keeps the nominal step (no failed steps retried in halves) and its \
+         Newton iterations per step do not grow with the Courant number).\n",
         first.dt_s, first.cells
     );
     let _ = writeln!(
         s,
-        "| cells | CFL | steps (rejected) | Newton iterations (per accepted step) | L1 | wall [s] | wall × per doubling |"
+        "| cells | CFL | steps (rejected) of nominal | Newton iterations (per accepted step; per nominal step) | L1 | wall [s] | wall × the previous row's |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for (k, p) in points.iter().enumerate() {
@@ -319,13 +320,15 @@ fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} ({}) | {} ({:.2}) | {:.3e} | {:.3} | {} |",
+            "| {} | {} | {} ({}) of {} | {} ({:.2}; {:.2}) | {:.3e} | {:.3} | {} |",
             p.cells,
             p.cfl,
             p.steps,
             p.rejected_steps,
+            p.nominal_steps,
             p.newton_iterations,
             p.newton_iterations as f64 / p.steps.max(1) as f64,
+            p.newton_iterations as f64 / p.nominal_steps.max(1) as f64,
             p.l1_error_m,
             p.wall_s,
             growth

@@ -249,6 +249,8 @@ pub struct CflPoint {
     pub cells: usize,
     /// Nominal (largest) time step \[s\]; rejected attempts retry with half of it.
     pub dt_s: f64,
+    /// Steps of the nominal length to t_end (the accepted steps where none was halved).
+    pub nominal_steps: usize,
     /// Accepted time steps.
     pub steps: usize,
     /// Rejected step attempts.
@@ -269,10 +271,12 @@ pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
     cfls.iter()
         .map(|&cfl| {
             let run = bl_case::solve_scheme_at(cells, cfl, ColumnScheme::OneDimensional)?;
+            let (t_end, dt_s) = bl_case::times_at(&bl, cells, cfl)?;
             Ok(CflPoint {
                 cfl,
                 cells,
-                dt_s: bl_case::times_at(&bl, cells, cfl)?.1,
+                dt_s,
+                nominal_steps: (t_end / dt_s).round() as usize,
                 steps: run.steps,
                 rejected_steps: run.rejected_steps,
                 newton_iterations: run.newton_iterations,
@@ -285,8 +289,8 @@ pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
 
 /// The column (1D column system) at each cell count of `cells` with one time step, the CFL-1
 /// step of the first count (so the Courant number grows with the cells): the cost per step
-/// grows with N, the steps do not, so a solver whose Newton iterations per step do not grow
-/// with the Courant number costs about linearly in N.
+/// grows with N, the nominal steps do not, so a solver that keeps the nominal step and whose
+/// Newton iterations per step do not grow with the Courant number costs about linearly in N.
 pub fn measure_fixed_dt(cells: &[usize]) -> Result<Vec<CflPoint>> {
     let Some(&first) = cells.first() else {
         return Ok(Vec::new());
@@ -297,10 +301,12 @@ pub fn measure_fixed_dt(cells: &[usize]) -> Result<Vec<CflPoint>> {
         .map(|&n| {
             let cfl = n as f64 / first as f64;
             let run = bl_case::solve_scheme_at(n, cfl, ColumnScheme::OneDimensional)?;
+            let (t_end, dt_s) = bl_case::times_at(&bl, n, cfl)?;
             Ok(CflPoint {
                 cfl,
                 cells: n,
-                dt_s: bl_case::times_at(&bl, n, cfl)?.1,
+                dt_s,
+                nominal_steps: (t_end / dt_s).round() as usize,
                 steps: run.steps,
                 rejected_steps: run.rejected_steps,
                 newton_iterations: run.newton_iterations,

@@ -116,6 +116,10 @@ impl BlockTridiagonal {
     /// 5 are inverted by Gauss–Jordan elimination with partial pivoting, whose pivot choice
     /// and test are not scaling-invariant.) Loading the scaled entries instead took 16.6
     /// rather than 9.5 µs per factorization of the 1600-cell column.
+    ///
+    /// # Panics
+    /// When `a` has another size or number of entries than the pattern (a programming error;
+    /// a pattern of the same size and count with other rows is not detected).
     pub fn factor(&mut self, a: &CscMatrix) -> Result<()> {
         assert_eq!(a.n, self.nb * self.bs, "matrix of another size");
         assert_eq!(a.nnz(), self.nnz, "matrix of another pattern");
