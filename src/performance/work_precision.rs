@@ -268,23 +268,7 @@ pub struct CflPoint {
 /// easier steps.
 pub fn measure_cfl(cells: usize, cfls: &[f64]) -> Result<Vec<CflPoint>> {
     let bl = bl_case::exact()?;
-    cfls.iter()
-        .map(|&cfl| {
-            let run = bl_case::solve_scheme_at(cells, cfl, ColumnScheme::OneDimensional)?;
-            let (t_end, dt_s) = bl_case::times_at(&bl, cells, cfl)?;
-            Ok(CflPoint {
-                cfl,
-                cells,
-                dt_s,
-                nominal_steps: (t_end / dt_s).round() as usize,
-                steps: run.steps,
-                rejected_steps: run.rejected_steps,
-                newton_iterations: run.newton_iterations,
-                l1_error_m: bl_case::vertex_l1_error(&bl, cells, &run.cement_saturation)?,
-                wall_s: run.wall_seconds,
-            })
-        })
-        .collect()
+    cfls.iter().map(|&cfl| cfl_point(&bl, cells, cfl)).collect()
 }
 
 /// The column (1D column system) at each cell count of `cells` with one time step, the CFL-1
@@ -298,23 +282,25 @@ pub fn measure_fixed_dt(cells: &[usize]) -> Result<Vec<CflPoint>> {
     let bl = bl_case::exact()?;
     cells
         .iter()
-        .map(|&n| {
-            let cfl = n as f64 / first as f64;
-            let run = bl_case::solve_scheme_at(n, cfl, ColumnScheme::OneDimensional)?;
-            let (t_end, dt_s) = bl_case::times_at(&bl, n, cfl)?;
-            Ok(CflPoint {
-                cfl,
-                cells: n,
-                dt_s,
-                nominal_steps: (t_end / dt_s).round() as usize,
-                steps: run.steps,
-                rejected_steps: run.rejected_steps,
-                newton_iterations: run.newton_iterations,
-                l1_error_m: bl_case::vertex_l1_error(&bl, n, &run.cement_saturation)?,
-                wall_s: run.wall_seconds,
-            })
-        })
+        .map(|&n| cfl_point(&bl, n, n as f64 / first as f64))
         .collect()
+}
+
+/// One run of the 1D column at `cells` cells and Courant number `cfl`.
+fn cfl_point(bl: &manufactured::BuckleyLeverett, cells: usize, cfl: f64) -> Result<CflPoint> {
+    let run = bl_case::solve_scheme_at(cells, cfl, ColumnScheme::OneDimensional)?;
+    let (t_end, dt_s) = bl_case::times_at(bl, cells, cfl)?;
+    Ok(CflPoint {
+        cfl,
+        cells,
+        dt_s,
+        nominal_steps: (t_end / dt_s).round() as usize,
+        steps: run.steps,
+        rejected_steps: run.rejected_steps,
+        newton_iterations: run.newton_iterations,
+        l1_error_m: bl_case::vertex_l1_error(bl, cells, &run.cement_saturation)?,
+        wall_s: run.wall_seconds,
+    })
 }
 
 #[cfg(test)]
