@@ -9,13 +9,14 @@ use std::path::PathBuf;
 /// Everything side by side in one run on this machine: Buckley–Leverett work against error
 /// (vertebrox on a 1D grid and FiPy, one thread each, at the same cell counts and steps, with
 /// vertebrox's hexahedral column alongside), vertebrox's column at 1600 cells over Courant
-/// numbers 0.125–4 and at 100–1600 cells at one time step (cost against N); Q1 elasticity and Darcy against NGSolve (vertebrox's PCG against
-/// Jacobi-CG and sparse Cholesky, at equal error); the two-phase manufactured case's run time
-/// against error; cylinder scaling (at every level: assembly on 1 and 2 threads, peak RSS,
-/// assembly bytes per second against the measured memory bandwidth; the first Newton step's
-/// time per iteration up to 400 000 unknowns; the monolithic LU's factorization and solve up
-/// to 50 000; a labelled extrapolation of where direct LU reaches 24 GiB); and each physics
-/// option of the default scenario (per assembly and per shortened run).
+/// numbers 0.125–4 and at 100–1600 cells at one time step (cost against N); Q1 elasticity
+/// and Darcy against NGSolve (vertebrox's PCG against Jacobi-CG and sparse Cholesky, at equal
+/// error); the two-phase manufactured case's run time against error; cylinder scaling (at
+/// every level: assembly on 1 and 2 threads, peak RSS, assembly bytes per second against the
+/// measured memory bandwidth; the first Newton step's time per iteration up to 400 000
+/// unknowns; the monolithic LU's factorization and solve up to 50 000; a labelled
+/// extrapolation of where direct LU reaches 24 GiB); and each physics option of the default
+/// scenario (per assembly and per shortened run).
 ///
 /// Writes DIR/performance.json, DIR/scaling.csv, DIR/variants.csv,
 /// DIR/ngsolve-work-precision.csv, DIR/work-precision-points.csv, DIR/work-precision.png
