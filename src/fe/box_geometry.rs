@@ -398,17 +398,7 @@ mod tests {
     /// 0.5 × 0.25), so 1.3e-10 bounds the difference at ε = 1e-9.
     #[test]
     fn parallelepiped_octants_match_the_trilinear_quadrature() {
-        // Dyadic entries: every corner and edge vector is exact, so the four edges along each
-        // axis are equal bitwise (as on a structured box's grid).
-        let a = [
-            [0.5, 0.125, 0.0],
-            [0.0625, 0.25, 0.03125],
-            [0.0, -0.03125, 0.125],
-        ];
-        let x: [[f64; 3]; 8] = std::array::from_fn(|k| {
-            let v = q1::REF_VERTICES[k];
-            std::array::from_fn(|r| a[r][0] * v[0] + a[r][1] * v[1] + a[r][2] * v[2])
-        });
+        let (a, x) = q1::parallelepiped([0.0; 3]);
         let det = q1::det3(&a);
         let v = scv_volumes(&x);
         assert!(v.iter().all(|&vk| (vk - det / 8.0).abs() <= 1e-17));

@@ -264,6 +264,23 @@ pub fn min_corner_det_j(x: &[[f64; 3]; 8]) -> f64 {
     m
 }
 
+/// A sheared, stretched parallelepiped cell x = x₀ + A ξ for tests: its matrix A and its
+/// corners. Dyadic entries make every corner and edge vector exact, so the four edges along
+/// each axis are equal bitwise (as on a structured box's grid).
+#[cfg(test)]
+pub(crate) fn parallelepiped(x0: [f64; 3]) -> ([[f64; 3]; 3], [[f64; 3]; 8]) {
+    let a = [
+        [0.5, 0.125, 0.0],
+        [0.0625, 0.25, 0.03125],
+        [0.0, -0.03125, 0.125],
+    ];
+    let x = std::array::from_fn(|k| {
+        let v = REF_VERTICES[k];
+        std::array::from_fn(|r| x0[r] + a[r][0] * v[0] + a[r][1] * v[1] + a[r][2] * v[2])
+    });
+    (a, x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -273,18 +290,7 @@ mod tests {
     /// off the parallelepiped makes it trilinear (None).
     #[test]
     fn parallelepipeds_have_a_constant_jacobian() {
-        let x0 = [0.25, -0.5, 0.375];
-        // Dyadic entries: every corner and edge vector is exact, so the four edges along each
-        // axis are equal bitwise (as on a structured box's grid).
-        let a = [
-            [0.5, 0.125, 0.0],
-            [0.0625, 0.25, 0.03125],
-            [0.0, -0.03125, 0.125],
-        ];
-        let x: [[f64; 3]; 8] = std::array::from_fn(|k| {
-            let v = REF_VERTICES[k];
-            std::array::from_fn(|r| x0[r] + a[r][0] * v[0] + a[r][1] * v[1] + a[r][2] * v[2])
-        });
+        let (a, x) = parallelepiped([0.25, -0.5, 0.375]);
         let edges = CellEdges::new(&x);
         let j = edges.affine_jacobian().expect("a parallelepiped");
         for xi in [[0.2, 0.7, 0.4], [0.0, 1.0, 0.5], [0.9, 0.1, 0.3]] {

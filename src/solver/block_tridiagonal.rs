@@ -455,9 +455,10 @@ fn regular_2x2(p: f64, q: f64, det: f64) -> bool {
     det.abs() > 1e-14 * (p.abs() + q.abs())
 }
 
-/// Inverse of a `B`×`B` block: closed form for 1×1 and 2×2, [`invert_small`] (Gauss–Jordan
-/// elimination with partial pivoting) otherwise. False when the
-/// block is singular relative to its entries or not finite.
+/// Inverse of a `B`×`B` block of the one-sided kernel (blocks of 1, 3, 4 and 5; 2×2 blocks
+/// go through [`eliminate_2`]): closed form for 1×1, [`invert_small`] (Gauss–Jordan
+/// elimination with partial pivoting) otherwise. False when the block is singular relative
+/// to its entries or not finite.
 #[inline(always)]
 fn invert<const B: usize>(a: &[f64], inv: &mut [f64]) -> bool {
     match B {
@@ -467,20 +468,6 @@ fn invert<const B: usize>(a: &[f64], inv: &mut [f64]) -> bool {
                 return false;
             }
             inv[0] = 1.0 / v;
-            true
-        }
-        2 => {
-            let [a00, a01, a10, a11] = [a[0], a[1], a[2], a[3]];
-            let (p, q) = (a00 * a11, a01 * a10);
-            let det = p - q;
-            if !regular_2x2(p, q, det) {
-                return false;
-            }
-            let r = 1.0 / det;
-            inv[0] = a11 * r;
-            inv[1] = -a01 * r;
-            inv[2] = -a10 * r;
-            inv[3] = a00 * r;
             true
         }
         _ => invert_small(a, inv, B),
@@ -635,8 +622,9 @@ mod tests {
         assert!(BlockTridiagonal::new(&bad, 2).is_none());
     }
 
-    /// The closed-form 2×2 inverse agrees with Gauss–Jordan elimination to round-off and
-    /// refuses what it refuses (two equal rows; a zero column).
+    /// The closed-form 2×2 inverse of the twisted kernel (`eliminate_2`) agrees with
+    /// Gauss–Jordan elimination to round-off and refuses what it refuses (two equal rows; a
+    /// zero column).
     #[test]
     fn two_by_two_inverse_agrees_with_gauss_jordan() {
         let mut rng = SplitMix64::new(17);
@@ -653,10 +641,17 @@ mod tests {
                 a[0] = 0.0;
                 a[2] = 0.0;
             }
-            let (mut closed, mut gj) = ([0.0; 4], [0.0; 4]);
-            let ok = invert::<2>(&a, &mut closed);
-            assert_eq!(ok, invert_small(&a, &mut gj, 2), "trial {trial}");
-            if ok {
+            let mut gj = [0.0; 4];
+            // The twisted kernel's elimination, with U = I: (d⁻¹, d⁻¹ I).
+            let d = [a[0], a[1], a[2], a[3]];
+            let closed = eliminate_2(&d, &[1.0, 0.0, 0.0, 1.0]);
+            assert_eq!(
+                closed.is_some(),
+                invert_small(&a, &mut gj, 2),
+                "trial {trial}"
+            );
+            if let Some((closed, w)) = closed {
+                assert_eq!(closed, w, "trial {trial}: adj(d) I / det is d⁻¹");
                 let cond = closed.iter().fold(0.0f64, |m, v| m.max(v.abs()))
                     * a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for (c, g) in closed.iter().zip(&gj) {

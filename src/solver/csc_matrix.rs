@@ -133,14 +133,27 @@ impl CscMatrix {
     pub fn mul_vec_runs(&self, bs: usize, runs: &[u32], x: &[f64], y: &mut [f64]) {
         assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
         y.iter_mut().for_each(|v| *v = 0.0);
-        // The block size as a constant in each arm: the inlined loop is compiled for it.
-        let id = |v: f64| v;
+        self.add_runs_sized(bs, runs, x, y, |v| v);
+    }
+
+    /// [`Self::add_runs`] with the block size as a constant in each arm, so that the inlined
+    /// loop is compiled for it (Buckley–Leverett column, 3202 unknowns: the row sums took
+    /// 22 µs per call with the run-time size).
+    #[inline(always)]
+    fn add_runs_sized(
+        &self,
+        bs: usize,
+        runs: &[u32],
+        w: &[f64],
+        out: &mut [f64],
+        g: impl Fn(f64) -> f64,
+    ) {
         match bs {
-            2 => self.add_runs(2, runs, x, y, id),
-            3 => self.add_runs(3, runs, x, y, id),
-            4 => self.add_runs(4, runs, x, y, id),
-            5 => self.add_runs(5, runs, x, y, id),
-            _ => self.add_runs(bs, runs, x, y, id),
+            2 => self.add_runs(2, runs, w, out, g),
+            3 => self.add_runs(3, runs, w, out, g),
+            4 => self.add_runs(4, runs, w, out, g),
+            5 => self.add_runs(5, runs, w, out, g),
+            _ => self.add_runs(bs, runs, w, out, g),
         }
     }
 
@@ -219,15 +232,7 @@ impl CscMatrix {
     pub fn weighted_row_sums_runs(&self, bs: usize, runs: &[u32], w: &[f64], sum: &mut [f64]) {
         assert_eq!(runs.len() * bs, self.nnz(), "row runs of another pattern");
         sum.iter_mut().for_each(|v| *v = 0.0);
-        // The block size as a constant in each arm, as in `mul_vec_runs` (Buckley–Leverett
-        // column, 3202 unknowns: 22 µs per call with the run-time size).
-        match bs {
-            2 => self.add_runs(2, runs, w, sum, f64::abs),
-            3 => self.add_runs(3, runs, w, sum, f64::abs),
-            4 => self.add_runs(4, runs, w, sum, f64::abs),
-            5 => self.add_runs(5, runs, w, sum, f64::abs),
-            _ => self.add_runs(bs, runs, w, sum, f64::abs),
-        }
+        self.add_runs_sized(bs, runs, w, sum, f64::abs);
     }
 
     /// Replace row `row` by the identity row (Dirichlet condition), keeping the pattern.
