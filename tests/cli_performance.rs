@@ -101,6 +101,28 @@ fn quick_performance_report_has_its_fields_and_figure() {
         get(&fixed[1], "l1_error_m") < get(&fixed[0], "l1_error_m"),
         "{fixed:?}"
     );
+    // With and without the transport sweep (both tables): the same steps and errors (the two
+    // reach the same solution of every step, to Newton's tolerances: L1 within 1e-11 m of
+    // ~1e-2 m; the saturations of such runs agree to 1e-14), two Newton iterations per step with the sweep (the column's Newtonian guess is
+    // the step's saturations), more without.
+    for p in cfl.iter().chain(fixed) {
+        assert_eq!(p["transport_sweep"], true, "{p}");
+        let q = &p["without_sweep"];
+        assert_eq!(q["transport_sweep"], false, "{p}");
+        assert_eq!(q["without_sweep"], serde_json::Value::Null, "{p}");
+        if get(q, "rejected_steps") == 0.0 {
+            assert_eq!(get(p, "steps"), get(q, "steps"), "{p}");
+            assert!(
+                (get(p, "l1_error_m") - get(q, "l1_error_m")).abs() <= 1e-11,
+                "{p}"
+            );
+        }
+        assert_eq!(get(p, "newton_iterations"), 2.0 * get(p, "steps"), "{p}");
+        assert!(
+            get(q, "newton_iterations") > get(p, "newton_iterations"),
+            "{p}"
+        );
+    }
 
     // Scaling: levels 0 and 1, rigid and coupled; the parallel assembly is bitwise
     // deterministic; level 0 has a Newton step.
@@ -135,6 +157,11 @@ fn quick_performance_report_has_its_fields_and_figure() {
     let md = std::fs::read_to_string(dir.join("performance.md")).unwrap();
     assert!(
         md.contains("**Time step against error** (the same column at 100 cells"),
+        "{md}"
+    );
+    assert!(
+        md.contains("without the sweep: steps (rejected)")
+            && md.contains("Per doubling of the cells the wall time grew ×"),
         "{md}"
     );
     let png = std::fs::read(dir.join("work-precision.png")).unwrap();

@@ -15,6 +15,9 @@
 //! - Whole runs of the Buckley–Leverett cross-check column (100 cells, CFL 1, 60 steps): the
 //!   same steps and Newton iterations, the saturations within 1e-10 (each step solved to a
 //!   scaled update of 1e-11; measured 5e-15), with a quarter of the unknowns.
+//! - The transport sweep's first guess ([`ColumnSystem::transport_guess`]): with Newtonian
+//!   fluids it is the step's solution (Newton confirms it in two iterations), with the
+//!   shear-thinning cement near it; whole runs with it reach the same saturations.
 //! - Newton with `linear_solver = cpr` solves the column's block tridiagonal system by its
 //!   exact block LU, as the sparse LU does to round-off.
 //! - Problems the reduction does not hold for are refused with the reason.
@@ -37,7 +40,9 @@ use vertebrox::problem::{
     Problem,
 };
 use vertebrox::solver::newton::NonlinearSystem;
-use vertebrox::verification::crosscheck::buckley_leverett::{solve_scheme_at, ColumnScheme};
+use vertebrox::verification::crosscheck::buckley_leverett::{
+    solve_scheme_at, solve_scheme_with, ColumnScheme,
+};
 
 const CELLS: usize = 24;
 const LENGTH_M: f64 = 0.03;
@@ -203,7 +208,9 @@ fn one_dimensional_assembly_is_the_hexahedral_one_per_station() {
 
 #[test]
 fn buckley_leverett_runs_agree_with_the_hexahedral_column() {
-    let line = solve_scheme_at(100, 1.0, ColumnScheme::OneDimensional).unwrap();
+    // Both without the 1D column's transport sweep (the hexahedral system has none): the same
+    // Newton iterations from the same guesses.
+    let line = solve_scheme_with(100, 1.0, ColumnScheme::OneDimensional, false).unwrap();
     let hex = solve_scheme_at(100, 1.0, ColumnScheme::Hexahedral).unwrap();
     assert_eq!(line.dofs * 4, hex.dofs);
     assert_eq!(
@@ -338,4 +345,111 @@ fn problems_outside_the_reduction_are_refused() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("column cells"), "{e}");
+}
+
+/// The transport sweep ([`ColumnSystem::transport_guess`]) on the column: a second step of
+/// dt = 0.05 s (the front crosses about five of the 24 cells) from the converged first step,
+/// whose total fluxes are the injection rate on every cell to Newton's tolerances. With the
+/// Newtonian cement the fractional flow depends on the upwind saturation alone, so the
+/// sweep's saturations are the step's solution: Newton from them changes no saturation by
+/// more than 1e-9 (the first step's balance defect within Newton's tolerance carries over;
+/// measured: none, the updates fall below the saturations' ulp) and takes two iterations
+/// (one for the pressures, one that confirms). With the shear-thinning cement the sweep
+/// holds |∇p| at the start state's, so the guess is only near the solution (measured
+/// 5e-3–5e-2 off in saturation): Newton from it reaches the solution of Newton from the start
+/// state to the tolerances (1e-9 in saturation, 1e-9 of the largest pressure), in fewer
+/// iterations (measured 4–6 instead of 8–14).
+#[test]
+fn transport_sweep_guess_is_the_newtonian_step_and_near_the_carreau_one() {
+    use vertebrox::solver::newton::{Newton, NewtonParams};
+    use vertebrox::time::adaptive_euler::SteppedSystem;
+    for (m, model) in models().into_iter().enumerate() {
+        let newtonian = model.is_none();
+        let problem = problem(model);
+        let area = WIDTH_M * WIDTH_M;
+        let mut sys =
+            ColumnSystem::new(CELLS, LENGTH_M, area, &problem, AssemblyOptions::default()).unwrap();
+        let params = NewtonParams {
+            residual_tol: 1e-12,
+            update_tol: 1e-11,
+            max_iterations: 100,
+            ..NewtonParams::default()
+        };
+        let mut newton = Newton::new(&sys, params);
+        let dt = 0.05;
+        let x0 = sys.initial_state();
+        sys.set_step(&x0, dt, dt);
+        let mut x1 = x0.clone();
+        newton.solve(&mut sys, &mut x1).unwrap();
+        // Second step: from the start state, and from the sweep's guess.
+        sys.set_step(&x1, 2.0 * dt, dt);
+        let mut plain = x1.clone();
+        let plain_info = newton.solve(&mut sys, &mut plain).unwrap();
+        let mut swept = x1.clone();
+        sys.transport_guess(&mut swept).unwrap();
+        let guess = swept.clone();
+        let swept_info = newton.solve(&mut sys, &mut swept).unwrap();
+        let moved = (0..=CELLS)
+            .map(|i| (guess[2 * i + 1] - x1[2 * i + 1]).abs())
+            .fold(0.0f64, f64::max);
+        let guess_error = (0..=CELLS)
+            .map(|i| (guess[2 * i + 1] - swept[2 * i + 1]).abs())
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "model {m}: sweep moved s by up to {moved:.3}, its error {guess_error:.1e}; Newton {} iterations from the start state, {} from the sweep",
+            plain_info.iterations, swept_info.iterations
+        );
+        assert!(moved > 0.1, "model {m}: the front moves in the step");
+        if newtonian {
+            assert!(guess_error <= 1e-9, "model {m}: {guess_error:e}");
+            assert_eq!(swept_info.iterations, 2, "model {m}");
+        }
+        assert!(
+            swept_info.iterations < plain_info.iterations,
+            "model {m}: {} vs {}",
+            swept_info.iterations,
+            plain_info.iterations
+        );
+        let p_max = plain.iter().step_by(2).fold(0.0f64, |a, v| a.max(v.abs()));
+        for (k, (a, b)) in swept.iter().zip(&plain).enumerate() {
+            let scale = if k % 2 == 0 { p_max } else { 1.0 };
+            assert!(
+                (a - b).abs() <= 1e-9 * scale,
+                "model {m}, unknown {k}: {a} vs {b}"
+            );
+        }
+    }
+}
+
+/// Whole Buckley–Leverett runs of the 1D column (200 cells, CFL 2: 60 steps, none rejected
+/// either way) with and without the transport sweep: the same steps, the final saturations
+/// within 1e-9 (each step solved to a scaled update of 1e-11 from different guesses;
+/// measured 7e-15), and
+/// two Newton iterations per step with the sweep (Newtonian fluids: the guess's saturations
+/// are each step's), where without it Newton carries the front one box per iteration (531
+/// iterations measured).
+#[test]
+fn buckley_leverett_runs_with_the_transport_sweep_agree_in_two_iterations_per_step() {
+    let with = solve_scheme_with(200, 2.0, ColumnScheme::OneDimensional, true).unwrap();
+    let without = solve_scheme_with(200, 2.0, ColumnScheme::OneDimensional, false).unwrap();
+    eprintln!(
+        "sweep: {} steps, {} Newton iterations, {:.3} s; none: {} steps, {} iterations, {:.3} s",
+        with.steps,
+        with.newton_iterations,
+        with.wall_seconds,
+        without.steps,
+        without.newton_iterations,
+        without.wall_seconds
+    );
+    assert_eq!((with.steps, with.rejected_steps), (60, 0));
+    assert_eq!((without.steps, without.rejected_steps), (60, 0));
+    assert_eq!(with.newton_iterations, 2 * with.steps as u64);
+    assert!(without.newton_iterations > 4 * with.newton_iterations);
+    let diff = with
+        .cement_saturation
+        .iter()
+        .zip(&without.cement_saturation)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!("max |Δs_C| = {diff:.1e}");
+    assert!(diff <= 1e-9, "max |Δs_C| = {diff:e}");
 }

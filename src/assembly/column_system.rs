@@ -23,6 +23,7 @@ use super::tpm_system::{
     phase_states, saturation_step, saturation_step_limit, AssemblyOptions, FaceViscosity,
     PhaseRates,
 };
+use super::transport_sweep::{solve_decreasing, upwind_order};
 use crate::error::{Error, Result};
 use crate::mesh::column::validate_column;
 use crate::mesh::structured_box::BOX_TAGS;
@@ -252,6 +253,152 @@ impl<'a> ColumnSystem<'a> {
     /// The marrow saturation of every station.
     pub fn saturations(&self, x: &[f64]) -> Vec<f64> {
         (0..self.stations()).map(|i| x[2 * i + 1]).collect()
+    }
+
+    /// Newton's first guess of the step's saturations by a transport sweep (see
+    /// [`super::transport_sweep`]): each free station's balance solved for its saturation
+    /// in the order of the flow, with the total volume flux and |∇p| of every cell held at
+    /// their values at the start of the step ([`SteppedSystem::set_step`]'s `x_old`). The
+    /// pressures and the constrained unknowns of `x` are left alone. Nothing to do for a
+    /// steady step (no storage).
+    ///
+    /// On the column the total flux of every cell is the injection rate at any state that
+    /// satisfies the total balance (incompressible fluids, rigid skeleton, no sources), so
+    /// where no cell's flow reverses in the step the sweep's saturations are the step's
+    /// solution, and Newton only corrects the pressures.
+    pub fn transport_guess(&mut self, x: &mut [f64]) -> Result<()> {
+        if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
+            return Ok(());
+        }
+        let mat = self.problem.materials[0];
+        let (k_perm, n0) = (mat.permeability_m2, mat.porosity);
+        let phases = &self.problem.physics.phases;
+        let closure_params = self.options.closure;
+        let (n, h, area) = (self.n, self.h, self.area);
+        let closure_calls = std::cell::Cell::new(0u64);
+        // The cement's fractional flow at a cell of |∇p| `g` from the upwind saturation `s`
+        // and its derivative in s.
+        let fraction = |c: usize, s: f64, g: f64| -> Result<(f64, f64)> {
+            let mut lam = [0.0; 2];
+            let mut dlam = [0.0; 2];
+            for (ph, state) in phase_states(phases, s).iter().enumerate() {
+                if state.kr == 0.0 && state.dkr == 0.0 {
+                    continue;
+                }
+                closure_calls.set(closure_calls.get() + u64::from(!state.law.is_newtonian()));
+                let visc = FaceViscosity::of(
+                    state.law,
+                    state.kr,
+                    n0 * state.sb.max(0.0),
+                    k_perm,
+                    g,
+                    &closure_params,
+                )
+                .map_err(|e| Error::numerical("flux closure", format!("column cell {c}: {e}")))?;
+                lam[ph] = state.kr / visc.mu;
+                dlam[ph] = visc.d_lambda_d_s(state.kr, state.dkr, n0, state.dsb);
+            }
+            let total = lam[0] + lam[1];
+            if total <= 0.0 {
+                return Ok((0.0, 0.0));
+            }
+            Ok((
+                lam[0] / total,
+                (dlam[0] * lam[1] - lam[0] * dlam[1]) / (total * total),
+            ))
+        };
+        // Total flux (station c → c + 1) and |∇p| of every cell at x.
+        let mut total_flux = vec![0.0; n];
+        let mut grad = vec![0.0; n];
+        let mut edges = Vec::with_capacity(n);
+        // The start state's fluxes: a converged state of the previous step (or the initial
+        // state), whose total fluxes satisfy the total balance, which the guess's extrapolated
+        // pressures do not (at 1600 cells and a Courant number of 16: 969 Newton iterations
+        // over 60 steps from the guess's fluxes, 120 from the start state's).
+        let x_ref = &self.x_old;
+        for c in 0..n {
+            let gp = (x_ref[2 * c + 2] - x_ref[2 * c]) / h;
+            let ft = -k_perm * gp * area;
+            let up = if ft >= 0.0 { c } else { c + 1 };
+            let states = phase_states(phases, x_ref[2 * up + 1]);
+            let mut lam_t = 0.0;
+            for state in &states {
+                if state.kr == 0.0 {
+                    continue;
+                }
+                closure_calls.set(closure_calls.get() + u64::from(!state.law.is_newtonian()));
+                let visc = FaceViscosity::of(
+                    state.law,
+                    state.kr,
+                    n0 * state.sb.max(0.0),
+                    k_perm,
+                    gp.abs(),
+                    &closure_params,
+                )
+                .map_err(|e| Error::numerical("flux closure", format!("column cell {c}: {e}")))?;
+                lam_t += state.kr / visc.mu;
+            }
+            total_flux[c] = lam_t * ft;
+            grad[c] = gp.abs();
+            if total_flux[c] > 0.0 {
+                edges.push((c, c + 1));
+            } else if total_flux[c] < 0.0 {
+                edges.push((c + 1, c));
+            }
+        }
+        let inv_dt = 1.0 / self.dt_s;
+        for i in upwind_order(n + 1, &edges) {
+            let (pi, si) = (2 * i, 2 * i + 1);
+            if self.is_fixed[si] {
+                continue;
+            }
+            // The balance that holds at the station: the cement's, or the marrow's where a
+            // pressure condition replaces it.
+            let cement_row = !self.is_fixed[pi];
+            let v = self.volume[i] * n0 * inv_dt;
+            let s_old = self.x_old[si];
+            // Cells of the station: (cell, outward sign: +1 when the cell's flux leaves i).
+            let cells = [(i.wrapping_sub(1), -1.0), (i, 1.0)];
+            let mut inflow = 0.0;
+            let mut outflow_cells = [None; 2];
+            for (k, &(c, sign)) in cells.iter().enumerate() {
+                if c >= n {
+                    continue;
+                }
+                let q = sign * total_flux[c];
+                if q > 0.0 {
+                    outflow_cells[k] = Some((c, q));
+                } else if q < 0.0 {
+                    let up = if sign > 0.0 { c + 1 } else { c };
+                    let (f, _) = fraction(c, x[2 * up + 1], grad[c])?;
+                    inflow -= q * if cement_row { f } else { 1.0 - f };
+                }
+            }
+            let injection = if i == 0 && cement_row {
+                self.injection_m3_per_s
+            } else {
+                0.0
+            };
+            // The balance as a decreasing function of s (the marrow's with its sign turned).
+            let balance = |s: f64| -> Result<(f64, f64)> {
+                let (mut val, mut der) = (-v * (s - s_old), -v);
+                for &(c, q) in outflow_cells.iter().flatten() {
+                    let (f, df) = fraction(c, s, grad[c])?;
+                    if cement_row {
+                        val += q * f;
+                        der += q * df;
+                    } else {
+                        val -= q * (1.0 - f);
+                        der += q * df;
+                    }
+                }
+                let inflow = if cement_row { -inflow } else { inflow };
+                Ok((val + inflow - injection, der))
+            };
+            x[si] = solve_decreasing(x[si], balance)?;
+        }
+        self.closure_calls += closure_calls.get();
+        Ok(())
     }
 
     fn assemble(
@@ -488,5 +635,9 @@ impl SteppedSystem for ColumnSystem<'_> {
 
     fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64) {
         self.impose_dirichlet(x, t_s);
+    }
+
+    fn transport_guess(&mut self, x: &mut [f64]) -> Result<()> {
+        ColumnSystem::transport_guess(self, x)
     }
 }

@@ -8,3 +8,4 @@ pub mod mechanics_element;
 pub mod sparsity;
 pub mod stabilization;
 pub mod tpm_system;
+pub mod transport_sweep;

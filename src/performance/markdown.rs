@@ -233,6 +233,37 @@ fn ngsolve_case(s: &mut String, c: &CaseComparison) {
     );
 }
 
+/// The cells of a column run without the transport sweep, measured alongside a run with it:
+/// steps (rejected), Newton iterations and wall time; dashes where there is none.
+fn without_sweep_cells(p: &super::work_precision::CflPoint) -> String {
+    match &p.without_sweep {
+        Some(q) => format!(
+            "{} ({}) | {} ({:.2}) | {:.3}",
+            q.steps,
+            q.rejected_steps,
+            q.newton_iterations,
+            q.newton_iterations as f64 / q.steps.max(1) as f64,
+            q.wall_s
+        ),
+        None => "– | – | –".into(),
+    }
+}
+
+/// The sentence on the transport sweep's first guess in the column tables (none for runs
+/// without it).
+fn sweep_note(p: &super::work_precision::CflPoint) -> &'static str {
+    if p.transport_sweep {
+        SWEEP_NOTE
+    } else {
+        ""
+    }
+}
+
+const SWEEP_NOTE: &str = " Newton starts each step from the transport sweep's first guess \
+     (`TRANSPORT_SWEEP`: the cement balances solved box by box in the order of the flow at \
+     the start state's total fluxes, which on the column are the step's saturations); the \
+     last columns are the same runs from the linear predictor alone, measured alongside.";
+
 /// The Buckley–Leverett time-step table: one cell count, the error and cost of each Courant
 /// number.
 fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
@@ -243,18 +274,19 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
         s,
         "\n**Time step against error** (the same column at {} cells, vertebrox alone: implicit \
          Euler at several Courant numbers, front speed × dt / h; smaller steps add less numerical \
-         diffusion but need more of them; wall = geometry, set-up and time loop).\n",
-        first.cells
+         diffusion but need more of them; wall = geometry, set-up and time loop).{}\n",
+        first.cells,
+        sweep_note(first)
     );
     let _ = writeln!(
         s,
-        "| CFL | dt [s] | steps (rejected) | Newton iterations (per accepted step) | L1 | wall [s] |"
+        "| CFL | dt [s] | steps (rejected) | Newton iterations (per accepted step) | L1 | wall [s] | without the sweep: steps (rejected) | Newton iterations (per step) | wall [s] |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for p in points {
         let _ = writeln!(
             s,
-            "| {} | {:.3e} | {} ({}) | {} ({:.2}) | {:.3e} | {:.3} |",
+            "| {} | {:.3e} | {} ({}) | {} ({:.2}) | {:.3e} | {:.3} | {} |",
             p.cfl,
             p.dt_s,
             p.steps,
@@ -262,7 +294,8 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
             p.newton_iterations,
             p.newton_iterations as f64 / p.steps.max(1) as f64,
             p.l1_error_m,
-            p.wall_s
+            p.wall_s,
+            without_sweep_cells(p)
         );
     }
     use super::work_precision::{ISSUE_CPP_SECONDS, ISSUE_GOAL_SECONDS, ISSUE_L1_M};
@@ -294,6 +327,19 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     };
 }
 
+/// The range "×a–×b" of the wall-time growth between successive entries of `walls`; None for
+/// fewer than two.
+fn growth_range(walls: &[f64]) -> Option<String> {
+    let g: Vec<f64> = walls
+        .windows(2)
+        .filter(|w| w[0] > 0.0)
+        .map(|w| w[1] / w[0])
+        .collect();
+    let lo = g.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = g.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (!g.is_empty()).then(|| format!("×{lo:.2}–×{hi:.2}"))
+}
+
 /// The Buckley–Leverett table at one time step over cell counts: the cost against N.
 fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     let Some(first) = points.first() else {
@@ -305,14 +351,16 @@ fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
          {:.3e} s, the CFL-1 step of {} cells, so the Courant number grows with N: the cost \
          per step grows with N and the nominal steps do not, so the cost grows linearly in N \
          where the solver keeps the nominal step (no failed steps retried in halves) and its \
-         Newton iterations per step do not grow with the Courant number).\n",
-        first.dt_s, first.cells
+         Newton iterations per step do not grow with the Courant number).{}\n",
+        first.dt_s,
+        first.cells,
+        sweep_note(first)
     );
     let _ = writeln!(
         s,
-        "| cells | CFL | steps (rejected) of nominal | Newton iterations (per accepted step; per nominal step) | L1 | wall [s] | wall × the previous row's |"
+        "| cells | CFL | steps (rejected) of nominal | Newton iterations (per accepted step; per nominal step) | L1 | wall [s] | wall × the previous row's | without the sweep: steps (rejected) | Newton iterations (per step) | wall [s] |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for (k, p) in points.iter().enumerate() {
         let growth = match k.checked_sub(1).map(|j| &points[j]) {
             Some(q) if q.wall_s > 0.0 => format!("{:.2}", p.wall_s / q.wall_s),
@@ -320,7 +368,7 @@ fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} ({}) of {} | {} ({:.2}; {:.2}) | {:.3e} | {:.3} | {} |",
+            "| {} | {} | {} ({}) of {} | {} ({:.2}; {:.2}) | {:.3e} | {:.3} | {} | {} |",
             p.cells,
             p.cfl,
             p.steps,
@@ -331,8 +379,29 @@ fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
             p.newton_iterations as f64 / p.nominal_steps.max(1) as f64,
             p.l1_error_m,
             p.wall_s,
-            growth
+            growth,
+            without_sweep_cells(p)
         );
+    }
+    let with: Vec<f64> = points.iter().map(|p| p.wall_s).collect();
+    let without: Vec<f64> = points
+        .iter()
+        .filter_map(|p| p.without_sweep.as_ref().map(|q| q.wall_s))
+        .collect();
+    let doubling = points.windows(2).all(|w| w[1].cells == 2 * w[0].cells);
+    if let (Some(g), true) = (growth_range(&with), doubling) {
+        let _ = write!(
+            s,
+            "\nPer doubling of the cells the wall time grew {g} with the transport sweep"
+        );
+        match growth_range(&without).filter(|_| without.len() == with.len()) {
+            Some(h) => {
+                let _ = writeln!(s, ", {h} without it (2 is linear in N).");
+            }
+            None => {
+                let _ = writeln!(s, " (2 is linear in N).");
+            }
+        }
     }
 }
 

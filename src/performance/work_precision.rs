@@ -261,6 +261,12 @@ pub struct CflPoint {
     pub l1_error_m: f64,
     /// Wall time of the geometry, the system set-up and the time loop \[s\].
     pub wall_s: f64,
+    /// Whether Newton started each step from the transport sweep
+    /// ([`bl_case::TRANSPORT_SWEEP`]).
+    pub transport_sweep: bool,
+    /// The same run without the transport sweep, measured alongside (runs with the sweep
+    /// only).
+    pub without_sweep: Option<Box<CflPoint>>,
 }
 
 /// The column (1D column system) at `cells` cells at each Courant number of `cfls`: implicit
@@ -286,9 +292,25 @@ pub fn measure_fixed_dt(cells: &[usize]) -> Result<Vec<CflPoint>> {
         .collect()
 }
 
-/// One run of the 1D column at `cells` cells and Courant number `cfl`.
+/// One run of the 1D column at `cells` cells and Courant number `cfl` as the report runs it
+/// (with the transport sweep if [`bl_case::TRANSPORT_SWEEP`]), and then without the sweep.
 fn cfl_point(bl: &manufactured::BuckleyLeverett, cells: usize, cfl: f64) -> Result<CflPoint> {
-    let run = bl_case::solve_scheme_at(cells, cfl, ColumnScheme::OneDimensional)?;
+    let mut point = cfl_run(bl, cells, cfl, bl_case::TRANSPORT_SWEEP)?;
+    if point.transport_sweep {
+        point.without_sweep = Some(Box::new(cfl_run(bl, cells, cfl, false)?));
+    }
+    Ok(point)
+}
+
+/// One run of the 1D column with the transport sweep on or off.
+fn cfl_run(
+    bl: &manufactured::BuckleyLeverett,
+    cells: usize,
+    cfl: f64,
+    transport_sweep: bool,
+) -> Result<CflPoint> {
+    let run =
+        bl_case::solve_scheme_with(cells, cfl, ColumnScheme::OneDimensional, transport_sweep)?;
     let (t_end, dt_s) = bl_case::times_at(bl, cells, cfl)?;
     Ok(CflPoint {
         cfl,
@@ -300,6 +322,8 @@ fn cfl_point(bl: &manufactured::BuckleyLeverett, cells: usize, cfl: f64) -> Resu
         newton_iterations: run.newton_iterations,
         l1_error_m: bl_case::vertex_l1_error(bl, cells, &run.cement_saturation)?,
         wall_s: run.wall_seconds,
+        transport_sweep,
+        without_sweep: None,
     })
 }
 

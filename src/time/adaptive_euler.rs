@@ -13,6 +13,15 @@ pub trait SteppedSystem: NonlinearSystem {
     fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64);
     /// Overwrite the constrained unknowns of `x` with their Dirichlet values at `t_s`.
     fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64);
+    /// Overwrite the saturations of Newton's first guess `x` of the step set last with those
+    /// of a transport sweep ([`crate::assembly::transport_sweep`]). Systems without one
+    /// refuse it.
+    fn transport_guess(&mut self, _x: &mut [f64]) -> Result<()> {
+        Err(Error::numerical(
+            "time stepping",
+            "the transport sweep (TimeStepParams::transport_sweep) is implemented for the 1D column system only",
+        ))
+    }
 }
 
 impl SteppedSystem for TpmSystem<'_> {
@@ -56,6 +65,11 @@ pub struct TimeStepParams {
     /// the step sequence of an unsegmented run (which the run's step tracker rules out).
     #[serde(skip)]
     pub predictor: Predictor,
+    /// After the predictor, replace the guess's saturations by those of a transport sweep
+    /// ([`SteppedSystem::transport_guess`]). Not a scenario key: the 1D column system alone
+    /// has one. Default false.
+    #[serde(skip)]
+    pub transport_sweep: bool,
 }
 
 /// Newton's first guess of a time step.
@@ -92,6 +106,7 @@ impl Default for TimeStepParams {
             easy_iterations: 10,
             max_retries: 12,
             predictor: Predictor::None,
+            transport_sweep: false,
         }
     }
 }
@@ -210,6 +225,9 @@ pub fn integrate<S: SteppedSystem>(
                 None => trial.copy_from_slice(x),
             }
             system.impose_dirichlet_at(&mut trial, t + h);
+            if params.transport_sweep {
+                system.transport_guess(&mut trial)?;
+            }
             match newton.solve(system, &mut trial) {
                 Ok(ni) => {
                     info.newton_iterations += u64::from(ni.iterations);

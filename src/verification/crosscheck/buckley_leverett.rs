@@ -187,6 +187,16 @@ pub const WATCHDOG_STEPS: u32 = 8;
 /// watchdog steps; the same 240 and 480 steps).
 pub const PREDICTOR: Predictor = Predictor::Linear;
 
+/// Whether the 1D column runs start Newton from a transport sweep
+/// ([`TimeStepParams::transport_sweep`], after the [`PREDICTOR`]): the sweep's saturations
+/// are the step's solution where no cell's flow reverses (see
+/// [`ColumnSystem::transport_guess`]), so Newton takes two iterations per step at any
+/// Courant number instead of one per box the front crosses. Measured at 1600 cells: CFL 1,
+/// 1920 instead of 6197 iterations (0.26 instead of 0.46 s); one step length at 100–1600
+/// cells (CFL 1–16), 120 iterations over the 60 steps at every N instead of 385–5475 with
+/// 11 rejected steps at 1600 cells. The performance report measures both.
+pub const TRANSPORT_SWEEP: bool = true;
+
 /// Which discretization of the column a run solves: the same box scheme either way (see
 /// [`crate::assembly::column_system`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -206,7 +216,14 @@ pub fn solve(n: usize) -> Result<ColumnRun> {
 
 /// [`solve`] with `watchdog_steps` watchdog steps (0: plain backtracking) and `predictor`.
 pub fn solve_with(n: usize, watchdog_steps: u32, predictor: Predictor) -> Result<ColumnRun> {
-    solve_case(n, CFL, watchdog_steps, predictor, ColumnScheme::Hexahedral)
+    solve_case(
+        n,
+        CFL,
+        watchdog_steps,
+        predictor,
+        ColumnScheme::Hexahedral,
+        false,
+    )
 }
 
 /// [`solve`] at the Courant number `cfl` instead of 1 (time steps of [`times_at`]).
@@ -214,10 +231,22 @@ pub fn solve_at(n: usize, cfl: f64) -> Result<ColumnRun> {
     solve_scheme_at(n, cfl, ColumnScheme::Hexahedral)
 }
 
-/// The run on `n` cells at the Courant number `cfl` with the discretization `scheme`.
+/// The run on `n` cells at the Courant number `cfl` with the discretization `scheme`, the 1D
+/// column from the [`TRANSPORT_SWEEP`]'s first guess (the hexahedral system has none).
 pub fn solve_scheme_at(n: usize, cfl: f64, scheme: ColumnScheme) -> Result<ColumnRun> {
+    let sweep = scheme == ColumnScheme::OneDimensional && TRANSPORT_SWEEP;
+    solve_scheme_with(n, cfl, scheme, sweep)
+}
+
+/// [`solve_scheme_at`] with the transport sweep on or off (on: 1D column only).
+pub fn solve_scheme_with(
+    n: usize,
+    cfl: f64,
+    scheme: ColumnScheme,
+    transport_sweep: bool,
+) -> Result<ColumnRun> {
     times_at(&exact()?, n, cfl)?;
-    solve_case(n, cfl, WATCHDOG_STEPS, PREDICTOR, scheme)
+    solve_case(n, cfl, WATCHDOG_STEPS, PREDICTOR, scheme, transport_sweep)
 }
 
 /// The column's problem: rigid, two Newtonian fluids, injection at `x_min`.
@@ -278,6 +307,7 @@ fn solve_case(
     watchdog_steps: u32,
     predictor: Predictor,
     scheme: ColumnScheme,
+    transport_sweep: bool,
 ) -> Result<ColumnRun> {
     let bl = exact()?;
     let (t_end, dt) = times_at(&bl, n, cfl)?;
@@ -300,6 +330,7 @@ fn solve_case(
         dt_max_s: dt,
         growth: 2.0,
         predictor,
+        transport_sweep,
         ..TimeStepParams::default()
     };
     // The wall time counts the geometry, the system set-up and the time loop (not the mesh).

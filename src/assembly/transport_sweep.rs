@@ -1,0 +1,180 @@
+//! The pieces of a transport sweep: Newton's first guess of a step's saturations from the box
+//! balances of one fluid taken one box at a time in the order of the flow, with the total
+//! volume flux of every face held fixed.
+//!
+//! Ahead of a front the cement's relative permeability and its derivative vanish (Brooks–Corey,
+//! k_r^C ~ (1 − s)^m with m > 1), so a Newton iteration from the start state of a step moves
+//! the cement one box further: the linearised inflow of a box whose upwind neighbour holds no
+//! cement is zero. At a Courant number of C the front crosses about C boxes in a step, which
+//! costs at least C Newton iterations, more where the step fails and is retried in halves.
+//! Held at fixed total fluxes F_f, the balances form a triangular system in the order of the
+//! flow: the balance of box i,
+//!
+//! ```text
+//! −V_i n (s_i − s_i^old)/Δt + Σ_out |F_f| f(s_i) − Σ_in |F_f| f(s_up(f)) − Q_i = 0,
+//! ```
+//!
+//! with f = λ_C/(λ_C + λ_M) the cement's fractional flow at the face's |∇p| and Q_i the cement
+//! injected into the box, is one scalar equation in s_i once its upwind neighbours are known
+//! (for a box whose cement balance is replaced by a pressure condition: the marrow's balance
+//! with 1 − f). It is decreasing in s_i (the storage term falls and f falls with the marrow
+//! saturation), so [`solve_decreasing`] finds its root on [0, 1]. The sweep moves the front
+//! across all the boxes it reaches in the step at once; the monolithic Newton then corrects
+//! the pressures (which the sweep leaves alone) and the coupling it neglected (total fluxes
+//! that change with the saturations). It is a first guess only: the step's solution is the
+//! monolithic system's, to Newton's tolerances.
+
+/// An order of `nodes` nodes in which every node comes after the tails of its incoming `edges`
+/// (tail, head), by Kahn's algorithm; nodes on a cycle of the graph, which no such order has,
+/// follow in index order (a box of such a cycle then sees the guess of the boxes of the cycle
+/// not yet visited).
+pub fn upwind_order(nodes: usize, edges: &[(usize, usize)]) -> Vec<usize> {
+    let mut indegree = vec![0u32; nodes];
+    let mut start = vec![0usize; nodes + 1];
+    for &(tail, head) in edges {
+        indegree[head] += 1;
+        start[tail + 1] += 1;
+    }
+    for k in 0..nodes {
+        start[k + 1] += start[k];
+    }
+    let mut next = start.clone();
+    let mut heads = vec![0usize; edges.len()];
+    for &(tail, head) in edges {
+        heads[next[tail]] = head;
+        next[tail] += 1;
+    }
+    let mut order: Vec<usize> = (0..nodes).filter(|&k| indegree[k] == 0).collect();
+    let mut done = 0;
+    let mut placed = vec![false; nodes];
+    order.iter().for_each(|&k| placed[k] = true);
+    loop {
+        while done < order.len() {
+            let tail = order[done];
+            done += 1;
+            for &head in &heads[start[tail]..start[tail + 1]] {
+                indegree[head] -= 1;
+                if indegree[head] == 0 && !placed[head] {
+                    placed[head] = true;
+                    order.push(head);
+                }
+            }
+        }
+        // A cycle: release its lowest-numbered node.
+        match placed.iter().position(|&p| !p) {
+            Some(k) => {
+                placed[k] = true;
+                order.push(k);
+            }
+            None => return order,
+        }
+    }
+}
+
+/// The root on [0, 1] of a decreasing function `f` (value and derivative at a point), by
+/// Newton's method from `s0` safeguarded by bisection of a bracket; 0 when f(0) ≤ 0 and 1
+/// when f(1) ≥ 0 (the root, if any, lies outside the interval). An end of the interval is
+/// evaluated only when Newton's step leaves the bracket toward it, so a guess at the root
+/// (a box the flow has not reached, s0 = 1) costs one evaluation. Errors of `f` are returned.
+pub fn solve_decreasing<E>(
+    s0: f64,
+    mut f: impl FnMut(f64) -> Result<(f64, f64), E>,
+) -> Result<f64, E> {
+    /// Step (and bracket width) at which the root counts as found: far below the saturation's
+    /// role in Newton's tests (the monolithic Newton that follows corrects the guess anyway).
+    const TOL: f64 = 1e-13;
+    const MAX_ITERATIONS: u32 = 100;
+    // The bracket [lo, hi] with f(lo) > 0 > f(hi), its ends evaluated on demand.
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let (mut lo_known, mut hi_known) = (false, false);
+    let mut s = s0.clamp(0.0, 1.0);
+    for _ in 0..MAX_ITERATIONS {
+        let (v, d) = f(s)?;
+        if v == 0.0 {
+            return Ok(s);
+        }
+        if v > 0.0 {
+            if s == 1.0 {
+                return Ok(1.0);
+            }
+            lo = s;
+            lo_known = true;
+        } else {
+            if s == 0.0 {
+                return Ok(0.0);
+            }
+            hi = s;
+            hi_known = true;
+        }
+        let step = v / d;
+        if d < 0.0 && step.abs() <= TOL {
+            return Ok((s - step).clamp(lo, hi));
+        }
+        let newton = s - step;
+        s = if d < 0.0 && newton > lo && newton < hi {
+            newton
+        } else if v > 0.0 && !hi_known {
+            1.0 // the root lies above s: try the end first
+        } else if v < 0.0 && !lo_known {
+            0.0
+        } else {
+            0.5 * (lo + hi)
+        };
+        if lo_known && hi_known && hi - lo <= TOL {
+            return Ok(s);
+        }
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn order_follows_the_edges_and_releases_cycles() {
+        // A chain 3 → 1 → 0 → 2 and an isolated node 4.
+        let order = upwind_order(5, &[(1, 0), (3, 1), (0, 2)]);
+        assert_eq!(order.len(), 5);
+        let pos = |k: usize| order.iter().position(|&o| o == k).unwrap();
+        assert!(pos(3) < pos(1) && pos(1) < pos(0) && pos(0) < pos(2));
+        // A two-cycle 0 ⇄ 1 fed by 2 and feeding 3: every node once, 2 first, 3 last.
+        let order = upwind_order(4, &[(0, 1), (1, 0), (2, 0), (1, 3)]);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, vec![0, 1, 2, 3]);
+        assert_eq!(order[0], 2);
+        assert_eq!(*order.last().unwrap(), 3);
+    }
+
+    #[test]
+    fn decreasing_roots_inside_and_at_the_ends() {
+        // f(s) = 0.3 − s³ (root 0.3^(1/3)); Newton from either end and from the middle.
+        let f = |s: f64| Ok::<_, ()>((0.3 - s * s * s, -3.0 * s * s));
+        let root = 0.3f64.cbrt();
+        for s0 in [0.0, 0.5, 1.0] {
+            let s = solve_decreasing(s0, f).unwrap();
+            assert!((s - root).abs() <= 1e-12, "from {s0}: {s}");
+        }
+        // A derivative that vanishes at the root's side (f = (0.5 − s)^3): bisection carries it.
+        let s = solve_decreasing(0.9, |s: f64| {
+            Ok::<_, ()>(((0.5 - s).powi(3), -3.0 * (0.5 - s).powi(2)))
+        })
+        .unwrap();
+        assert!((s - 0.5).abs() <= 1e-4, "{s}");
+        // Roots outside [0, 1] clip to the ends.
+        assert_eq!(
+            solve_decreasing(0.5, |s: f64| Ok::<_, ()>((-1.0 - s, -1.0))).unwrap(),
+            0.0
+        );
+        assert_eq!(
+            solve_decreasing(0.5, |s: f64| Ok::<_, ()>((2.0 - s, -1.0))).unwrap(),
+            1.0
+        );
+        // Errors of f come back.
+        assert_eq!(
+            solve_decreasing(0.5, |_| Err::<(f64, f64), _>("bad")),
+            Err("bad")
+        );
+    }
+}
