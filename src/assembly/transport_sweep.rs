@@ -23,6 +23,19 @@
 //! the pressures (which the sweep leaves alone) and the coupling it neglected (total fluxes
 //! that change with the saturations). It is a first guess only: the step's solution is the
 //! monolithic system's, to Newton's tolerances.
+//!
+//! The 1D column system has the sweep
+//! ([`super::column_system::ColumnSystem::transport_guess`]). The same sweep over the
+//! sub-control-volume faces of the hexahedral system was tried and not kept. On the hexahedral
+//! Buckley–Leverett column it gave the 1D column's two Newton iterations per step (400 cells,
+//! CFL 4: 120 instead of 820 iterations, 0.10 instead of 0.44 s). On the built-in scenarios
+//! (rigid skeleton) it cost more than it saved: vertebra-marrow 245 instead of 314 Newton
+//! iterations but 2.78 instead of 2.01 s (the vertex solves' rheology closures took 15–29 ms
+//! per sweep against 6.4 ms per Newton iteration), vertebra-marrow-carreau 300 instead of 390
+//! iterations, 6.7 instead of 4.9 s, and foam-benchmark 578 instead of 537 iterations with 7
+//! rejected steps instead of 2 (4.0 instead of 3.1 s). With the cement's shear-thinning
+//! viscosity held at the start state's |∇p| the guess is off, and the pressures, which the
+//! sweep leaves alone, carry most of those steps' nonlinearity.
 
 /// An order of `nodes` nodes in which every node comes after the tails of its incoming `edges`
 /// (tail, head), by Kahn's algorithm; nodes on a cycle of the graph, which no such order has,
