@@ -256,8 +256,8 @@ impl<'a> ColumnSystem<'a> {
     }
 
     /// Newton's first guess of the step's saturations by a transport sweep (see
-    /// [`super::transport_sweep`]): each free station's balance solved for its saturation
-    /// in the order of the flow, with the total volume flux and |∇p| of every cell held at
+    /// [`super::transport_sweep`]): the cement balance of each station without a condition
+    /// on its pressure or saturation solved for its saturation in the order of the flow, with the total volume flux and |∇p| of every cell held at
     /// their values at the start of the step ([`SteppedSystem::set_step`]'s `x_old`). The
     /// pressures and the constrained unknowns of `x` are left alone. Nothing to do for a
     /// steady step (no storage).
@@ -307,22 +307,32 @@ impl<'a> ColumnSystem<'a> {
                 (dlam[0] * lam[1] - lam[0] * dlam[1]) / (total * total),
             ))
         };
-        // Total flux (station c → c + 1) and |∇p| of every cell at x.
-        let mut total_flux = vec![0.0; n];
-        let mut grad = vec![0.0; n];
-        let mut edges = Vec::with_capacity(n);
         // The start state's fluxes: a converged state of the previous step (or the initial
         // state), whose total fluxes satisfy the total balance, which the guess's extrapolated
         // pressures do not (at 1600 cells and a Courant number of 16: 969 Newton iterations
         // over 60 steps from the guess's fluxes, 120 from the start state's).
         let x_ref = &self.x_old;
+        // Darcy flux without mobility −K ∇p A (station c → c + 1) and |∇p| of every cell; the
+        // flow's order follows from their signs. The total mobility at the upwind station
+        // (and so the total flux) is needed only where cement flows, and computed there.
+        let mut darcy = vec![0.0; n];
+        let mut grad = vec![0.0; n];
+        let mut edges = Vec::with_capacity(n);
         for c in 0..n {
             let gp = (x_ref[2 * c + 2] - x_ref[2 * c]) / h;
-            let ft = -k_perm * gp * area;
-            let up = if ft >= 0.0 { c } else { c + 1 };
-            let states = phase_states(phases, x_ref[2 * up + 1]);
+            darcy[c] = -k_perm * gp * area;
+            grad[c] = gp.abs();
+            if darcy[c] > 0.0 {
+                edges.push((c, c + 1));
+            } else if darcy[c] < 0.0 {
+                edges.push((c + 1, c));
+            }
+        }
+        // |total flux| of cell c at the start state.
+        let total_flux = |c: usize| -> Result<f64> {
+            let up = if darcy[c] >= 0.0 { c } else { c + 1 };
             let mut lam_t = 0.0;
-            for state in &states {
+            for state in &phase_states(phases, x_ref[2 * up + 1]) {
                 if state.kr == 0.0 {
                     continue;
                 }
@@ -332,30 +342,32 @@ impl<'a> ColumnSystem<'a> {
                     state.kr,
                     n0 * state.sb.max(0.0),
                     k_perm,
-                    gp.abs(),
+                    grad[c],
                     &closure_params,
                 )
                 .map_err(|e| Error::numerical("flux closure", format!("column cell {c}: {e}")))?;
                 lam_t += state.kr / visc.mu;
             }
-            total_flux[c] = lam_t * ft;
-            grad[c] = gp.abs();
-            if total_flux[c] > 0.0 {
-                edges.push((c, c + 1));
-            } else if total_flux[c] < 0.0 {
-                edges.push((c + 1, c));
-            }
-        }
+            Ok(lam_t * darcy[c].abs())
+        };
+        // Flow from station 0 to n on every cell (the injection case): the stations' order.
+        let order = if edges.len() == n && edges.iter().enumerate().all(|(c, e)| e.0 == c) {
+            (0..=n).collect()
+        } else {
+            upwind_order(n + 1, &edges)
+        };
         let inv_dt = 1.0 / self.dt_s;
-        for i in upwind_order(n + 1, &edges) {
+        // The cement's fractional flow of each cell at its upwind station's swept saturation,
+        // recorded when that station is solved (NaN before: a station reached out of order
+        // on a cycle of the flow, which a column has not, evaluates it).
+        let mut cell_fraction = vec![f64::NAN; n];
+        for i in order {
             let (pi, si) = (2 * i, 2 * i + 1);
-            if self.is_fixed[si] {
+            // A station whose saturation is constrained, or whose cement balance a pressure
+            // condition replaces, keeps its guess.
+            if self.is_fixed[si] || self.is_fixed[pi] {
                 continue;
             }
-            // The balance that holds at the station: the cement's, or the marrow's where a
-            // pressure condition replaces it.
-            let cement_row = !self.is_fixed[pi];
-            let v = self.volume[i] * n0 * inv_dt;
             let s_old = self.x_old[si];
             // Cells of the station: (cell, outward sign: +1 when the cell's flux leaves i).
             let cells = [(i.wrapping_sub(1), -1.0), (i, 1.0)];
@@ -365,37 +377,63 @@ impl<'a> ColumnSystem<'a> {
                 if c >= n {
                     continue;
                 }
-                let q = sign * total_flux[c];
+                let q = sign * darcy[c];
                 if q > 0.0 {
-                    outflow_cells[k] = Some((c, q));
+                    outflow_cells[k] = Some(c);
                 } else if q < 0.0 {
                     let up = if sign > 0.0 { c + 1 } else { c };
-                    let (f, _) = fraction(c, x[2 * up + 1], grad[c])?;
-                    inflow -= q * if cement_row { f } else { 1.0 - f };
-                }
-            }
-            let injection = if i == 0 && cement_row {
-                self.injection_m3_per_s
-            } else {
-                0.0
-            };
-            // The balance as a decreasing function of s (the marrow's with its sign turned).
-            let balance = |s: f64| -> Result<(f64, f64)> {
-                let (mut val, mut der) = (-v * (s - s_old), -v);
-                for &(c, q) in outflow_cells.iter().flatten() {
-                    let (f, df) = fraction(c, s, grad[c])?;
-                    if cement_row {
-                        val += q * f;
-                        der += q * df;
+                    let s_up = x[2 * up + 1];
+                    let f = if s_up == 1.0 {
+                        0.0 // no cement at the upwind station: k_r^C(1) = 0
+                    } else if cell_fraction[c].is_nan() {
+                        fraction(c, s_up, grad[c])?.0
                     } else {
-                        val -= q * (1.0 - f);
-                        der += q * df;
+                        cell_fraction[c]
+                    };
+                    if f != 0.0 {
+                        inflow += total_flux(c)? * f;
                     }
                 }
-                let inflow = if cement_row { -inflow } else { inflow };
-                Ok((val + inflow - injection, der))
+            }
+            let injection = if i == 0 { self.injection_m3_per_s } else { 0.0 };
+            // A station the cement has not reached and does not reach in the step: the root
+            // is s = 1 exactly (no storage change, no cement in or out).
+            if inflow == 0.0 && injection == 0.0 && s_old == 1.0 {
+                x[si] = 1.0;
+                for c in outflow_cells.iter().flatten() {
+                    cell_fraction[*c] = 0.0;
+                }
+                continue;
+            }
+            let mut outflow = [(0, 0.0); 2];
+            let mut n_out = 0;
+            for c in outflow_cells.iter().flatten() {
+                outflow[n_out] = (*c, total_flux(*c)?);
+                n_out += 1;
+            }
+            let outflow = &outflow[..n_out];
+            let v = self.volume[i] * n0 * inv_dt;
+            // The cement balance, a decreasing function of s, recording the outflow cells'
+            // fractions of its last evaluation.
+            let last = std::cell::Cell::new([0.0; 2]);
+            let balance = |s: f64| -> Result<(f64, f64)> {
+                let (mut val, mut der) = (-v * (s - s_old), -v);
+                let mut fractions = [0.0; 2];
+                for (k, &(c, q)) in outflow.iter().enumerate() {
+                    let (f, df) = fraction(c, s, grad[c])?;
+                    fractions[k] = f;
+                    val += q * f;
+                    der += q * df;
+                }
+                last.set(fractions);
+                Ok((val - inflow - injection, der))
             };
+            // The root is the point of the last evaluation (solve_decreasing's contract).
             x[si] = solve_decreasing(x[si], balance)?;
+            let fractions = last.get();
+            for (k, &(c, _)) in outflow.iter().enumerate() {
+                cell_fraction[c] = fractions[k];
+            }
         }
         self.closure_calls += closure_calls.get();
         Ok(())

@@ -16,9 +16,10 @@
 //!
 //! with f = λ_C/(λ_C + λ_M) the cement's fractional flow at the face's |∇p| and Q_i the cement
 //! injected into the box, is one scalar equation in s_i once its upwind neighbours are known
-//! (for a box whose cement balance is replaced by a pressure condition: the marrow's balance
-//! with 1 − f). It is decreasing in s_i (the storage term falls and f falls with the marrow
-//! saturation), so [`solve_decreasing`] finds its root on [0, 1]. The sweep moves the front
+//! (a box whose cement balance a pressure condition replaces keeps its guess). It is
+//! decreasing in s_i (the storage term falls and f falls with the marrow saturation), so
+//! [`solve_decreasing`] finds its root on [0, 1]; a box without cement that none flows into
+//! keeps s = 1 without a solve (its root exactly). The sweep moves the front
 //! across all the boxes it reaches in the step at once; the monolithic Newton then corrects
 //! the pressures (which the sweep leaves alone) and the coupling it neglected (total fluxes
 //! that change with the saturations). It is a first guess only: the step's solution is the
@@ -88,21 +89,26 @@ pub fn upwind_order(nodes: usize, edges: &[(usize, usize)]) -> Vec<usize> {
 /// Newton's method from `s0` safeguarded by bisection of a bracket; 0 when f(0) ≤ 0 and 1
 /// when f(1) ≥ 0 (the root, if any, lies outside the interval). An end of the interval is
 /// evaluated only when Newton's step leaves the bracket toward it, so a guess at the root
-/// (a box the flow has not reached, s0 = 1) costs one evaluation. Errors of `f` are returned.
+/// (a box the flow has not reached, s0 = 1) costs one evaluation. The point returned is the
+/// last one `f` was evaluated at (within 1e-13 of the root), so a caller may keep what it
+/// computed there. Errors of `f` are returned.
 pub fn solve_decreasing<E>(
     s0: f64,
-    mut f: impl FnMut(f64) -> Result<(f64, f64), E>,
-) -> Result<f64, E> {
-    /// Step (and bracket width) at which the root counts as found: far below the saturation's
-    /// role in Newton's tests (the monolithic Newton that follows corrects the guess anyway).
+    mut f: impl FnMut(f64) -> std::result::Result<(f64, f64), E>,
+) -> std::result::Result<f64, E> {
+    /// Newton step (and bracket width) at which the root counts as found: far below the
+    /// saturation's role in Newton's tests (the monolithic Newton that follows corrects the
+    /// guess anyway).
     const TOL: f64 = 1e-13;
     const MAX_ITERATIONS: u32 = 100;
     // The bracket [lo, hi] with f(lo) > 0 > f(hi), its ends evaluated on demand.
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let (mut lo_known, mut hi_known) = (false, false);
     let mut s = s0.clamp(0.0, 1.0);
+    let mut evaluated = s;
     for _ in 0..MAX_ITERATIONS {
         let (v, d) = f(s)?;
+        evaluated = s;
         if v == 0.0 {
             return Ok(s);
         }
@@ -120,8 +126,8 @@ pub fn solve_decreasing<E>(
             hi_known = true;
         }
         let step = v / d;
-        if d < 0.0 && step.abs() <= TOL {
-            return Ok((s - step).clamp(lo, hi));
+        if (d < 0.0 && step.abs() <= TOL) || (lo_known && hi_known && hi - lo <= TOL) {
+            return Ok(s);
         }
         let newton = s - step;
         s = if d < 0.0 && newton > lo && newton < hi {
@@ -133,11 +139,9 @@ pub fn solve_decreasing<E>(
         } else {
             0.5 * (lo + hi)
         };
-        if lo_known && hi_known && hi - lo <= TOL {
-            return Ok(s);
-        }
     }
-    Ok(s)
+    // Not reached for a continuous f (bisection halves the bracket to TOL within 100 steps).
+    Ok(evaluated)
 }
 
 #[cfg(test)]

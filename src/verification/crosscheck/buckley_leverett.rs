@@ -191,10 +191,11 @@ pub const PREDICTOR: Predictor = Predictor::Linear;
 /// ([`TimeStepParams::transport_sweep`], after the [`PREDICTOR`]): the sweep's saturations
 /// are the step's solution where no cell's flow reverses (see
 /// [`ColumnSystem::transport_guess`]), so Newton takes two iterations per step at any
-/// Courant number instead of one per box the front crosses. Measured at 1600 cells: CFL 1,
-/// 1920 instead of 6197 iterations (0.26 instead of 0.46 s); one step length at 100–1600
-/// cells (CFL 1–16), 120 iterations over the 60 steps at every N instead of 385–5475 with
-/// 11 rejected steps at 1600 cells. The performance report measures both.
+/// Courant number instead of one per box the front crosses. Measured at 1600 cells in
+/// alternating runs: CFL 1, 1920 instead of 6197 iterations, 0.23 instead of 0.46–0.47 s;
+/// CFL 0.16, 12 000 instead of 19 713, 1.36–1.40 instead of 1.60–1.63 s; one step length at
+/// 100–1600 cells (CFL 1–16), 120 iterations over the 60 steps at every N instead of
+/// 385–5475 with 11 rejected steps at 1600 cells. The performance report measures both.
 pub const TRANSPORT_SWEEP: bool = true;
 
 /// Which discretization of the column a run solves: the same box scheme either way (see
