@@ -84,6 +84,29 @@ fn quick_performance_report_has_its_fields_and_figure() {
         assert!(p["newton_iterations"].as_u64().unwrap() >= p["steps"].as_u64().unwrap());
     }
 
+    // FiPy at the time-step table's most accurate point (no quick point reaches the issue's
+    // error): 100 cells, CFL 0.5. The two codes' schemes agree to the solvers' tolerances on
+    // cells shifted by h/2 (the cross-check's matched difference), so their L1 errors at the
+    // same cells and step are close: within 5 % (measured 0.3 % apart at CFL 1, table above).
+    let f = &v["buckley_leverett_fipy_at_cfl"];
+    assert_eq!(
+        f["cells"], 100,
+        "{}",
+        v["buckley_leverett_fipy_at_cfl_note"]
+    );
+    assert_eq!(get(f, "cfl"), 0.5);
+    let (lf, lv) = (get(f, "fipy_l1_error_m"), get(f, "vertebrox_l1_error_m"));
+    assert!(
+        (lf / lv - 1.0).abs() <= 0.05,
+        "FiPy L1 {lf}, vertebrox {lv}"
+    );
+    let at_half = cfl.iter().find(|p| get(p, "cfl") == 0.5).unwrap();
+    assert_eq!(lv, get(at_half, "l1_error_m"));
+    assert!(
+        (get(f, "time_ratio") - get(f, "fipy_wall_s") / get(f, "vertebrox_wall_s")).abs()
+            <= 1e-12 * get(f, "time_ratio")
+    );
+
     // One time step over cell counts: the quick plan's 100 and 200 cells at the CFL-1 step of
     // 100 cells, so the same dt (the same nominal steps) at twice the Courant number, and
     // the same t_end: the 200-cell run's L1 error is smaller (finer cells at the same step;
@@ -161,7 +184,8 @@ fn quick_performance_report_has_its_fields_and_figure() {
     );
     assert!(
         md.contains("without the sweep: steps (rejected)")
-            && md.contains("Per doubling of the cells the wall time grew ×"),
+            && md.contains("Per doubling of the cells the wall time grew ×")
+            && md.contains("FiPy at the same 100 cells and CFL 0.5 (run here, one thread)"),
         "{md}"
     );
     let png = std::fs::read(dir.join("work-precision.png")).unwrap();

@@ -9,9 +9,10 @@ use std::path::PathBuf;
 /// Everything side by side in one run on this machine: Buckley–Leverett work against error
 /// (vertebrox on a 1D grid and FiPy, one thread each, at the same cell counts and steps, with
 /// vertebrox's hexahedral column alongside), vertebrox's column at 1600 cells over Courant
-/// numbers 0.125–4 and at 100–1600 cells at one time step (cost against N); Q1 elasticity
-/// and Darcy against NGSolve (vertebrox's PCG against Jacobi-CG and sparse Cholesky, at equal
-/// error); the two-phase manufactured case's run time against error; cylinder scaling (at
+/// numbers 0.125–4 (FiPy too at the one that reaches the error, L1 ≤ 1.4e-3) and at
+/// 100–1600 cells at one time step (cost against N), each with and without the transport
+/// sweep's first guess; Q1 elasticity and Darcy against NGSolve (vertebrox's PCG against
+/// Jacobi-CG and sparse Cholesky, at equal error); the two-phase manufactured case's run time against error; cylinder scaling (at
 /// every level: assembly on 1 and 2 threads, peak RSS, assembly bytes per second against the
 /// measured memory bandwidth; the first Newton step's time per iteration up to 400 000
 /// unknowns; the monolithic LU's factorization and solve up to 50 000; a labelled
@@ -23,8 +24,8 @@ use std::path::PathBuf;
 /// (+ .csv, the plotted data) and DIR/performance.md. FiPy and NGSolve run from
 /// target/python-reference (the pinned environment the cross-check tests create); without it
 /// the report says so in place of their columns.
-/// The full report takes about 4–10 min on 2 cores (550 s on 2026-12-22, 230 s on a faster
-/// machine on 2026-12-24), --quick about 1–2 min.
+/// The full report takes about 7–14 min on 2 cores (about 4 min plus FiPy's column at the
+/// issue's error, about 3 min on the fast machine of 2026-12-24), --quick about 1–2 min.
 ///
 /// Examples:
 ///   vertebrox performance --quick --out results/performance-quick

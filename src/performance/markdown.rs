@@ -327,6 +327,30 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     };
 }
 
+/// The sentence on FiPy's run at the time-step table's point of the issue's error.
+fn fipy_at_cfl_sentence(
+    s: &mut String,
+    f: Option<&super::work_precision::FipyAtCfl>,
+    note: Option<&str>,
+) {
+    let _ = match (f, note) {
+        (Some(f), _) => writeln!(
+            s,
+            "\nFiPy at the same {} cells and CFL {} (run here, one thread): L1 = {:.3e} in \
+             {:.2} s, {:.1}× vertebrox's {:.2} s at L1 = {:.3e}.",
+            f.cells,
+            f.cfl,
+            f.fipy_l1_error_m,
+            f.fipy_wall_s,
+            f.time_ratio,
+            f.vertebrox_wall_s,
+            f.vertebrox_l1_error_m
+        ),
+        (None, Some(n)) => writeln!(s, "\n{n}"),
+        (None, None) => Ok(()),
+    };
+}
+
 /// The range "×a–×b" of the wall-time growth between successive entries of `walls`; None for
 /// fewer than two.
 fn growth_range(walls: &[f64]) -> Option<String> {
@@ -533,6 +557,11 @@ pub fn render(r: &PerformanceReport) -> String {
         );
     }
     cfl_table(&mut s, &r.buckley_leverett_cfl);
+    fipy_at_cfl_sentence(
+        &mut s,
+        r.buckley_leverett_fipy_at_cfl.as_ref(),
+        r.buckley_leverett_fipy_at_cfl_note.as_deref(),
+    );
     fixed_dt_table(&mut s, &r.buckley_leverett_fixed_dt);
     // Q1 elasticity and Darcy against NGSolve.
     let g = &r.ngsolve_work_precision;

@@ -112,6 +112,11 @@ pub struct PerformanceReport {
     pub work_precision: work_precision::WorkPrecision,
     /// Buckley–Leverett at one cell count and several time steps (vertebrox alone).
     pub buckley_leverett_cfl: Vec<work_precision::CflPoint>,
+    /// FiPy at the time-step table's point of the error
+    /// ([`work_precision::fipy_target`]), alongside vertebrox's run there.
+    pub buckley_leverett_fipy_at_cfl: Option<work_precision::FipyAtCfl>,
+    /// Why `buckley_leverett_fipy_at_cfl` is missing, if it is.
+    pub buckley_leverett_fipy_at_cfl_note: Option<String>,
     /// Buckley–Leverett at several cell counts and one time step (vertebrox alone).
     pub buckley_leverett_fixed_dt: Vec<work_precision::CflPoint>,
     /// Q1 elasticity and Darcy work against error, vertebrox (PCG) vs NGSolve.
@@ -157,6 +162,17 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
     ));
     let buckley_leverett_cfl =
         work_precision::measure_cfl(plan.buckley_leverett_cfl_cells, &plan.buckley_leverett_cfls)?;
+    let (mut buckley_leverett_fipy_at_cfl, mut buckley_leverett_fipy_at_cfl_note) = (None, None);
+    if let Some(target) = work_precision::fipy_target(&buckley_leverett_cfl) {
+        log(&format!(
+            "FiPy's Buckley–Leverett at {} cells and CFL {}",
+            target.cells, target.cfl
+        ));
+        match work_precision::measure_fipy_at(target, &work)? {
+            Ok(f) => buckley_leverett_fipy_at_cfl = Some(f),
+            Err(note) => buckley_leverett_fipy_at_cfl_note = Some(note),
+        }
+    }
     log(&format!(
         "Buckley–Leverett at {:?} cells and one time step",
         plan.buckley_leverett_fixed_dt_cells
@@ -215,6 +231,8 @@ pub fn run(opts: &PerformanceOptions, log: &mut dyn FnMut(&str)) -> Result<Perfo
         machine,
         work_precision,
         buckley_leverett_cfl,
+        buckley_leverett_fipy_at_cfl,
+        buckley_leverett_fipy_at_cfl_note,
         buckley_leverett_fixed_dt,
         ngsolve_work_precision,
         two_phase_work_precision,

@@ -119,8 +119,14 @@ pub fn run_reference_script(
     Ok(())
 }
 
-/// Run FiPy at `levels` in `dir`: the cross-check's parameters with these levels, one thread.
-fn run_fipy(python: &Path, levels: &[usize], dir: &Path) -> Result<serde_json::Value> {
+/// Run FiPy at `levels` in `dir`: the cross-check's parameters with these levels (and the
+/// Courant number `cfl` instead of the cross-check's 1 if given), one thread.
+fn run_fipy(
+    python: &Path,
+    levels: &[usize],
+    cfl: Option<f64>,
+    dir: &Path,
+) -> Result<serde_json::Value> {
     bl_case::write_inputs(dir)?;
     let params = dir.join("buckley_leverett.params.json");
     let io = |e: std::io::Error| Error::Io {
@@ -131,6 +137,9 @@ fn run_fipy(python: &Path, levels: &[usize], dir: &Path) -> Result<serde_json::V
     let mut v: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| Error::invalid(params.display().to_string(), e, "JSON"))?;
     v["levels"] = serde_json::json!(levels);
+    if let Some(cfl) = cfl {
+        v["cfl"] = serde_json::json!(cfl);
+    }
     std::fs::write(&params, v.to_string()).map_err(io)?;
     let out = dir.join("fipy_work_precision.json");
     run_reference_script(
@@ -141,6 +150,101 @@ fn run_fipy(python: &Path, levels: &[usize], dir: &Path) -> Result<serde_json::V
         "FiPy reference run",
     )?;
     crate::verification::crosscheck::read_reference(dir, "fipy_work_precision.json")
+}
+
+/// FiPy's L1 error against the exact cell averages and wall time at one level `l` of its
+/// output (`n` cells); `None` if the level lacks its `n` saturations or its wall time.
+fn fipy_level(
+    bl: &manufactured::BuckleyLeverett,
+    n: usize,
+    l: &serde_json::Value,
+) -> Result<Option<(f64, f64)>> {
+    let s: Vec<f64> = l
+        .get("saturation")
+        .and_then(|s| s.as_array())
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    let wall = l.get("wall_seconds").and_then(|w| w.as_f64());
+    let (true, Some(wall)) = (s.len() == n, wall) else {
+        return Ok(None);
+    };
+    let (t_end, _) = bl_case::times(bl, n);
+    let h = bl_case::LENGTH_M / n as f64;
+    let edges: Vec<f64> = (0..=n).map(|i| i as f64 * h).collect();
+    Ok(Some((l1_error(bl, t_end, &edges, &s)?, wall)))
+}
+
+/// FiPy run alongside vertebrox at one point of the time-step table (same cells, same
+/// Courant number, so about the same error: the two schemes agree to the solvers'
+/// tolerances on cells shifted by h/2).
+#[derive(Debug, Clone, Serialize)]
+pub struct FipyAtCfl {
+    /// Cells of the column.
+    pub cells: usize,
+    /// Courant number of both runs.
+    pub cfl: f64,
+    /// FiPy's L1 error at t_end \[m\].
+    pub fipy_l1_error_m: f64,
+    /// FiPy's wall time (as its script reports it) \[s\].
+    pub fipy_wall_s: f64,
+    /// vertebrox's L1 error (the table's run) \[m\].
+    pub vertebrox_l1_error_m: f64,
+    /// vertebrox's wall time (the table's run) \[s\].
+    pub vertebrox_wall_s: f64,
+    /// `fipy_wall_s / vertebrox_wall_s`.
+    pub time_ratio: f64,
+}
+
+/// The point of the time-step table FiPy is run at: the largest Courant number that reaches
+/// the issue's error ([`ISSUE_L1_M`]), else the most accurate point.
+pub fn fipy_target(points: &[CflPoint]) -> Option<&CflPoint> {
+    points
+        .iter()
+        .filter(|p| p.l1_error_m <= ISSUE_L1_M)
+        .max_by(|a, b| a.cfl.total_cmp(&b.cfl))
+        .or_else(|| {
+            points
+                .iter()
+                .min_by(|a, b| a.l1_error_m.total_cmp(&b.l1_error_m))
+        })
+}
+
+/// Run FiPy at `point` (files in `work_dir`): the comparison, or why there is none (no
+/// reference environment, FiPy failed, malformed output).
+pub fn measure_fipy_at(
+    point: &CflPoint,
+    work_dir: &Path,
+) -> Result<std::result::Result<FipyAtCfl, String>> {
+    let bl = bl_case::exact()?;
+    let Some(py) = reference_python() else {
+        return Ok(Err(
+            "FiPy not run: no reference environment at \
+             target/python-reference (created by `cargo test --test crosscheck_fipy`)"
+                .into(),
+        ));
+    };
+    let v = match run_fipy(&py, &[point.cells], Some(point.cfl), work_dir) {
+        Ok(v) => v,
+        Err(e) => return Ok(Err(format!("FiPy failed: {e}"))),
+    };
+    let level = v
+        .get("levels")
+        .and_then(|l| l.as_array())
+        .and_then(|l| l.first())
+        .cloned()
+        .unwrap_or_default();
+    Ok(match fipy_level(&bl, point.cells, &level)? {
+        None => Err(format!("FiPy output at {} cells malformed", point.cells)),
+        Some((l1, wall)) => Ok(FipyAtCfl {
+            cells: point.cells,
+            cfl: point.cfl,
+            fipy_l1_error_m: l1,
+            fipy_wall_s: wall,
+            vertebrox_l1_error_m: point.l1_error_m,
+            vertebrox_wall_s: point.wall_s,
+            time_ratio: wall / point.wall_s,
+        }),
+    })
 }
 
 /// Interpolate `ln t` at `ln e` over points sorted by error (piecewise linear in log–log);
@@ -192,32 +296,21 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
                     .into(),
             )
         }
-        Some(py) => match run_fipy(&py, levels, work_dir) {
+        Some(py) => match run_fipy(&py, levels, None, work_dir) {
             Err(e) => fipy_note = Some(format!("FiPy failed: {e}")),
             Ok(v) => {
                 let lv = v.get("levels").and_then(|l| l.as_array()).cloned();
                 for (&n, l) in levels.iter().zip(lv.unwrap_or_default()) {
-                    let s: Vec<f64> = l
-                        .get("saturation")
-                        .and_then(|s| s.as_array())
-                        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-                        .unwrap_or_default();
-                    if s.len() != n {
-                        fipy_note = Some(format!("FiPy output at {n} cells malformed"));
-                        continue;
+                    match fipy_level(&bl, n, &l)? {
+                        None => fipy_note = Some(format!("FiPy output at {n} cells malformed")),
+                        Some((l1_error_m, wall_s)) => points.push(WorkPoint {
+                            code: "FiPy".into(),
+                            cells: n,
+                            l1_error_m,
+                            wall_s,
+                            max_difference_to_1d: None,
+                        }),
                     }
-                    let (t_end, _) = bl_case::times(&bl, n);
-                    let edges: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
-                    points.push(WorkPoint {
-                        code: "FiPy".into(),
-                        cells: n,
-                        l1_error_m: l1_error(&bl, t_end, &edges, &s)?,
-                        wall_s: l
-                            .get("wall_seconds")
-                            .and_then(|w| w.as_f64())
-                            .unwrap_or(f64::NAN),
-                        max_difference_to_1d: None,
-                    });
                 }
             }
         },

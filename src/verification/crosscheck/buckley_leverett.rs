@@ -70,7 +70,8 @@ const MU_PA_S: f64 = 0.01;
 const POROSITY: f64 = 0.3;
 const K_M2: f64 = 1e-9;
 const V_T_M_PER_S: f64 = 1e-4;
-const LENGTH_M: f64 = 1.0;
+/// Length of the column \[m\].
+pub const LENGTH_M: f64 = 1.0;
 const WIDTH_M: f64 = 0.01;
 const FRONT_AT_M: f64 = 0.6;
 const CFL: f64 = 1.0;
