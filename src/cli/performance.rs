@@ -24,8 +24,9 @@ use std::path::PathBuf;
 /// (+ .csv, the plotted data) and DIR/performance.md. FiPy and NGSolve run from
 /// target/python-reference (the pinned environment the cross-check tests create); without it
 /// the report says so in place of their columns.
-/// The full report takes about 7–14 min on 2 cores (about 4 min plus FiPy's column at the
-/// issue's error, about 3 min on the fast machine of 2026-12-24), --quick about 1–2 min.
+/// The full report takes about 6.5 min on 2 cores (382 s on the fast machine of 2026-12-24,
+/// 148 s of it FiPy's column at the error), up to about 17 min in the slower phases
+/// of earlier sessions; --quick about 1–2 min.
 ///
 /// Examples:
 ///   vertebrox performance --quick --out results/performance-quick
