@@ -87,7 +87,7 @@ fn quick_performance_report_has_its_fields_and_figure() {
     // FiPy at the time-step table's most accurate point (no quick point reaches the issue's
     // error): 100 cells, CFL 0.5. The two codes' schemes agree to the solvers' tolerances on
     // cells shifted by h/2 (the cross-check's matched difference), so their L1 errors at the
-    // same cells and step are close: within 5 % (measured 0.3 % apart at CFL 1, table above).
+    // same cells and step are close: within 5 % (measured 0.8 % apart here, 0.3 % at CFL 1).
     let f = &v["buckley_leverett_fipy_at_cfl"];
     assert_eq!(
         f["cells"], 100,
@@ -100,12 +100,12 @@ fn quick_performance_report_has_its_fields_and_figure() {
         (lf / lv - 1.0).abs() <= 0.05,
         "FiPy L1 {lf}, vertebrox {lv}"
     );
+    eprintln!("FiPy at 100 cells, CFL 0.5: L1 {lf:.4e}, vertebrox {lv:.4e}");
+    // The table's point, and marked as short of the issue's error (1.4e-3; at 100 cells the
+    // L1 error is about 1e-2).
     let at_half = cfl.iter().find(|p| get(p, "cfl") == 0.5).unwrap();
     assert_eq!(lv, get(at_half, "l1_error_m"));
-    assert!(
-        (get(f, "time_ratio") - get(f, "fipy_wall_s") / get(f, "vertebrox_wall_s")).abs()
-            <= 1e-12 * get(f, "time_ratio")
-    );
+    assert_eq!(f["reaches_issue_error"], false);
 
     // One time step over cell counts: the quick plan's 100 and 200 cells at the CFL-1 step of
     // 100 cells, so the same dt (the same nominal steps) at twice the Courant number, and
@@ -184,8 +184,8 @@ fn quick_performance_report_has_its_fields_and_figure() {
     );
     assert!(
         md.contains("without the sweep: steps (rejected)")
-            && md.contains("Per doubling of the cells the wall time grew ×")
-            && md.contains("FiPy at the same 100 cells and CFL 0.5 (run here, one thread)"),
+            && md.contains("Per doubling of the cells the wall time changed by ×")
+            && md.contains("FiPy at the same 100 cells and CFL 0.5 (no Courant number of the table reaches the issue's error: its most accurate one; run here, one thread)"),
         "{md}"
     );
     let png = std::fs::read(dir.join("work-precision.png")).unwrap();

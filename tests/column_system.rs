@@ -17,7 +17,9 @@
 //!   scaled update of 1e-11; measured 5e-15), with a quarter of the unknowns.
 //! - The transport sweep's first guess ([`ColumnSystem::transport_guess`]): with Newtonian
 //!   fluids it is the step's solution (Newton confirms it in two iterations), with the
-//!   shear-thinning cement near it; whole runs with it reach the same saturations.
+//!   shear-thinning cement near it; whole runs with it reach the same saturations. With the
+//!   flow reversed (stations in Kahn's order), a free inlet saturation and an outlet with
+//!   its pressure alone fixed, Newton from it reaches the same step.
 //! - Newton with `linear_solver = cpr` solves the column's block tridiagonal system by its
 //!   exact block LU, as the sparse LU does to round-off.
 //! - Problems the reduction does not hold for are refused with the reason.
@@ -444,7 +446,9 @@ fn buckley_leverett_runs_with_the_transport_sweep_agree_in_two_iterations_per_st
     assert_eq!((with.steps, with.rejected_steps), (60, 0));
     assert_eq!((without.steps, without.rejected_steps), (60, 0));
     assert_eq!(with.newton_iterations, 2 * with.steps as u64);
-    assert!(without.newton_iterations > 4 * with.newton_iterations);
+    // Without the sweep Newton carries the front about one box per iteration, and at CFL 2
+    // the front crosses two boxes a step: more than three iterations a step (531 measured).
+    assert!(without.newton_iterations > 3 * without.steps as u64);
     let diff = with
         .cement_saturation
         .iter()
@@ -452,4 +456,100 @@ fn buckley_leverett_runs_with_the_transport_sweep_agree_in_two_iterations_per_st
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     eprintln!("max |Δs_C| = {diff:.1e}");
     assert!(diff <= 1e-9, "max |Δs_C| = {diff:e}");
+}
+
+/// The sweep's other paths, on the Newtonian test column, second step of dt = 0.05 s from the
+/// converged first one, against Newton from the start state:
+/// - reversed flow (pressure 0 at `x_min`, 2 MPa at `x_max`, cement entering at `x_max`): the
+///   stations in the order of Kahn's algorithm, not the forward one. Pressure-driven, the
+///   total flux changes with the saturations, so the guess is near the solution, not on it;
+/// - injection into a station with a free saturation (`x_min`: the injection alone) and an
+///   outlet with its pressure alone fixed (its saturation keeps the guess): the interior
+///   stations' guess is the step's solution (the total flux is the injection rate), the
+///   outlet's is not.
+///
+/// Either way Newton from the sweep's guess reaches the solution of Newton from the start
+/// state to the tolerances (1e-9 in saturation and of the largest pressure) in no more
+/// iterations.
+#[test]
+fn transport_sweep_reversed_flow_free_inlet_and_pressure_outlet() {
+    use vertebrox::solver::newton::{Newton, NewtonParams};
+    use vertebrox::time::adaptive_euler::SteppedSystem;
+    let bc = |tag: &str, field, v: f64| BoundaryCondition::Dirichlet {
+        tag: tag.into(),
+        field,
+        value: FieldValue::Constant(v),
+    };
+    let mut reversed = problem(None);
+    reversed.boundary = vec![
+        bc("x_min", Field::Pressure, 0.0),
+        bc("x_min", Field::Saturation, 1.0),
+        bc("x_max", Field::Pressure, 2e6),
+        bc("x_max", Field::Saturation, 0.0),
+    ];
+    reversed.initial.pressure =
+        FieldValue::Function(Arc::new(|x: [f64; 3], _t: f64| 2e6 * x[0] / LENGTH_M));
+    let mut open_ends = problem(None);
+    open_ends.boundary = vec![
+        BoundaryCondition::Injection {
+            tag: "x_min".into(),
+            rate_m3_per_s: 1e-7,
+        },
+        bc("x_max", Field::Pressure, 0.0),
+    ];
+    for (name, problem, interior_exact) in [
+        ("reversed", reversed, false),
+        ("open ends", open_ends, true),
+    ] {
+        let area = WIDTH_M * WIDTH_M;
+        let mut sys =
+            ColumnSystem::new(CELLS, LENGTH_M, area, &problem, AssemblyOptions::default()).unwrap();
+        let params = NewtonParams {
+            residual_tol: 1e-12,
+            update_tol: 1e-11,
+            max_iterations: 100,
+            ..NewtonParams::default()
+        };
+        let mut newton = Newton::new(&sys, params);
+        let dt = 0.05;
+        let x0 = sys.initial_state();
+        sys.set_step(&x0, dt, dt);
+        let mut x1 = x0.clone();
+        newton.solve(&mut sys, &mut x1).unwrap();
+        sys.set_step(&x1, 2.0 * dt, dt);
+        let mut plain = x1.clone();
+        let plain_info = newton.solve(&mut sys, &mut plain).unwrap();
+        let mut swept = x1.clone();
+        sys.transport_guess(&mut swept).unwrap();
+        let guess = swept.clone();
+        let swept_info = newton.solve(&mut sys, &mut swept).unwrap();
+        let error = |range: std::ops::Range<usize>| {
+            range
+                .map(|i| (guess[2 * i + 1] - swept[2 * i + 1]).abs())
+                .fold(0.0f64, f64::max)
+        };
+        let moved = (0..=CELLS)
+            .map(|i| (guess[2 * i + 1] - x1[2 * i + 1]).abs())
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "{name}: sweep moved s by up to {moved:.3}; its error {:.1e} inside, {:.1e} at the outlet; Newton {} iterations from the start state, {} from the sweep",
+            error(0..CELLS),
+            error(CELLS..CELLS + 1),
+            plain_info.iterations,
+            swept_info.iterations
+        );
+        assert!(moved > 0.05, "{name}: the front moves in the step");
+        if interior_exact {
+            assert!(error(0..CELLS) <= 1e-9, "{name}");
+        }
+        assert!(swept_info.iterations <= plain_info.iterations, "{name}");
+        let p_max = plain.iter().step_by(2).fold(0.0f64, |a, v| a.max(v.abs()));
+        for (k, (a, b)) in swept.iter().zip(&plain).enumerate() {
+            let scale = if k % 2 == 0 { p_max } else { 1.0 };
+            assert!(
+                (a - b).abs() <= 1e-9 * scale,
+                "{name}, unknown {k}: {a} vs {b}"
+            );
+        }
+    }
 }

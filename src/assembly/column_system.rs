@@ -262,10 +262,15 @@ impl<'a> ColumnSystem<'a> {
     /// pressures and the constrained unknowns of `x` are left alone. Nothing to do for a
     /// steady step (no storage).
     ///
-    /// On the column the total flux of every cell is the injection rate at any state that
-    /// satisfies the total balance (incompressible fluids, rigid skeleton, no sources), so
-    /// where no cell's flow reverses in the step the sweep's saturations are the step's
-    /// solution, and Newton only corrects the pressures.
+    /// On an injection-driven column (a rate at the inlet, the pressure fixed at the outlet
+    /// only) the total flux of every cell is the injection rate at any state that satisfies
+    /// the total balance (incompressible fluids, rigid skeleton, no sources). So with
+    /// Newtonian fluids, whose fractional flow depends on the upwind saturation alone, and a
+    /// start state that satisfies the total balance, the sweep's saturations are the step's
+    /// solution where no cell's flow reverses and no station has its pressure alone
+    /// constrained (such a station keeps its guess), and Newton only corrects the pressures.
+    /// Otherwise (shear-thinning cement, a pressure-driven column whose total flux changes
+    /// with the saturations) the guess is near the solution, not on it.
     pub fn transport_guess(&mut self, x: &mut [f64]) -> Result<()> {
         if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
             return Ok(());
@@ -307,10 +312,12 @@ impl<'a> ColumnSystem<'a> {
                 (dlam[0] * lam[1] - lam[0] * dlam[1]) / (total * total),
             ))
         };
-        // The start state's fluxes: a converged state of the previous step (or the initial
-        // state), whose total fluxes satisfy the total balance, which the guess's extrapolated
-        // pressures do not (at 1600 cells and a Courant number of 16: 969 Newton iterations
-        // over 60 steps from the guess's fluxes, 120 from the start state's).
+        // The start state's fluxes: after the first step a converged state, whose total
+        // fluxes satisfy the total balance, which the guess's extrapolated pressures do not
+        // (at 1600 cells and a Courant number of 16: 969 Newton iterations over 60 steps from
+        // the guess's fluxes, 120 from the start state's). The first step starts from the
+        // initial state, whose fluxes satisfy it only for a steady flow (as the
+        // Buckley–Leverett column's does); from another one the guess is poorer.
         let x_ref = &self.x_old;
         // Darcy flux without mobility −K ∇p A (station c → c + 1) and |∇p| of every cell; the
         // flow's order follows from their signs. The total mobility at the upwind station
@@ -354,13 +361,16 @@ impl<'a> ColumnSystem<'a> {
         let order = if edges.len() == n && edges.iter().enumerate().all(|(c, e)| e.0 == c) {
             (0..=n).collect()
         } else {
-            upwind_order(n + 1, &edges)
+            // A path's flow graph has no cycle.
+            upwind_order(n + 1, &edges).ok_or_else(|| {
+                Error::numerical("transport sweep", "the column's flow graph has a cycle")
+            })?
         };
         let inv_dt = 1.0 / self.dt_s;
-        // The cement's fractional flow of each cell at its upwind station's swept saturation,
-        // recorded when that station is solved (NaN before: a station reached out of order
-        // on a cycle of the flow, which a column has not, evaluates it).
-        let mut cell_fraction = vec![f64::NAN; n];
+        // The cement flux |F| f of each cell at its upwind station's swept saturation,
+        // recorded when that station is solved (NaN where it is not: a constrained upwind
+        // station, or a solve that returned no root; the downstream station evaluates it).
+        let mut cell_cement_flux = vec![f64::NAN; n];
         for i in order {
             let (pi, si) = (2 * i, 2 * i + 1);
             // A station whose saturation is constrained, or whose cement balance a pressure
@@ -383,16 +393,13 @@ impl<'a> ColumnSystem<'a> {
                 } else if q < 0.0 {
                     let up = if sign > 0.0 { c + 1 } else { c };
                     let s_up = x[2 * up + 1];
-                    let f = if s_up == 1.0 {
+                    inflow += if s_up == 1.0 {
                         0.0 // no cement at the upwind station: k_r^C(1) = 0
-                    } else if cell_fraction[c].is_nan() {
-                        fraction(c, s_up, grad[c])?.0
+                    } else if cell_cement_flux[c].is_nan() {
+                        total_flux(c)? * fraction(c, s_up, grad[c])?.0
                     } else {
-                        cell_fraction[c]
+                        cell_cement_flux[c]
                     };
-                    if f != 0.0 {
-                        inflow += total_flux(c)? * f;
-                    }
                 }
             }
             let injection = if i == 0 { self.injection_m3_per_s } else { 0.0 };
@@ -401,7 +408,7 @@ impl<'a> ColumnSystem<'a> {
             if inflow == 0.0 && injection == 0.0 && s_old == 1.0 {
                 x[si] = 1.0;
                 for c in outflow_cells.iter().flatten() {
-                    cell_fraction[*c] = 0.0;
+                    cell_cement_flux[*c] = 0.0;
                 }
                 continue;
             }
@@ -428,11 +435,14 @@ impl<'a> ColumnSystem<'a> {
                 last.set(fractions);
                 Ok((val - inflow - injection, der))
             };
-            // The root is the point of the last evaluation (solve_decreasing's contract).
-            x[si] = solve_decreasing(x[si], balance)?;
-            let fractions = last.get();
-            for (k, &(c, _)) in outflow.iter().enumerate() {
-                cell_fraction[c] = fractions[k];
+            // The root is the point of the last evaluation (solve_decreasing's contract); no
+            // root (a non-finite balance): the station keeps its guess.
+            if let Some(s) = solve_decreasing(x[si], balance)? {
+                x[si] = s;
+                let fractions = last.get();
+                for (k, &(c, q)) in outflow.iter().enumerate() {
+                    cell_cement_flux[c] = q * fractions[k];
+                }
             }
         }
         self.closure_calls += closure_calls.get();
@@ -673,6 +683,10 @@ impl SteppedSystem for ColumnSystem<'_> {
 
     fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64) {
         self.impose_dirichlet(x, t_s);
+    }
+
+    fn has_transport_sweep(&self) -> bool {
+        true
     }
 
     fn transport_guess(&mut self, x: &mut [f64]) -> Result<()> {

@@ -39,10 +39,10 @@
 //! sweep leaves alone, carry most of those steps' nonlinearity.
 
 /// An order of `nodes` nodes in which every node comes after the tails of its incoming `edges`
-/// (tail, head), by Kahn's algorithm; nodes on a cycle of the graph, which no such order has,
-/// follow in index order (a box of such a cycle then sees the guess of the boxes of the cycle
-/// not yet visited).
-pub fn upwind_order(nodes: usize, edges: &[(usize, usize)]) -> Vec<usize> {
+/// (tail, head), by Kahn's algorithm; `None` when the graph has a cycle, which no such order
+/// has (a column's flow graph, a path, has none; on a general mesh a multipoint flux can form
+/// one, and a sweep there would need the strongly connected components solved together).
+pub fn upwind_order(nodes: usize, edges: &[(usize, usize)]) -> Option<Vec<usize>> {
     let mut indegree = vec![0u32; nodes];
     let mut start = vec![0usize; nodes + 1];
     for &(tail, head) in edges {
@@ -60,77 +60,88 @@ pub fn upwind_order(nodes: usize, edges: &[(usize, usize)]) -> Vec<usize> {
     }
     let mut order: Vec<usize> = (0..nodes).filter(|&k| indegree[k] == 0).collect();
     let mut done = 0;
-    let mut placed = vec![false; nodes];
-    order.iter().for_each(|&k| placed[k] = true);
-    loop {
-        while done < order.len() {
-            let tail = order[done];
-            done += 1;
-            for &head in &heads[start[tail]..start[tail + 1]] {
-                indegree[head] -= 1;
-                if indegree[head] == 0 && !placed[head] {
-                    placed[head] = true;
-                    order.push(head);
-                }
+    while done < order.len() {
+        let tail = order[done];
+        done += 1;
+        for &head in &heads[start[tail]..start[tail + 1]] {
+            indegree[head] -= 1;
+            if indegree[head] == 0 {
+                order.push(head);
             }
-        }
-        // A cycle: release its lowest-numbered node.
-        match placed.iter().position(|&p| !p) {
-            Some(k) => {
-                placed[k] = true;
-                order.push(k);
-            }
-            None => return order,
         }
     }
+    (order.len() == nodes).then_some(order)
 }
 
 /// The root on [0, 1] of a decreasing function `f` (value and derivative at a point), by
 /// Newton's method from `s0` safeguarded by bisection of a bracket; 0 when f(0) ≤ 0 and 1
 /// when f(1) ≥ 0 (the root, if any, lies outside the interval). An end of the interval is
 /// evaluated only when Newton's step leaves the bracket toward it, so a guess at the root
-/// (a box the flow has not reached, s0 = 1) costs one evaluation. The point returned is the
-/// last one `f` was evaluated at (within 1e-13 of the root), so a caller may keep what it
-/// computed there. Errors of `f` are returned.
+/// (a box the flow has not reached, s0 = 1) costs one evaluation; a bracket that Newton's
+/// steps have not halved in two iterations (a multiple root: linear convergence) is bisected.
+/// The point returned is the last one `f` was evaluated at, within 1e-13 of the root, so a
+/// caller may keep what it computed there; `None` when `f` returned a non-finite value or
+/// derivative (the caller keeps its guess). A non-finite `s0` starts at ½. Errors of `f` are
+/// returned.
 pub fn solve_decreasing<E>(
     s0: f64,
     mut f: impl FnMut(f64) -> std::result::Result<(f64, f64), E>,
-) -> std::result::Result<f64, E> {
+) -> std::result::Result<Option<f64>, E> {
     /// Newton step (and bracket width) at which the root counts as found: far below the
     /// saturation's role in Newton's tests (the monolithic Newton that follows corrects the
     /// guess anyway).
     const TOL: f64 = 1e-13;
-    const MAX_ITERATIONS: u32 = 100;
+    /// Enough for bisection alone from [0, 1] to TOL (44 halvings) with the Newton steps
+    /// between the forced ones.
+    const MAX_ITERATIONS: u32 = 200;
     // The bracket [lo, hi] with f(lo) > 0 > f(hi), its ends evaluated on demand.
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let (mut lo_known, mut hi_known) = (false, false);
-    let mut s = s0.clamp(0.0, 1.0);
+    let mut s = if s0.is_finite() {
+        s0.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    // Bracket width two iterations ago, and iterations since.
+    let (mut width_before, mut since) = (f64::INFINITY, 0u32);
     let mut evaluated = s;
     for _ in 0..MAX_ITERATIONS {
         let (v, d) = f(s)?;
         evaluated = s;
+        if !(v.is_finite() && d.is_finite()) {
+            return Ok(None);
+        }
         if v == 0.0 {
-            return Ok(s);
+            return Ok(Some(s));
         }
         if v > 0.0 {
             if s == 1.0 {
-                return Ok(1.0);
+                return Ok(Some(1.0));
             }
             lo = s;
             lo_known = true;
         } else {
             if s == 0.0 {
-                return Ok(0.0);
+                return Ok(Some(0.0));
             }
             hi = s;
             hi_known = true;
         }
         let step = v / d;
         if (d < 0.0 && step.abs() <= TOL) || (lo_known && hi_known && hi - lo <= TOL) {
-            return Ok(s);
+            return Ok(Some(s));
+        }
+        let mut bisect = false;
+        if lo_known && hi_known {
+            since += 1;
+            if since == 2 {
+                bisect = hi - lo > 0.5 * width_before;
+                width_before = hi - lo;
+                since = 0;
+            }
         }
         let newton = s - step;
-        s = if d < 0.0 && newton > lo && newton < hi {
+        s = if !bisect && d < 0.0 && newton > lo && newton < hi {
             newton
         } else if v > 0.0 && !hi_known {
             1.0 // the root lies above s: try the end first
@@ -140,8 +151,8 @@ pub fn solve_decreasing<E>(
             0.5 * (lo + hi)
         };
     }
-    // Not reached for a continuous f (bisection halves the bracket to TOL within 100 steps).
-    Ok(evaluated)
+    // Not reached for a continuous f: every second iteration at least halves the bracket.
+    Ok(Some(evaluated))
 }
 
 #[cfg(test)]
@@ -149,19 +160,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn order_follows_the_edges_and_releases_cycles() {
-        // A chain 3 → 1 → 0 → 2 and an isolated node 4.
-        let order = upwind_order(5, &[(1, 0), (3, 1), (0, 2)]);
-        assert_eq!(order.len(), 5);
-        let pos = |k: usize| order.iter().position(|&o| o == k).unwrap();
-        assert!(pos(3) < pos(1) && pos(1) < pos(0) && pos(0) < pos(2));
-        // A two-cycle 0 ⇄ 1 fed by 2 and feeding 3: every node once, 2 first, 3 last.
-        let order = upwind_order(4, &[(0, 1), (1, 0), (2, 0), (1, 3)]);
+    fn order_follows_the_edges_and_refuses_cycles() {
+        // A chain 3 → 1 → 0 → 2, an isolated node 4 and a duplicate edge.
+        let order = upwind_order(5, &[(1, 0), (3, 1), (0, 2), (3, 1)]).unwrap();
         let mut sorted = order.clone();
         sorted.sort_unstable();
-        assert_eq!(sorted, vec![0, 1, 2, 3]);
-        assert_eq!(order[0], 2);
-        assert_eq!(*order.last().unwrap(), 3);
+        assert_eq!(sorted, vec![0, 1, 2, 3, 4]);
+        let pos = |k: usize| order.iter().position(|&o| o == k).unwrap();
+        assert!(pos(3) < pos(1) && pos(1) < pos(0) && pos(0) < pos(2));
+        // A two-cycle 1 ⇄ 2 feeding 0: no order.
+        assert_eq!(upwind_order(3, &[(1, 2), (2, 1), (2, 0)]), None);
+        assert_eq!(upwind_order(0, &[]), Some(vec![]));
     }
 
     #[test]
@@ -169,29 +178,61 @@ mod tests {
         // f(s) = 0.3 − s³ (root 0.3^(1/3)); Newton from either end and from the middle.
         let f = |s: f64| Ok::<_, ()>((0.3 - s * s * s, -3.0 * s * s));
         let root = 0.3f64.cbrt();
-        for s0 in [0.0, 0.5, 1.0] {
-            let s = solve_decreasing(s0, f).unwrap();
+        for s0 in [0.0, 0.5, 1.0, f64::NAN] {
+            let s = solve_decreasing(s0, f).unwrap().unwrap();
             assert!((s - root).abs() <= 1e-12, "from {s0}: {s}");
         }
-        // A derivative that vanishes at the root's side (f = (0.5 − s)^3): bisection carries it.
-        let s = solve_decreasing(0.9, |s: f64| {
-            Ok::<_, ()>(((0.5 - s).powi(3), -3.0 * (0.5 - s).powi(2)))
-        })
-        .unwrap();
-        assert!((s - 0.5).abs() <= 1e-4, "{s}");
+        // Multiple roots, where Newton converges linearly (ratio (m − 1)/m) and the forced
+        // bisection keeps the bracket shrinking: (0.5 − s)^m, m = 3 and 5.
+        for m in [3, 5] {
+            let s = solve_decreasing(0.9, |s: f64| {
+                Ok::<_, ()>(((0.5 - s).powi(m), -f64::from(m) * (0.5 - s).powi(m - 1)))
+            })
+            .unwrap()
+            .unwrap();
+            assert!((s - 0.5).abs() <= 1e-12, "m {m}: {s}");
+        }
         // Roots outside [0, 1] clip to the ends.
         assert_eq!(
             solve_decreasing(0.5, |s: f64| Ok::<_, ()>((-1.0 - s, -1.0))).unwrap(),
-            0.0
+            Some(0.0)
         );
         assert_eq!(
             solve_decreasing(0.5, |s: f64| Ok::<_, ()>((2.0 - s, -1.0))).unwrap(),
-            1.0
+            Some(1.0)
+        );
+        // Non-finite values: None (the caller keeps its guess).
+        assert_eq!(
+            solve_decreasing(0.5, |_| Ok::<_, ()>((f64::NAN, -1.0))).unwrap(),
+            None
         );
         // Errors of f come back.
         assert_eq!(
             solve_decreasing(0.5, |_| Err::<(f64, f64), _>("bad")),
             Err("bad")
         );
+    }
+
+    /// The point returned is the last one evaluated (the column's sweep keeps the fractional
+    /// flows it computed there), for interior roots, roots at the ends and clipped ones.
+    #[test]
+    fn decreasing_root_is_the_last_evaluated_point() {
+        type Balance = fn(f64) -> (f64, f64);
+        let cases: [(f64, Balance); 4] = [
+            (0.9, |s| (0.3 - s * s * s, -3.0 * s * s)),
+            (0.2, |s| ((0.5 - s).powi(3), -3.0 * (0.5 - s).powi(2))),
+            (0.5, |s| (-1.0 - s, -1.0)),
+            (1.0, |s| (1.0 - s, -1.0)),
+        ];
+        for (s0, g) in cases {
+            let mut last = f64::NAN;
+            let s = solve_decreasing(s0, |s| {
+                last = s;
+                Ok::<_, ()>(g(s))
+            })
+            .unwrap()
+            .unwrap();
+            assert_eq!(s.to_bits(), last.to_bits(), "from {s0}");
+        }
     }
 }

@@ -262,7 +262,8 @@ fn sweep_note(p: &super::work_precision::CflPoint) -> &'static str {
 const SWEEP_NOTE: &str = " Newton starts each step from the transport sweep's first guess \
      (`TRANSPORT_SWEEP`: the cement balances solved box by box in the order of the flow at \
      the start state's total fluxes, which on the column are the step's saturations); the \
-     last columns are the same runs from the linear predictor alone, measured alongside.";
+     last columns are the same runs without the sweep (Newton from the predictor's guess), \
+     measured alongside.";
 
 /// The Buckley–Leverett time-step table: one cell count, the error and cost of each Courant
 /// number.
@@ -336,13 +337,20 @@ fn fipy_at_cfl_sentence(
     let _ = match (f, note) {
         (Some(f), _) => writeln!(
             s,
-            "\nFiPy at the same {} cells and CFL {} (run here, one thread): L1 = {:.3e} in \
-             {:.2} s, {:.1}× vertebrox's {:.2} s at L1 = {:.3e}.",
+            "\nFiPy at the same {} cells and CFL {} ({}; run here, one thread): L1 = {:.3e} in \
+             {:.2} s, {} vertebrox's {:.2} s at L1 = {:.3e} (FiPy's time as its script reports \
+             it, its time loop; vertebrox's with the geometry and system set-up).",
             f.cells,
             f.cfl,
+            if f.reaches_issue_error {
+                "the table's largest Courant number at the issue's error"
+            } else {
+                "no Courant number of the table reaches the issue's error: its most accurate one"
+            },
             f.fipy_l1_error_m,
             f.fipy_wall_s,
-            f.time_ratio,
+            f.time_ratio
+                .map_or("against".to_string(), |r| format!("{r:.1}×")),
             f.vertebrox_wall_s,
             f.vertebrox_l1_error_m
         ),
@@ -351,13 +359,15 @@ fn fipy_at_cfl_sentence(
     };
 }
 
-/// The range "×a–×b" of the wall-time growth between successive entries of `walls`; None for
-/// fewer than two.
-fn growth_range(walls: &[f64]) -> Option<String> {
+/// The range "×a–×b" of the ratios of successive `walls` (`None` entries and zero walls
+/// skipped); None without a ratio.
+fn ratio_range(walls: &[Option<f64>]) -> Option<String> {
     let g: Vec<f64> = walls
         .windows(2)
-        .filter(|w| w[0] > 0.0)
-        .map(|w| w[1] / w[0])
+        .filter_map(|w| match (w[0], w[1]) {
+            (Some(a), Some(b)) if a > 0.0 => Some(b / a),
+            _ => None,
+        })
         .collect();
     let lo = g.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = g.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -407,23 +417,28 @@ fn fixed_dt_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
             without_sweep_cells(p)
         );
     }
-    let with: Vec<f64> = points.iter().map(|p| p.wall_s).collect();
-    let without: Vec<f64> = points
+    let with: Vec<Option<f64>> = points.iter().map(|p| Some(p.wall_s)).collect();
+    let without: Vec<Option<f64>> = points
         .iter()
-        .filter_map(|p| p.without_sweep.as_ref().map(|q| q.wall_s))
+        .map(|p| p.without_sweep.as_ref().map(|q| q.wall_s))
         .collect();
     let doubling = points.windows(2).all(|w| w[1].cells == 2 * w[0].cells);
-    if let (Some(g), true) = (growth_range(&with), doubling) {
+    if let (Some(g), true) = (ratio_range(&with), doubling) {
+        let how = if first.transport_sweep {
+            " with the transport sweep"
+        } else {
+            ""
+        };
         let _ = write!(
             s,
-            "\nPer doubling of the cells the wall time grew {g} with the transport sweep"
+            "\nPer doubling of the cells the wall time changed by {g}{how}"
         );
-        match growth_range(&without).filter(|_| without.len() == with.len()) {
+        match ratio_range(&without) {
             Some(h) => {
-                let _ = writeln!(s, ", {h} without it (2 is linear in N).");
+                let _ = writeln!(s, ", {h} without it (×2 is linear in N).");
             }
             None => {
-                let _ = writeln!(s, " (2 is linear in N).");
+                let _ = writeln!(s, " (×2 is linear in N).");
             }
         }
     }

@@ -153,25 +153,30 @@ fn run_fipy(
 }
 
 /// FiPy's L1 error against the exact cell averages and wall time at one level `l` of its
-/// output (`n` cells); `None` if the level lacks its `n` saturations or its wall time.
+/// output (`n` cells); the note that takes their place if the level lacks its `n`
+/// saturations or a positive wall time, or its error cannot be evaluated.
 fn fipy_level(
     bl: &manufactured::BuckleyLeverett,
     n: usize,
     l: &serde_json::Value,
-) -> Result<Option<(f64, f64)>> {
+) -> std::result::Result<(f64, f64), String> {
     let s: Vec<f64> = l
         .get("saturation")
         .and_then(|s| s.as_array())
         .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
         .unwrap_or_default();
     let wall = l.get("wall_seconds").and_then(|w| w.as_f64());
-    let (true, Some(wall)) = (s.len() == n, wall) else {
-        return Ok(None);
+    let (true, Some(wall)) = (s.len() == n, wall.filter(|w| *w > 0.0)) else {
+        return Err(format!(
+            "FiPy output at {n} cells malformed (expected {n} saturations and a positive wall time)"
+        ));
     };
     let (t_end, _) = bl_case::times(bl, n);
     let h = bl_case::LENGTH_M / n as f64;
     let edges: Vec<f64> = (0..=n).map(|i| i as f64 * h).collect();
-    Ok(Some((l1_error(bl, t_end, &edges, &s)?, wall)))
+    let l1 = l1_error(bl, t_end, &edges, &s)
+        .map_err(|e| format!("FiPy's L1 error at {n} cells: {e}"))?;
+    Ok((l1, wall))
 }
 
 /// FiPy run alongside vertebrox at one point of the time-step table (same cells, same
@@ -191,8 +196,11 @@ pub struct FipyAtCfl {
     pub vertebrox_l1_error_m: f64,
     /// vertebrox's wall time (the table's run) \[s\].
     pub vertebrox_wall_s: f64,
-    /// `fipy_wall_s / vertebrox_wall_s`.
-    pub time_ratio: f64,
+    /// `fipy_wall_s / vertebrox_wall_s` (none for a zero vertebrox wall time).
+    pub time_ratio: Option<f64>,
+    /// Whether the point reaches the issue's error ([`ISSUE_L1_M`]); otherwise it is the
+    /// table's most accurate one ([`fipy_target`]).
+    pub reaches_issue_error: bool,
 }
 
 /// The point of the time-step table FiPy is run at: the largest Courant number that reaches
@@ -233,18 +241,18 @@ pub fn measure_fipy_at(
         .and_then(|l| l.first())
         .cloned()
         .unwrap_or_default();
-    Ok(match fipy_level(&bl, point.cells, &level)? {
-        None => Err(format!("FiPy output at {} cells malformed", point.cells)),
-        Some((l1, wall)) => Ok(FipyAtCfl {
+    Ok(
+        fipy_level(&bl, point.cells, &level).map(|(l1, wall)| FipyAtCfl {
             cells: point.cells,
             cfl: point.cfl,
             fipy_l1_error_m: l1,
             fipy_wall_s: wall,
             vertebrox_l1_error_m: point.l1_error_m,
             vertebrox_wall_s: point.wall_s,
-            time_ratio: wall / point.wall_s,
+            time_ratio: (point.wall_s > 0.0).then(|| wall / point.wall_s),
+            reaches_issue_error: point.l1_error_m <= ISSUE_L1_M,
         }),
-    })
+    )
 }
 
 /// Interpolate `ln t` at `ln e` over points sorted by error (piecewise linear in log–log);
@@ -301,9 +309,9 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
             Ok(v) => {
                 let lv = v.get("levels").and_then(|l| l.as_array()).cloned();
                 for (&n, l) in levels.iter().zip(lv.unwrap_or_default()) {
-                    match fipy_level(&bl, n, &l)? {
-                        None => fipy_note = Some(format!("FiPy output at {n} cells malformed")),
-                        Some((l1_error_m, wall_s)) => points.push(WorkPoint {
+                    match fipy_level(&bl, n, &l) {
+                        Err(e) => fipy_note = Some(e),
+                        Ok((l1_error_m, wall_s)) => points.push(WorkPoint {
                             code: "FiPy".into(),
                             cells: n,
                             l1_error_m,

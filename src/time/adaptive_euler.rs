@@ -13,15 +13,24 @@ pub trait SteppedSystem: NonlinearSystem {
     fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64);
     /// Overwrite the constrained unknowns of `x` with their Dirichlet values at `t_s`.
     fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64);
+    /// Whether the system has a transport sweep ([`Self::transport_guess`]).
+    fn has_transport_sweep(&self) -> bool {
+        false
+    }
     /// Overwrite the saturations of Newton's first guess `x` of the step set last with those
     /// of a transport sweep ([`crate::assembly::transport_sweep`]). Systems without one
     /// refuse it.
     fn transport_guess(&mut self, _x: &mut [f64]) -> Result<()> {
-        Err(Error::numerical(
-            "time stepping",
-            "the transport sweep (TimeStepParams::transport_sweep) is implemented for the 1D column system only",
-        ))
+        Err(no_transport_sweep())
     }
+}
+
+/// The error of a transport sweep asked of a system without one.
+fn no_transport_sweep() -> Error {
+    Error::numerical(
+        "time stepping",
+        "the transport sweep (TimeStepParams::transport_sweep) is implemented for the 1D column system only",
+    )
 }
 
 impl SteppedSystem for TpmSystem<'_> {
@@ -66,8 +75,10 @@ pub struct TimeStepParams {
     #[serde(skip)]
     pub predictor: Predictor,
     /// After the predictor, replace the guess's saturations by those of a transport sweep
-    /// ([`SteppedSystem::transport_guess`]). Not a scenario key: the 1D column system alone
-    /// has one. Default false.
+    /// ([`SteppedSystem::transport_guess`]); a sweep that fails (a rheology closure error,
+    /// say) leaves the predictor's guess to Newton and is counted
+    /// ([`TimeInfo::transport_sweep_failures`]). Not a scenario key: the 1D column system
+    /// alone has one, and [`integrate`] refuses it for a system without. Default false.
     #[serde(skip)]
     pub transport_sweep: bool,
 }
@@ -173,6 +184,9 @@ pub struct TimeInfo {
     pub rejected_steps: usize,
     /// Newton iterations over all attempts, accepted or not.
     pub newton_iterations: u64,
+    /// Step attempts whose transport sweep failed, so that Newton started from the
+    /// predictor's guess ([`TimeStepParams::transport_sweep`]).
+    pub transport_sweep_failures: usize,
 }
 
 /// Integrate from `t_start` to `t_end`, calling `on_step` after every accepted step with the
@@ -194,6 +208,15 @@ pub fn integrate<S: SteppedSystem>(
     let mut t = t_start;
     let mut dt = params.dt_initial_s.min(params.dt_max_s);
     let mut trial = x.clone();
+    if params.transport_sweep && !system.has_transport_sweep() {
+        return Err(no_transport_sweep());
+    }
+    // The transport sweep's guess, computed aside so that a failed sweep leaves `trial`.
+    let mut swept = if params.transport_sweep {
+        x.clone()
+    } else {
+        Vec::new()
+    };
     // The last accepted state before `x` and its step (linear predictor only).
     let mut previous: Option<(Vec<f64>, f64)> = None;
     let mut slope = match params.predictor {
@@ -226,7 +249,11 @@ pub fn integrate<S: SteppedSystem>(
             }
             system.impose_dirichlet_at(&mut trial, t + h);
             if params.transport_sweep {
-                system.transport_guess(&mut trial)?;
+                swept.copy_from_slice(&trial);
+                match system.transport_guess(&mut swept) {
+                    Ok(()) => std::mem::swap(&mut trial, &mut swept),
+                    Err(_) => info.transport_sweep_failures += 1,
+                }
             }
             match newton.solve(system, &mut trial) {
                 Ok(ni) => {
@@ -287,4 +314,109 @@ pub fn integrate<S: SteppedSystem>(
         }
     }
     Ok(info)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::csc_matrix::CscMatrix;
+    use crate::solver::newton::NewtonParams;
+
+    /// Implicit Euler for x' = −x: r = (x − x_old)/Δt + x, with a transport sweep that fails
+    /// (`sweep: Some(false)`), one that succeeds and leaves the guess (`Some(true)`), or none.
+    struct Decay {
+        x_old: f64,
+        dt: f64,
+        sweep: Option<bool>,
+    }
+
+    impl NonlinearSystem for Decay {
+        fn len(&self) -> usize {
+            1
+        }
+        fn evaluate(
+            &mut self,
+            x: &[f64],
+            r: &mut [f64],
+            jacobian: Option<&mut CscMatrix>,
+        ) -> Result<()> {
+            r[0] = (x[0] - self.x_old) / self.dt + x[0];
+            if let Some(j) = jacobian {
+                j.values[0] = 1.0 / self.dt + 1.0;
+            }
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> CscMatrix {
+            CscMatrix::from_dense(1, &[1.0])
+        }
+        fn variable_scale(&self) -> Vec<f64> {
+            vec![1.0]
+        }
+    }
+
+    impl SteppedSystem for Decay {
+        fn set_step(&mut self, x_old: &[f64], _t_s: f64, dt_s: f64) {
+            self.x_old = x_old[0];
+            self.dt = dt_s;
+        }
+        fn impose_dirichlet_at(&self, _x: &mut [f64], _t_s: f64) {}
+        fn has_transport_sweep(&self) -> bool {
+            self.sweep.is_some()
+        }
+        fn transport_guess(&mut self, x: &mut [f64]) -> Result<()> {
+            x[0] = f64::NAN; // a failing sweep may have written into its guess
+            match self.sweep {
+                Some(true) => {
+                    x[0] = self.x_old;
+                    Ok(())
+                }
+                _ => Err(Error::numerical("test sweep", "fails")),
+            }
+        }
+    }
+
+    fn run(sweep: Option<bool>, transport_sweep: bool) -> Result<(Vec<f64>, TimeInfo)> {
+        let mut sys = Decay {
+            x_old: 1.0,
+            dt: 0.1,
+            sweep,
+        };
+        let mut newton = Newton::new(&sys, NewtonParams::default());
+        let mut x = vec![1.0];
+        let params = TimeStepParams {
+            dt_initial_s: 0.1,
+            dt_max_s: 0.1,
+            transport_sweep,
+            ..TimeStepParams::default()
+        };
+        let info = integrate(
+            &mut sys,
+            &mut newton,
+            &mut x,
+            0.0,
+            1.0,
+            &params,
+            &[],
+            |_, _, _| Ok(()),
+        )?;
+        Ok((x, info))
+    }
+
+    /// A system without a sweep refuses `transport_sweep`; a failing sweep leaves Newton the
+    /// predictor's guess (the run is the one without a sweep, each failure counted: ten steps
+    /// of 0.1 s, x = 1/1.1^10 exactly as implicit Euler gives); a succeeding one is used.
+    #[test]
+    fn transport_sweep_refused_without_one_and_failures_fall_back() {
+        let e = run(None, true).unwrap_err().to_string();
+        assert!(e.contains("transport sweep"), "{e}");
+        let (plain, plain_info) = run(None, false).unwrap();
+        let (failed, failed_info) = run(Some(false), true).unwrap();
+        assert_eq!(failed, plain);
+        assert_eq!(failed_info.transport_sweep_failures, 10);
+        assert_eq!(plain_info.transport_sweep_failures, 0);
+        assert!((plain[0] - 1.1f64.powi(-10)).abs() <= 1e-12);
+        let (swept, swept_info) = run(Some(true), true).unwrap();
+        assert_eq!(swept_info.transport_sweep_failures, 0);
+        assert!((swept[0] - plain[0]).abs() <= 1e-12);
+    }
 }

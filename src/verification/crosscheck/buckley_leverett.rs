@@ -189,8 +189,8 @@ pub const WATCHDOG_STEPS: u32 = 8;
 pub const PREDICTOR: Predictor = Predictor::Linear;
 
 /// Whether the 1D column runs start Newton from a transport sweep
-/// ([`TimeStepParams::transport_sweep`], after the [`PREDICTOR`]): the sweep's saturations
-/// are the step's solution where no cell's flow reverses (see
+/// ([`TimeStepParams::transport_sweep`], after the [`PREDICTOR`]): on this injection-driven
+/// column of Newtonian fluids the sweep's saturations are the step's solution (see
 /// [`ColumnSystem::transport_guess`]), so Newton takes two iterations per step at any
 /// Courant number instead of one per box the front crosses. Measured at 1600 cells in
 /// alternating runs: CFL 1, 1920 instead of 6197 iterations, 0.23 instead of 0.46–0.47 s;
