@@ -349,6 +349,89 @@ fn problems_outside_the_reduction_are_refused() {
     assert!(e.to_string().contains("column cells"), "{e}");
 }
 
+/// A second column step of `dt` = 0.05 s from the converged first one, solved by Newton
+/// (residual 1e-12, scaled update 1e-11) from the start state and from the transport sweep's
+/// guess.
+struct SweptStep {
+    /// The start state (the first step's solution).
+    start: Vec<f64>,
+    /// The solution from the start state and its Newton iterations.
+    plain: Vec<f64>,
+    plain_iterations: u32,
+    /// The sweep's guess, the solution from it and its Newton iterations.
+    guess: Vec<f64>,
+    swept: Vec<f64>,
+    swept_iterations: u32,
+}
+
+impl SweptStep {
+    fn of(problem: &Problem) -> SweptStep {
+        use vertebrox::solver::newton::{Newton, NewtonParams};
+        use vertebrox::time::adaptive_euler::SteppedSystem;
+        let area = WIDTH_M * WIDTH_M;
+        let mut sys =
+            ColumnSystem::new(CELLS, LENGTH_M, area, problem, AssemblyOptions::default()).unwrap();
+        let params = NewtonParams {
+            residual_tol: 1e-12,
+            update_tol: 1e-11,
+            max_iterations: 100,
+            ..NewtonParams::default()
+        };
+        let mut newton = Newton::new(&sys, params);
+        let dt = 0.05;
+        let x0 = sys.initial_state();
+        sys.set_step(&x0, dt, dt);
+        let mut start = x0.clone();
+        newton.solve(&mut sys, &mut start).unwrap();
+        sys.set_step(&start, 2.0 * dt, dt);
+        let mut plain = start.clone();
+        let plain_iterations = newton.solve(&mut sys, &mut plain).unwrap().iterations;
+        let mut swept = start.clone();
+        sys.transport_guess(&mut swept).unwrap();
+        let guess = swept.clone();
+        let swept_iterations = newton.solve(&mut sys, &mut swept).unwrap().iterations;
+        SweptStep {
+            start,
+            plain,
+            plain_iterations,
+            guess,
+            swept,
+            swept_iterations,
+        }
+    }
+
+    /// Largest saturation change of the guess from the start state over the stations.
+    fn moved(&self) -> f64 {
+        (0..=CELLS)
+            .map(|i| (self.guess[2 * i + 1] - self.start[2 * i + 1]).abs())
+            .fold(0.0f64, f64::max)
+    }
+
+    /// Largest saturation error of the guess against the step's solution over `stations`.
+    fn guess_error(&self, stations: std::ops::Range<usize>) -> f64 {
+        stations
+            .map(|i| (self.guess[2 * i + 1] - self.swept[2 * i + 1]).abs())
+            .fold(0.0f64, f64::max)
+    }
+
+    /// The two solutions agree to Newton's tolerances: 1e-9 in saturation and of the largest
+    /// pressure.
+    fn assert_same_solution(&self, name: &str) {
+        let p_max = self
+            .plain
+            .iter()
+            .step_by(2)
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        for (k, (a, b)) in self.swept.iter().zip(&self.plain).enumerate() {
+            let scale = if k % 2 == 0 { p_max } else { 1.0 };
+            assert!(
+                (a - b).abs() <= 1e-9 * scale,
+                "{name}, unknown {k}: {a} vs {b}"
+            );
+        }
+    }
+}
+
 /// The transport sweep ([`ColumnSystem::transport_guess`]) on the column: a second step of
 /// dt = 0.05 s (the front crosses about five of the 24 cells) from the converged first step,
 /// whose total fluxes are the injection rate on every cell to Newton's tolerances. With the
@@ -363,63 +446,29 @@ fn problems_outside_the_reduction_are_refused() {
 /// iterations (measured 4–6 instead of 8–14).
 #[test]
 fn transport_sweep_guess_is_the_newtonian_step_and_near_the_carreau_one() {
-    use vertebrox::solver::newton::{Newton, NewtonParams};
-    use vertebrox::time::adaptive_euler::SteppedSystem;
     for (m, model) in models().into_iter().enumerate() {
         let newtonian = model.is_none();
-        let problem = problem(model);
-        let area = WIDTH_M * WIDTH_M;
-        let mut sys =
-            ColumnSystem::new(CELLS, LENGTH_M, area, &problem, AssemblyOptions::default()).unwrap();
-        let params = NewtonParams {
-            residual_tol: 1e-12,
-            update_tol: 1e-11,
-            max_iterations: 100,
-            ..NewtonParams::default()
-        };
-        let mut newton = Newton::new(&sys, params);
-        let dt = 0.05;
-        let x0 = sys.initial_state();
-        sys.set_step(&x0, dt, dt);
-        let mut x1 = x0.clone();
-        newton.solve(&mut sys, &mut x1).unwrap();
-        // Second step: from the start state, and from the sweep's guess.
-        sys.set_step(&x1, 2.0 * dt, dt);
-        let mut plain = x1.clone();
-        let plain_info = newton.solve(&mut sys, &mut plain).unwrap();
-        let mut swept = x1.clone();
-        sys.transport_guess(&mut swept).unwrap();
-        let guess = swept.clone();
-        let swept_info = newton.solve(&mut sys, &mut swept).unwrap();
-        let moved = (0..=CELLS)
-            .map(|i| (guess[2 * i + 1] - x1[2 * i + 1]).abs())
-            .fold(0.0f64, f64::max);
-        let guess_error = (0..=CELLS)
-            .map(|i| (guess[2 * i + 1] - swept[2 * i + 1]).abs())
-            .fold(0.0f64, f64::max);
+        let step = SweptStep::of(&problem(model));
+        let name = format!("model {m}");
+        let guess_error = step.guess_error(0..CELLS + 1);
         eprintln!(
-            "model {m}: sweep moved s by up to {moved:.3}, its error {guess_error:.1e}; Newton {} iterations from the start state, {} from the sweep",
-            plain_info.iterations, swept_info.iterations
+            "{name}: sweep moved s by up to {:.3}, its error {guess_error:.1e}; Newton {} iterations from the start state, {} from the sweep",
+            step.moved(),
+            step.plain_iterations,
+            step.swept_iterations
         );
-        assert!(moved > 0.1, "model {m}: the front moves in the step");
+        assert!(step.moved() > 0.1, "{name}: the front moves in the step");
         if newtonian {
-            assert!(guess_error <= 1e-9, "model {m}: {guess_error:e}");
-            assert_eq!(swept_info.iterations, 2, "model {m}");
+            assert!(guess_error <= 1e-9, "{name}: {guess_error:e}");
+            assert_eq!(step.swept_iterations, 2, "{name}");
         }
         assert!(
-            swept_info.iterations < plain_info.iterations,
-            "model {m}: {} vs {}",
-            swept_info.iterations,
-            plain_info.iterations
+            step.swept_iterations < step.plain_iterations,
+            "{name}: {} vs {}",
+            step.swept_iterations,
+            step.plain_iterations
         );
-        let p_max = plain.iter().step_by(2).fold(0.0f64, |a, v| a.max(v.abs()));
-        for (k, (a, b)) in swept.iter().zip(&plain).enumerate() {
-            let scale = if k % 2 == 0 { p_max } else { 1.0 };
-            assert!(
-                (a - b).abs() <= 1e-9 * scale,
-                "model {m}, unknown {k}: {a} vs {b}"
-            );
-        }
+        step.assert_same_solution(&name);
     }
 }
 
@@ -473,8 +522,6 @@ fn buckley_leverett_runs_with_the_transport_sweep_agree_in_two_iterations_per_st
 /// iterations.
 #[test]
 fn transport_sweep_reversed_flow_free_inlet_and_pressure_outlet() {
-    use vertebrox::solver::newton::{Newton, NewtonParams};
-    use vertebrox::time::adaptive_euler::SteppedSystem;
     let bc = |tag: &str, field, v: f64| BoundaryCondition::Dirichlet {
         tag: tag.into(),
         field,
@@ -501,55 +548,20 @@ fn transport_sweep_reversed_flow_free_inlet_and_pressure_outlet() {
         ("reversed", reversed, false),
         ("open ends", open_ends, true),
     ] {
-        let area = WIDTH_M * WIDTH_M;
-        let mut sys =
-            ColumnSystem::new(CELLS, LENGTH_M, area, &problem, AssemblyOptions::default()).unwrap();
-        let params = NewtonParams {
-            residual_tol: 1e-12,
-            update_tol: 1e-11,
-            max_iterations: 100,
-            ..NewtonParams::default()
-        };
-        let mut newton = Newton::new(&sys, params);
-        let dt = 0.05;
-        let x0 = sys.initial_state();
-        sys.set_step(&x0, dt, dt);
-        let mut x1 = x0.clone();
-        newton.solve(&mut sys, &mut x1).unwrap();
-        sys.set_step(&x1, 2.0 * dt, dt);
-        let mut plain = x1.clone();
-        let plain_info = newton.solve(&mut sys, &mut plain).unwrap();
-        let mut swept = x1.clone();
-        sys.transport_guess(&mut swept).unwrap();
-        let guess = swept.clone();
-        let swept_info = newton.solve(&mut sys, &mut swept).unwrap();
-        let error = |range: std::ops::Range<usize>| {
-            range
-                .map(|i| (guess[2 * i + 1] - swept[2 * i + 1]).abs())
-                .fold(0.0f64, f64::max)
-        };
-        let moved = (0..=CELLS)
-            .map(|i| (guess[2 * i + 1] - x1[2 * i + 1]).abs())
-            .fold(0.0f64, f64::max);
+        let step = SweptStep::of(&problem);
         eprintln!(
-            "{name}: sweep moved s by up to {moved:.3}; its error {:.1e} inside, {:.1e} at the outlet; Newton {} iterations from the start state, {} from the sweep",
-            error(0..CELLS),
-            error(CELLS..CELLS + 1),
-            plain_info.iterations,
-            swept_info.iterations
+            "{name}: sweep moved s by up to {:.3}; its error {:.1e} inside, {:.1e} at the outlet; Newton {} iterations from the start state, {} from the sweep",
+            step.moved(),
+            step.guess_error(0..CELLS),
+            step.guess_error(CELLS..CELLS + 1),
+            step.plain_iterations,
+            step.swept_iterations
         );
-        assert!(moved > 0.05, "{name}: the front moves in the step");
+        assert!(step.moved() > 0.05, "{name}: the front moves in the step");
         if interior_exact {
-            assert!(error(0..CELLS) <= 1e-9, "{name}");
+            assert!(step.guess_error(0..CELLS) <= 1e-9, "{name}");
         }
-        assert!(swept_info.iterations <= plain_info.iterations, "{name}");
-        let p_max = plain.iter().step_by(2).fold(0.0f64, |a, v| a.max(v.abs()));
-        for (k, (a, b)) in swept.iter().zip(&plain).enumerate() {
-            let scale = if k % 2 == 0 { p_max } else { 1.0 };
-            assert!(
-                (a - b).abs() <= 1e-9 * scale,
-                "{name}, unknown {k}: {a} vs {b}"
-            );
-        }
+        assert!(step.swept_iterations <= step.plain_iterations, "{name}");
+        step.assert_same_solution(name);
     }
 }

@@ -281,9 +281,9 @@ impl<'a> ColumnSystem<'a> {
         let closure_params = self.options.closure;
         let (n, h, area) = (self.n, self.h, self.area);
         let closure_calls = std::cell::Cell::new(0u64);
-        // The cement's fractional flow at a cell of |∇p| `g` from the upwind saturation `s`
-        // and its derivative in s.
-        let fraction = |c: usize, s: f64, g: f64| -> Result<(f64, f64)> {
+        // Both fluids' mobilities λ = k_r/μ at a cell of |∇p| `g` from the upwind saturation
+        // `s`, and their derivatives in s.
+        let mobilities = |c: usize, s: f64, g: f64| -> Result<([f64; 2], [f64; 2])> {
             let mut lam = [0.0; 2];
             let mut dlam = [0.0; 2];
             for (ph, state) in phase_states(phases, s).iter().enumerate() {
@@ -303,6 +303,12 @@ impl<'a> ColumnSystem<'a> {
                 lam[ph] = state.kr / visc.mu;
                 dlam[ph] = visc.d_lambda_d_s(state.kr, state.dkr, n0, state.dsb);
             }
+            Ok((lam, dlam))
+        };
+        // The cement's fractional flow at a cell of |∇p| `g` from the upwind saturation `s`
+        // and its derivative in s.
+        let fraction = |c: usize, s: f64, g: f64| -> Result<(f64, f64)> {
+            let (lam, dlam) = mobilities(c, s, g)?;
             let total = lam[0] + lam[1];
             if total <= 0.0 {
                 return Ok((0.0, 0.0));
@@ -338,24 +344,8 @@ impl<'a> ColumnSystem<'a> {
         // |total flux| of cell c at the start state.
         let total_flux = |c: usize| -> Result<f64> {
             let up = if darcy[c] >= 0.0 { c } else { c + 1 };
-            let mut lam_t = 0.0;
-            for state in &phase_states(phases, x_ref[2 * up + 1]) {
-                if state.kr == 0.0 {
-                    continue;
-                }
-                closure_calls.set(closure_calls.get() + u64::from(!state.law.is_newtonian()));
-                let visc = FaceViscosity::of(
-                    state.law,
-                    state.kr,
-                    n0 * state.sb.max(0.0),
-                    k_perm,
-                    grad[c],
-                    &closure_params,
-                )
-                .map_err(|e| Error::numerical("flux closure", format!("column cell {c}: {e}")))?;
-                lam_t += state.kr / visc.mu;
-            }
-            Ok(lam_t * darcy[c].abs())
+            let (lam, _) = mobilities(c, x_ref[2 * up + 1], grad[c])?;
+            Ok((lam[0] + lam[1]) * darcy[c].abs())
         };
         // Flow from station 0 to n on every cell (the injection case): the stations' order.
         let order = if edges.len() == n && edges.iter().enumerate().all(|(c, e)| e.0 == c) {
