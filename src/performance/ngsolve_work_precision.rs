@@ -34,9 +34,7 @@ use crate::problem::{
 };
 use crate::solver::csc_matrix::CscMatrix;
 use crate::solver::newton::{LinearSolverChoice, Newton, NewtonParams, NonlinearSystem};
-use crate::solver::pcg::{
-    build_preconditioner, PcgInfo, PcgParams, PreconditionerKind, ReducedSpd,
-};
+use crate::solver::pcg::{PcgInfo, PcgParams, PreconditionerKind, ReducedSpd};
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -262,7 +260,7 @@ pub fn block_triangular_pcg(
         let t0 = Instant::now();
         let red = ReducedSpd::new(j, Some(sel))?;
         let vg = red.vertex_groups(block);
-        let pre = build_preconditioner(&red.matrix, kind, Some(&vg))?;
+        let pre = red.preconditioner(kind, Some(&vg))?;
         let setup_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let pcg = red.solve(&rhs, dx, pre.as_ref(), params)?;

@@ -123,6 +123,25 @@ impl Jacobi {
             .collect::<Result<Vec<_>>>()?;
         Ok(Jacobi { inv_diag })
     }
+
+    /// From the diagonal `d` itself, with the same checks.
+    pub fn from_diagonal(d: &[f64]) -> Result<Self> {
+        let inv_diag = d
+            .iter()
+            .enumerate()
+            .map(|(j, &d)| {
+                if d > 0.0 && d.is_finite() {
+                    Ok(1.0 / d)
+                } else {
+                    Err(Error::numerical(
+                        "Jacobi preconditioner",
+                        format!("diagonal entry {j} is {d:?}, expected a positive finite value"),
+                    ))
+                }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Jacobi { inv_diag })
+    }
 }
 
 impl Preconditioner for Jacobi {
@@ -480,6 +499,7 @@ pub fn symmetric_mul_vec(a: &CscMatrix, x: &[f64], y: &mut [f64]) {
 /// diagonal. The product y = K x reads each off-diagonal pair once, half the bytes of the full
 /// storage, which bound the product: column j gathers Σ_{i<j} K_ij x_i into y_j and scatters
 /// K_ij x_j into y_i.
+#[derive(Debug)]
 struct UpperTriangle {
     col_ptr: Vec<usize>,
     rows: Vec<u32>,
@@ -520,6 +540,55 @@ impl UpperTriangle {
         })
     }
 
+    /// The symmetric matrix in full storage, rows sorted in each column: column j holds the
+    /// upper entries of column j, the diagonal, then the transposes of the upper entries
+    /// in row j of the later columns.
+    fn to_full(&self) -> CscMatrix {
+        let n = self.diag.len();
+        let mut lower_count = vec![0usize; n];
+        for &i in &self.rows {
+            lower_count[i as usize] += 1;
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        col_ptr.push(0);
+        for j in 0..n {
+            let upper = self.col_ptr[j + 1] - self.col_ptr[j];
+            col_ptr.push(col_ptr[j] + upper + 1 + lower_count[j]);
+        }
+        let nnz = col_ptr[n];
+        let mut row_idx = vec![0usize; nnz];
+        let mut values = vec![0.0; nnz];
+        // Upper entries and the diagonal first, then the lower entries fill each column's
+        // tail, column by column (their rows, the upper entries' columns, increase).
+        let mut next = vec![0usize; n];
+        for j in 0..n {
+            let (s, e) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            let mut w = col_ptr[j];
+            for (&i, &v) in self.rows[s..e].iter().zip(&self.values[s..e]) {
+                row_idx[w] = i as usize;
+                values[w] = v;
+                w += 1;
+            }
+            row_idx[w] = j;
+            values[w] = self.diag[j];
+            next[j] = w + 1;
+        }
+        for j in 0..n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.rows[p] as usize;
+                row_idx[next[i]] = j;
+                values[next[i]] = self.values[p];
+                next[i] += 1;
+            }
+        }
+        CscMatrix {
+            n,
+            col_ptr,
+            row_idx,
+            values,
+        }
+    }
+
     fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         for (yj, (d, xj)) in y.iter_mut().zip(self.diag.iter().zip(x)) {
             *yj = d * xj;
@@ -557,6 +626,23 @@ pub fn pcg(
             format!("{n} (the matrix size)"),
         ));
     }
+    let upper = UpperTriangle::new(a);
+    let matvec = |v: &[f64], out: &mut [f64]| match &upper {
+        Some(u) => u.mul_vec(v, out),
+        None => symmetric_mul_vec(a, v, out),
+    };
+    pcg_with(n, matvec, b, x, pre, params)
+}
+
+/// [`pcg`] with the product y = K x given (`n` unknowns).
+fn pcg_with(
+    n: usize,
+    matvec: impl Fn(&[f64], &mut [f64]),
+    b: &[f64],
+    x: &mut [f64],
+    pre: &dyn Preconditioner,
+    params: &PcgParams,
+) -> Result<PcgInfo> {
     if !(params.rel_tol > 0.0 && params.rel_tol < 1.0) {
         return Err(Error::invalid(
             "PCG rel_tol",
@@ -572,11 +658,6 @@ pub fn pcg(
         x.iter_mut().for_each(|v| *v = 0.0);
         return Ok(PcgInfo::default());
     }
-    let upper = UpperTriangle::new(a);
-    let matvec = |v: &[f64], out: &mut [f64]| match &upper {
-        Some(u) => u.mul_vec(v, out),
-        None => symmetric_mul_vec(a, v, out),
-    };
     let mut r = vec![0.0; n];
     matvec(x, &mut r);
     for (ri, bi) in r.iter_mut().zip(b) {
@@ -656,76 +737,41 @@ pub fn unscaled(a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> CscMatri
     k
 }
 
-/// Check K = Kᵀ to 1e-10 · `max_abs` in O(nnz) (sorted rows per column): every lower entry
-/// (i, j), i > j, is looked up in column i with a cursor that only moves forward (the rows j
-/// asked for in column i increase with j); upper entries never matched must be zero.
-fn check_symmetric(k: &CscMatrix, max_abs: f64, names: &[usize]) -> Result<()> {
-    let tol = 1e-10 * max_abs;
-    let mut cursor: Vec<usize> = k.col_ptr[..k.n].to_vec();
-    let mut matched = vec![false; k.nnz()];
-    let asym = |i: usize, j: usize, a: f64, b: f64| {
-        Error::numerical(
-            "ReducedSpd",
-            format!(
-                "matrix not symmetric: K[{},{}] = {a:e} but K[{},{}] = {b:e}",
-                names[i], names[j], names[j], names[i]
-            ),
-        )
-    };
-    for j in 0..k.n {
-        for p in k.col_ptr[j]..k.col_ptr[j + 1] {
-            let i = k.row_idx[p];
-            if i <= j {
-                continue;
-            }
-            let end = k.col_ptr[i + 1];
-            while cursor[i] < end && k.row_idx[cursor[i]] < j {
-                cursor[i] += 1;
-            }
-            let vt = if cursor[i] < end && k.row_idx[cursor[i]] == j {
-                matched[cursor[i]] = true;
-                k.values[cursor[i]]
-            } else {
-                0.0
-            };
-            if (k.values[p] - vt).abs() > tol {
-                return Err(asym(i, j, k.values[p], vt));
-            }
-        }
-    }
-    for j in 0..k.n {
-        for p in k.col_ptr[j]..k.col_ptr[j + 1] {
-            let i = k.row_idx[p];
-            if i < j && !matched[p] && k.values[p].abs() > tol {
-                return Err(asym(i, j, k.values[p], 0.0));
-            }
-        }
-    }
-    Ok(())
-}
-
 /// The free part of a selected group of unknowns of an assembled matrix, with its Dirichlet
 /// rows eliminated: for the selected unknowns S of A (length n), a row i ∈ S with no non-zero
 /// entry off the diagonal within S is *fixed* (z_i = t_i / A_ii exactly); the rest F ⊂ S forms
 /// the SPD matrix K = A_FF, and A_{F,fixed} z_fixed moves to the right-hand side.
-#[derive(Debug, Clone)]
+///
+/// K is kept as its strict upper triangle and diagonal, taken straight from A (the product
+/// of CG reads only those); the full storage the SSOR and IC(0) preconditioners read is built
+/// from them on first use ([`ReducedSpd::matrix`]). A copy of A_FF in full storage, its
+/// symmetry check and then its upper triangle took 0.095 + 0.020 s at the 64³ Darcy system
+/// (275 k unknowns, mostly the first touch of the copy's 118 MB), against CG iterations of
+/// 0.19 s.
+#[derive(Debug)]
 pub struct ReducedSpd {
     /// Size of the full system.
     pub n: usize,
     /// Global index of each free unknown (increasing).
     pub free: Vec<usize>,
-    /// K = A_FF, symmetric, full storage, in the order of `free`.
-    pub matrix: CscMatrix,
+    /// K = A_FF: strict upper triangle and diagonal, in the order of `free`.
+    upper: UpperTriangle,
+    /// K in full storage, built from `upper` when first asked for.
+    full: std::sync::OnceLock<CscMatrix>,
     /// Fixed unknowns: (global index, A_ii).
     fixed: Vec<(usize, f64)>,
     /// Entries of free rows in fixed columns: (local free row, global fixed column, A_if).
     coupling: Vec<(usize, usize, f64)>,
 }
 
+/// The worst asymmetric pair found: (|difference|, row, column, K_rc, K_cr) in global indices.
+type Asymmetry = (f64, usize, usize, f64, f64);
+
 impl ReducedSpd {
-    /// Reduce `a` to the unknowns with `select[i]` (all when None). An error when a fixed row
-    /// has a non-positive diagonal, or K is not symmetric to 1e-10 relative to max |A_FF| (a
-    /// transposed entry missing from the pattern counts as 0).
+    /// Reduce `a` (rows sorted within each column) to the unknowns with `select[i]` (all
+    /// when None). An error when a fixed row has a zero or non-finite diagonal, or K is not
+    /// symmetric to 1e-10 relative to max |A_FF| (a transposed entry missing from the pattern
+    /// counts as 0; the error names the pair that differs most).
     pub fn new(a: &CscMatrix, select: Option<&[bool]>) -> Result<Self> {
         let n = a.n;
         if let Some(s) = select {
@@ -776,27 +822,92 @@ impl ReducedSpd {
                 fixed.push((i, diag[i]));
             }
         }
-        let mut col_ptr = Vec::with_capacity(free.len() + 1);
+        let m = free.len();
+        if m > u32::MAX as usize {
+            return Err(Error::invalid(
+                "ReducedSpd size",
+                m,
+                "at most 2^32 − 1 free unknowns (32-bit row indices)",
+            ));
+        }
+        // The strict upper triangle and diagonal of K from the free columns of A. Each entry
+        // below the diagonal is compared with its transpose, found in A's column of its row
+        // by a cursor that only moves forward (the rows asked for in a column increase with
+        // the column visited); `matched` counts, per column, the entries above the diagonal
+        // whose transpose was found, so that those without one are looked for only in
+        // columns where some are missing.
+        let bound: usize = free
+            .iter()
+            .map(|&j| a.col_ptr[j + 1] - a.col_ptr[j])
+            .sum::<usize>()
+            .div_ceil(2);
+        let mut col_ptr = Vec::with_capacity(m + 1);
         col_ptr.push(0);
-        // Room for every entry of the free columns (an upper bound): no regrowth copies, which
-        // cost 0.03-0.05 s of the 0.2 s reduction at 89 k free unknowns.
-        let bound: usize = free.iter().map(|&j| a.col_ptr[j + 1] - a.col_ptr[j]).sum();
-        let mut row_idx = Vec::with_capacity(bound);
+        let mut rows = Vec::with_capacity(bound);
         let mut values = Vec::with_capacity(bound);
-        let mut coupling = Vec::new();
+        let mut kdiag = vec![0.0; m];
+        let mut cursor: Vec<usize> = a.col_ptr[..n].to_vec();
+        let mut matched = vec![0usize; m];
         let mut max_abs = 0.0f64;
-        for &j in &free {
-            for k in a.col_ptr[j]..a.col_ptr[j + 1] {
-                let i = a.row_idx[k];
-                if local[i] != usize::MAX {
-                    row_idx.push(local[i]);
-                    values.push(a.values[k]);
-                    max_abs = max_abs.max(a.values[k].abs());
+        let mut worst: Asymmetry = (0.0, 0, 0, 0.0, 0.0);
+        for (lj, &j) in free.iter().enumerate() {
+            let (s, e) = (a.col_ptr[j], a.col_ptr[j + 1]);
+            for (&i, &v) in a.row_idx[s..e].iter().zip(&a.values[s..e]) {
+                let li = local[i];
+                if li == usize::MAX {
+                    continue;
+                }
+                max_abs = max_abs.max(v.abs());
+                if li < lj {
+                    rows.push(li as u32);
+                    values.push(v);
+                } else if li == lj {
+                    kdiag[lj] += v;
+                } else {
+                    let end = a.col_ptr[i + 1];
+                    let mut c = cursor[i];
+                    while c < end && a.row_idx[c] < j {
+                        c += 1;
+                    }
+                    cursor[i] = c;
+                    let vt = if c < end && a.row_idx[c] == j {
+                        matched[li] += 1;
+                        a.values[c]
+                    } else {
+                        0.0
+                    };
+                    if (v - vt).abs() > worst.0 {
+                        worst = ((v - vt).abs(), i, j, v, vt);
+                    }
                 }
             }
-            col_ptr.push(row_idx.len());
+            col_ptr.push(rows.len());
+        }
+        // Entries above the diagonal without a transpose in the pattern.
+        for lj in 0..m {
+            let (s, e) = (col_ptr[lj], col_ptr[lj + 1]);
+            if matched[lj] == e - s {
+                continue;
+            }
+            let j = free[lj];
+            for (&li, &v) in rows[s..e].iter().zip(&values[s..e]) {
+                let i = free[li as usize];
+                let column = &a.row_idx[a.col_ptr[i]..a.col_ptr[i + 1]];
+                if column.binary_search(&j).is_err() && v.abs() > worst.0 {
+                    worst = (v.abs(), i, j, v, 0.0);
+                }
+            }
+        }
+        let tol = 1e-10 * max_abs;
+        if worst.0 > tol {
+            let (_, i, j, v, vt) = worst;
+            return Err(Error::numerical(
+                "ReducedSpd",
+                format!("matrix not symmetric: K[{i},{j}] = {v:e} but K[{j},{i}] = {vt:e}"),
+            ));
         }
         // Free rows in fixed columns.
+        let mut coupling = Vec::new();
         for &(f, _) in &fixed {
             for k in a.col_ptr[f]..a.col_ptr[f + 1] {
                 let i = a.row_idx[k];
@@ -805,17 +916,16 @@ impl ReducedSpd {
                 }
             }
         }
-        let matrix = CscMatrix {
-            n: free.len(),
-            col_ptr,
-            row_idx,
-            values,
-        };
-        check_symmetric(&matrix, max_abs, &free)?;
         Ok(ReducedSpd {
             n,
             free,
-            matrix,
+            upper: UpperTriangle {
+                col_ptr,
+                rows,
+                values,
+                diag: kdiag,
+            },
+            full: std::sync::OnceLock::new(),
             fixed,
             coupling,
         })
@@ -824,6 +934,30 @@ impl ReducedSpd {
     /// Number of fixed (eliminated) unknowns.
     pub fn fixed_count(&self) -> usize {
         self.fixed.len()
+    }
+
+    /// The diagonal of K.
+    pub fn diagonal(&self) -> &[f64] {
+        &self.upper.diag
+    }
+
+    /// K = A_FF in full storage (symmetric, rows sorted), built from the upper triangle on
+    /// first use.
+    pub fn matrix(&self) -> &CscMatrix {
+        self.full.get_or_init(|| self.upper.to_full())
+    }
+
+    /// The preconditioner `kind` of K ([`build_preconditioner`]); Jacobi from the diagonal
+    /// alone, without the full storage.
+    pub fn preconditioner(
+        &self,
+        kind: PreconditionerKind,
+        groups: Option<&[usize]>,
+    ) -> Result<Box<dyn Preconditioner>> {
+        match kind {
+            PreconditionerKind::Jacobi => Ok(Box::new(Jacobi::from_diagonal(self.diagonal())?)),
+            _ => build_preconditioner(self.matrix(), kind, groups),
+        }
     }
 
     /// Group id of each free unknown: its global index divided by `block_size` (the vertex,
@@ -858,7 +992,15 @@ impl ReducedSpd {
             b[i] -= v * y[f];
         }
         let mut x: Vec<f64> = self.free.iter().map(|&i| y[i]).collect();
-        let info = pcg(&self.matrix, &b, &mut x, pre, params)?;
+        let m = self.free.len();
+        let info = pcg_with(
+            m,
+            |v, out| self.upper.mul_vec(v, out),
+            &b,
+            &mut x,
+            pre,
+            params,
+        )?;
         for (&g, v) in self.free.iter().zip(&x) {
             y[g] = *v;
         }
@@ -1152,7 +1294,7 @@ mod tests {
         assert_eq!(red.fixed_count(), 1);
         let tk: Vec<f64> = t.iter().zip(&r).map(|(v, ri)| v / ri).collect();
         let mut z = vec![0.0; n];
-        let pre = Jacobi::new(&red.matrix).unwrap();
+        let pre = Jacobi::new(red.matrix()).unwrap();
         let params = PcgParams {
             rel_tol: 1e-12,
             max_iterations: 100,
@@ -1185,38 +1327,51 @@ mod tests {
         }
     }
 
-    /// The symmetry check passes symmetric matrices (also with entries below its tolerance
-    /// that lack a transpose) and names the first pair that differs: a value, an entry above
-    /// the diagonal without its transpose, and one below.
+    /// The reduction's symmetry check passes symmetric matrices (also with entries below its
+    /// tolerance that lack a transpose) and names the pair that differs: a value, an entry
+    /// above the diagonal without its transpose, and one below. Its full storage built from
+    /// the upper triangle is the matrix itself.
     #[test]
     fn symmetry_check_names_the_asymmetric_pair() {
-        let names = [10, 11, 12];
         let diag = [(0, 0, 4.0), (1, 1, 4.0), (2, 2, 4.0)];
-        let with = |extra: &[(usize, usize, f64)]| {
+        let matrix = |extra: &[(usize, usize, f64)]| {
             let mut e = diag.to_vec();
             e.extend_from_slice(extra);
-            check_symmetric(&csc3(&e), 4.0, &names)
+            csc3(&e)
         };
-        assert!(with(&[(0, 1, -1.0), (1, 0, -1.0), (0, 2, 0.5), (2, 0, 0.5)]).is_ok());
+        let with = |extra: &[(usize, usize, f64)]| ReducedSpd::new(&matrix(extra), None);
+        // A chain 0 – 1 – 2 (every row has an off-diagonal entry, so none is fixed).
+        let chain = [(0, 1, -1.0), (1, 0, -1.0), (1, 2, -1.0), (2, 1, -1.0)];
+        let and = |extra: &[(usize, usize, f64)]| {
+            let mut e = chain.to_vec();
+            e.extend_from_slice(extra);
+            e
+        };
+        let symmetric = and(&[(0, 2, 0.5), (2, 0, 0.5)]);
+        let red = with(&symmetric).unwrap();
+        assert_eq!(red.fixed_count(), 0);
+        let a = matrix(&symmetric);
+        let full = red.matrix();
+        assert_eq!(
+            (&full.col_ptr, &full.row_idx, &full.values),
+            (&a.col_ptr, &a.row_idx, &a.values)
+        );
+        assert_eq!(red.diagonal(), &[4.0, 4.0, 4.0]);
         // 1e-12 < tol = 1e-10 · 4: negligible, with or without a transpose.
-        assert!(with(&[(0, 2, 1e-12)]).is_ok());
-        assert!(with(&[(2, 0, 1e-12)]).is_ok());
-        let message = |r: Result<()>| r.unwrap_err().to_string();
-        let value = message(with(&[(0, 1, -1.0), (1, 0, -2.0)]));
-        assert!(
-            value.contains("K[11,10] = -2e0 but K[10,11] = -1e0"),
-            "{value}"
-        );
-        let above = message(with(&[(0, 2, 0.5)]));
-        assert!(
-            above.contains("K[10,12] = 5e-1 but K[12,10] = 0e0"),
-            "{above}"
-        );
-        let below = message(with(&[(2, 1, 0.5)]));
-        assert!(
-            below.contains("K[12,11] = 5e-1 but K[11,12] = 0e0"),
-            "{below}"
-        );
+        assert!(with(&and(&[(0, 2, 1e-12)])).is_ok());
+        assert!(with(&and(&[(2, 0, 1e-12)])).is_ok());
+        let message = |r: Result<ReducedSpd>| r.unwrap_err().to_string();
+        let value = message(with(&[
+            (0, 1, -1.0),
+            (1, 0, -2.0),
+            (1, 2, -1.0),
+            (2, 1, -1.0),
+        ]));
+        assert!(value.contains("K[1,0] = -2e0 but K[0,1] = -1e0"), "{value}");
+        let above = message(with(&and(&[(0, 2, 0.5)])));
+        assert!(above.contains("K[0,2] = 5e-1 but K[2,0] = 0e0"), "{above}");
+        let below = message(with(&and(&[(2, 0, 0.5)])));
+        assert!(below.contains("K[2,0] = 5e-1 but K[0,2] = 0e0"), "{below}");
     }
 
     /// Dirichlet rows as the assembly leaves them (row reduced to its diagonal 7.0, column
@@ -1251,7 +1406,7 @@ mod tests {
         let red = ReducedSpd::new(&a, Some(&select)).unwrap();
         assert_eq!(red.fixed_count(), 36);
         assert_eq!(red.free.len(), 216 - 36);
-        let pre = BlockJacobi::with_groups(&red.matrix, &red.vertex_groups(2)).unwrap();
+        let pre = BlockJacobi::with_groups(red.matrix(), &red.vertex_groups(2)).unwrap();
         let mut y = vec![0.0; a.n];
         let params = PcgParams {
             rel_tol: 1e-12,
