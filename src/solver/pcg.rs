@@ -19,9 +19,10 @@
 //! to the right-hand side — and keeps the free part (optionally only a selected group of
 //! unknowns, e.g. the displacements of a coupled system), which CG then sees as SPD.
 //!
-//! Matrices are stored in full (both triangles) CSC form; for a symmetric matrix column j
-//! equals row j, so K x is computed as a gather over columns (`y_j = Σ_k K_kj x_k`), which
-//! writes each y_j once. Everything runs on one thread.
+//! [`pcg`] takes a matrix in full (both triangles) CSC form and computes K x from its strict
+//! upper triangle and diagonal (`UpperTriangle`: each off-diagonal pair read once);
+//! [`ReducedSpd`] builds that triangle straight from the assembled matrix and keeps the full
+//! form only for the preconditioners that read it. Everything runs on one thread.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the sparse formulas
 
@@ -499,7 +500,7 @@ pub fn symmetric_mul_vec(a: &CscMatrix, x: &[f64], y: &mut [f64]) {
 /// diagonal. The product y = K x reads each off-diagonal pair once, half the bytes of the full
 /// storage, which bound the product: column j gathers Σ_{i<j} K_ij x_i into y_j and scatters
 /// K_ij x_j into y_i.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct UpperTriangle {
     col_ptr: Vec<usize>,
     rows: Vec<u32>,
@@ -626,12 +627,26 @@ pub fn pcg(
             format!("{n} (the matrix size)"),
         ));
     }
+    check_rel_tol(params)?;
     let upper = UpperTriangle::new(a);
     let matvec = |v: &[f64], out: &mut [f64]| match &upper {
         Some(u) => u.mul_vec(v, out),
         None => symmetric_mul_vec(a, v, out),
     };
     pcg_with(n, matvec, b, x, pre, params)
+}
+
+/// The relative tolerance of `params` in (0, 1), else an error naming it.
+fn check_rel_tol(params: &PcgParams) -> Result<()> {
+    if params.rel_tol > 0.0 && params.rel_tol < 1.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "PCG rel_tol",
+            params.rel_tol,
+            "a value in (0, 1)",
+        ))
+    }
 }
 
 /// [`pcg`] with the product y = K x given (`n` unknowns).
@@ -643,13 +658,8 @@ fn pcg_with(
     pre: &dyn Preconditioner,
     params: &PcgParams,
 ) -> Result<PcgInfo> {
-    if !(params.rel_tol > 0.0 && params.rel_tol < 1.0) {
-        return Err(Error::invalid(
-            "PCG rel_tol",
-            params.rel_tol,
-            "a value in (0, 1)",
-        ));
-    }
+    debug_assert!(b.len() == n && x.len() == n, "vectors of the system's size");
+    check_rel_tol(params)?;
     let b_norm = dot(b, b).sqrt();
     if !b_norm.is_finite() {
         return Err(Error::numerical("PCG", "right-hand side is not finite"));
@@ -748,7 +758,7 @@ pub fn unscaled(a: &CscMatrix, row_scale: &[f64], col_scale: &[f64]) -> CscMatri
 /// symmetry check and then its upper triangle took 0.095 + 0.020 s at the 64³ Darcy system
 /// (275 k unknowns, mostly the first touch of the copy's 118 MB), against CG iterations of
 /// 0.19 s.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct ReducedSpd {
     /// Size of the full system.
     pub n: usize,
@@ -768,8 +778,9 @@ pub struct ReducedSpd {
 type Asymmetry = (f64, usize, usize, f64, f64);
 
 impl ReducedSpd {
-    /// Reduce `a` (rows sorted within each column) to the unknowns with `select[i]` (all
-    /// when None). An error when a fixed row has a zero or non-finite diagonal, or K is not
+    /// Reduce `a` to the unknowns with `select[i]` (all when None). An error when a free
+    /// column's rows are not strictly increasing (unsorted or repeated) or it stores no
+    /// diagonal entry, when a fixed row has a zero or non-finite diagonal, or when K is not
     /// symmetric to 1e-10 relative to max |A_FF| (a transposed entry missing from the pattern
     /// counts as 0; the error names the pair that differs most).
     pub fn new(a: &CscMatrix, select: Option<&[bool]>) -> Result<Self> {
@@ -852,7 +863,20 @@ impl ReducedSpd {
         let mut worst: Asymmetry = (0.0, 0, 0, 0.0, 0.0);
         for (lj, &j) in free.iter().enumerate() {
             let (s, e) = (a.col_ptr[j], a.col_ptr[j + 1]);
-            for (&i, &v) in a.row_idx[s..e].iter().zip(&a.values[s..e]) {
+            let column = &a.row_idx[s..e];
+            if column.windows(2).any(|w| w[0] >= w[1]) {
+                return Err(Error::numerical(
+                    "ReducedSpd",
+                    format!("column {j}'s rows are not strictly increasing (unsorted or repeated)"),
+                ));
+            }
+            if column.binary_search(&j).is_err() {
+                return Err(Error::numerical(
+                    "ReducedSpd",
+                    format!("free column {j} stores no diagonal entry"),
+                ));
+            }
+            for (&i, &v) in column.iter().zip(&a.values[s..e]) {
                 let li = local[i];
                 if li == usize::MAX {
                     continue;
@@ -862,20 +886,21 @@ impl ReducedSpd {
                     rows.push(li as u32);
                     values.push(v);
                 } else if li == lj {
-                    kdiag[lj] += v;
+                    kdiag[lj] = v;
                 } else {
                     let end = a.col_ptr[i + 1];
                     let mut c = cursor[i];
                     while c < end && a.row_idx[c] < j {
                         c += 1;
                     }
-                    cursor[i] = c;
                     let vt = if c < end && a.row_idx[c] == j {
                         matched[li] += 1;
-                        a.values[c]
+                        c += 1;
+                        a.values[c - 1]
                     } else {
                         0.0
                     };
+                    cursor[i] = c;
                     if (v - vt).abs() > worst.0 {
                         worst = ((v - vt).abs(), i, j, v, vt);
                     }
@@ -1372,6 +1397,23 @@ mod tests {
         assert!(above.contains("K[0,2] = 5e-1 but K[2,0] = 0e0"), "{above}");
         let below = message(with(&and(&[(2, 0, 0.5)])));
         assert!(below.contains("K[2,0] = 5e-1 but K[0,2] = 0e0"), "{below}");
+
+        // A repeated row (the assembly never stores one): refused, not summed.
+        let mut repeated = matrix(&and(&[(0, 2, 0.5), (2, 0, 0.5)]));
+        repeated.row_idx[1] = 0; // column 0 rows [0, 1, 2] -> [0, 0, 2]
+        let e = message(ReducedSpd::new(&repeated, None));
+        assert!(e.contains("not strictly increasing"), "{e}");
+        // A free column without a stored diagonal: refused (K cannot be SPD).
+        let no_diag = csc3(&[
+            (0, 0, 4.0),
+            (1, 1, 4.0),
+            (0, 1, -1.0),
+            (1, 0, -1.0),
+            (1, 2, -1.0),
+            (2, 1, -1.0),
+        ]);
+        let e = message(ReducedSpd::new(&no_diag, None));
+        assert!(e.contains("free column 2 stores no diagonal entry"), "{e}");
     }
 
     /// Dirichlet rows as the assembly leaves them (row reduced to its diagonal 7.0, column
@@ -1406,24 +1448,47 @@ mod tests {
         let red = ReducedSpd::new(&a, Some(&select)).unwrap();
         assert_eq!(red.fixed_count(), 36);
         assert_eq!(red.free.len(), 216 - 36);
-        let pre = BlockJacobi::with_groups(red.matrix(), &red.vertex_groups(2)).unwrap();
-        let mut y = vec![0.0; a.n];
+        // The full storage built from the upper triangle is A_FF, entry by entry.
+        let k = red.matrix();
+        assert_eq!(k.n, red.free.len());
+        for (lj, &j) in red.free.iter().enumerate() {
+            let expected: Vec<(usize, f64)> = (a.col_ptr[j]..a.col_ptr[j + 1])
+                .filter_map(|p| {
+                    let li = red.free.binary_search(&a.row_idx[p]).ok()?;
+                    Some((li, a.values[p]))
+                })
+                .collect();
+            let got: Vec<(usize, f64)> = (k.col_ptr[lj]..k.col_ptr[lj + 1])
+                .map(|p| (k.row_idx[p], k.values[p]))
+                .collect();
+            assert_eq!(got, expected, "column {j}");
+        }
         let params = PcgParams {
             rel_tol: 1e-12,
             max_iterations: 500,
         };
-        red.solve(&t, &mut y, &pre, &params).unwrap();
-        for i in (0..a.n).filter(|i| i % 2 == 0) {
-            // cond of the 6³ Dirichlet Laplacian ≤ 12/(2 − 2cos(π/7)) ≈ 31.
-            assert!(
-                (y[i] - ys[i]).abs() < 31.0 * 1e-12 * 20.0,
-                "{i}: {} vs {}",
-                y[i],
-                ys[i]
-            );
-        }
-        for i in (0..a.n).filter(|i| i % 2 == 1) {
-            assert_eq!(y[i], 0.0, "unselected unknowns untouched");
+        let groups = red.vertex_groups(2);
+        for kind in [
+            PreconditionerKind::Jacobi,
+            PreconditionerKind::BlockJacobi { block_size: 2 },
+            PreconditionerKind::Ssor { omega: 1.0 },
+            PreconditionerKind::Ic0,
+        ] {
+            let pre = red.preconditioner(kind, Some(&groups)).unwrap();
+            let mut y = vec![0.0; a.n];
+            red.solve(&t, &mut y, pre.as_ref(), &params).unwrap();
+            for i in (0..a.n).filter(|i| i % 2 == 0) {
+                // cond of the 6³ Dirichlet Laplacian ≤ 12/(2 − 2cos(π/7)) ≈ 31.
+                assert!(
+                    (y[i] - ys[i]).abs() < 31.0 * 1e-12 * 20.0,
+                    "{kind:?}, {i}: {} vs {}",
+                    y[i],
+                    ys[i]
+                );
+            }
+            for i in (0..a.n).filter(|i| i % 2 == 1) {
+                assert_eq!(y[i], 0.0, "unselected unknowns untouched");
+            }
         }
         // Perturbing one free off-diagonal entry breaks the symmetry of K: reported.
         let p = a.position(72, 74).unwrap(); // grid points 36, 37: free
