@@ -257,10 +257,10 @@ impl<'a> ColumnSystem<'a> {
 
     /// Newton's first guess of the step's saturations by a transport sweep (see
     /// [`super::transport_sweep`]): the cement balance of each station without a condition
-    /// on its pressure or saturation solved for its saturation in the order of the flow, with the total volume flux and |∇p| of every cell held at
-    /// their values at the start of the step ([`SteppedSystem::set_step`]'s `x_old`). The
-    /// pressures and the constrained unknowns of `x` are left alone. Nothing to do for a
-    /// steady step (no storage).
+    /// on its pressure or saturation solved for its saturation in the order of the flow, with
+    /// the total volume flux and |∇p| of every cell held at their values at the start of the
+    /// step ([`SteppedSystem::set_step`]'s `x_old`). The pressures and the constrained
+    /// unknowns of `x` are left alone. Nothing to do for a steady step (no storage).
     ///
     /// On an injection-driven column (a rate at the inlet, the pressure fixed at the outlet
     /// only) the total flux of every cell is the injection rate at any state that satisfies

@@ -12,12 +12,12 @@ use std::path::PathBuf;
 /// numbers 0.125–4 (FiPy too at the one that reaches the error, L1 ≤ 1.4e-3) and at
 /// 100–1600 cells at one time step (cost against N), each with and without the transport
 /// sweep's first guess; Q1 elasticity and Darcy against NGSolve (vertebrox's PCG against
-/// Jacobi-CG and sparse Cholesky, at equal error); the two-phase manufactured case's run time against error; cylinder scaling (at
-/// every level: assembly on 1 and 2 threads, peak RSS, assembly bytes per second against the
-/// measured memory bandwidth; the first Newton step's time per iteration up to 400 000
-/// unknowns; the monolithic LU's factorization and solve up to 50 000; a labelled
-/// extrapolation of where direct LU reaches 24 GiB); and each physics option of the default
-/// scenario (per assembly and per shortened run).
+/// Jacobi-CG and sparse Cholesky, at equal error); the two-phase manufactured case's run
+/// time against error; cylinder scaling (at every level: assembly on 1 and 2 threads, peak
+/// RSS, assembly bytes per second against the measured memory bandwidth; the first Newton
+/// step's time per iteration up to 400 000 unknowns; the monolithic LU's factorization and
+/// solve up to 50 000; a labelled extrapolation of where direct LU reaches 24 GiB); and each
+/// physics option of the default scenario (per assembly and per shortened run).
 ///
 /// Writes DIR/performance.json, DIR/scaling.csv, DIR/variants.csv,
 /// DIR/ngsolve-work-precision.csv, DIR/work-precision-points.csv, DIR/work-precision.png

@@ -301,11 +301,7 @@ fn cfl_table(s: &mut String, points: &[super::work_precision::CflPoint]) {
     }
     use super::work_precision::{ISSUE_CPP_SECONDS, ISSUE_GOAL_SECONDS, ISSUE_L1_M};
     // The largest Courant number of the table that reaches the issue's error.
-    let at_goal = points
-        .iter()
-        .filter(|p| p.l1_error_m <= ISSUE_L1_M)
-        .max_by(|a, b| a.cfl.total_cmp(&b.cfl));
-    let _ = match at_goal {
+    let _ = match super::work_precision::at_issue_error(points) {
         Some(p) => writeln!(
             s,
             "\nAt the performance issue's error (L1 ≤ {ISSUE_L1_M:.1e}): CFL {} in {:.2} s, \

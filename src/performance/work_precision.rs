@@ -203,18 +203,27 @@ pub struct FipyAtCfl {
     pub reaches_issue_error: bool,
 }
 
-/// The point of the time-step table FiPy is run at: the largest Courant number that reaches
-/// the issue's error ([`ISSUE_L1_M`]), else the most accurate point.
-pub fn fipy_target(points: &[CflPoint]) -> Option<&CflPoint> {
+/// The note that replaces FiPy's results where the reference environment is missing.
+const NO_REFERENCE_NOTE: &str = "FiPy not run: no reference environment at \
+     target/python-reference (created by `cargo test --test crosscheck_fipy`)";
+
+/// The time-step table's point of the issue's error: the largest Courant number with L1 ≤
+/// [`ISSUE_L1_M`] (none if no point reaches it).
+pub fn at_issue_error(points: &[CflPoint]) -> Option<&CflPoint> {
     points
         .iter()
         .filter(|p| p.l1_error_m <= ISSUE_L1_M)
         .max_by(|a, b| a.cfl.total_cmp(&b.cfl))
-        .or_else(|| {
-            points
-                .iter()
-                .min_by(|a, b| a.l1_error_m.total_cmp(&b.l1_error_m))
-        })
+}
+
+/// The point of the time-step table FiPy is run at: [`at_issue_error`], else the most
+/// accurate point.
+pub fn fipy_target(points: &[CflPoint]) -> Option<&CflPoint> {
+    at_issue_error(points).or_else(|| {
+        points
+            .iter()
+            .min_by(|a, b| a.l1_error_m.total_cmp(&b.l1_error_m))
+    })
 }
 
 /// Run FiPy at `point` (files in `work_dir`): the comparison, or why there is none (no
@@ -225,11 +234,7 @@ pub fn measure_fipy_at(
 ) -> Result<std::result::Result<FipyAtCfl, String>> {
     let bl = bl_case::exact()?;
     let Some(py) = reference_python() else {
-        return Ok(Err(
-            "FiPy not run: no reference environment at \
-             target/python-reference (created by `cargo test --test crosscheck_fipy`)"
-                .into(),
-        ));
+        return Ok(Err(NO_REFERENCE_NOTE.into()));
     };
     let v = match run_fipy(&py, &[point.cells], Some(point.cfl), work_dir) {
         Ok(v) => v,
@@ -297,13 +302,7 @@ pub fn measure(levels: &[usize], work_dir: &Path) -> Result<WorkPrecision> {
     }
     let mut fipy_note = None;
     match reference_python() {
-        None => {
-            fipy_note = Some(
-                "FiPy not run: no reference environment at target/python-reference \
-                 (created by `cargo test --test crosscheck_fipy`)"
-                    .into(),
-            )
-        }
+        None => fipy_note = Some(NO_REFERENCE_NOTE.into()),
         Some(py) => match run_fipy(&py, levels, None, work_dir) {
             Err(e) => fipy_note = Some(format!("FiPy failed: {e}")),
             Ok(v) => {
