@@ -9,7 +9,7 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
-use vertebrox::performance::scaling::benchmark_state;
+use vertebrox::assembly::sample_state::benchmark_state;
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::simulation::{self, Progress, RunOptions};
 use vertebrox::solver::newton::{Newton, NewtonParams, NonlinearSystem};

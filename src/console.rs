@@ -23,6 +23,7 @@ pub fn write_log(args: std::fmt::Arguments<'_>) {
 }
 
 /// `println!` that survives a closed stdout.
+#[macro_export]
 macro_rules! outln {
     () => {
         $crate::console::write_out(format_args!("\n"))
@@ -33,6 +34,7 @@ macro_rules! outln {
 }
 
 /// `print!` that survives a closed stdout.
+#[macro_export]
 macro_rules! out {
     ($($t:tt)*) => {
         $crate::console::write_out(format_args!($($t)*))
@@ -40,6 +42,7 @@ macro_rules! out {
 }
 
 /// `eprintln!` that survives a closed stderr.
+#[macro_export]
 macro_rules! logln {
     () => {
         $crate::console::write_log(format_args!("\n"))
@@ -50,6 +53,7 @@ macro_rules! logln {
 }
 
 /// `eprint!` that survives a closed stderr.
+#[macro_export]
 macro_rules! log {
     ($($t:tt)*) => {
         $crate::console::write_log(format_args!($($t)*))

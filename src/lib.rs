@@ -25,19 +25,15 @@
 pub mod console;
 
 pub mod assembly;
-pub mod cli;
 pub mod error;
 pub mod fe;
 pub mod io;
 pub mod mesh;
-pub mod paper;
-pub mod performance;
 pub mod physics;
 pub mod problem;
 pub mod scenario;
 pub mod simulation;
 pub mod solver;
-pub mod stress;
 pub mod time;
 pub mod verification;
 

@@ -5,6 +5,7 @@ pub mod dof_map;
 pub mod flow_jacobian;
 pub mod mechanics_cache;
 pub mod mechanics_element;
+pub mod sample_state;
 pub mod sparsity;
 pub mod stabilization;
 pub mod tpm_system;

@@ -9,7 +9,6 @@ pub mod cpr;
 pub mod csc_matrix;
 pub mod gmres;
 pub mod newton;
-pub mod pcg;
 pub mod sparse_cholesky;
 pub mod sparse_lu;
 pub mod symmetric_solve;

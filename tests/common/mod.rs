@@ -10,12 +10,23 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+
+/// The workspace root, from whichever member's tests include this module (the library at the
+/// root, `cli/` or `studies/` one folder below it).
+pub fn workspace_root() -> &'static Path {
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if here.join("verification/reference/requirements.txt").exists() {
+        here
+    } else {
+        here.parent().expect("a workspace member sits inside the workspace")
+    }
+}
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// Path of the reference environment's Python interpreter (creating the venv if needed).
 pub fn python_reference() -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = workspace_root();
     let req_path = root.join("verification/reference/requirements.txt");
     let req = std::fs::read_to_string(&req_path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", req_path.display()));
@@ -134,7 +145,7 @@ pub fn run_python(script: &str, args: &[&str]) -> String {
 
 /// A fresh empty scratch directory under `target/test-scratch/<name>`.
 pub fn scratch_dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR"))
+    let d = workspace_root()
         .join("target/test-scratch")
         .join(name);
     let _ = std::fs::remove_dir_all(&d);
