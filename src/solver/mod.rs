@@ -8,6 +8,7 @@ pub mod block_tridiagonal;
 pub mod cpr;
 pub mod csc_matrix;
 pub mod gmres;
+pub mod linear;
 pub mod newton;
 pub mod sparse_cholesky;
 pub mod sparse_lu;

@@ -16,13 +16,12 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use super::block_csr::BlockCsr;
-use super::block_preconditioner::BlockPreconditioner;
-use super::block_tridiagonal::BlockTridiagonal;
-use super::cpr::{Cpr, PressureStage};
 use super::csc_matrix::CscMatrix;
-use super::gmres::{gmres, GmresInfo, GmresParams};
-use super::sparse_lu::SparseLu;
+use super::linear::{
+    linear_solver_for, Jacobian, LinearSolveInfo, LinearSolver, LinearSolverParams, Scaling,
+    SolveRequest, SystemStructure,
+};
+pub use super::linear::{LinearSolverChoice, EXTENDED_KRYLOV_ITERATIONS, EXTENDED_KRYLOV_RESTART};
 use crate::error::{Error, Result};
 
 /// A nonlinear system r(x) = 0 with a Jacobian of fixed sparsity pattern.
@@ -213,44 +212,6 @@ pub struct NewtonParams {
     pub direct_max_unknowns: usize,
 }
 
-/// GMRES iterations of the retry that replaces a direct fallback above
-/// [`NewtonParams::direct_max_unknowns`].
-pub const EXTENDED_KRYLOV_ITERATIONS: usize = 300;
-
-/// Restart length of that retry: its Krylov and preconditioned vectors take 2 × 60 vectors of
-/// the system (0.3 GB at the rigid level-2 cylinder's 339 586 unknowns, 2.6 GB at level 3).
-pub const EXTENDED_KRYLOV_RESTART: usize = 60;
-
-/// The GMRES parameters of the retry that replaces a direct fallback (see
-/// [`NewtonParams::direct_max_unknowns`]).
-fn extended_krylov_params(params: &GmresParams) -> GmresParams {
-    GmresParams {
-        restart: params.restart.max(EXTENDED_KRYLOV_RESTART),
-        max_iterations: params.max_iterations.max(EXTENDED_KRYLOV_ITERATIONS),
-        ..*params
-    }
-}
-
-/// How Newton solves its linear systems.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LinearSolverChoice {
-    /// Sparse LU of every Jacobian.
-    Direct,
-    /// GMRES with the last sparse LU as preconditioner; refactorized when it degrades.
-    LaggedLu,
-    /// GMRES with the two-stage CPR preconditioner of the flow unknowns (ILU(0) or exact
-    /// pressure stage, block ILU(0); the block ILU(0) alone where it is the exact LU; where
-    /// the flow system is block tridiagonal in its unknowns' order, a 1D chain of stations,
-    /// its exact block LU without GMRES); for
-    /// coupled systems inside the mechanics/flow block
-    /// preconditioner. With one fluid (the pressure alone) its pressure stage alone: GMRES
-    /// with ILU(0) of the pressure equation (after a failed GMRES, the LU of the flow system
-    /// for the rest of that Newton solve, within [`NewtonParams::direct_max_unknowns`]; the
-    /// next time step starts with ILU(0) again).
-    Cpr,
-}
-
 impl Default for NewtonParams {
     fn default() -> Self {
         NewtonParams {
@@ -392,59 +353,29 @@ const ESTIMATE_RESIDUAL_FACTOR: f64 = 1e-2;
 /// [`ESTIMATE_RESIDUAL_FACTOR`]; the margin is that measured on the column.
 const QUADRATIC_ESTIMATE_SAFETY: f64 = 100.0;
 
-/// A linear solve counts as exact (for [`QUADRATIC_ESTIMATE_SAFETY`]) when its relative
-/// residual is at most this: round-off, far below the Krylov tolerances (1e-7 to 1e-5), so
-/// that the next update is governed by Newton's quadratic term, not by the linear error.
-const EXACT_SOLVE_RESIDUAL: f64 = 1e-12;
-
 /// A scaled update below which the state no longer changes but by round-off (a few ulps of
 /// unknowns of order one): the balance test is then waived, as iterating cannot help.
 pub const ROUNDOFF_UPDATE: f64 = 1e-13;
 
-/// Reusable Newton solver state (Jacobian storage, LU with its symbolic analysis, work vectors).
+/// Reusable Newton solver state (the Jacobian's storage, the linear solver with its set-ups,
+/// the scalings).
 #[derive(Debug)]
 pub struct Newton {
     /// Parameters.
     pub params: NewtonParams,
-    jac: CscMatrix,
-    lu: SparseLu,
+    jac: Jacobian,
+    /// The linear-solver strategy, chosen at construction from `params.linear_solver` and the
+    /// system's block structure.
+    linear: Box<dyn LinearSolver>,
     var_scale: Vec<f64>,
     row_scale: Vec<f64>,
     /// Print every iteration to stderr (set by the environment variable VERTEBROX_TRACE_NEWTON).
     pub trace: bool,
-    /// Row scale at the last factorization (empty before the first).
-    lu_row_scale: Vec<f64>,
-    /// Refactorize at the next linear solve (the lagged preconditioner degraded).
-    refactor_next: bool,
-    /// Block preconditioner (coupled systems), if the system offers a split.
-    block: Option<BlockPreconditioner>,
-    /// CPR preconditioner (uncoupled flow systems, `linear_solver = cpr`).
-    cpr: Option<Cpr>,
-    /// The exact block LU of an uncoupled flow system whose Jacobian is block tridiagonal in
-    /// its unknowns' order (a 1D chain of stations), in place of CPR with GMRES
-    /// (`linear_solver = cpr`).
-    tridiagonal: Option<BlockTridiagonal>,
-    /// With `tridiagonal`: 1/D_r (set with the row scale) and 1/D_x, and the unscaled
-    /// right-hand side D_r⁻¹ rhs.
-    inv_row_scale: Vec<f64>,
-    inv_var_scale: Vec<f64>,
-    tridiagonal_rhs: Vec<f64>,
-    /// The flow unknowns are the pressure alone (one fluid): CPR is ILU(0) of the pressure
-    /// equation, with the longer GMRES budget of [`Self::flow_krylov_params`].
-    one_fluid: bool,
-    /// The scaled Jacobian in block rows, the operator of GMRES with CPR (refilled at every
-    /// linear solve; its product gathers per block row instead of scattering per entry).
-    jac_blocks: Option<BlockCsr>,
-    /// How the GMRES products on the CSC matrix `jac` find its rows.
-    jac_index: ProductIndex,
     /// `jac` holds the system's last evaluation in this solve, unscaled and unmodified (the
     /// next evaluation may refresh it, [`NonlinearSystem::evaluate_refresh`]).
     jac_evaluated: bool,
-    /// Work vector of the scaled products (D_x v).
-    product_work: Vec<f64>,
-    /// The last linear solve was exact to round-off (the sparse LU; the block tridiagonal LU
-    /// or GMRES with an exact LU as its preconditioner, each with a relative residual within
-    /// [`EXACT_SOLVE_RESIDUAL`]): Newton's convergence is then quadratic (see
+    /// The last linear solve was exact to round-off
+    /// ([`LinearSolveInfo::exact`]): Newton's convergence is then quadratic (see
     /// [`QUADRATIC_ESTIMATE_SAFETY`]).
     exact_solve: bool,
     /// Counters summed over every solve so far, converged or not (iterations, evaluations,
@@ -464,103 +395,40 @@ fn norm2_scaled(v: &[f64], s: &[f64]) -> f64 {
         .sqrt()
 }
 
-/// The row indices the GMRES products on the Jacobian's CSC matrix read, the most compact
-/// that fits (all give bitwise the same product).
-#[derive(Debug)]
-enum ProductIndex {
-    /// Row runs of this block size ([`CscMatrix::row_runs`]; every system pattern with two or
-    /// more unknowns per vertex): the coupled benchmark's product took 1.55–1.77 ms with
-    /// them, 2.4–2.8 ms with the 32-bit rows.
-    Runs(usize, Vec<u32>),
-    /// The row indices in 32 bits ([`CscMatrix::mul_vec_narrow`]).
-    Narrow(Vec<u32>),
-    /// The matrix's own row indices.
-    Wide,
-}
-
-impl ProductIndex {
-    /// The most compact index of `jac`: row runs of the largest block size from 5 down to 2
-    /// that the pattern has, else the 32-bit rows where they fit.
-    fn of(jac: &CscMatrix) -> Self {
-        if let Some((bs, runs)) = (2..=5)
-            .rev()
-            .find_map(|bs| jac.row_runs(bs).map(|r| (bs, r)))
-        {
-            return ProductIndex::Runs(bs, runs);
+impl NewtonParams {
+    /// The parameters of the linear solvers.
+    pub fn linear_solver_params(&self) -> LinearSolverParams {
+        LinearSolverParams {
+            choice: self.linear_solver,
+            refactor_krylov_iterations: self.refactor_krylov_iterations,
+            krylov_rel_tol: self.krylov_rel_tol,
+            krylov_forcing_max: self.krylov_forcing_max,
+            flow_krylov_forcing_max: self.flow_krylov_forcing_max,
+            direct_max_unknowns: self.direct_max_unknowns,
         }
-        match jac.narrow_rows() {
-            Some(r) => ProductIndex::Narrow(r),
-            None => ProductIndex::Wide,
-        }
-    }
-}
-
-/// y = J x on the CSC matrix through `index`.
-fn csc_product(jac: &CscMatrix, index: &ProductIndex, x: &[f64], y: &mut [f64]) {
-    match index {
-        ProductIndex::Runs(bs, runs) => jac.mul_vec_runs(*bs, runs, x, y),
-        ProductIndex::Narrow(r) => jac.mul_vec_narrow(r, x, y),
-        ProductIndex::Wide => jac.mul_vec(x, y),
     }
 }
 
 impl Newton {
-    /// A solver for `system` (takes its pattern and variable scale).
+    /// A solver for `system` (takes its pattern, variable scale and block structure).
     pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
         let var_scale = system.variable_scale();
-        // The pattern, built once (the set-ups below read it; on the benchmark it has 1.8 M
-        // entries).
-        let jac = system.jacobian_pattern();
-        let flow = system
-            .flow_blocks()
-            .filter(|_| params.linear_solver == LinearSolverChoice::Cpr);
-        let block = system
-            .block_split()
-            .filter(|g| g.iter().any(|&b| b) && g.iter().any(|&b| !b))
-            .map(|g| BlockPreconditioner::new(&jac, g, flow));
-        // A chain of stations: CPR's block ILU(0) would be the exact LU (no fill to drop), and
-        // its GMRES would converge in one iteration; the block Thomas algorithm is that LU
-        // without the general machinery (1D Buckley–Leverett column, 1600 cells, CFL 0.125,
-        // the same 24 500 Newton iterations: 3.79-3.81 s with CPR, 2.59-2.62 s with it,
-        // alternating runs).
-        let tridiagonal = match (&block, flow) {
-            (None, Some((bs, _))) => BlockTridiagonal::new(&jac, bs),
-            _ => None,
+        // The pattern, built once (the linear solvers' set-ups read it).
+        let pattern = system.jacobian_pattern();
+        let structure = SystemStructure {
+            flow_blocks: system.flow_blocks(),
+            block_split: system.block_split(),
+            variable_scale: var_scale.clone(),
         };
-        let cpr = match (&block, flow, &tridiagonal) {
-            (None, Some((bs, p)), None) => Cpr::new(&jac, bs, p).ok(),
-            _ => None,
-        };
-        // The CPR's operator, in the block rows its factorization takes.
-        let jac_blocks = match (&cpr, flow) {
-            (Some(_), Some((bs, _))) => Some(BlockCsr::new(&jac, bs)),
-            _ => None,
-        };
-        let jac_index = ProductIndex::of(&jac);
-        let inv_var_scale = match &tridiagonal {
-            Some(_) => var_scale.iter().map(|s| 1.0 / s).collect(),
-            None => Vec::new(),
-        };
+        let linear = linear_solver_for(params.linear_solver_params(), &pattern, &structure);
         Newton {
             params,
-            jac,
-            lu: SparseLu::new(),
+            jac: Jacobian::new(pattern),
+            linear,
             row_scale: vec![1.0; var_scale.len()],
             var_scale,
             trace: std::env::var_os("VERTEBROX_TRACE_NEWTON").is_some(),
-            lu_row_scale: Vec::new(),
-            refactor_next: false,
-            block,
-            cpr,
-            tridiagonal,
-            inv_row_scale: Vec::new(),
-            inv_var_scale,
-            tridiagonal_rhs: Vec::new(),
-            jac_blocks,
-            jac_index,
-            one_fluid: flow.is_some_and(|(bs, _)| bs == 1),
             jac_evaluated: false,
-            product_work: Vec::new(),
             exact_solve: false,
             totals: NewtonInfo::default(),
         }
@@ -568,53 +436,19 @@ impl Newton {
 
     /// Number of LU factorizations so far (monolithic and block).
     pub fn factorizations(&self) -> usize {
-        self.lu.factorizations
-            + self.cpr.as_ref().map(|c| c.factorizations).unwrap_or(0)
-            + self
-                .tridiagonal
-                .as_ref()
-                .map(|t| t.factorizations)
-                .unwrap_or(0)
-            + self
-                .block
-                .as_ref()
-                .map(|b| b.factorizations[0] + b.factorizations[1])
-                .unwrap_or(0)
+        self.linear.factorizations()
     }
 
-    /// Forget the lagged factorization of the (flow) system: the next linear solve factorizes
-    /// afresh. Called at the start of every solve, so that each time step's iterates depend on
-    /// that step alone (a resumed or segmented run repeats an uninterrupted one exactly). The
-    /// mechanics block of the block preconditioner is kept: its scaled values are constant.
-    pub fn reset_preconditioner(&mut self) {
-        self.lu_row_scale.clear();
-        self.refactor_next = true;
-        if self.one_fluid {
-            // One fluid: the exact stage is the LU of the whole flow system, a remedy for the
-            // Newton solve whose GMRES failed (kept for the rest of it, so that a persistently
-            // failing ILU(0) costs one failed GMRES per solve), not for the rest of the run.
-            if let Some(cpr) = self.cpr.as_mut() {
-                cpr.set_pressure_stage(PressureStage::Ilu0);
-            }
-        }
+    /// The linear-solver strategy's name.
+    pub fn linear_solver_name(&self) -> &'static str {
+        self.linear.name()
     }
 
+    /// Newton's row scale `D_r,i = 1 / Σ_j |J_ij| D_x,j` of the current Jacobian (1 for an
+    /// empty or non-finite row).
     fn update_row_scale(&mut self) {
-        let n = self.jac.n;
-        let mut sum = vec![0.0; n];
-        match &self.jac_index {
-            ProductIndex::Runs(bs, runs) => {
-                self.jac
-                    .weighted_row_sums_runs(*bs, runs, &self.var_scale, &mut sum)
-            }
-            _ => {
-                for j in 0..n {
-                    for k in self.jac.col_ptr[j]..self.jac.col_ptr[j + 1] {
-                        sum[self.jac.row_idx[k]] += self.jac.values[k].abs() * self.var_scale[j];
-                    }
-                }
-            }
-        }
+        let mut sum = vec![0.0; self.jac.matrix().n];
+        self.jac.weighted_row_sums(&self.var_scale, &mut sum);
         for (rs, s) in self.row_scale.iter_mut().zip(&sum) {
             *rs = if *s > 0.0 && s.is_finite() {
                 1.0 / s
@@ -622,35 +456,7 @@ impl Newton {
                 1.0
             };
         }
-        if self.tridiagonal.is_some() {
-            self.inv_row_scale.clear();
-            self.inv_row_scale
-                .extend(self.row_scale.iter().map(|rs| 1.0 / rs));
-        }
-    }
-
-    /// Scale the CSC Jacobian in place to D_r J D_x (by row runs where the pattern has them:
-    /// bitwise the same).
-    fn scale_jacobian(&mut self) {
-        self.jac_evaluated = false;
-        match &self.jac_index {
-            ProductIndex::Runs(bs, runs) => {
-                self.jac
-                    .scale_runs(*bs, runs, &self.row_scale, &self.var_scale)
-            }
-            _ => self.jac.scale(&self.row_scale, &self.var_scale),
-        }
-    }
-
-    /// True when `self.jac` stays unscaled and the scaled system's products and blocks are
-    /// scaled on the fly: the block preconditioner's path (coupled systems), whose Jacobian
-    /// then keeps its constant momentum rows from one evaluation to the next
-    /// ([`NonlinearSystem::evaluate_refresh`]), the uncoupled CPR path, which scales while
-    /// loading its block rows, and the block tridiagonal LU, which factorizes the unscaled
-    /// Jacobian.
-    fn scales_on_the_fly(&self) -> bool {
-        self.params.linear_solver != LinearSolverChoice::Direct
-            && (self.block.is_some() || self.cpr.is_some() || self.tridiagonal.is_some())
+        self.linear.row_scale_changed(&self.row_scale);
     }
 
     /// Evaluate the residual and Jacobian at `x` into `r` and `self.jac`, refreshing the
@@ -661,20 +467,20 @@ impl Newton {
         x: &[f64],
         r: &mut [f64],
     ) -> Result<()> {
-        let result = if self.jac_evaluated {
-            system.evaluate_refresh(x, r, &mut self.jac)
+        let refresh = self.jac_evaluated && !self.jac.is_scaled();
+        let target = self.jac.evaluation_target();
+        let result = if refresh {
+            system.evaluate_refresh(x, r, target)
         } else {
-            system.evaluate(x, r, Some(&mut self.jac))
+            system.evaluate(x, r, Some(target))
         };
         self.jac_evaluated = result.is_ok();
         result
     }
 
-    /// Solve the scaled system D_r J D_x dy = `rhs` into `dy` with the chosen strategy
-    /// (`self.jac` holds it scaled, except where [`Self::scales_on_the_fly`]); `forcing` is
-    /// the adaptive tolerance of the coupled outer GMRES ([`NewtonParams::krylov_forcing_max`])
-    /// and of the uncoupled CPR-GMRES ([`NewtonParams::flow_krylov_forcing_max`]);
-    /// `flow_block` the system's copy of its flow block
+    /// Solve the scaled system D_r J D_x dy = `rhs` into `dy` with the linear solver (`self.jac`
+    /// holds it scaled unless the solver takes it unscaled); `forcing` is the inexact-Newton
+    /// forcing term; `flow_block` the system's copy of its flow block
     /// ([`NonlinearSystem::flow_block_values`]).
     fn linear_solve(
         &mut self,
@@ -684,381 +490,24 @@ impl Newton {
         flow_block: Option<&[f64]>,
         info: &mut NewtonInfo,
     ) -> Result<()> {
-        let n = rhs.len();
-        self.exact_solve = false;
-        if self.params.linear_solver != LinearSolverChoice::Direct && self.block.is_some() {
-            return self.block_solve(rhs, dy, forcing, flow_block, info);
-        }
-        // (`Self::new` sets up CPR and the block tridiagonal LU only for `cpr`; the test
-        // keeps a later change of the choice from handing them a scaled Jacobian.)
-        let iterative = self.params.linear_solver != LinearSolverChoice::Direct;
-        if iterative && self.tridiagonal.is_some() {
-            return self.tridiagonal_solve(rhs, dy, info);
-        }
-        if iterative && self.cpr.is_some() {
-            return self.cpr_solve(rhs, dy, forcing, info);
-        }
-        if self.params.linear_solver == LinearSolverChoice::Direct
-            || self.lu_row_scale.is_empty()
-            || self.refactor_next
-        {
-            return self.direct_solve(rhs, dy, info);
-        }
-        // GMRES on D_r J D_x, preconditioned by the last factorization of D_r' J' D_x:
-        // M⁻¹ v = LU'⁻¹ (D_r' / D_r ∘ v).
-        let params = self.krylov_params();
-        let ratio = self.lagged_ratio();
-        let jac = &self.jac;
-        let index = &self.jac_index;
-        let lu = &self.lu;
-        let result = gmres(
-            n,
+        let mut linear = LinearSolveInfo::default();
+        let scaling = Scaling {
+            row: &self.row_scale,
+            var: &self.var_scale,
+        };
+        let request = SolveRequest {
+            scaling,
             rhs,
-            dy,
-            &params,
-            |v, out| csc_product(jac, index, v, out),
-            |v, out| {
-                for i in 0..n {
-                    out[i] = v[i] * ratio[i];
-                }
-                lu.solve_in_place(out)
-            },
-        );
-        match result {
-            Ok(g) => {
-                self.record_krylov(g, info);
-                Ok(())
-            }
-            Err(_) => self.direct_solve(rhs, dy, info),
-        }
-    }
-
-    /// An error unless a direct factorization of `unknowns` unknowns (`what`) is within
-    /// [`NewtonParams::direct_max_unknowns`].
-    fn direct_allowed(&self, unknowns: usize, what: &str) -> Result<()> {
-        if unknowns <= self.params.direct_max_unknowns {
-            return Ok(());
-        }
-        Err(Error::numerical(
-            "linear solver",
-            format!(
-                "{what} would factorize {unknowns} unknowns, above newton.direct_max_unknowns = {} \
-                 (the memory of a sparse LU grows much faster than the system; raise the key \
-                 only with the memory for it)",
-                self.params.direct_max_unknowns
-            ),
-        ))
-    }
-
-    /// GMRES parameters of the preconditioned strategies: restart and limit at three times
-    /// the refactorization threshold.
-    fn krylov_params(&self) -> GmresParams {
-        GmresParams {
-            rel_tol: self.params.krylov_rel_tol,
-            restart: 3 * self.params.refactor_krylov_iterations.max(1),
-            max_iterations: 3 * self.params.refactor_krylov_iterations.max(1),
-        }
-    }
-
-    /// GMRES parameters of the CPR-preconditioned flow solves (alone, or inner with the
-    /// mechanics/flow preconditioner): [`Self::krylov_params`] for two fluids; for one fluid
-    /// the budget of the retries ([`EXTENDED_KRYLOV_ITERATIONS`], restarted every
-    /// [`EXTENDED_KRYLOV_RESTART`]), since ILU(0) of the elliptic pressure equation needs
-    /// iterations growing with the vertices across the mesh (rigid single-phase cylinder,
-    /// shortened run: 14 per solve at level 0, 26 at level 1, where the two-fluid budget of 24
-    /// sent the run to the exact stage, a sparse LU of 21 985 unknowns: 1.4 s instead of 15.6 s).
-    fn flow_krylov_params(&self) -> GmresParams {
-        let params = self.krylov_params();
-        if self.one_fluid {
-            extended_krylov_params(&params)
-        } else {
-            params
-        }
-    }
-
-    /// D_r' / D_r: rescales a vector of the current scaled system to the row scale of the
-    /// lagged factorization.
-    fn lagged_ratio(&self) -> Vec<f64> {
-        self.lu_row_scale
-            .iter()
-            .zip(&self.row_scale)
-            .map(|(a, b)| a / b)
-            .collect()
-    }
-
-    /// Count a converged GMRES solve; ask for a refactorization when it needed more than the
-    /// threshold.
-    fn record_krylov(&mut self, g: GmresInfo, info: &mut NewtonInfo) {
-        info.krylov_iterations += g.iterations as u32;
-        if g.iterations > self.params.refactor_krylov_iterations {
-            self.refactor_next = true;
-        }
-    }
-
-    /// Sparse LU of the whole scaled system and one solve.
-    fn monolithic_solve(
-        &mut self,
-        rhs: &[f64],
-        dy: &mut [f64],
-        info: &mut NewtonInfo,
-    ) -> Result<()> {
-        self.lu.factor(&self.jac)?;
-        info.factorizations += 1;
-        info.flow_lu_factorizations += 1;
-        dy.copy_from_slice(rhs);
-        self.lu.solve_in_place(dy)?;
-        self.exact_solve = true;
-        Ok(())
-    }
-
-    /// The monolithic LU as the (new) lagged preconditioner of the lagged-LU strategy.
-    fn direct_solve(&mut self, rhs: &[f64], dy: &mut [f64], info: &mut NewtonInfo) -> Result<()> {
-        self.monolithic_solve(rhs, dy, info)?;
-        self.lu_row_scale.clone_from(&self.row_scale);
-        self.refactor_next = false;
-        Ok(())
-    }
-
-    /// GMRES with the CPR preconditioner, set up afresh for every solve (its set-up costs a
-    /// few GMRES iterations, and a lagged one needed up to ten iterations more after a
-    /// saturation front moved: refreshing at every Newton iteration instead of after more
-    /// than `refactor_krylov_iterations` GMRES iterations took the rigid benchmark from 519
-    /// Newton and 4988 GMRES iterations to 516 and 4874, and the Buckley–Leverett column at
-    /// 800 cells, where block ILU(0) is the exact LU in the column's station order, from
-    /// 17.3–19.4 to 14.2–14.5 s in alternating runs on a loaded machine). When GMRES fails,
-    /// the CPR switches to its exact pressure stage for good (unless its block ILU(0) is exact
-    /// and it has no pressure stage; with one fluid, whose exact stage is the LU of the whole
-    /// flow system, for the rest of that Newton solve); the monolithic LU is the last resort. Both direct
-    /// steps only within [`NewtonParams::direct_max_unknowns`]; where the monolithic LU is
-    /// above it, a longer GMRES on the last preconditioner instead (not for one fluid, whose
-    /// GMRES has that budget already).
-    fn cpr_solve(
-        &mut self,
-        rhs: &[f64],
-        dy: &mut [f64],
-        forcing: f64,
-        info: &mut NewtonInfo,
-    ) -> Result<()> {
-        let mut params = self.flow_krylov_params();
-        // The adaptive forcing term, never below the fixed tolerance
-        // (`NewtonParams::flow_krylov_forcing_max`).
-        params.rel_tol = params.rel_tol.max(forcing);
-        let jac_blocks = self.jac_blocks.as_mut().expect("block rows with CPR");
-        jac_blocks.fill_scaled(&self.jac, &self.row_scale, &self.var_scale);
-        let cap = self.params.direct_max_unknowns;
-        let mut refactor = true;
-        let mut extended = false;
-        loop {
-            let cpr = self.cpr.as_mut().expect("CPR preconditioner");
-            let jac_blocks = self.jac_blocks.as_ref().expect("block rows with CPR");
-            if refactor {
-                if cpr.factor(jac_blocks, &self.row_scale).is_err() {
-                    break;
-                }
-                info.factorizations += 1;
-                info.flow_lu_factorizations += u32::from(cpr.factorizes_directly());
-            }
-            let cpr = self.cpr.as_ref().expect("CPR preconditioner");
-            let result = gmres(
-                rhs.len(),
-                rhs,
-                dy,
-                &params,
-                |v, out| jac_blocks.mul_vec(v, out),
-                |v, out| cpr.apply(v, out),
-            );
-            if let Ok(g) = result {
-                info.krylov_iterations += g.iterations as u32;
-                // With the exact LU as preconditioner GMRES's solution is exact to round-off
-                // (its residual says so; it may stop anywhere below its tolerance).
-                self.exact_solve = cpr.is_exact() && g.rel_residual <= EXACT_SOLVE_RESIDUAL;
-                return Ok(());
-            }
-            // GMRES failed. With the ILU(0) pressure stage (for instance a long, thin domain
-            // numbered across its length, where ILU(0) of the pressure Laplacian drops much
-            // fill) the exact pressure stage from now on (one fluid: for the rest of this
-            // Newton solve, see `reset_preconditioner`), where its LU fits; an exact block
-            // ILU(0) has no pressure stage to change. Then the monolithic LU where it fits,
-            // else, once, a longer GMRES on the preconditioner as it is (not for one fluid,
-            // whose GMRES ran at that budget already).
-            let cpr = self.cpr.as_mut().expect("CPR preconditioner");
-            if extended {
-                break;
-            }
-            if !cpr.is_exact()
-                && cpr.pressure_stage() == PressureStage::Ilu0
-                && cpr.pressure_unknowns() <= cap
-            {
-                cpr.set_pressure_stage(PressureStage::Direct);
-                refactor = true;
-                continue;
-            }
-            let longer = extended_krylov_params(&params);
-            if cpr.is_exact() || rhs.len() <= cap || longer == params {
-                break;
-            }
-            extended = true;
-            refactor = false;
-            params = longer;
-            info.extended_krylov_solves += 1;
-        }
-        self.direct_allowed(
-            rhs.len(),
-            "GMRES with CPR did not converge, and the monolithic LU fallback",
-        )?;
-        // `self.jac` is still unscaled on this path (see `solve`).
-        self.scale_jacobian();
-        self.monolithic_solve(rhs, dy, info)
-    }
-
-    /// The exact block LU of a block tridiagonal flow system, checked as GMRES's first
-    /// iteration would check it: the scaled linear residual must be within
-    /// [`NewtonParams::krylov_rel_tol`] of the right-hand side (round-off unless a pivot block
-    /// is ill-conditioned; there is no pivoting across blocks). Otherwise, or on a singular
-    /// pivot block, the monolithic LU (with pivoting) where it fits.
-    fn tridiagonal_solve(
-        &mut self,
-        rhs: &[f64],
-        dy: &mut [f64],
-        info: &mut NewtonInfo,
-    ) -> Result<()> {
-        // The unscaled Jacobian's factors solve the scaled system (see
-        // `BlockTridiagonal::factor`): J z = D_r⁻¹ rhs, dy = D_x⁻¹ z.
-        let t = self.tridiagonal.as_mut().expect("block tridiagonal system");
-        if t.factor(&self.jac).is_ok() {
-            info.factorizations += 1;
-            debug_assert_eq!(self.inv_row_scale.len(), rhs.len(), "row scale not set");
-            let b = &mut self.tridiagonal_rhs;
-            b.resize(rhs.len(), 0.0);
-            for ((bi, ri), si) in b.iter_mut().zip(rhs).zip(&self.inv_row_scale) {
-                *bi = ri * si;
-            }
-            t.solve(b, dy);
-            let residual = t.residual_norm(dy, b, &self.row_scale);
-            for (d, si) in dy.iter_mut().zip(&self.inv_var_scale) {
-                *d *= si;
-            }
-            let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if residual <= self.params.krylov_rel_tol * rhs_norm {
-                self.exact_solve = residual <= EXACT_SOLVE_RESIDUAL * rhs_norm;
-                return Ok(());
-            }
-        }
-        self.direct_allowed(
-            rhs.len(),
-            "the block tridiagonal LU failed (a singular or ill-conditioned pivot block), and the monolithic LU fallback",
-        )?;
-        // `self.jac` is still unscaled on this path (see `solve`).
-        self.scale_jacobian();
-        self.monolithic_solve(rhs, dy, info)
-    }
-
-    /// GMRES with the block preconditioner (mechanics / flow); refactorizes the flow block when
-    /// GMRES degrades, both blocks if it fails, and falls back to the monolithic LU last.
-    fn block_solve(
-        &mut self,
-        rhs: &[f64],
-        dy: &mut [f64],
-        forcing: f64,
-        flow_block: Option<&[f64]>,
-        info: &mut NewtonInfo,
-    ) -> Result<()> {
-        let n = rhs.len();
-        let mut params = self.krylov_params();
-        if self
-            .block
-            .as_ref()
-            .is_some_and(BlockPreconditioner::has_cpr)
-        {
-            // The adaptive forcing term, never below the fixed tolerance; only with the CPR
-            // flow stage, which is rebuilt for every Newton iteration. A lagged flow LU is
-            // refreshed when GMRES needs many iterations, and a loose tolerance hides that:
-            // on the shortened coupled run with `lagged-lu`, a forcing of 1e-4 let Newton
-            // stall on directions from a stale LU (one GMRES iteration each) and reject a step.
-            params.rel_tol = params.rel_tol.max(forcing);
-        }
-        let flow_params = self.flow_krylov_params();
-        for attempt in 0..3 {
-            let block = self.block.as_mut().expect("block preconditioner");
-            if block.is_empty() || self.refactor_next || attempt > 0 {
-                // Loads the current flow block as well.
-                block.refactor(
-                    &self.jac,
-                    flow_block,
-                    &self.row_scale,
-                    &self.var_scale,
-                    attempt > 1,
-                )?;
-                info.factorizations += 1;
-                info.flow_lu_factorizations += u32::from(!block.has_cpr());
-                self.refactor_next = false;
-            } else {
-                block.update_flow_block(&self.jac, flow_block, &self.row_scale, &self.var_scale);
-            }
-            let block = self.block.as_ref().expect("block preconditioner");
-            let jac = &self.jac;
-            let index = &self.jac_index;
-            let row_scale = &self.row_scale;
-            let var_scale = &self.var_scale;
-            let work = &mut self.product_work;
-            work.resize(n, 0.0);
-            // Inner flow solves (CPR) to a relative 1e-5, so that the outer iterations are
-            // governed by the weak mechanics/flow coupling (measured on the shortened
-            // benchmark, 286 Newton iterations: linear-solver time 41 s at 1e-1, 28 s at
-            // 1e-2, 24 s at 1e-3, 22 s from 1e-4 to 1e-7).
-            let inner = GmresParams {
-                rel_tol: 1e-5,
-                ..flow_params
-            };
-            let mut inner_total = 0usize;
-            let result = gmres(
-                n,
-                rhs,
-                dy,
-                &params,
-                // (D_r J D_x) v with `jac` unscaled.
-                |v, out| {
-                    for j in 0..n {
-                        work[j] = v[j] * var_scale[j];
-                    }
-                    csc_product(jac, index, work, out);
-                    for i in 0..n {
-                        out[i] *= row_scale[i];
-                    }
-                },
-                |v, out| {
-                    inner_total += block.apply_inner(v, out, row_scale, &inner)?;
-                    Ok(())
-                },
-            );
-            if let Ok(g) = result {
-                info.krylov_iterations += inner_total as u32;
-                if block.has_cpr() {
-                    info.krylov_iterations += g.iterations as u32;
-                    // The CPR of the flow block is rebuilt for every Newton iteration. Reusing
-                    // it until an inner solve needs more than `refactor_krylov_iterations`
-                    // (as the uncoupled CPR strategy once did) lets a stale CPR stall inner solves
-                    // at their iteration limit, and then the outer iteration needs 3 to 17
-                    // steps, each with an elasticity solve: on the foam benchmark 39 of 496
-                    // linear solves did. Rebuilt every time: outer 2 in every solve, GMRES
-                    // iterations 13 686 → 8 101 for 334 → 494 set-ups, Newton iterations
-                    // 478 → 475, the force unchanged to the last digit. Shortened runs
-                    // (4e-7 m³) of the vertebra and Cannella scenes: 8 to 25 % fewer GMRES
-                    // iterations, the same Newton iterations and forces.
-                    self.refactor_next = true;
-                } else {
-                    self.record_krylov(g, info);
-                }
-                return Ok(());
-            }
-        }
-        // Last resort: the monolithic factorization, of the scaled matrix, where it fits.
-        self.direct_allowed(
-            n,
-            "GMRES with the mechanics/flow preconditioner did not converge, and the monolithic LU fallback",
-        )?;
-        self.scale_jacobian();
-        self.monolithic_solve(rhs, dy, info)
+            forcing,
+            flow_block,
+        };
+        let result = self.linear.solve(&mut self.jac, request, dy, &mut linear);
+        info.factorizations += linear.factorizations;
+        info.flow_lu_factorizations += linear.flow_lu_factorizations;
+        info.krylov_iterations += linear.krylov_iterations;
+        info.extended_krylov_solves += linear.extended_krylov_solves;
+        self.exact_solve = result.is_ok() && linear.exact;
+        result
     }
 
     /// Solve `system` from the initial guess `x` (overwritten with the solution).
@@ -1082,7 +531,7 @@ impl Newton {
     ) -> std::result::Result<NewtonInfo, NewtonError> {
         let n = system.len();
         let mut r = vec![0.0; n];
-        self.reset_preconditioner();
+        self.linear.start_solve();
         // Every solve starts with a full evaluation (the system may differ from the last
         // solve's).
         self.jac_evaluated = false;
@@ -1160,17 +609,13 @@ impl Newton {
             // they may fall back to), so that the next evaluation may refresh it
             // (`NonlinearSystem::evaluate_refresh`); the block tridiagonal LU factorizes the
             // unscaled matrix and scales the right-hand side and the solution instead.
-            if !self.scales_on_the_fly() {
-                self.scale_jacobian();
+            if !self.linear.takes_unscaled_jacobian() {
+                self.jac.scale(&self.row_scale, &self.var_scale);
             }
             for i in 0..n {
                 rhs[i] = -r[i] * self.row_scale[i];
             }
-            let forcing_max = if self.block.is_some() {
-                self.params.krylov_forcing_max
-            } else {
-                self.params.flow_krylov_forcing_max
-            };
+            let forcing_max = self.linear.forcing_max();
             let forcing = match previous_forcing {
                 None => forcing_max,
                 Some((res_previous, eta_previous)) => {
@@ -1736,7 +1181,7 @@ mod tests {
             ];
             let mut sys = Linear2 { a, b };
             let mut newton = Newton::new(&sys, NewtonParams::default());
-            assert!(newton.tridiagonal.is_some() && newton.cpr.is_none());
+            assert_eq!(newton.linear_solver_name(), "block-tridiagonal-lu");
             let mut x = vec![0.0; 2];
             let info = newton.solve(&mut sys, &mut x).unwrap();
             // The fallback is decided per linear solve (the first one at least; a confirming
