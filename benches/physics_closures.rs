@@ -19,7 +19,7 @@ use vertebrox::physics::flux_closure::{ClosureInput, ClosureParams, FluidLaw};
 use vertebrox::physics::upscaling::{PoreState, Upscaling};
 
 fn cement() -> Carreau {
-    // Paper's cement (model.md §6).
+    // Paper's cement (docs/model.md §6).
     Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap()
 }
 

@@ -1,4 +1,4 @@
-//! Tests of the Eberhard average-viscosity upscaling (math-reference §3).
+//! Tests of the Eberhard average-viscosity upscaling (docs/rheology.md §4).
 
 mod tube_flow_oracle;
 
@@ -27,7 +27,7 @@ fn model(variant: Variant) -> AverageViscosity {
 }
 
 fn cement() -> Carreau {
-    // Source paper Table 1 (model.md §6).
+    // Source paper Table 1 (docs/model.md §6).
     Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap()
 }
 
@@ -40,7 +40,7 @@ fn oracle_fluid(f: &Carreau) -> oracle::Fluid {
     }
 }
 
-/// math-reference §3.6, R = 0.32 mm: (mu0, mu_inf, lam, n, ū, g_w, tau_w, <mu>, mu_app, <mu>_B);
+/// docs/rheology.md §8.2, R = 0.32 mm: (mu0, mu_inf, lam, n, ū, g_w, tau_w, <mu>, mu_app, <mu>_B);
 /// NaN where the table has "–".
 const TABLE_3_6: [[f64; 10]; 7] = [
     [
@@ -147,7 +147,7 @@ fn reproduces_table_3_6() {
         let tau = f.shear_stress(a.shear_rate_per_s);
         assert!(rel(tau, tau_w) < 1e-6, "{row:?}: tau_w {tau}");
         assert!(rel(a.mu_pa_s, mu_a) < 1e-6, "{row:?}: <mu> {}", a.mu_pa_s);
-        // μ_app = τ_w R/(4ū) (math-reference §1).
+        // μ_app = τ_w R/(4ū) (docs/rheology.md §2).
         assert!(rel(tau * r / (4.0 * u), mu_app) < 1e-6, "{row:?}: mu_app");
         if mu_b.is_finite() {
             let b = model(Variant::B).effective_viscosity(&f, &state(u, 0.0));
@@ -191,7 +191,7 @@ fn table_3_6_rows_against_independent_oracle_to_1e10() {
 
 #[test]
 fn cement_at_seepage_velocity_3e_2() {
-    // model.md §3 claim: variant A, R = 0.32 mm, |w| = 3e-2 m/s gives about 115 Pa s.
+    // docs/model.md §3 claim: variant A, R = 0.32 mm, |w| = 3e-2 m/s gives about 115 Pa s.
     // Checked against the oracle to 1e-10 and against the claim's "about" (3 digits, 1 %).
     let f = cement();
     let a = model(Variant::A).effective_viscosity(&f, &state(3e-2, 0.0));
@@ -325,8 +325,8 @@ fn name_and_validation() {
 
 #[test]
 fn area_average_exceeds_apparent_viscosity_and_b_lies_between() {
-    // §3.6 note: ⟨μ⟩ > μ_app for a shear-thinning fluid (area weighting favours the core).
-    // Variant B solves τ_w = 4⟨μ⟩ū/R; on the §3.6 rows its ⟨μ⟩_B lies between μ_app and ⟨μ⟩_A.
+    // docs/rheology.md §8.2 note: ⟨μ⟩ > μ_app for a shear-thinning fluid (area weighting favours the core).
+    // Variant B solves τ_w = 4⟨μ⟩ū/R; on the docs/rheology.md §8.2 rows its ⟨μ⟩_B lies between μ_app and ⟨μ⟩_A.
     let f = cement();
     let r = 0.32e-3;
     for u in [1e-5, 1e-3, 3e-2, 1.0] {
@@ -342,7 +342,7 @@ fn area_average_exceeds_apparent_viscosity_and_b_lies_between() {
 
 #[test]
 fn flux_closure_map_is_monotone_for_the_cement() {
-    // math-reference §3.5: the closure solves Ψ = ū·⟨μ⟩(ū) = k_r K|∇p|/n^β, which has a unique
+    // docs/rheology.md §6: the closure solves Ψ = ū·⟨μ⟩(ū) = k_r K|∇p|/n^β, which has a unique
     // solution only if Ψ increases with ū. Sampled on 20 points per decade over ū = 1e-8 … 10 m/s
     // for the cement (R = 0.32 mm), variants A and B: strictly increasing.
     let f = cement();
@@ -360,7 +360,7 @@ fn flux_closure_map_is_monotone_for_the_cement() {
 
 #[test]
 fn flux_closure_map_is_not_monotone_for_extreme_thinning() {
-    // math-reference §3.5 caveat: μ0 = 1000, μ∞ = 1, λ = 10, n = 0.05 makes Ψ fall between
+    // docs/rheology.md §6 caveat: μ0 = 1000, μ∞ = 1, λ = 10, n = 0.05 makes Ψ fall between
     // g_w ≈ 300 and 2000 (variant A). Reproduced: Ψ at g_w = 2000 is below Ψ at g_w = 300.
     let f = Carreau::new(1000.0, 1.0, 10.0, 0.05).unwrap();
     let r = 0.32e-3;
@@ -374,7 +374,7 @@ fn flux_closure_map_is_not_monotone_for_extreme_thinning() {
         psi(2000.0),
         psi(300.0)
     );
-    // …while ū itself stays increasing in g_w (F strictly increasing, §3.4).
+    // …while ū itself stays increasing in g_w (F strictly increasing, docs/rheology.md §4.4).
     let u = |g: f64| vertebrox::physics::tube_flow::mean_velocity_from_wall_shear_rate(&f, r, g);
     assert!(u(2000.0) > u(300.0));
 }

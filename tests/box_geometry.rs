@@ -1,4 +1,4 @@
-//! Box-method geometry (math-reference §5): volumes, closure of every sub-control volume, the
+//! Box-method geometry (docs/numerics.md §2): volumes, closure of every sub-control volume, the
 //! discrete divergence theorem, and tag areas, on uniform, perturbed and affine meshes.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation

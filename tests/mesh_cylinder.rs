@@ -1,4 +1,4 @@
-//! The lab-benchmark cylinder (model.md §6): cell count, watertight tagging, convergence of
+//! The lab-benchmark cylinder (docs/model.md §6): cell count, watertight tagging, convergence of
 //! volume and tag areas to the exact values with refinement, positive Jacobians, cell quality.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the tensor notation

@@ -1,7 +1,7 @@
-//! Integration tests of the implicit flux closure (model.md §3, math-reference §3.5) with the
+//! Integration tests of the implicit flux closure (docs/model.md §3, docs/rheology.md §6) with the
 //! capillary-bundle models, and of the single-valuedness check on the non-monotone example of
-//! math-reference §3.5 using an independent, test-local quadrature implementation of the
-//! average-viscosity model (variant A, math-reference §1, §3.1).
+//! docs/rheology.md §6 using an independent, test-local quadrature implementation of the
+//! average-viscosity model (variant A, docs/rheology.md §2, §4.1).
 
 use proptest::prelude::*;
 use std::sync::Arc;
@@ -11,7 +11,7 @@ use vertebrox::physics::flux_closure::{ClosureInput, ClosureParams, FluidLaw};
 use vertebrox::physics::upscaling::{EffectiveViscosity, PoreState, Upscaling, UpscalingModel};
 
 fn cement() -> Carreau {
-    // Paper's cement (model.md §6): μ0 = 1930, μ∞ = 1.93 Pa s, λ = 1.38 s, n = 0.30.
+    // Paper's cement (docs/model.md §6): μ0 = 1930, μ∞ = 1.93 Pa s, λ = 1.38 s, n = 0.30.
     Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap()
 }
 
@@ -236,8 +236,8 @@ fn invalid_inputs_are_named_errors() {
 
 // ---------------------------------------------------------------------------------------------
 // Test-local average-viscosity model (variant A), by quadrature — an oracle independent of any
-// closed form: ū = R J(g_w)/τ_w³ with J = ∫_0^{g_w} τ² g τ' dg (1.1) and
-// <μ> = (2/τ_w²) ∫_0^{g_w} τ μ τ' dg (1.2), composite 8-point Gauss–Legendre on dyadic panels
+// closed form: ū = R J(g_w)/τ_w³ with J = ∫_0^{g_w} τ² g τ' dg (docs/rheology.md (2.1)) and
+// <μ> = (2/τ_w²) ∫_0^{g_w} τ μ τ' dg (2.2), composite 8-point Gauss–Legendre on dyadic panels
 // [g_w 2^-(j+1), g_w 2^-j], j < 48 (the integrands vanish like g³ at 0, so the neglected
 // [0, g_w 2^-48] contributes < 1e-40 relative).
 
@@ -317,7 +317,7 @@ impl Upscaling for QuadratureAverageViscosity {
             let g_w = wall_rate(f, self.r_m, u);
             let (_, mu, j) = capillary(f, self.r_m, g_w);
             let (tw, tpw) = (f.shear_stress(g_w), f.d_shear_stress(g_w));
-            // math-reference §1.2: d ln ū/d ln g_w and d<μ>/dg_w.
+            // docs/rheology.md §2.3: d ln ū/d ln g_w and d<μ>/dg_w.
             let dlnu = g_w * tpw * (g_w * tw * tw / j - 3.0 / tw);
             let dmu_dg = 2.0 * tpw / tw * (f.viscosity(g_w) - mu);
             (mu, g_w, dmu_dg * g_w / (dlnu * u))
@@ -335,7 +335,7 @@ impl Upscaling for QuadratureAverageViscosity {
 
 #[test]
 fn quadrature_oracle_reproduces_math_reference_table_3_6() {
-    // Rows of math-reference §3.6 (R = 0.32 mm, variant A): (μ0, μ∞, λ, n, ū, g_w, <μ>),
+    // Rows of docs/rheology.md §8.2 (R = 0.32 mm, variant A): (μ0, μ∞, λ, n, ū, g_w, <μ>),
     // 7 digits as printed.
     let rows = [
         (100.0, 0.0, 1.0, 0.5, 1e-3, 1.553925e+01, 4.222522e+01),
@@ -355,7 +355,7 @@ fn quadrature_oracle_reproduces_math_reference_table_3_6() {
     }
 }
 
-/// The extreme shear-thinning fluid of math-reference §3.5.
+/// The extreme shear-thinning fluid of docs/rheology.md §6.
 fn extreme() -> Carreau {
     Carreau::new(1000.0, 1.0, 10.0, 0.05).unwrap()
 }
@@ -364,7 +364,7 @@ fn extreme() -> Carreau {
 fn section_3_5_example_average_viscosity_is_not_single_valued() {
     let f = extreme();
     let r = 0.32e-3;
-    // Ψ(g_w) = ū <μ> at g_w = 300 and 2000 (math-reference §3.5: Ψ falls in between).
+    // Ψ(g_w) = ū <μ> at g_w = 300 and 2000 (docs/rheology.md §6: Ψ falls in between).
     let psi = |g: f64| {
         let (u, mu, _) = capillary(&f, r, g);
         u * mu
@@ -390,7 +390,7 @@ fn section_3_5_example_average_viscosity_is_not_single_valued() {
 #[test]
 fn section_3_5_example_capillary_bundles_are_single_valued() {
     // The capillary-bundle closure reduces to the Carreau inverse, whose stress is strictly
-    // increasing (math-reference §0), so the check must pass even for this fluid…
+    // increasing (docs/rheology.md §1), so the check must pass even for this fluid…
     for m in [
         CapillaryBundle::cannella(),
         CapillaryBundle::hirasaki_pope(),
@@ -456,7 +456,7 @@ fn guess_changes_iterations_not_result() {
 
 #[test]
 fn closure_on_non_monotone_model_returns_a_root_or_a_named_error() {
-    // §3.5 fluid with the quadrature average-viscosity model: across the gradients where
+    // docs/rheology.md §6 fluid with the quadrature average-viscosity model: across the gradients where
     // |q| μ_eff is not monotone the closure must either find a root on an increasing branch
     // (equation satisfied, finite derivatives) or fail with Error::Numerical — never NaN/panic.
     let fl = law(extreme(), QuadratureAverageViscosity { r_m: 0.32e-3 });

@@ -1,4 +1,4 @@
-//! Tests of the (λ_rh, n_rh) fit to two tube-flow points (model.md §6).
+//! Tests of the (λ_rh, n_rh) fit to two tube-flow points (docs/model.md §6).
 
 use proptest::prelude::*;
 use vertebrox::physics::carreau::Carreau;

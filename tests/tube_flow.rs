@@ -1,4 +1,4 @@
-//! Tests of the Carreau pipe/slit relations (math-reference §1, §2).
+//! Tests of the Carreau pipe/slit relations (docs/rheology.md §2, §3).
 
 mod tube_flow_oracle;
 
@@ -22,11 +22,11 @@ fn oracle_fluid(f: &Carreau) -> oracle::Fluid {
 }
 
 fn cement() -> Carreau {
-    // Source paper Table 1 (model.md §6).
+    // Source paper Table 1 (docs/model.md §6).
     Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap()
 }
 
-/// math-reference §2.4 table: (mu0, mu_inf, lam, n, R = B, G, g_w, Q_pipe, q_slit).
+/// docs/rheology.md §8.1 table: (mu0, mu_inf, lam, n, R = B, G, g_w, Q_pipe, q_slit).
 const TABLE_2_4: [[f64; 9]; 4] = [
     [
         100.0,
@@ -94,7 +94,7 @@ fn reproduces_table_2_4_pipe_and_slit() {
             flow.flow_rate_m3_per_s
         );
         // The table's q_slit column was computed with the pipe's wall stress τ_w = BG/2, not
-        // with the slit's τ_w = BG of §2.3 (whose Newtonian check q = 2B³G/(3μ_0) holds only
+        // with the slit's τ_w = BG of docs/rheology.md §3.3 (whose Newtonian check q = 2B³G/(3μ_0) holds only
         // for τ_w = BG; the force balance 2τ_w = 2BG per unit width and length says the same).
         // So the column equals the slit flow at half the gradient, G/2; reproduced here at
         // G/2 to 1e-8. At G the slit flow is 2.4–6.5× larger (independent oracle agrees).
@@ -185,7 +185,7 @@ fn newtonian_is_hagen_poiseuille_exactly() {
             .unwrap()
             .flow_rate_per_width(&f, dp)
             .unwrap();
-        // Newtonian slit: q = 2B³G/(3μ) (math-reference §2.3).
+        // Newtonian slit: q = 2B³G/(3μ) (docs/rheology.md §3.3).
         assert!(rel(slit, 2.0 * r.powi(3) * dp / l / (3.0 * mu)) < 1e-15);
         assert_eq!(area_mean_viscosity(&f, 123.0), mu);
     }
@@ -211,7 +211,7 @@ fn nearly_newtonian_tends_to_hagen_poiseuille() {
 
 #[test]
 fn mu_inf_zero_closed_form_equals_general_path() {
-    // §2.2 closed form vs the general 7-term path, for λg_w ≥ 0.1 where the §2.2 bracket's
+    // docs/rheology.md §3.2 closed form vs the general 7-term path, for λg_w ≥ 0.1 where the docs/rheology.md §3.2 bracket's
     // cancellation (≈1e-16/(λg_w)²) stays below 1e-13; includes n = 1/3 (exprel branch).
     let pipe = Pipe::new(1e-3, 1.0).unwrap();
     for n in [0.1, 0.3, 1.0 / 3.0, 0.5, 0.8, 0.999] {
@@ -340,7 +340,7 @@ fn inverse_round_trip_over_many_decades() {
 #[test]
 fn power_law_wall_shear_rate_limit() {
     // Deep in the power-law range (λg ≫ 1, μ_∞ = 0) the Rabinowitsch correction gives
-    // g_w = (3n+1)/(4n) · 4ū/R (math-reference §1); the Carreau correction is O((λg)^{-2}).
+    // g_w = (3n+1)/(4n) · 4ū/R (docs/rheology.md §2); the Carreau correction is O((λg)^{-2}).
     let f = Carreau::new(100.0, 0.0, 1.0, 0.5).unwrap();
     let r = 1e-3;
     let u = 1e4; // 4ū/R = 4e7 1/s, λg ~ 5e7

@@ -13,7 +13,7 @@ fn quick(case: &str) -> (CaseReport, std::path::PathBuf) {
 fn newtonian_quick() {
     let (r, dir) = quick("buckley-leverett");
     assert!(r.pass, "{:?}", r.failures);
-    // math-reference §4.3 reference values σφ/v_t (mpmath): the exact solution used is the
+    // docs/verification.md §6.3 reference values σφ/v_t (mpmath): the exact solution used is the
     // right one for each sub-case.
     for (k, v) in [
         ("bc2_ratio1", 1.5552177),
@@ -23,7 +23,7 @@ fn newtonian_quick() {
     ] {
         let got = r.extra["exact"][k]["sigma_phi_over_vt"].as_f64().unwrap();
         assert!((got - v).abs() < 1e-6, "{k}: {got}");
-        // Monotone first-order scheme: L1 order 0.75–0.95 measured in 1D (§4.4); gate 0.7.
+        // Monotone first-order scheme: L1 order 0.75–0.95 measured in 1D (docs/verification.md §6.4); gate 0.7.
         let o = r.observed_order[&format!("{k}.s_l1")];
         assert!((0.7..=1.1).contains(&o), "{k}: {o}");
         // Volume conservation of the box scheme: round-off (gate 1e-10).

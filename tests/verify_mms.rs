@@ -20,7 +20,7 @@ fn err(r: &CaseReport, level: usize, name: &str) -> f64 {
 fn elasticity_quick() {
     let r = quick("mms-elasticity");
     assert!(r.pass, "{:?}", r.failures);
-    // Q1: L2 order 2, H1 order 1 (math-reference §6.3); gates 1.9 / 0.95.
+    // Q1: L2 order 2, H1 order 1 (docs/verification.md §3.3); gates 1.9 / 0.95.
     assert!(r.observed_order["u_l2"] >= 1.9 && r.observed_order["u_l2"] <= 2.2);
     assert!(r.observed_order["u_h1"] >= 0.95 && r.observed_order["u_h1"] <= 1.2);
     // ‖u‖_L2 = |a| (1/2)^{3/2} = 0.0374 · 0.354 = 0.01323 m: at h = 1/8 the Q1 error is a few
@@ -35,7 +35,7 @@ fn elasticity_quick() {
 fn biot_quick() {
     let r = quick("mms-biot");
     assert!(r.pass, "{:?}", r.failures);
-    // Q1 u and box p, both second order in L2 (§6.3); gates 1.8.
+    // Q1 u and box p, both second order in L2 (docs/verification.md §3.3); gates 1.8.
     assert!(r.observed_order["u_l2"] >= 1.8);
     assert!(r.observed_order["p_l2"] >= 1.8);
     // ‖p − P‖ scale: τ S with ‖S‖_L2 = (1/2)^{3/2} = 0.354 at t = 1: relative error < 5 %.
@@ -46,7 +46,7 @@ fn biot_quick() {
 fn two_phase_quick() {
     let r = quick("mms-two-phase");
     assert!(r.pass, "{:?}", r.failures);
-    // Full upwinding: s first order, p between 1 and 2 (§6.3); gates 0.8 / 0.9.
+    // Full upwinding: s first order, p between 1 and 2 (docs/verification.md §3.3); gates 0.8 / 0.9.
     assert!(r.observed_order["newtonian.p_l2"] >= 0.9);
     for m in ["newtonian", "cannella", "average_viscosity_a"] {
         assert!(r.observed_order[&format!("{m}.s_l2")] >= 0.8, "{m}");
@@ -91,7 +91,7 @@ fn time_convergence_quick() {
 }
 
 /// The 3D two-phase pressure study (not run by default: about 3 min in release, n = 24 has
-/// 78 125 unknowns). Newtonian cement, §6.2 fields in 3D, Dirichlet u, p, s on ∂Ω, dt = 0.5 s to
+/// 78 125 unknowns). Newtonian cement, docs/verification.md §3.2 fields in 3D, Dirichlet u, p, s on ∂Ω, dt = 0.5 s to
 /// t = 1 s (`TimeLaw::Linear`: Euler exact in time).
 ///
 /// Measured (lumped L2 p error): 2.70e-2, 2.80e-3, 3.56e-3, 3.62e-3, 3.37e-3, 3.07e-3 at

@@ -30,7 +30,7 @@ fn equal_order_first_step() {
     // Levels: 0 plain low K, 1 plain control, 2 stabilised low K, 3 stabilised control.
     assert_eq!(r.levels[1].errors["sign_changes"], 0.0);
     assert_eq!(r.levels[3].errors["sign_changes"], 0.0);
-    // Reported finding (math-reference §5.5): at K = 1e-14 m², dt = 1e-6 s the plain
+    // Reported finding (docs/numerics.md §5): at K = 1e-14 m², dt = 1e-6 s the plain
     // first-step pressure is a checkerboard (p/q0 alternating near 0 and 2 along the column).
     assert_eq!(
         r.extra["oscillates_low_permeability"],

@@ -1,6 +1,6 @@
 //! `vertebrox fit-rheology`: fit the Carreau time constant λ_rh and index n_rh to two measured
 //! (flow rate, pressure drop) points through a tube of known radius and length, μ_0 and μ_∞
-//! fixed (model.md §6, [`vertebrox::physics::rheology_fit`]).
+//! fixed (docs/model.md §6, [`vertebrox::physics::rheology_fit`]).
 //!
 //! ```text
 //! vertebrox fit-rheology --radius 1.35e-3 --length 0.12 --mu0 1930 --mu-inf 1.93 \

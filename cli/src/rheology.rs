@@ -1,5 +1,5 @@
 //! `vertebrox rheology`: effective (Darcy-scale) viscosity of a Carreau fluid against seepage
-//! velocity, as CSV (model.md §3, math-reference §3.7).
+//! velocity, as CSV (docs/model.md §3, docs/rheology.md §7).
 //!
 //! For each seepage velocity |w| of a log-spaced list, the chosen upscaling model is evaluated
 //! at the pore state (|w|, n^β = porosity (single phase, s = 1), k_r, K, |∇p|) and one row
@@ -17,12 +17,12 @@
 // rustdoc would read those as intra-doc links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use vertebrox::error::{Error, Result};
 use vertebrox::physics::average_viscosity::Variant;
 use vertebrox::physics::carreau::Carreau;
 use vertebrox::physics::upscaling::{PoreState, Upscaling, UpscalingModel};
-use std::io::Write;
-use std::path::{Path, PathBuf};
 
 /// CSV header written by this command.
 pub const HEADER: &str = "seepage_velocity_m_per_s,shear_rate_per_s,viscosity_pa_s";
@@ -46,7 +46,7 @@ pub struct Args {
     /// Upscaling model.
     #[arg(long, value_enum)]
     pub model: ModelName,
-    /// Average-viscosity variant (math-reference §3.2): a = exact capillary kinematics,
+    /// Average-viscosity variant (docs/rheology.md §4.2): a = exact capillary kinematics,
     /// b = Poiseuille with the averaged viscosity, c = wall stress from |grad p|.
     #[arg(long, value_enum, default_value = "a")]
     pub variant: Variant,

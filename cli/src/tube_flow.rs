@@ -1,6 +1,6 @@
 //! `vertebrox tube-flow`: pressure drop of a Carreau fluid pushed through a straight circular
 //! tube (cannula) at a given flow rate, or the flow rate a given pressure drop drives
-//! (math-reference §2.1, [`vertebrox::physics::tube_flow::Pipe`]).
+//! (docs/rheology.md §3.1, [`vertebrox::physics::tube_flow::Pipe`]).
 //!
 //! ```text
 //! vertebrox tube-flow --radius 1.35e-3 --length 0.12 --flow-rate 1e-7

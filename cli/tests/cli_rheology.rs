@@ -25,7 +25,7 @@ fn rows(out: &Output) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Independent hand computation of model.md §3 (capillary bundle) for the CLI defaults:
+/// Independent hand computation of docs/model.md §3 (capillary bundle) for the CLI defaults:
 /// cement μ0 = 1930, μ∞ = 1.93 Pa s, λ = 1.38 s, n = 0.30; n^β = 0.92, k_r = 1, K = 2.1e-9 m².
 fn hand(c: f64, w: f64) -> (f64, f64) {
     let n: f64 = 0.30;

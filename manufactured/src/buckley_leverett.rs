@@ -1,5 +1,5 @@
 //! Exact entropy solution of 1D Buckley–Leverett flow, cement displacing marrow
-//! (math-reference §4).
+//! (docs/verification.md §6).
 //!
 //! Rigid skeleton, incompressible fluids, no gravity or capillary pressure: with `s = s^C`
 //! (cement saturation, **not** the marrow saturation of the cases),
@@ -7,10 +7,10 @@
 //! `k_r^C = s² [1 − (1−s)^((2+ℓ)/ℓ)]`, `k_r^M = (1−s)^((2+3ℓ)/ℓ)` (ℓ = λ_bc).
 //! Riemann data `s(x, 0) = s_R` for `x > 0`, `s(0, t) = s_L > s_R`. The solution is
 //! `s = S(x/t)` with `S` the generalized inverse of `(v_t/φ) f̂'`, `f̂` the upper concave
-//! envelope of `f` on `[s_R, s_L]` (§4.2), built by the algorithm of §4.3: sampled hull
+//! envelope of `f` on `[s_R, s_L]` (docs/verification.md §6.2), built by the algorithm of docs/verification.md §6.3: sampled hull
 //! (Andrew's monotone chain), tangent points polished by Brent, fans inverted by Brent.
 //!
-//! Rate-dependent viscosities (§4.3 end): with fixed `v_t`, `|w_C| = f v_t/(φ s)`,
+//! Rate-dependent viscosities (docs/verification.md §6.3 end): with fixed `v_t`, `|w_C| = f v_t/(φ s)`,
 //! `|w_M| = (1−f) v_t/(φ(1−s))`, so `f(s)` solves the scalar equation
 //! `f (λ_C(f) + λ_M(f)) − λ_C(f) = 0` (Brent on `[0, 1]`), derivatives by dual-number polish.
 
@@ -41,7 +41,7 @@ pub struct BuckleyLeverettParams {
     pub s_left: f64,
     /// Initial cement saturation s_R (usually 0), `< s_left`.
     pub s_right: f64,
-    /// Number of hull samples on `[s_R, s_L]` (math-reference §4.3 suggests 2e4), ≥ 16.
+    /// Number of hull samples on `[s_R, s_L]` (docs/verification.md §6.3 suggests 2e4), ≥ 16.
     pub samples: usize,
 }
 
@@ -420,7 +420,7 @@ fn lower_of(w: &Wave) -> f64 {
 /// Largest gap between a hull chord and `f` still treated as round-off (f ∈ \[0, 1\]).
 const GAP_TOL: f64 = 1e-12;
 
-/// Polishes the ends of the hull chord between samples `a < b` (math-reference §4.3 step 3):
+/// Polishes the ends of the hull chord between samples `a < b` (docs/verification.md §6.3 step 3):
 /// an end inside `(s_R, s_L)` is a tangent point, `r(s) = f'(s)(s − s_o) − (f(s) − f(s_o))`
 /// with `s_o` the other end; alternating the two polishes handles double tangents.
 fn polish_chord(p: &BuckleyLeverettParams, s: &[f64], a: usize, b: usize) -> Result<(f64, f64)> {

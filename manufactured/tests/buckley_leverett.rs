@@ -1,4 +1,4 @@
-//! Buckley–Leverett exact solution: reference values of math-reference §4.3, mass
+//! Buckley–Leverett exact solution: reference values of docs/verification.md §6.3, mass
 //! conservation, cell averages, and the rate-dependent extension.
 
 use manufactured::laws::carreau::Carreau;
@@ -50,7 +50,7 @@ fn integrate(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
 
 #[test]
 fn reference_values_math_reference_4_3() {
-    // (ℓ, μ_C/μ_M) → s*, σφ/v_t  [math-reference §4.3, mpmath], tolerance half a unit of the
+    // (ℓ, μ_C/μ_M) → s*, σφ/v_t  [docs/verification.md §6.3, mpmath], tolerance half a unit of the
     // last printed digit.
     let table = [
         (2.0, 1.0, 0.5593803, 1.5552177, 5e-8, 5e-8),

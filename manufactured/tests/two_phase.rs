@@ -1,4 +1,4 @@
-//! Two-phase manufactured case: reference values of math-reference §6.2, the sympy cross-check,
+//! Two-phase manufactured case: reference values of docs/verification.md §3.2, the sympy cross-check,
 //! and derivative consistency of the sources.
 
 use manufactured::laws::carreau::Carreau;
@@ -6,7 +6,7 @@ use manufactured::{Dimension, Rheology, TimeLaw, TwoPhase, Upscaling};
 
 #[test]
 fn plane_strain_matches_math_reference_6_2() {
-    // math-reference §6.2 (sympy, 2D plane strain) at (x, y, t) = (0.3, 0.6, 0.5):
+    // docs/verification.md §3.2 (sympy, 2D plane strain) at (x, y, t) = (0.3, 0.6, 0.5):
     // f_u = (1.72810, −1.18270), f_V = 0.942168, f_M = 0.901953 (6 significant digits,
     // so tolerance = half a unit of the last digit).
     let case = TwoPhase::spec_6_2(Dimension::PlaneStrain, TimeLaw::Linear);
@@ -29,7 +29,7 @@ const CEMENT: Carreau = Carreau {
     n: 0.30,
 };
 
-/// Case with model.md Table 1 cement and foam-like K, pressure scale chosen so the cement is
+/// Case with docs/model.md §6.2 cement and foam-like K, pressure scale chosen so the cement is
 /// well into shear thinning (checked below).
 fn carreau_case(upscaling: Upscaling) -> TwoPhase {
     TwoPhase {

@@ -1,5 +1,5 @@
 //! The constant element operators of the momentum balance and of the deformation term on one
-//! Q1 hexahedron (model.md §4), computed once per cell instead of at every assembly.
+//! Q1 hexahedron (docs/model.md §4), computed once per cell instead of at every assembly.
 //!
 //! With local unknowns u_(b,m) (vertex b, component m) and p_b, 2×2×2 Gauss points q with
 //! weights w_q (det J included), shape values N_a and gradients ∇N_a:

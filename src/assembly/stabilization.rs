@@ -1,5 +1,5 @@
 //! Pressure stabilisation of the equal-order pair (Q1 Galerkin displacement, Q1 box pressure),
-//! math-reference §5.5.
+//! docs/numerics.md §5.
 //!
 //! The pair is not inf-sup stable: at small K·Δt (a pressure boundary layer thinner than one
 //! cell) the first-step pressure next to a drained, loaded boundary is a checkerboard
@@ -16,7 +16,7 @@
 //! c_τ = 1 is the value for which their 1D analysis of linear elements gives a monotone
 //! first-step pressure (λ_L + 2μ_L the P-wave/oedometric modulus \[Pa\]).
 //!
-//! Discretisation (the box form of the Darcy flux, model.md §4): through every interior
+//! Discretisation (the box form of the Darcy flux, docs/model.md §4): through every interior
 //! sub-control-volume face f of a cell, from box i to box j, the volume flux \[m³/s\]
 //!
 //! ```text
@@ -35,7 +35,7 @@
 //! F (the vertex it leaves), like the phase fluxes, so the sum of the two balances carries the
 //! single-phase perturbation and a box holding one fluid does not receive the other.
 //! Into a Dirichlet (constrained) row the flux counts as outflow of the phase (the per-step
-//! volume balance closes, model.md §5). A steady solve (Δt = ∞) and a rigid skeleton have no
+//! volume balance closes, docs/model.md §5). A steady solve (Δt = ∞) and a rigid skeleton have no
 //! perturbation.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas

@@ -1,4 +1,4 @@
-//! Geometry of the box method (vertex-centred control volumes, math-reference §5.1–5.4).
+//! Geometry of the box method (vertex-centred control volumes, docs/numerics.md §2–3.1).
 //!
 //! Each hexahedron splits into 8 **sub-control volumes** (scv k = image of the reference
 //! sub-cube between vertex k and the cell centre) separated by 12 interior **sub-control-volume
@@ -16,7 +16,7 @@
 //! - **integration point** ([`scvf_integration_point`]): the piece's **reference-space
 //!   centre** mapped to physical space, e.g. scvf 6 (edge 0–1) at `ξ = (½, ¼, ¼)`; shape
 //!   values and the full Q1 gradients of all 8 cell vertices are evaluated there
-//!   (math-reference §5.2–5.3). On affine cells this is the centroid of the piece, and the
+//!   (docs/numerics.md §2.2, §3.1). On affine cells this is the centroid of the piece, and the
 //!   midpoint rule is exact for linear fields.
 //! - **scv volume**: `∫ det J` over the reference sub-cube with 2×2×2 Gauss points (exact:
 //!   det J of a trilinear map has degree ≤ 2 in each reference coordinate).
@@ -374,7 +374,7 @@ mod tests {
 
     #[test]
     fn unit_cube_tables() {
-        // math-reference §5.2: on the unit cube every scvf has area ¼ with normal along its
+        // docs/numerics.md §2.2: on the unit cube every scvf has area ¼ with normal along its
         // edge, and every scv has volume ⅛.
         let x = q1::REF_VERTICES;
         let f = cell_scvfs(&x, 0).unwrap();

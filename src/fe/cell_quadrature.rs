@@ -21,7 +21,7 @@ pub struct QuadPoint {
 }
 
 /// Tensor Gauss–Legendre points (`points_per_direction`³, 1..=4 per direction) of cell `cell`.
-/// 2×2×2 (model.md §4) integrates the Q1 stiffness exactly on parallelepipeds.
+/// 2×2×2 (docs/model.md §4) integrates the Q1 stiffness exactly on parallelepipeds.
 /// Errors: unknown cell, unsupported rule, or `det J ≤ 0` at a point (names the cell).
 pub fn cell_quadrature(
     mesh: &HexMesh,

@@ -1,4 +1,4 @@
-//! Finite-element building blocks on the trilinear hexahedron (model.md §4, math-reference §5).
+//! Finite-element building blocks on the trilinear hexahedron (docs/model.md §4, docs/numerics.md §2).
 //!
 //! | file | defines |
 //! |---|---|

@@ -11,10 +11,10 @@
 //! | ζ | 0 | 0 | 0 | 0 | 1 | 1 | 1 | 1 |
 //!
 //! i.e. 0..3 the bottom face (ζ = 0) counter-clockwise seen from above, 4..7 the vertices above
-//! them. Dune numbering (`i = x + 2y + 4z`, math-reference §5.2) differs by swapping 2↔3 and
+//! them. Dune numbering (`i = x + 2y + 4z`, docs/numerics.md §2.2) differs by swapping 2↔3 and
 //! 6↔7: [`DUNE_TO_VTK`].
 //!
-//! Local faces follow the Dune face order (math-reference §5.2), vertices given in VTK numbers:
+//! Local faces follow the Dune face order (docs/numerics.md §2.2), vertices given in VTK numbers:
 //! 0: ξ = 0, 1: ξ = 1, 2: η = 0, 3: η = 1, 4: ζ = 0, 5: ζ = 1 ([`FACE_VERTICES`]).
 //!
 //! Shape functions `N_k(ξ) = Π_d (ξ_d if ξ_{k,d} = 1 else 1 − ξ_d)`; the isoparametric map
@@ -53,7 +53,7 @@ pub const FACE_VERTICES: [[usize; 4]; 6] = [
 pub const FACE_AXIS: [(usize, f64); 6] =
     [(0, 0.0), (0, 1.0), (1, 0.0), (1, 1.0), (2, 0.0), (2, 1.0)];
 
-/// The 12 edges in Dune edge order (math-reference §5.2 table), VTK vertex numbers `(i, j)`,
+/// The 12 edges in Dune edge order (docs/numerics.md §2.2 table), VTK vertex numbers `(i, j)`,
 /// always with `ξ_i < ξ_j` along the edge's axis ([`EDGE_AXIS`]). Edge k carries interior
 /// sub-control-volume face k, separating the scvs of `i` and `j`.
 pub const EDGES: [[usize; 2]; 12] = [

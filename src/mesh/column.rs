@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 /// `n × 1 × 1` hexahedral column `[0, length_m] × [0, width_m]²` along x, tags as
 /// [`super::structured_box::BOX_TAGS`] (`x_min` inflow end, `x_max` outflow end, the other four
 /// the lateral walls). With no-flow lateral walls and x-only data the box scheme on it
-/// reproduces the 1D scheme (math-reference §4.4).
+/// reproduces the 1D scheme (docs/verification.md §6.4).
 ///
 /// Cells are those of [`structured_box`] (cell `i` spans `[i h, (i+1) h]`), but the vertices
 /// are numbered station by station: vertex `(i, j, k)` (at x = i h, y = j W, z = k W) has id

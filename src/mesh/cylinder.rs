@@ -1,4 +1,4 @@
-//! The lab-benchmark cylinder (model.md §6): an aluminium-foam cylinder of diameter 40 mm and
+//! The lab-benchmark cylinder (docs/model.md §6): an aluminium-foam cylinder of diameter 40 mm and
 //! height 30 mm with a cannula entering along the axis from the top face.
 //!
 //! Geometry (z = 0 bottom, z = H top, axis x = y = 0): the cannula is a **hole** of radius
@@ -42,7 +42,7 @@ pub struct CylinderSpec {
     pub diameter_m: f64,
     /// Cylinder height `H` \[m\] (benchmark: 0.030).
     pub height_m: f64,
-    /// Cannula outer diameter `2 r_c` \[m\] (default 3.0e-3, an 11 G vertebroplasty cannula, model.md §6).
+    /// Cannula outer diameter `2 r_c` \[m\] (default 3.0e-3, an 11 G vertebroplasty cannula, docs/model.md §6).
     pub cannula_diameter_m: f64,
     /// Depth of the cannula tip below the top face \[m\] (default `H/2`, mid-height).
     pub tip_depth_m: f64,

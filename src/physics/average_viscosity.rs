@@ -1,17 +1,17 @@
 //! Average-viscosity upscaling of Eberhard et al. 2019 (Front. Phys. 7:71), as implemented in
-//! math-reference §3.
+//! docs/rheology.md §4.
 //!
 //! A pore is a straight capillary of characteristic radius R_char \[m\]. The local Carreau
 //! viscosity μ(g(r)) is resolved across its cross-section and the Darcy-scale viscosity is its
-//! area average (math-reference (1.2)):
+//! area average (docs/rheology.md (2.2)):
 //!
 //! $$\mu_{eff} = \langle\mu\rangle(g_w) = \frac{2}{\tau_w^2}\int_0^{g_w}\tau\,\mu\,\tau'\,dg .$$
 //!
 //! How the wall shear rate g_w is obtained is not fixed by the readable source
-//! (math-reference §3.2, ambiguity 1); the [`Variant`] switch selects:
+//! (docs/rheology.md §4.2, ambiguity 1); the [`Variant`] switch selects:
 //!
 //! - **A** (default): exact capillary kinematics, the capillary carries the seepage velocity
-//!   ū = |w_β| \[m/s\]: R J(g_w)/τ(g_w)³ = ū (math-reference (1.1), §3.4).
+//!   ū = |w_β| \[m/s\]: R J(g_w)/τ(g_w)³ = ū (docs/rheology.md (2.1), §4.4).
 //! - **B**: self-consistent Poiseuille relation τ(g_w) = 4⟨μ⟩(g_w) ū/R.
 //! - **C**: wall stress from the macroscopic gradient, τ_w = R|∇p|/2.
 //!
@@ -26,7 +26,7 @@ use super::tube_flow::{kernel_from_mean_velocity, kernel_poiseuille_consistent, 
 use super::upscaling::{EffectiveViscosity, PoreState, Upscaling};
 use crate::error::{Error, Result};
 
-/// How the capillary's wall shear rate is linked to the Darcy-scale state (math-reference §3.2).
+/// How the capillary's wall shear rate is linked to the Darcy-scale state (docs/rheology.md §4.2).
 #[derive(
     Debug,
     Clone,
@@ -40,7 +40,7 @@ use crate::error::{Error, Result};
 )]
 #[serde(rename_all = "lowercase")]
 pub enum Variant {
-    /// Exact capillary kinematics: R J(g_w)/τ_w³ = |w_β| (math-reference §3.4).
+    /// Exact capillary kinematics: R J(g_w)/τ_w³ = |w_β| (docs/rheology.md §4.4).
     #[default]
     A,
     /// Self-consistent Poiseuille relation τ_w = 4⟨μ⟩(τ_w)|w_β|/R.
@@ -91,7 +91,7 @@ impl Upscaling for AverageViscosity {
     /// μ_eff = ⟨μ⟩(g_w) with g_w from the [`Variant`]; `shear_rate_per_s` is g_w.
     ///
     /// Limits: a Newtonian `fluid` returns μ_0 exactly with zero derivatives; |w| → 0 (below
-    /// 1e-14 R/λ, math-reference §3.4 step 1) or |∇p| → 0 (variant C) returns the plateau μ_0
+    /// 1e-14 R/λ, docs/rheology.md §4.4 step 1) or |∇p| → 0 (variant C) returns the plateau μ_0
     /// with zero derivative (⟨μ⟩ = μ_0 − O(ū²)); a non-finite input returns the high-shear
     /// limit μ_∞ with zero derivatives. Cost: a few closed-form evaluations, no allocation.
     fn effective_viscosity(&self, fluid: &Carreau, state: &PoreState) -> EffectiveViscosity {
@@ -112,7 +112,7 @@ impl Upscaling for AverageViscosity {
                 if u.is_infinite() {
                     return constant(fluid.mu_inf_pa_s, f64::INFINITY);
                 }
-                // Step 1 of §3.4: below this the viscosity is μ_0 to round-off.
+                // Step 1 of docs/rheology.md §4.4: below this the viscosity is μ_0 to round-off.
                 if u.is_nan() || u <= 1e-14 * r / fluid.lambda_s {
                     return constant(fluid.mu_0_pa_s, 0.0);
                 }
@@ -123,7 +123,7 @@ impl Upscaling for AverageViscosity {
                     }
                     _ => kernel_poiseuille_consistent(fluid, r, u),
                 };
-                // d⟨μ⟩/dū = (d⟨μ⟩/dg_w)/(dū/dg_w), dū/dg_w = (ū/g_w)·d ln ū/d ln g_w (§3.4 step 4;
+                // d⟨μ⟩/dū = (d⟨μ⟩/dg_w)/(dū/dg_w), dū/dg_w = (ū/g_w)·d ln ū/d ln g_w (docs/rheology.md §4.4 step 4;
                 // for B, ū = Rτ/(4⟨μ⟩) has the slope d ln(τ/⟨μ⟩)/d ln g_w).
                 let g = k.wall_shear_rate_per_s;
                 let d_mu = k.d_area_mean_viscosity() * g / (u * slope);
@@ -167,7 +167,7 @@ impl Upscaling for AverageViscosity {
 /// transition is sharper in ln|∇p| and needs twice the density for the same error).
 const TABLE_NODES_PER_DECADE: [f64; 2] = [64.0, 128.0];
 
-/// [`AverageViscosity`] tabulated once per fluid (model.md §3: "expensive models may be
+/// [`AverageViscosity`] tabulated once per fluid (docs/model.md §3: "expensive models may be
 /// tabulated once per fluid, if the table's error is bounded and tested").
 ///
 /// ln μ_eff is tabulated against x = ln(input), input = |w_β| (variants A, B) or |∇p|
@@ -226,7 +226,7 @@ impl AverageViscosityTable {
                 let e = model.effective_viscosity(fluid, &table.state(x));
                 let g = e.shear_rate_per_s;
                 // d ln g_w/d ln input: 1/(d ln ū/d ln g_w) for A, 1/(d ln(τ/⟨μ⟩)/d ln g_w) for
-                // B (tube_flow §1.2), τ_w/(g_w τ'(g_w)) for C (τ_w ∝ |∇p|).
+                // B (docs/rheology.md §2.3), τ_w/(g_w τ'(g_w)) for C (τ_w ∝ |∇p|).
                 let (d, dlng) = match model.variant {
                     Variant::A => (
                         e.d_mu_d_velocity,

@@ -1,5 +1,5 @@
-//! Brooks–Corey relative permeabilities of cement (C) and marrow (M), model.md §3,
-//! math-reference §4.1, with s = s^M the marrow saturation and λ_bc > 0 the uniformity
+//! Brooks–Corey relative permeabilities of cement (C) and marrow (M), docs/model.md §3,
+//! docs/verification.md §6.1, with s = s^M the marrow saturation and λ_bc > 0 the uniformity
 //! parameter:
 //!
 //! $$k_r^C(s) = (1-s)^2\,[1 - s^{(2+\lambda)/\lambda}],\qquad

@@ -1,5 +1,5 @@
 //! Capillary-bundle (effective-shear-rate) upscaling of a Carreau fluid: Cannella et al. 1988
-//! (C = 6.0) and Hirasaki & Pope 1974 (C = 0.69), model.md §3 and math-reference §3.7:
+//! (C = 6.0) and Hirasaki & Pope 1974 (C = 0.69), docs/model.md §3 and docs/rheology.md §7:
 //!
 //! $$\dot\gamma_{eff} = C\,B(n)\,4|w_\beta|\sqrt{\frac{n^\beta}{8\,k_r^\beta K}},\qquad
 //!   B(n) = \Big[\frac{3n+1}{4n}\Big]^{n/(n-1)},\qquad \mu_\beta = \mu(\dot\gamma_{eff}).$$
@@ -158,7 +158,7 @@ mod tests {
     use super::*;
 
     fn cement() -> Carreau {
-        // Paper's cement (model.md §6): μ0 = 1930, μ∞ = 1.93 Pa s, λ = 1.38 s, n = 0.30.
+        // Paper's cement (docs/model.md §6): μ0 = 1930, μ∞ = 1.93 Pa s, λ = 1.38 s, n = 0.30.
         Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap()
     }
 
@@ -178,7 +178,7 @@ mod tests {
         assert!((shift_factor(0.5) - 0.8).abs() <= 1e-15);
         // n = 1/3: [2/(4/3)]^(−1/2) = (3/2)^(−1/2).
         assert!((shift_factor(1.0 / 3.0) - (2.0f64 / 3.0).sqrt()).abs() <= 1e-15);
-        // Limit e^(−1/4) at n = 1 (math-reference §3.7: 0.7788008).
+        // Limit e^(−1/4) at n = 1 (docs/rheology.md §7: 0.7788008).
         assert!((shift_factor(1.0) - (-0.25f64).exp()).abs() <= 1e-16);
         // Continuity across the series switch |n−1| = 1e-6: both branches agree to round-off
         // (the neglected series term is O(ε³) = 1e-18).
@@ -224,7 +224,7 @@ mod tests {
 
     #[test]
     fn hand_computed_cement_value() {
-        // Independent hand evaluation of model.md §3 for Cannella at w = 3e-2 m/s, n^β = 0.92,
+        // Independent hand evaluation of docs/model.md §3 for Cannella at w = 3e-2 m/s, n^β = 0.92,
         // k_r = 1, K = 2.1e-9 m²: B(0.3) = (1.9/1.2)^(−3/7).
         let b = (1.9f64 / 1.2).powf(0.3 / (0.3 - 1.0));
         let g = 6.0 * b * 4.0 * 3e-2 * (0.92f64 / (8.0 * 2.1e-9)).sqrt();
@@ -232,7 +232,7 @@ mod tests {
         let e = CapillaryBundle::cannella().effective_viscosity(&cement(), &state(3e-2, 0.92, 1.0));
         assert!((e.shear_rate_per_s - g).abs() <= 1e-13 * g);
         assert!((e.mu_pa_s - mu).abs() <= 1e-13 * mu);
-        // model.md §3 quotes "about 6 Pa s" for Cannella here (with φ of the foam).
+        // docs/model.md §3 quotes "about 6 Pa s" for Cannella here (with φ of the foam).
         assert!(e.mu_pa_s > 5.0 && e.mu_pa_s < 7.0, "{}", e.mu_pa_s);
     }
 

@@ -3,7 +3,7 @@
 //! $$\mu(\dot\gamma) = \mu_\infty + (\mu_0 - \mu_\infty)\,[1 + (\lambda_{rh}\dot\gamma)^2]^{(n_{rh}-1)/2}$$
 //!
 //! Shear stress $\tau(\dot\gamma) = \mu(\dot\gamma)\,\dot\gamma$, strictly increasing for
-//! $n_{rh} > 0$, $\mu_\infty \ge 0$ (math-reference §0), so it has a unique inverse.
+//! $n_{rh} > 0$, $\mu_\infty \ge 0$ (docs/rheology.md §1), so it has a unique inverse.
 //! Units: viscosities in Pa s, $\lambda_{rh}$ in s, shear rate in 1/s, stress in Pa.
 //!
 //! The Newtonian case ($\mu_0 = \mu_\infty$, $n_{rh} = 1$ or $\lambda_{rh} = 0$) takes exact,

@@ -1,4 +1,4 @@
-//! The implicit flux–viscosity closure at a flux face (model.md §3, math-reference §3.5).
+//! The implicit flux–viscosity closure at a flux face (docs/model.md §3, docs/rheology.md §6).
 //!
 //! For a fluid β with relative permeability k_r, phase fraction n^β, intrinsic permeability K
 //! and pressure-gradient magnitude G = |∇p|, the Darcy-flux magnitude |q| solves
@@ -31,7 +31,7 @@
 //! **Degenerate inputs (all finite, no iteration):**
 //! - Newtonian (no upscaling model, or a Newtonian Carreau law): |q| = k_r K G / μ_0 exactly,
 //!   μ = μ_0, zero derivatives.
-//! - n^β < `min_phase_fraction` (default 1e-12, math-reference §3.5 guard): the phase is absent,
+//! - n^β < `min_phase_fraction` (default 1e-12, docs/rheology.md §6 guard): the phase is absent,
 //!   μ = μ_0, |q| = k_r K G / μ_0, zero derivatives.
 //! - k_r = 0 or G = 0: |q| = 0 and μ = the model at |w| = 0 (the zero-velocity limit, μ_0 for
 //!   every Carreau-based model); the derivatives follow from the same implicit formulas at
@@ -332,7 +332,7 @@ impl FluidLaw {
         ))
     }
 
-    /// Check that the flux–gradient map is single-valued (math-reference §3.5 caveat) for the
+    /// Check that the flux–gradient map is single-valued (docs/rheology.md §6 caveat) for the
     /// given phase state over the pressure-gradient range (G_min, G_max), 0 < G_min < G_max.
     ///
     /// Samples Φ(|q|) = |q| μ_eff(|q|/n^β, …) on a log grid of 40 points per decade (at least

@@ -1,4 +1,4 @@
-//! Linear isotropic elasticity of the solid skeleton (Hooke's law, small strain), model.md §2:
+//! Linear isotropic elasticity of the solid skeleton (Hooke's law, small strain), docs/model.md §2:
 //!
 //! $$\sigma_E = 2\mu_L\,\varepsilon + \lambda_L\,\mathrm{tr}(\varepsilon)\,I,\qquad
 //! C_{ijkl} = \lambda_L\,\delta_{ij}\delta_{kl} + \mu_L(\delta_{ik}\delta_{jl} + \delta_{il}\delta_{jk}).$$

@@ -1,12 +1,12 @@
 //! Fit of the Carreau time constant λ_rh and index n_rh to two measured tube-flow points
-//! (model.md §6: the cement's λ_rh, n_rh were obtained by fitting the Carreau tube-flow solution
+//! (docs/model.md §6: the cement's λ_rh, n_rh were obtained by fitting the Carreau tube-flow solution
 //! to the pressures measured without foam at 0.1 and 0.4 ml/s, μ_0 and μ_∞ fixed).
 //!
 //! Given a pipe (radius R, length L), μ_0, μ_∞ and two points (Q_i \[m³/s\], Δp_i \[Pa\]), solve
 //!
 //! r_i(λ, n) = ln Δp_model(Q_i; μ_0, μ_∞, λ, n) − ln Δp_i = 0,  i = 1, 2,
 //!
-//! with Δp_model the inverse pipe relation of math-reference §2.1 ([`Pipe::pressure_drop`]).
+//! with Δp_model the inverse pipe relation of docs/rheology.md §3.1 ([`Pipe::pressure_drop`]).
 //! Unknowns are reparametrised as x = (ln λ, z), n = 1/(1 + e^(−z)), which keeps λ > 0 and
 //! 0 < n < 1 without constraints and balances the Jacobian columns. Newton with a central
 //! finite-difference Jacobian (step 1e-6: Jacobian error ~1e-10, so the convergence stays

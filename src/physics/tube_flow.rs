@@ -1,23 +1,23 @@
 //! Steady, fully developed, inertia-free flow of a Carreau fluid in a straight circular pipe
-//! and in a thin slit (math-reference §1, §2; Sochi 2015, Rheol Acta 54:745, derived along the
+//! and in a thin slit (docs/rheology.md §2, §3; Sochi 2015, Rheol Acta 54:745, derived along the
 //! Weissenberg–Rabinowitsch–Mooney route).
 //!
-//! **Pipe kernel** (math-reference §1). The shear stress is linear in the radius,
+//! **Pipe kernel** (docs/rheology.md §2). The shear stress is linear in the radius,
 //! τ(r) = τ_w r/R with τ_w = R G/2 (G = Δp/L > 0 the axial pressure gradient \[Pa/m\]). With the
 //! wall shear rate g_w \[1/s\] defined by τ(g_w) = τ_w,
 //!
-//! - mean velocity (1.1): ū = R J(g_w)/τ_w³, J(g_w) = ∫₀^{g_w} τ(g)² g τ'(g) dg \[Pa³/s\];
-//! - area-averaged viscosity (1.2): ⟨μ⟩ = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg \[Pa s\];
+//! - mean velocity (2.1): ū = R J(g_w)/τ_w³, J(g_w) = ∫₀^{g_w} τ(g)² g τ'(g) dg \[Pa³/s\];
+//! - area-averaged viscosity (2.2): ⟨μ⟩ = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg \[Pa s\];
 //! - flow rate Q = π R² ū \[m³/s\]; apparent viscosity μ_app = τ_w R/(4ū).
 //!
-//! Both integrals have closed forms (1.3)/(1.4) in s = 1 + λ²g² (the 7-term table of §1.1),
-//! evaluated with P_p(s) = L·exprel((p+1)L), L = ln(1+λ²g²) (§1.3). The difference K2 − K1 in
+//! Both integrals have closed forms (2.3)/(2.4) in s = 1 + λ²g² (the 7-term table of docs/rheology.md §2.2),
+//! evaluated with P_p(s) = L·exprel((p+1)L), L = ln(1+λ²g²) (docs/rheology.md §2.4). The difference K2 − K1 in
 //! J loses ≈ 1e-16/(λg_w)² relative, so for λg_w < 0.1 both integrals are instead computed by
 //! a 10-point Gauss–Legendre rule on [0, g_w] (integrands analytic, nearest singularity at
 //! g = ±i/λ, at least 10 g_w away: error far below round-off). A Newtonian law takes the
 //! exact shortcut J = μ_0³ g_w⁴/4, ⟨μ⟩ = μ_0.
 //!
-//! **Slit** (math-reference §2.3): τ_w = B G, flow per unit width
+//! **Slit** (docs/rheology.md §3.3): τ_w = B G, flow per unit width
 //! q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg \[m²/s\], by log-split Gauss–Legendre quadrature.
 //!
 //! All quantities are SI: m, s, Pa, Pa s, m³/s.
@@ -59,7 +59,7 @@ fn gauss_legendre_10(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
     sum * h
 }
 
-/// exprel(x) = (eˣ − 1)/x, with the series 1 + x/2 + x²/6 for |x| < 1e-5 (math-reference §1.3).
+/// exprel(x) = (eˣ − 1)/x, with the series 1 + x/2 + x²/6 for |x| < 1e-5 (docs/rheology.md §2.4).
 #[inline]
 fn exprel(x: f64) -> f64 {
     if x.abs() < 1e-5 {
@@ -75,7 +75,7 @@ fn e_int(a: f64, l: f64) -> f64 {
     l * exprel(a * l)
 }
 
-/// The pipe integrals of a Carreau fluid at one wall shear rate (math-reference §1).
+/// The pipe integrals of a Carreau fluid at one wall shear rate (docs/rheology.md §2).
 ///
 /// Everything the pipe relations, the average-viscosity model and their derivatives need,
 /// from one evaluation of the closed forms (or of the quadrature / plateau series).
@@ -89,9 +89,9 @@ pub struct TubeKernel {
     pub d_wall_shear_stress_pa_s: f64,
     /// Local viscosity at the wall μ(g_w) \[Pa s\].
     pub wall_viscosity_pa_s: f64,
-    /// ū/R = J(g_w)/τ_w³ \[1/s\] (1.1), computed without forming J (no underflow at tiny g_w).
+    /// ū/R = J(g_w)/τ_w³ \[1/s\] (2.1), computed without forming J (no underflow at tiny g_w).
     pub mean_velocity_per_radius_per_s: f64,
-    /// Area-averaged viscosity ⟨μ⟩(g_w) \[Pa s\] (1.2)/(1.4).
+    /// Area-averaged viscosity ⟨μ⟩(g_w) \[Pa s\] (2.2)/(2.4).
     pub area_mean_viscosity_pa_s: f64,
     /// μ(g_w) − ⟨μ⟩ \[Pa s\], computed without cancellation on the plateau (≤ 0).
     wall_minus_mean_pa_s: f64,
@@ -99,7 +99,7 @@ pub struct TubeKernel {
 
 /// Below this λg_w the plateau series of [`integrals`] is used (truncation O((λg_w)⁶) ≲ 1e-18).
 const SERIES_MAX_LAMBDA_G: f64 = 1e-3;
-/// From this λg_w on the closed forms (1.3)/(1.4) are used (math-reference §1.3).
+/// From this λg_w on the closed forms (2.3)/(2.4) are used (docs/rheology.md §2.4).
 const CLOSED_FORM_MIN_LAMBDA_G: f64 = 0.1;
 
 /// Dimensionless pipe integrals (viscosities divided by μ_0): φ = J/τ_w³ \[1/s\], ⟨μ̂⟩,
@@ -115,11 +115,11 @@ struct Integrals {
 /// The pipe integrals of a non-Newtonian `fluid` at g_w > 0, three branches by λg_w:
 ///
 /// - λg_w < 1e-3, plateau series in X = (λg_w)², with μ̂ = 1 + a₁x + a₂x² + O(x³),
-///   a₁ = D̂m, a₂ = D̂m(m−1)/2 (D̂ = 1 − μ_∞/μ_0, m = (n−1)/2), from (1.1)/(1.2) term by term:
+///   a₁ = D̂m, a₂ = D̂m(m−1)/2 (D̂ = 1 − μ_∞/μ_0, m = (n−1)/2), from (2.1)/(2.2) term by term:
 ///   ⟨μ̂⟩ = 1 + a₁X/2 + (a₁² + a₂)X²/3, φ = g_w [1/4 + a₁X/12 + (a₂ − a₁²)X²/8];
 ///   here round-off in μ̂_w − ⟨μ̂⟩ would otherwise swamp the O(X) difference.
-/// - 1e-3 ≤ λg_w < 0.1, 10-point Gauss–Legendre in t = g/g_w on [0, 1] (math-reference §1.3).
-/// - λg_w ≥ 0.1, closed forms (1.3)/(1.4) with the stable E(a) (§1.1, §1.3).
+/// - 1e-3 ≤ λg_w < 0.1, 10-point Gauss–Legendre in t = g/g_w on [0, 1] (docs/rheology.md §2.4).
+/// - λg_w ≥ 0.1, closed forms (2.3)/(2.4) with the stable E(a) (docs/rheology.md §2.2, §2.4).
 ///
 /// `want_phi = false` skips the K2 sum where only ⟨μ⟩ is needed (φ is NaN then).
 fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
@@ -176,10 +176,10 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
         };
     }
 
-    // Closed forms (1.3)/(1.4) with the stable E(a) = (s^a − 1)/a (math-reference §1.1, §1.3).
+    // Closed forms (2.3)/(2.4) with the stable E(a) = (s^a − 1)/a (docs/rheology.md §2.2, §2.4).
     // All nine powers s^(jm+k), j = 1..3, k = 0..2, come from the one exponential s^m = sm_w by
     // products; E(a) = (s^a − 1)/a is formed from them where |aL| ≥ 1/2 (then |s^a − 1| ≥ 0.39,
-    // so a few ulp), and from exprel where |aL| < 1/2 (math-reference §1.3: no loss near a = 0,
+    // so a few ulp), and from exprel where |aL| < 1/2 (docs/rheology.md §2.4: no loss near a = 0,
     // e.g. 3m + 1 = 0 at n = 1/3). For L > 300 (λg_w > 1e65) the products could overflow, so
     // every E(a) is taken from exprel there.
     let s_w = 1.0 + x_w;
@@ -198,7 +198,7 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
     // E(1) = s − 1 and E(2) = (s² − 1)/2 exactly.
     let e1 = x_w;
     let e2 = 0.5 * x_w * (2.0 + x_w);
-    // Coefficients c_k of the table of §1.1 (scaled by μ_0³); terms with c_k = 0 are skipped
+    // Coefficients c_k of the table of docs/rheology.md §2.2 (scaled by μ_0³); terms with c_k = 0 are skipped
     // (μ_∞ = 0 leaves only k = 6, 7).
     let mut k1 = 0.0;
     let mut k2 = 0.0;
@@ -229,12 +229,12 @@ fn integrals(fluid: &Carreau, g_w: f64, want_phi: bool) -> Integrals {
     let phi = if want_phi {
         let e3m2 = e_pow(3.0 * m + 2.0, s2 * p3);
         k2 += c6 * e3m2 + c7 * e3m1;
-        // φ = J/τ_w³, J = (K2 − K1)/(2λ⁴) (1.3).
+        // φ = J/τ_w³, J = (K2 − K1)/(2λ⁴) (2.3).
         (k2 - k1) / (2.0 * l2 * l2) / (tau_w * tau_w * tau_w)
     } else {
         f64::NAN
     };
-    // ⟨μ⟩ = K1/(λ² τ_w²) (1.4).
+    // ⟨μ⟩ = K1/(λ² τ_w²) (2.4).
     let mean = k1 / (l2 * tau_w * tau_w);
     Integrals {
         phi,
@@ -280,18 +280,18 @@ impl TubeKernel {
         }
     }
 
-    /// J(g_w) = ∫₀^{g_w} τ² g τ' dg = τ_w³ · ū/R \[Pa³/s\] (1.1) (underflows for tiny g_w).
+    /// J(g_w) = ∫₀^{g_w} τ² g τ' dg = τ_w³ · ū/R \[Pa³/s\] (2.1) (underflows for tiny g_w).
     pub fn j_pa3_per_s(&self) -> f64 {
         self.wall_shear_stress_pa.powi(3) * self.mean_velocity_per_radius_per_s
     }
 
-    /// Cross-section mean velocity ū = R J/τ_w³ \[m/s\] in a pipe of radius `radius_m` (1.1).
+    /// Cross-section mean velocity ū = R J/τ_w³ \[m/s\] in a pipe of radius `radius_m` (2.1).
     pub fn mean_velocity_m_per_s(&self, radius_m: f64) -> f64 {
         radius_m * self.mean_velocity_per_radius_per_s
     }
 
     /// d ln ū / d ln g_w = g_w τ'_w (g_w τ_w²/J − 3/τ_w) = (g_w τ'_w/τ_w)(g_w/φ − 3), φ = ū/R
-    /// (math-reference §1.2; = 1 Newtonian).
+    /// (docs/rheology.md §2.3; = 1 Newtonian).
     pub fn d_ln_mean_velocity_d_ln_wall_shear_rate(&self) -> f64 {
         let g = self.wall_shear_rate_per_s;
         if g <= 0.0 {
@@ -301,7 +301,7 @@ impl TubeKernel {
             * (g / self.mean_velocity_per_radius_per_s - 3.0)
     }
 
-    /// d⟨μ⟩/dg_w = (2τ'_w/τ_w)(μ(g_w) − ⟨μ⟩) \[Pa s²\] (math-reference §1.2; ≤ 0 shear thinning).
+    /// d⟨μ⟩/dg_w = (2τ'_w/τ_w)(μ(g_w) − ⟨μ⟩) \[Pa s²\] (docs/rheology.md §2.3; ≤ 0 shear thinning).
     pub fn d_area_mean_viscosity(&self) -> f64 {
         if self.wall_shear_rate_per_s <= 0.0 {
             return 0.0;
@@ -310,13 +310,13 @@ impl TubeKernel {
     }
 }
 
-/// J(g_w) = ∫₀^{g_w} τ² g τ' dg \[Pa³/s\] of `fluid` (math-reference (1.1), (1.3)).
+/// J(g_w) = ∫₀^{g_w} τ² g τ' dg \[Pa³/s\] of `fluid` (docs/rheology.md (2.1), (2.3)).
 pub fn wall_integral_j(fluid: &Carreau, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).j_pa3_per_s()
 }
 
 /// Area-averaged viscosity ⟨μ⟩(g_w) = (2/τ_w²) ∫₀^{g_w} τ μ τ' dg \[Pa s\] across a pipe whose
-/// wall shear rate is `g_w` \[1/s\] (math-reference (1.2), (1.4)); μ_0 at g_w = 0.
+/// wall shear rate is `g_w` \[1/s\] (docs/rheology.md (2.2), (2.4)); μ_0 at g_w = 0.
 ///
 /// Only the K1 sum is needed here, so this skips the J evaluation.
 pub fn area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
@@ -326,18 +326,18 @@ pub fn area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
     fluid.mu_0_pa_s * integrals(fluid, g_w, false).mean
 }
 
-/// d⟨μ⟩/dg_w \[Pa s²\] (math-reference §1.2).
+/// d⟨μ⟩/dg_w \[Pa s²\] (docs/rheology.md §2.3).
 pub fn d_area_mean_viscosity(fluid: &Carreau, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).d_area_mean_viscosity()
 }
 
 /// Cross-section mean velocity ū = R J(g_w)/τ_w³ \[m/s\] in a pipe of radius `radius_m` \[m\] at
-/// wall shear rate `g_w` \[1/s\] (math-reference (1.1)).
+/// wall shear rate `g_w` \[1/s\] (docs/rheology.md (2.1)).
 pub fn mean_velocity_from_wall_shear_rate(fluid: &Carreau, radius_m: f64, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).mean_velocity_m_per_s(radius_m)
 }
 
-/// d ln ū/d ln g_w (math-reference §1.2), independent of the radius.
+/// d ln ū/d ln g_w (docs/rheology.md §2.3), independent of the radius.
 pub fn d_ln_mean_velocity_d_ln_wall_shear_rate(fluid: &Carreau, g_w: f64) -> f64 {
     TubeKernel::new(fluid, g_w).d_ln_mean_velocity_d_ln_wall_shear_rate()
 }
@@ -397,7 +397,7 @@ fn log_newton(
 
 /// Wall shear rate g_w \[1/s\] of `fluid` in a pipe of radius `radius_m` \[m\] carrying the
 /// cross-section mean velocity `mean_velocity_m_per_s` \[m/s\]: the root of R J(g_w)/τ(g_w)³ = ū
-/// (math-reference §3.4 step 2). 0 for ū ≤ 0.
+/// (docs/rheology.md §4.4 step 2). 0 for ū ≤ 0.
 pub fn wall_shear_rate_from_mean_velocity(
     fluid: &Carreau,
     radius_m: f64,
@@ -407,11 +407,11 @@ pub fn wall_shear_rate_from_mean_velocity(
 }
 
 /// The [`TubeKernel`] at the wall shear rate for which a pipe of radius `radius_m` \[m\] carries
-/// the mean velocity `mean_velocity_m_per_s` \[m/s\] (math-reference §3.4 step 2).
+/// the mean velocity `mean_velocity_m_per_s` \[m/s\] (docs/rheology.md §4.4 step 2).
 ///
 /// Newtonian: exact, g_w = 4ū/R. Otherwise safeguarded Newton in y = ln g_w starting from the
 /// Newtonian value 4ū/R, which is a lower bound for a shear-thinning fluid (its velocity
-/// profile is blunter: ū ≤ R g_w/4); slope from §1.2; 3–6 iterations to ~1e-15.
+/// profile is blunter: ū ≤ R g_w/4); slope from docs/rheology.md §2.3; 3–6 iterations to ~1e-15.
 pub fn kernel_from_mean_velocity(
     fluid: &Carreau,
     radius_m: f64,
@@ -436,7 +436,7 @@ pub fn kernel_from_mean_velocity(
 }
 
 /// Kernel at the wall shear rate solving the self-consistent Poiseuille relation
-/// τ(g_w) = 4⟨μ⟩(g_w) ū/R (math-reference §3.2 variant B), with d ln(τ/⟨μ⟩)/d ln g_w.
+/// τ(g_w) = 4⟨μ⟩(g_w) ū/R (docs/rheology.md §4.2 variant B), with d ln(τ/⟨μ⟩)/d ln g_w.
 ///
 /// τ/⟨μ⟩ is strictly increasing for a shear-thinning fluid and 4ū/R is a lower bound
 /// (⟨μ⟩ ≥ μ(g_w)), so the same safeguarded log-Newton applies. The returned kernel carries J
@@ -470,7 +470,7 @@ pub fn kernel_poiseuille_consistent(
     (k, slope)
 }
 
-/// A straight circular pipe (cannula), the geometry of math-reference §2.1.
+/// A straight circular pipe (cannula), the geometry of docs/rheology.md §3.1.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pipe {
     /// Inner radius R \[m\], > 0.
@@ -556,7 +556,7 @@ impl Pipe {
         }
     }
 
-    /// Flow state for a given pressure drop Δp ≥ 0 \[Pa\] (math-reference §2.1): τ_w = RΔp/(2L),
+    /// Flow state for a given pressure drop Δp ≥ 0 \[Pa\] (docs/rheology.md §3.1): τ_w = RΔp/(2L),
     /// g_w = τ⁻¹(τ_w), Q = πR³J(g_w)/τ_w³.
     pub fn flow_from_pressure_drop(
         &self,
@@ -575,7 +575,7 @@ impl Pipe {
         Ok(flow)
     }
 
-    /// Flow state for a given flow rate Q ≥ 0 \[m³/s\] (inverse problem of math-reference §2.1):
+    /// Flow state for a given flow rate Q ≥ 0 \[m³/s\] (inverse problem of docs/rheology.md §3.1):
     /// g_w from R J(g_w)/τ(g_w)³ = Q/(πR²), then Δp = 2Lτ(g_w)/R.
     pub fn flow_from_flow_rate(
         &self,
@@ -601,7 +601,7 @@ impl Pipe {
     }
 
     /// dQ/dΔp \[m³/(s Pa)\] = (Q/Δp) d ln Q/d ln Δp, with d ln Q/d ln Δp = (d ln ū/d ln g_w)/(d ln
-    /// τ_w/d ln g_w) (math-reference §1.2). At Δp = 0 the Newtonian-plateau limit πR⁴/(8μ_0L).
+    /// τ_w/d ln g_w) (docs/rheology.md §2.3). At Δp = 0 the Newtonian-plateau limit πR⁴/(8μ_0L).
     pub fn d_flow_rate_d_pressure_drop(
         &self,
         fluid: &Carreau,
@@ -615,7 +615,7 @@ impl Pipe {
     }
 
     /// Pressure drop Δp \[Pa\] needed to push the flow rate `flow_rate_m3_per_s` ≥ 0 \[m³/s\]
-    /// (the device loss Δp_device of the injection-force model, model.md §6).
+    /// (the device loss Δp_device of the injection-force model, docs/model.md §6).
     pub fn pressure_drop(&self, fluid: &Carreau, flow_rate_m3_per_s: f64) -> Result<f64> {
         Ok(self
             .flow_from_flow_rate(fluid, flow_rate_m3_per_s)?
@@ -635,7 +635,7 @@ impl Pipe {
         Ok(f.pressure_drop_pa / flow_rate_m3_per_s / f.d_ln_flow_rate_d_ln_pressure_drop)
     }
 
-    /// Flow rate Q \[m³/s\] by the μ_∞ = 0 closed form of math-reference §2.2:
+    /// Flow rate Q \[m³/s\] by the μ_∞ = 0 closed form of docs/rheology.md §3.2:
     ///
     /// Q = (πR³μ_0³/(λ⁴τ_w³)) [n(s_w^{(3n+1)/2}−1)/(3n+1) − (2n−1)(s_w^{(3n−1)/2}−1)/(3n−1)
     ///     + (s_w^{3(n−1)/2}−1)/3],  s_w = 1 + λ²g_w²,
@@ -674,7 +674,7 @@ impl Pipe {
     }
 }
 
-/// A thin slit of half-gap B between parallel plates, flow per unit width (math-reference §2.3).
+/// A thin slit of half-gap B between parallel plates, flow per unit width (docs/rheology.md §3.3).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Slit {
     /// Half-gap B \[m\], > 0.
@@ -695,7 +695,7 @@ impl Slit {
     }
 
     /// Flow rate per unit width q \[m²/s\] driven by the pressure drop Δp ≥ 0 \[Pa\]:
-    /// τ_w = BΔp/L, q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg (math-reference §2.3).
+    /// τ_w = BΔp/L, q = (2B²/τ_w²) ∫₀^{g_w} g² μ τ' dg (docs/rheology.md §3.3).
     ///
     /// Quadrature ("log-split" Gauss–Legendre): 10-point GL in g on [0, ½g_c] and [½g_c, g_c],
     /// g_c = min(g_w, 1/λ), and above 1/λ composite 10-point GL in y = ln g on panels of width

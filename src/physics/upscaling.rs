@@ -1,6 +1,6 @@
 //! Darcy-scale effective viscosity of a Carreau fluid: the interface every upscaling model
 //! implements (capillary-bundle models of Cannella and Hirasaki–Pope, the average-viscosity
-//! model of Eberhard et al.). See model.md §3 and math-reference §3.
+//! model of Eberhard et al.). See docs/model.md §3 and docs/rheology.md §4.
 //!
 //! A model maps the pore-scale state at a flux face ([`PoreState`]) to the effective viscosity
 //! and its partial derivatives ([`EffectiveViscosity`]); the implicit flux closure
@@ -90,11 +90,11 @@ pub enum UpscalingModel {
         /// Model constant C \[-\].
         c: f64,
     },
-    /// Average viscosity of Eberhard et al. 2019 (math-reference §3).
+    /// Average viscosity of Eberhard et al. 2019 (docs/rheology.md §4).
     AverageViscosity {
         /// Characteristic pore radius R_char \[m\], > 0.
         r_char_m: f64,
-        /// Kinematic variant (math-reference §3.2), default A.
+        /// Kinematic variant (docs/rheology.md §4.2), default A.
         #[serde(default)]
         variant: crate::physics::average_viscosity::Variant,
         /// Evaluate through a table built once per fluid (cubic Hermite in ln of the input,

@@ -1,4 +1,4 @@
-//! Boundary conditions on named mesh tags (model.md §5).
+//! Boundary conditions on named mesh tags (docs/model.md §5).
 //!
 //! Defaults where nothing is said: no fluid flux, traction-free.
 

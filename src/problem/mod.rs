@@ -32,7 +32,7 @@ pub struct InitialState {
 }
 
 impl Default for InitialState {
-    /// model.md §5: s = 1 (pores full of the resident fluid), p = 0, u = 0.
+    /// docs/model.md §5: s = 1 (pores full of the resident fluid), p = 0, u = 0.
     fn default() -> Self {
         InitialState {
             pressure: FieldValue::Constant(0.0),

@@ -17,7 +17,7 @@ use crate::problem::{
 };
 use std::path::Path;
 
-/// The syringe and cannula through which the cement is pushed (model.md §6).
+/// The syringe and cannula through which the cement is pushed (docs/model.md §6).
 #[derive(Debug, Clone, Copy)]
 pub struct InjectionDevice {
     /// Plunger cross-section \[length²\].

@@ -62,7 +62,7 @@ pub struct Scenario {
 #[serde(deny_unknown_fields, default)]
 pub struct DiscretizationSpec {
     /// Pressure stabilisation of the equal-order (Q1/Q1) u–p pair for coupled runs with low
-    /// permeability and short steps (math-reference §5.5): `{ method = "off" }` (default) or
+    /// permeability and short steps (docs/numerics.md §5): `{ method = "off" }` (default) or
     /// `{ method = "fluid-pressure-laplacian", factor = 1.0 }` (τ = factor · h²/(4(λ + 2μ)),
     /// dimensionless factor > 0; see `verification/cases/equal-order/README.md`).
     pub pressure_stabilization: crate::assembly::stabilization::PressureStabilization,
@@ -244,8 +244,8 @@ fn default_inlet() -> String {
     "inlet".into()
 }
 
-/// Injection device: syringe plunger and cannula (model.md §6: not given by the source; the
-/// defaults are an 11 G vertebroplasty cannula and a 2 ml syringe, math-reference §7.2).
+/// Injection device: syringe plunger and cannula (docs/model.md §6: not given by the source; the
+/// defaults are an 11 G vertebroplasty cannula and a 2 ml syringe, docs/model.md §6.7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DeviceSpec {

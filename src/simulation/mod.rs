@@ -325,7 +325,7 @@ fn drive(
 }
 
 /// Each non-Newtonian fluid's flux closure must be single-valued over the velocities the run
-/// can reach (math-reference §3.5); fail before the first step if it is not.
+/// can reach (docs/rheology.md §6); fail before the first step if it is not.
 fn check_closures(sc: &Scenario, b: &BuiltScenario) -> Result<()> {
     let mat = b.problem.materials[0];
     let inlet_area = b

@@ -1,5 +1,5 @@
 //! What a run records after every accepted step: inlet pressure, device pressure loss and
-//! injection force (model.md §6), the cement volume balance (model.md §5), saturation bounds,
+//! injection force (docs/model.md §6), the cement volume balance (docs/model.md §5), saturation bounds,
 //! displacement, and the VTU field snapshots.
 
 use super::outputs::{history_csv, write_file, HistoryRow, OutputFolder, Summary};

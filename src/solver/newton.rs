@@ -11,7 +11,7 @@
 //!
 //! Convergence: `‖D_r r‖_∞ ≤ residual_tol` and `‖D_x⁻¹ Δx‖_∞ ≤ update_tol` (the last update).
 //! A plain Newton with clipping is known to converge to a wrong front when the injected fluid
-//! is much more viscous than the resident one (math-reference §4.4); the line search below is
+//! is much more viscous than the resident one (docs/verification.md §6.4); the line search below is
 //! what prevents that.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas

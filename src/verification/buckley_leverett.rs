@@ -1,7 +1,7 @@
-//! Buckley–Leverett verification (math-reference §4): the real 3D solver on a one-cell-thick
+//! Buckley–Leverett verification (docs/verification.md §6): the real 3D solver on a one-cell-thick
 //! column against the exact entropy solution of `manufactured::BuckleyLeverett`.
 //!
-//! Set-up (reproduces the 1D Riemann problem of §4.1 exactly):
+//! Set-up (reproduces the 1D Riemann problem of docs/verification.md §6.1 exactly):
 //! - mesh `column(n, L = 1 m, W = 0.1 m)`, rigid skeleton, two-phase, porosity φ = 0.5,
 //!   K = 1 m², μ_M = 1 Pa s (only the mobility ratio matters for the saturation);
 //! - inlet x_min: `Injection` of cement at Q = v_t W² (v_t = 1 m/s), distributed by area. The
@@ -451,7 +451,7 @@ fn study(name: &str, setups: &[BlSetup], quick: bool, out_dir: &Path) -> Result<
             .iter()
             .map(|r| (LENGTH_M / r.n as f64, r.s_l1))
             .collect();
-        // L1 order over the last three levels ≥ 0.7 (§4.4: 0.75–0.95 measured in 1D).
+        // L1 order over the last three levels ≥ 0.7 (docs/verification.md §6.4: 0.75–0.95 measured in 1D).
         gate(
             &format!("{k}.s_l1"),
             &pts[pts.len() - 3..],

@@ -1,4 +1,4 @@
-//! The equal-order regime (math-reference §5.5): Q1 displacement with Q1-like (box) pressure is
+//! The equal-order regime (docs/numerics.md §5): Q1 displacement with Q1-like (box) pressure is
 //! not inf-sup stable, so at small K·Δt the pressure near a drained, loaded boundary can show
 //! checkerboard oscillations at the first step.
 //!

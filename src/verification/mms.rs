@@ -1,4 +1,4 @@
-//! Manufactured-solution cases on the unit cube (math-reference §6): linear elasticity, single-
+//! Manufactured-solution cases on the unit cube (docs/verification.md §3): linear elasticity, single-
 //! phase Biot, the full two-phase system (Newtonian and Carreau cement with two upscalings),
 //! and the implicit-Euler time-convergence study.
 //!
@@ -282,7 +282,7 @@ pub fn biot_setup(law: TimeLaw) -> Result<MmsSetup> {
 /// Cement rheology of the two-phase MMS.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CementModel {
-    /// Newtonian μ_C = 10 Pa s (math-reference §6.2).
+    /// Newtonian μ_C = 10 Pa s (docs/verification.md §3.2).
     Newtonian,
     /// Carreau cement, capillary bundle C = 6.0 (Cannella).
     Cannella,
@@ -302,7 +302,7 @@ impl CementModel {
 }
 
 /// Carreau cement of the two-phase MMS: μ_0 = 10 Pa s, μ_∞ = 0.5 Pa s, λ = 1 s, n = 0.5. With
-/// the §6.2 fields (|∇p| up to π√3 Pa/m at t = 1, K = 1 m²) the Darcy-scale viscosity drops to
+/// the docs/verification.md §3.2 fields (|∇p| up to π√3 Pa/m at t = 1, K = 1 m²) the Darcy-scale viscosity drops to
 /// about μ_0/3 (capillary bundle) — strongly shear-thinning, so the closure is exercised.
 pub const CARREAU_MU0_PA_S: f64 = 10.0;
 /// μ_∞ of the MMS cement \[Pa s\].
@@ -315,7 +315,7 @@ pub const CARREAU_N: f64 = 0.5;
 /// wall shear rate 4|w|/R ≈ 10–100 s⁻¹, in the shear-thinning range with λ = 1 s).
 pub const R_CHAR_M: f64 = 0.1;
 
-/// Two-phase setup: math-reference §6.2 parameters (λ_L = μ_L = K = 1, μ_M = 1, n^F = 0.8,
+/// Two-phase setup: docs/verification.md §3.2 parameters (λ_L = μ_L = K = 1, μ_M = 1, n^F = 0.8,
 /// λ_bc = 2) in 3D, cement per `model`, time law `law`.
 pub fn two_phase_setup(model: CementModel, law: TimeLaw) -> Result<MmsSetup> {
     two_phase_setup_dim(model, law, Dimension::Three)
@@ -518,7 +518,7 @@ pub const BALANCE_NOTE: &str = "per step and phase: |storage + deformation + out
 pub const MMS_DT_S: f64 = 0.5;
 pub const MMS_T_END_S: f64 = 1.0;
 
-/// `mms-biot`: gates u L2 ≥ 1.8 and p L2 ≥ 1.8 (Q1 u, box p: second order, §6.3).
+/// `mms-biot`: gates u L2 ≥ 1.8 and p L2 ≥ 1.8 (Q1 u, box p: second order, docs/verification.md §3.3).
 pub fn biot(quick: bool) -> Result<CaseReport> {
     biot_with(quick, AssemblyOptions::default())
 }
@@ -569,10 +569,10 @@ pub fn biot_with(quick: bool, options: AssemblyOptions) -> Result<CaseReport> {
 }
 
 /// `mms-two-phase`: Newtonian, Cannella and average-viscosity-A cement; gates p L2 ≥ 0.9 and
-/// s L2 ≥ 0.8 for each (full upwinding: s first order, p between 1 and 2, §6.3); u orders are
+/// s L2 ≥ 0.8 for each (full upwinding: s first order, p between 1 and 2, docs/verification.md §3.3); u orders are
 /// reported (limited by the first-order coupling through p and s).
 ///
-/// Fields: the plane-strain fields of §6.2 (`Dimension::PlaneStrain`) on n × n × 1 slabs of
+/// Fields: the plane-strain fields of docs/verification.md §3.2 (`Dimension::PlaneStrain`) on n × n × 1 slabs of
 /// [0, 1]² × [0, 1/n] (z faces rollers), so that h = 1/64 is affordable. On the 3D unit cube
 /// the pressure error is pre-asymptotic up to h = 1/24: an O(h²) and an opposite O(h) component
 /// cancel near h = 1/8, the error peaks near h = 1/14 and decreases beyond (local order 0.5 from
@@ -674,7 +674,7 @@ pub fn two_phase(quick: bool) -> Result<CaseReport> {
     extra.insert("volume_balance".to_string(), json!(BALANCE_NOTE));
     extra.insert(
         "fields".to_string(),
-        json!("plane strain (math-reference §6.2) on n x n x 1 slabs"),
+        json!("plane strain (docs/verification.md §3.2) on n x n x 1 slabs"),
     );
     Ok(CaseReport {
         case: "mms-two-phase".into(),

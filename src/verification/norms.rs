@@ -1,4 +1,4 @@
-//! Error norms of the verification studies (math-reference §6.3).
+//! Error norms of the verification studies (docs/verification.md §3.3).
 //!
 //! - Displacement (Q1 finite element): `‖u − u_h‖_L2 = (∫_Ω |u − u_h|² dx)^{1/2}` \[m·m^{3/2}\]
 //!   and the H1 seminorm `|u − u_h|_H1 = (∫_Ω |∇u − ∇u_h|² dx)^{1/2}` \[m^{3/2}\], by 4×4×4

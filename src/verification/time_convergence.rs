@@ -1,4 +1,4 @@
-//! Time convergence of implicit Euler, separated from the spatial error (math-reference §6.2):
+//! Time convergence of implicit Euler, separated from the spatial error (docs/verification.md §3.2):
 //! the two-phase Newtonian manufactured solution with the nonlinear time law
 //! `TimeLaw::Saturating { T = 1 s }` (τ = 1 − e^(−t)) in plane strain on a fixed slab mesh
 //! (n × n × 1 cells of [0, 1]² × [0, 1/n], z faces rollers), t_end = 1 s, dt halved.

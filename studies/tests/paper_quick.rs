@@ -1,5 +1,5 @@
 //! `vertebrox paper --quick`: the coarse 1D-column reproduction must show the findings of the
-//! source paper that follow from the physics (model.md §7), whatever the mesh.
+//! source paper that follow from the physics (docs/model.md §7), whatever the mesh.
 
 use vertebrox_studies::paper::{run_paper, PaperOptions};
 

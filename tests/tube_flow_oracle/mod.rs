@@ -1,4 +1,4 @@
-//! Independent test oracle for the tube-flow kernel (math-reference §1.3, "independent test
+//! Independent test oracle for the tube-flow kernel (docs/rheology.md §2.4, "independent test
 //! oracle"): its own copy of the Carreau law, its own Gauss–Legendre nodes (computed here by
 //! Newton on the Legendre polynomial, not copied from the library's table), composite
 //! quadrature in g on [0, 1/λ] and in y = ln g on [ln(1/λ), ln g_w], and bisection for every
@@ -23,7 +23,7 @@ impl Fluid {
     pub fn tau(&self, g: f64) -> f64 {
         g * self.mu(g)
     }
-    /// τ'(g) = μ_∞ + D s^(m−1)(1 + nλ²g²) (math-reference §0).
+    /// τ'(g) = μ_∞ + D s^(m−1)(1 + nλ²g²) (docs/rheology.md §1).
     pub fn dtau(&self, g: f64) -> f64 {
         let x = (self.lam * g).powi(2);
         let s = 1.0 + x;
@@ -114,19 +114,19 @@ pub fn integral_log_split(fl: &Fluid, f: &dyn Fn(f64) -> f64, g_w: f64) -> f64 {
     sum
 }
 
-/// ū(g_w) = R J/τ_w³ with J = ∫ τ² g τ' dg (math-reference (1.1)).
+/// ū(g_w) = R J/τ_w³ with J = ∫ τ² g τ' dg (docs/rheology.md (2.1)).
 pub fn mean_velocity(fl: &Fluid, r: f64, g_w: f64) -> f64 {
     let j = integral_log_split(fl, &|g| fl.tau(g).powi(2) * g * fl.dtau(g), g_w);
     r * j / fl.tau(g_w).powi(3)
 }
 
-/// ⟨μ⟩(g_w) = (2/τ_w²) ∫ τ μ τ' dg (math-reference (1.2)).
+/// ⟨μ⟩(g_w) = (2/τ_w²) ∫ τ μ τ' dg (docs/rheology.md (2.2)).
 pub fn area_mean_viscosity(fl: &Fluid, g_w: f64) -> f64 {
     let i = integral_log_split(fl, &|g| fl.tau(g) * fl.mu(g) * fl.dtau(g), g_w);
     2.0 * i / fl.tau(g_w).powi(2)
 }
 
-/// Pipe flow rate from G: τ_w = RG/2, Q = πR²ū (math-reference §2.1).
+/// Pipe flow rate from G: τ_w = RG/2, Q = πR²ū (docs/rheology.md §3.1).
 pub fn pipe_flow_rate(fl: &Fluid, r: f64, grad: f64) -> (f64, f64) {
     let g_w = fl.g_of_tau(0.5 * r * grad);
     (
@@ -135,7 +135,7 @@ pub fn pipe_flow_rate(fl: &Fluid, r: f64, grad: f64) -> (f64, f64) {
     )
 }
 
-/// Slit flow per width from G: τ_w = BG, q = (2B²/τ_w²)∫ g² μ τ' dg (math-reference §2.3).
+/// Slit flow per width from G: τ_w = BG, q = (2B²/τ_w²)∫ g² μ τ' dg (docs/rheology.md §3.3).
 pub fn slit_flow_rate(fl: &Fluid, b: f64, grad: f64) -> f64 {
     let tau_w = b * grad;
     let g_w = fl.g_of_tau(tau_w);

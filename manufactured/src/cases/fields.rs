@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 pub enum Dimension {
     /// Fully 3D fields on the unit cube.
     Three,
-    /// Plane strain: fields independent of z, `u_z = 0` (the 2D fields of math-reference §6.2,
+    /// Plane strain: fields independent of z, `u_z = 0` (the 2D fields of docs/verification.md §3.2,
     /// evaluated as 3D fields; the z-momentum source is then 0).
     PlaneStrain,
 }
@@ -18,7 +18,7 @@ pub enum Dimension {
 /// Time factor τ(t) multiplying the time-dependent part of every field.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TimeLaw {
-    /// `τ = t`: fields linear in t, so implicit Euler is exact in time (math-reference §6.2).
+    /// `τ = t`: fields linear in t, so implicit Euler is exact in time (docs/verification.md §3.2).
     Linear,
     /// `τ = T (1 − e^(−t/T))`: nonlinear in time (for time-convergence studies); `τ ≈ t` for
     /// `t ≪ T` and `τ ≤ T`. With `T = 1 s` this is `1 − e^(−t)`.

@@ -81,7 +81,7 @@ pub struct TwoPhaseFluxes {
 }
 
 impl TwoPhase {
-    /// Parameters of math-reference §6.2: λ_L = μ_L = K = 1, μ_M = 1, μ_C = 10 (Newtonian),
+    /// Parameters of docs/verification.md §3.2: λ_L = μ_L = K = 1, μ_M = 1, μ_C = 10 (Newtonian),
     /// n^F = 0.8, λ_bc = 2, U = P = 1.
     pub fn spec_6_2(dimension: Dimension, time_law: TimeLaw) -> Self {
         TwoPhase {

@@ -1,12 +1,12 @@
 //! Area-averaged Carreau viscosity across a straight capillary, variant A (exact capillary
-//! kinematics), math-reference §1, §3.1, §3.4:
+//! kinematics), docs/rheology.md §2, §4.1, §4.4:
 //!
 //! - wall shear rate `g_w` ↔ mean velocity `ū = R J(g_w)/τ_w³`,
-//!   `J(g_w) = ∫_0^{g_w} τ(g)² g τ'(g) dg`  (1.1)
-//! - `<μ> = (2/τ_w²) ∫_0^{g_w} τ(g) μ(g) τ'(g) dg`  (1.2)
+//!   `J(g_w) = ∫_0^{g_w} τ(g)² g τ'(g) dg`  (2.1)
+//! - `<μ> = (2/τ_w²) ∫_0^{g_w} τ(g) μ(g) τ'(g) dg`  (2.2)
 //!
-//! evaluated in closed form (1.3)/(1.4) for `λ g_w ≥ 0.1` and by 10-point Gauss–Legendre in `g`
-//! below (math-reference §1.3). `R` \[m\], `ū` \[m/s\], `g_w` \[1/s\], `<μ>` \[Pa s\].
+//! evaluated in closed form (2.3)/(2.4) for `λ g_w ≥ 0.1` and by 10-point Gauss–Legendre in `g`
+//! below (docs/rheology.md §2.4). `R` \[m\], `ū` \[m/s\], `g_w` \[1/s\], `<μ>` \[Pa s\].
 
 use crate::dual::Dual;
 use crate::error::Result;
@@ -47,7 +47,7 @@ fn exprel<T: Scalar>(x: T) -> T {
 pub fn integrals<T: Scalar>(c: &Carreau, g_w: T) -> (T, T) {
     let lam = c.lambda_s;
     if lam * g_w.re() >= 0.1 {
-        // Closed form (1.3)/(1.4): K1 = Σ c_k P_{p_k}, K2 = Σ c_k P_{p_k+1}, P_p(s) = L exprel((p+1) L).
+        // Closed form (2.3)/(2.4): K1 = Σ c_k P_{p_k}, K2 = Σ c_k P_{p_k+1}, P_p(s) = L exprel((p+1) L).
         let (mi, d, n) = (c.mu_inf_pa_s, c.mu_0_pa_s - c.mu_inf_pa_s, c.n);
         let m = 0.5 * (n - 1.0);
         let table = [
@@ -100,7 +100,7 @@ pub fn velocity_and_viscosity<T: Scalar>(c: &Carreau, radius_m: f64, g_w: T) -> 
 /// Below this `λ g_w` the fluid is on its zero-shear plateau to round-off: `<μ> = μ_0`.
 const PLATEAU: f64 = 1e-8;
 
-/// `<μ>` \[Pa s\] at mean capillary velocity `u_mean_m_per_s ≥ 0` (solves (1.1) for `g_w`).
+/// `<μ>` \[Pa s\] at mean capillary velocity `u_mean_m_per_s ≥ 0` (solves (2.1) for `g_w`).
 pub fn viscosity_at_velocity<T: Scalar>(
     c: &Carreau,
     radius_m: f64,
@@ -127,7 +127,7 @@ pub fn viscosity_at_velocity<T: Scalar>(
 }
 
 /// Darcy-scale closure for the average-viscosity model: given `Ψ = k_r K |∇p| / n^β` [Pa m/s...,
-/// i.e. ū <μ>], solves `ū(g_w) <μ>(g_w) = Ψ` (math-reference §3.5) and returns `<μ>` \[Pa s\].
+/// i.e. ū <μ>], solves `ū(g_w) <μ>(g_w) = Ψ` (docs/rheology.md §6) and returns `<μ>` \[Pa s\].
 pub fn viscosity_at_psi<T: Scalar>(c: &Carreau, radius_m: f64, psi: T) -> Result<T> {
     let ps = psi.re();
     if c.is_newtonian() || c.lambda_s * 4.0 * ps / (c.mu_0_pa_s * radius_m) < PLATEAU {
@@ -157,7 +157,7 @@ pub fn viscosity_at_psi<T: Scalar>(c: &Carreau, radius_m: f64, psi: T) -> Result
 mod tests {
     use super::*;
 
-    /// Independent oracle (math-reference §1.3): composite GL in `y = ln g` on
+    /// Independent oracle (docs/rheology.md §2.4): composite GL in `y = ln g` on
     /// `[ln(1/λ), ln g_w]` (40 panels) plus GL on `[0, 1/λ]`, of the defining integrals.
     fn oracle(c: &Carreau, g_w: f64) -> (f64, f64) {
         let tp = |g: f64| c.shear_stress_derivative(g);
@@ -204,7 +204,7 @@ mod tests {
                 let g = lg / c.lambda_s;
                 let (j, m) = integrals(&c, g);
                 let (jo, mo) = oracle(&c, g);
-                // Closed form ≤ 1e-12 relative for λ g_w ≥ 0.5 (math-reference §1.1); the
+                // Closed form ≤ 1e-12 relative for λ g_w ≥ 0.5 (docs/rheology.md §2.2); the
                 // cancellation near λ g_w = 0.1 costs ~1e-16/(λg)² ≈ 1e-14.
                 assert!((j - jo).abs() < 1e-11 * jo.abs(), "{c:?} {lg}: {j} {jo}");
                 assert!((m - mo).abs() < 1e-11 * mo.abs(), "{c:?} {lg}: {m} {mo}");
@@ -214,7 +214,7 @@ mod tests {
 
     #[test]
     fn table_3_6_values() {
-        // math-reference §3.6 (R = 0.32 mm, variant A): (fluid, ū, g_w, <μ>), printed to 7 digits.
+        // docs/rheology.md §8.2 (R = 0.32 mm, variant A): (fluid, ū, g_w, <μ>), printed to 7 digits.
         let r = 0.32e-3;
         let rows = [
             (FLUID_A, 1e-5, 1.251620e-01, 9.980595e+01),
@@ -267,8 +267,8 @@ mod tests {
 
     #[test]
     fn closure_is_monotone_for_table_1_cement() {
-        // math-reference §3.5 caveat: Ψ(g_w) = ū <μ> need not be monotone when μ_∞ > 0. For the
-        // model.md Table 1 cement it must be, or the Darcy closure is multivalued: check on a
+        // docs/rheology.md §6 caveat: Ψ(g_w) = ū <μ> need not be monotone when μ_∞ > 0. For the
+        // docs/model.md §6.2 cement it must be, or the Darcy closure is multivalued: check on a
         // log grid λg_w = 1e-3 … 1e7 (R = 0.32 mm).
         let cement = Carreau {
             mu_0_pa_s: 1930.0,

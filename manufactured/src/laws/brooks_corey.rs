@@ -1,4 +1,4 @@
-//! Brooks–Corey relative permeabilities (model.md §3), marrow saturation `s = s^M`:
+//! Brooks–Corey relative permeabilities (docs/model.md §3), marrow saturation `s = s^M`:
 //! `k_r^C = (1 − s)² [1 − s^((2+λ)/λ)]`, `k_r^M = s^((2+3λ)/λ)`, λ = λ_bc > 0.
 
 use crate::scalar::Scalar;

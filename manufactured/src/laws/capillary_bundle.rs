@@ -1,4 +1,4 @@
-//! Effective shear rate of the capillary-bundle upscaling (model.md §3, math-reference §3.7):
+//! Effective shear rate of the capillary-bundle upscaling (docs/model.md §3, docs/rheology.md §7):
 //! `γ̇_eff = C B(n) 4 |w| sqrt(n^β / (8 k_r K))`, `B(n) = [(3n+1)/(4n)]^(n/(n−1))`,
 //! with `C = 6.0` (Cannella et al. 1988) or `C = 0.69` (Hirasaki & Pope 1974).
 //!
@@ -43,7 +43,7 @@ mod tests {
 
     #[test]
     fn shear_rate_is_newtonian_wall_rate_times_constants() {
-        // R_eff = sqrt(8 k_r K / n^β); with C B = 1 it is 4|w|/R_eff (math-reference §3.7).
+        // R_eff = sqrt(8 k_r K / n^β); with C B = 1 it is 4|w|/R_eff (docs/rheology.md §7).
         let (w, nb, kr, k) = (1e-3, 0.5, 0.2, 1e-9);
         let r_eff = (8.0 * kr * k / nb).sqrt();
         let g = shear_rate(1.0 / bracket_factor(0.4), 0.4, w, nb, kr, k);

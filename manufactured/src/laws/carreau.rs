@@ -1,4 +1,4 @@
-//! Carreau viscosity (model.md §3, math-reference §0):
+//! Carreau viscosity (docs/model.md §3, docs/rheology.md §1):
 //! `μ(γ̇) = μ_∞ + (μ_0 − μ_∞) [1 + (λ γ̇)²]^((n−1)/2)`, shear stress `τ(γ̇) = γ̇ μ(γ̇)`.
 //!
 //! Units: viscosities in Pa s, λ in s, γ̇ in 1/s, τ in Pa.
@@ -61,7 +61,7 @@ impl Carreau {
         (self.n - 1.0) * d * l2 * g * (1.0 + l2 * g * g).powf(m - 1.0)
     }
 
-    /// Analytic `dτ/dγ̇ = μ_∞ + D s^(m−1) (1 + n λ² γ̇²)` \[Pa s\] (math-reference §0), `> 0`.
+    /// Analytic `dτ/dγ̇ = μ_∞ + D s^(m−1) (1 + n λ² γ̇²)` \[Pa s\] (docs/rheology.md §1), `> 0`.
     pub fn shear_stress_derivative(&self, g: f64) -> f64 {
         let d = self.mu_0_pa_s - self.mu_inf_pa_s;
         let m = 0.5 * (self.n - 1.0);
@@ -75,7 +75,7 @@ mod tests {
     use super::*;
     use crate::dual::Dual;
 
-    /// Cement of model.md §6, Table 1.
+    /// Cement of docs/model.md §6, Table 1.
     pub(crate) const CEMENT: Carreau = Carreau {
         mu_0_pa_s: 1930.0,
         mu_inf_pa_s: 1.93,

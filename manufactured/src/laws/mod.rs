@@ -1,4 +1,4 @@
-//! The constitutive laws, copied independently of vertebrox (model.md §3, math-reference §1, §3).
+//! The constitutive laws, copied independently of vertebrox (docs/model.md §3, docs/rheology.md §2, §4).
 //!
 //! All are written over [`crate::Scalar`], so their derivatives come from automatic
 //! differentiation; each file tests them against central finite differences.

@@ -1,5 +1,5 @@
-//! Darcy-scale phase viscosity and the implicit Darcy flux closure (model.md §2–3,
-//! math-reference §3.4–3.7).
+//! Darcy-scale phase viscosity and the implicit Darcy flux closure (docs/model.md §2–3,
+//! docs/rheology.md §4, §6, §7).
 //!
 //! A phase is Newtonian (constant μ) or Carreau with an upscaling model mapping the seepage
 //! velocity `|w| = |q|/n^β` to the effective viscosity `μ_eff(|w|)`. The flux
@@ -14,7 +14,7 @@ use crate::laws::carreau::Carreau;
 use crate::roots::{polish, solve_increasing};
 use crate::scalar::Scalar;
 
-/// Upscaling of a pore-scale Carreau law to the Darcy scale (model.md §3).
+/// Upscaling of a pore-scale Carreau law to the Darcy scale (docs/model.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Upscaling {
     /// Capillary bundle, `C = 6.0` (Cannella et al. 1988).
@@ -22,7 +22,7 @@ pub enum Upscaling {
     /// Capillary bundle, `C = 0.69` (Hirasaki & Pope 1974).
     HirasakiPope,
     /// Area-averaged viscosity in a capillary of radius `char_radius_m` carrying the seepage
-    /// velocity, variant A (math-reference §3.2, §3.4).
+    /// velocity, variant A (docs/rheology.md §4.2, §4.4).
     AverageViscosity {
         /// Characteristic pore radius R_char \[m\].
         char_radius_m: f64,
@@ -239,10 +239,10 @@ mod tests {
 
     #[test]
     fn paper_viscosities_at_3e_2_m_per_s() {
-        // model.md §3 (computed independently there): at |w| = 3e-2 m/s, variant A with
+        // docs/model.md §3 (computed independently there): at |w| = 3e-2 m/s, variant A with
         // R = 0.32 mm ≈ 115 Pa s, Hirasaki–Pope ≈ 22 Pa s, Cannella ≈ 6 Pa s. The bundle values
         // are reproduced with the cement filling the pores: k_r = 1, n^β = n^F = 0.92,
-        // K = 2.1e-9 m² (model.md Table 1). Tolerance: half a unit of the last quoted digit.
+        // K = 2.1e-9 m² (docs/model.md §6.2). Tolerance: half a unit of the last quoted digit.
         let (nb, k, kr) = (0.92, 2.1e-9, 1.0);
         let w = 3e-2;
         let [c, hp, av] = all().map(|r| r.viscosity_at_seepage(w, nb, kr, k).unwrap());

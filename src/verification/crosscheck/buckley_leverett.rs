@@ -13,7 +13,7 @@
 //!
 //! Errors: L1 against exact averages over each code's control volumes (vertebrox: dual cells
 //! around the vertices, halved at the ends; FiPy: its cells). Monotone first-order schemes
-//! converge at L1 order 1/2 … 1 for a shock (math-reference §4.4; measured 0.76–0.82 for this
+//! converge at L1 order 1/2 … 1 for a shock (docs/verification.md §6.4; measured 0.76–0.82 for this
 //! case on h = 1/50…1/800); gate for each code: fitted order ≥ 0.6 and finest L1 error ≤ 0.02.
 //!
 //! Code-to-code: in 1D the box scheme with a Dirichlet inflow node *is* the cell-centred

@@ -1,4 +1,4 @@
-//! The published findings (model.md §7) against our runs: the numbers behind each, and a
+//! The published findings (docs/model.md §7) against our runs: the numbers behind each, and a
 //! verdict computed from them. The criteria are stated with each statement; the paper's RMS
 //! errors against measured forces cannot be recomputed (we have no measurements), so the
 //! benchmark is compared through rankings and ratios.
@@ -6,8 +6,8 @@
 use super::run_data::{cement_viscosity_stats, cloud_metrics, CloudMetrics, HistoryPoint};
 use super::run_set::{self, lbc_id, sweep_id};
 use super::{device_study, RunResult};
-use vertebrox::error::Result;
 use std::collections::BTreeMap;
+use vertebrox::error::Result;
 
 /// Force of one benchmark run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -1,4 +1,4 @@
-//! Reproduction of the source paper (model.md §6–7): run the benchmark, marrow and parameter
+//! Reproduction of the source paper (docs/model.md §6–7): run the benchmark, marrow and parameter
 //! studies through scenario files, read the results back, compare each published finding with
 //! ours, draw the figures (PNG + CSV) and write `REPORT.md` and the manuscript `paper.md`
 //! from the generated numbers.
@@ -14,14 +14,14 @@ pub mod manuscript;
 pub mod run_data;
 pub mod run_set;
 
-use vertebrox::error::{Error, Result};
-use vertebrox::scenario::build::build;
-use vertebrox::scenario::load::load;
-use vertebrox::simulation::{self, Progress, RunOptions};
 use run_data::{read_history, read_pvd, read_snapshot, read_summary, HistoryPoint, Snapshot};
 use run_set::RunSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use vertebrox::error::{Error, Result};
+use vertebrox::scenario::build::build;
+use vertebrox::scenario::load::load;
+use vertebrox::simulation::{self, Progress, RunOptions};
 
 /// How to run the reproduction.
 #[derive(Debug, Clone)]

@@ -1,8 +1,8 @@
 //! Reading a finished run back: `history.csv`, `summary.json`, the VTU snapshots listed in
-//! `fields.pvd` (ASCII, written by [`vertebrox::io::vtu`]), and the cloud metrics of model.md §7.
+//! `fields.pvd` (ASCII, written by [`vertebrox::io::vtu`]), and the cloud metrics of docs/model.md §7.
 
-use vertebrox::error::{Error, Result};
 use std::path::{Path, PathBuf};
+use vertebrox::error::{Error, Result};
 
 /// One row of `history.csv` (SI units; the columns used here).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -196,7 +196,7 @@ pub fn read_snapshot(path: &Path) -> Result<Snapshot> {
     })
 }
 
-/// Cloud metrics of a cement saturation field (model.md §7 marrow study).
+/// Cloud metrics of a cement saturation field (docs/model.md §7 marrow study).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CloudMetrics {
     /// Bulk volume of the vertices' control volumes with s^C > 0.9 \[m³\].

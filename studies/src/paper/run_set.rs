@@ -1,5 +1,5 @@
 //! The runs of the paper reproduction: which scenario, with which `--set` overrides, under
-//! which id. The full set is the source paper's (model.md §6–7, on the level-0 benchmark
+//! which id. The full set is the source paper's (docs/model.md §6–7, on the level-0 benchmark
 //! cylinder); the quick set is a coarse 1D column (a 24-cell box, inlet face x_min, open face
 //! x_max) that shows the same qualitative physics in seconds, for the test suite.
 
@@ -29,7 +29,7 @@ impl RunSpec {
 }
 
 /// The three upscaling models of the benchmark comparison, plus the two other kinematic
-/// variants of the average viscosity (math-reference §3.2): (label, scenario, extra overrides).
+/// variants of the average viscosity (docs/rheology.md §4.2): (label, scenario, extra overrides).
 pub fn benchmark_models() -> Vec<(&'static str, &'static str, Vec<String>)> {
     let av = |v: &str| {
         vec![format!(

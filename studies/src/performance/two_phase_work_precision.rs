@@ -1,19 +1,19 @@
 //! Work against error of the two-phase manufactured case alone (vertebrox only): the
-//! Newtonian-cement plane-strain fields of math-reference §6.2 ([`vertebrox::verification::mms`],
+//! Newtonian-cement plane-strain fields of docs/verification.md §3.2 ([`vertebrox::verification::mms`],
 //! `manufactured::TwoPhase`) on n × n × 1 slabs of [0, 1]² × [0, 1/n] (z faces rollers), the
 //! verification case's implicit-Euler steps (dt = 0.5 s to t = 1 s, as
 //! `verification::mms::two_phase` runs them), with the solver's default Newton and linear
 //! solver. Per level: unknowns, wall time of the whole run (set-up, every step and Newton
 //! iteration) and the L2 errors of u, p and s at the final time.
 
+use manufactured::{Dimension, TimeLaw};
+use serde::Serialize;
 use vertebrox::error::Result;
 use vertebrox::mesh::structured_box;
 use vertebrox::verification::mms::{
     run_mms_on, two_phase_setup_dim, CementModel, Stepping, MMS_DT_S as DT_S,
     MMS_T_END_S as T_END_S,
 };
-use manufactured::{Dimension, TimeLaw};
-use serde::Serialize;
 
 /// One level.
 #[derive(Debug, Clone, Serialize)]
