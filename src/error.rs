@@ -119,8 +119,8 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// threads meet the failures, so that the error reported does not depend on the number of
 /// threads. Lets a parallel map write its results in place into the final vector (a
 /// placeholder where an item fails) instead of collecting a vector of `Result`s and copying
-/// it: at 262 144 cells the box geometry's 3.8 KB per cell (2.8 KB since its faces no longer
-/// store their integration points) made that two extra passes over 1 GB.
+/// it: at 262 144 cells the box geometry's 2.8 KB per cell would make that two extra passes
+/// over 0.7 GB.
 #[derive(Debug, Default)]
 pub struct FirstError(std::sync::Mutex<Option<(usize, Error)>>);
 

@@ -3,7 +3,7 @@
 //! the text truncated — and arbitrary text. The reader must return a mesh or an error that
 //! names the file (exit code 2), never panic; a mesh it returns must be valid.
 //!
-//! Found (2026-12-12, seed in fuzz_gmsh.proptest-regressions): a count token of
+//! Found by this test (seed in fuzz_gmsh.proptest-regressions): a count token of
 //! 18446744073709551615 makes `parse_msh` panic ("capacity overflow"), and a node count of
 //! 4294967295 makes it abort the process (146 GB allocation), because the section counts go
 //! straight into `Vec/HashMap::with_capacity` in src/mesh/gmsh.rs. Capping each capacity by

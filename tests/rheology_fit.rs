@@ -22,7 +22,8 @@ fn points(pipe: &Pipe, f: &Carreau, q: [f64; 2]) -> [TubeFlowPoint; 2] {
 #[test]
 fn recovers_the_published_cement_through_a_cannula() {
     // Cement of the source paper (μ0 1930, μ∞ 1.93 Pa s, λ 1.38 s, n 0.30) at 0.1 and 0.4 ml/s
-    // through R = 1.35 mm, L = 0.12 m. Recovery bound 1e-8 relative (brief); the residual
+    // through R = 1.35 mm, L = 0.12 m. Recovery bound 1e-8 relative (far below the fit's use: the cement's
+    // parameters are published to three digits); the residual
     // tolerance 1e-13 and a Jacobian condition of O(10) put the actual error near 1e-12.
     let cement = Carreau::new(1930.0, 1.93, 1.38, 0.30).unwrap();
     let pipe = Pipe::new(1.35e-3, 0.12).unwrap();

@@ -1,4 +1,4 @@
-//! Whole-run invariances of the lab benchmark (issue: unit invariance and rigid skeleton):
+//! Whole-run invariances of the lab benchmark (units and a rigid skeleton):
 //!
 //! - the benchmark posed in SI and in mm–g–s gives the same injection force to 1e-8 relative
 //!   (the solver's scaling is built from dimensionally consistent quantities, so the scaled

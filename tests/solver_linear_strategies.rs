@@ -1,5 +1,5 @@
-//! The linear-solver strategies of Newton give the same answer (issue: an iterative path
-//! "with a test that it gives the same answer as LU").
+//! The linear-solver strategies of Newton give the same answer: every iterative path against
+//! the sparse LU.
 //!
 //! - One linear system of the lab benchmark (cylinder level 0, rigid two-phase, a cement cloud
 //!   near the inlet): GMRES preconditioned by CPR against the sparse LU solution. GMRES stops at

@@ -76,7 +76,8 @@ const TABLE_2_4: [[f64; 9]; 4] = [
 
 #[test]
 fn reproduces_table_2_4_pipe_and_slit() {
-    // The table has 10 significant digits (rounding ≤ 5e-10 relative); 1e-8 is the bar.
+    // The table has 10 significant digits (rounding ≤ 5e-10 relative); 1e-8 leaves a
+    // margin of 20 over that rounding.
     for row in TABLE_2_4 {
         let [mu0, mu_inf, lam, n, r, grad, g_w, q_pipe, q_slit] = row;
         let f = Carreau::new(mu0, mu_inf, lam, n).unwrap();
@@ -138,8 +139,7 @@ fn table_2_4_rows_against_independent_oracle_to_1e10() {
 fn kernel_matches_oracle_across_both_branches() {
     // λg_w from 1e-7 (plateau series) through the switch at 1e-3 (quadrature branch) and at
     // 0.1 to 1e5 (closed form):
-    // J-based mean velocity and ⟨μ⟩ against the independent oracle at 1e-12 (the brief asks
-    // 1e-10; observed ≤ 1e-13: the oracle is good to ~1e-14, the closed form loses
+    // J-based mean velocity and ⟨μ⟩ against the independent oracle at 1e-12 (observed ≤ 1e-13: the oracle is good to ~1e-14, the closed form loses
     // ≈ 1e-16/(λg_w)² ≤ 1e-14 at the switch λg_w = 0.1).
     let fluids = [
         cement(),

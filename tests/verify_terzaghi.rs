@@ -11,8 +11,8 @@ fn terzaghi_quick() {
     for (k, o) in &r.observed_order {
         assert!(*o >= 0.9 && *o <= 1.3, "{k}: {o}");
     }
-    // Relative L2 pressure error ≤ 1 % at the finest level (n = 64, ΔT_v = 0.003125), the
-    // issue's gate, at all of T_v = 0.05, 0.1, 0.2.
+    // Relative L2 pressure error ≤ 1 % at the finest level (n = 64, ΔT_v = 0.003125), at all
+    // of T_v = 0.05, 0.1, 0.2.
     assert!(r.extra["rel_p_l2_finest"].as_f64().unwrap() <= 0.01);
     for l in &r.levels {
         assert!(l.errors["step_balance"] <= 1e-10);

@@ -67,9 +67,8 @@ fn main() -> ExitCode {
     // waits; afterwards both workers spin for work (sched_yield) while the caller goes on with
     // serial work (the linear solves): three runnable threads on two cores. Inside the pool
     // the caller is one of the two workers and takes part in each loop; one worker is left
-    // to spin, on the other core. Measured in alternating runs: main job 20.5–21.3 →
-    // 18.6–20.7 s, rigid 8.3–8.7 → 7.6–7.9 s, Buckley–Leverett at 400 cells 3.73–3.78 →
-    // 3.08–3.28 s, bitwise the same results.
+    // to spin, on the other core: two runnable threads on two cores, which saves 5–15 % of
+    // the run time of the built-in scenes, with bitwise the same results.
     let threads = match &cli.command {
         Command::Run(a) => a.threads,
         _ => None,

@@ -1,6 +1,6 @@
 //! The subcommands with a long help show it with `--help`: their `Args` doc comments carry the
 //! files written, exit codes and examples, and a doc comment on the subcommand variant would
-//! silently replace them (as it did until the eleventh session of 2026-12-21). `-h` and the
+//! silently replace them, which this test would catch. `-h` and the
 //! command list show the one-line summary only.
 
 use std::process::Command;

@@ -85,7 +85,7 @@ fn quick_performance_report_has_its_fields_and_figure() {
         assert!(p["newton_iterations"].as_u64().unwrap() >= p["steps"].as_u64().unwrap());
     }
 
-    // FiPy at the time-step table's most accurate point (no quick point reaches the issue's
+    // FiPy at the time-step table's most accurate point (no quick point reaches the target
     // error): 100 cells, CFL 0.5. The two codes' schemes agree to the solvers' tolerances on
     // cells shifted by h/2 (the cross-check's matched difference), so their L1 errors at the
     // same cells and step are close: within 5 % (measured 0.8 % apart here, 0.3 % at CFL 1).
@@ -102,11 +102,11 @@ fn quick_performance_report_has_its_fields_and_figure() {
         "FiPy L1 {lf}, vertebrox {lv}"
     );
     eprintln!("FiPy at 100 cells, CFL 0.5: L1 {lf:.4e}, vertebrox {lv:.4e}");
-    // The table's point, and marked as short of the issue's error (1.4e-3; at 100 cells the
+    // The table's point, and marked as short of the target error (1.4e-3; at 100 cells the
     // L1 error is about 1e-2).
     let at_half = cfl.iter().find(|p| get(p, "cfl") == 0.5).unwrap();
     assert_eq!(lv, get(at_half, "l1_error_m"));
-    assert_eq!(f["reaches_issue_error"], false);
+    assert_eq!(f["reaches_target_error"], false);
 
     // One time step over cell counts: the quick plan's 100 and 200 cells at the CFL-1 step of
     // 100 cells, so the same dt (the same nominal steps) at twice the Courant number, and
@@ -186,7 +186,7 @@ fn quick_performance_report_has_its_fields_and_figure() {
     assert!(
         md.contains("without the sweep: steps (rejected)")
             && md.contains("Per doubling of the cells the wall time changed by ×")
-            && md.contains("FiPy at the same 100 cells and CFL 0.5 (no Courant number of the table reaches the issue's error: its most accurate one; run here, one thread)"),
+            && md.contains("FiPy at the same 100 cells and CFL 0.5 (no Courant number of the table reaches the target error: its most accurate one; run here, one thread)"),
         "{md}"
     );
     let png = std::fs::read(dir.join("work-precision.png")).unwrap();

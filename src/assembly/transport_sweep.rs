@@ -27,10 +27,10 @@
 //!
 //! The 1D column system has the sweep
 //! ([`super::column_system::ColumnSystem::transport_guess`]). The same sweep over the
-//! sub-control-volume faces of the hexahedral system was tried and not kept. On the hexahedral
-//! Buckley–Leverett column it gave the 1D column's two Newton iterations per step (400 cells,
+//! sub-control-volume faces of the hexahedral system is not used. On the hexahedral
+//! Buckley–Leverett column it gives the 1D column's two Newton iterations per step (400 cells,
 //! CFL 4: 120 instead of 820 iterations, 0.10 instead of 0.44 s). On the built-in scenarios
-//! (rigid skeleton) it cost more than it saved: vertebra-marrow 245 instead of 314 Newton
+//! (rigid skeleton) it costs more than it saves: vertebra-marrow 245 instead of 314 Newton
 //! iterations but 2.78 instead of 2.01 s (the vertex solves' rheology closures took 15–29 ms
 //! per sweep against 6.4 ms per Newton iteration), vertebra-marrow-carreau 300 instead of 390
 //! iterations, 6.7 instead of 4.9 s, and foam-benchmark 578 instead of 537 iterations with 7

@@ -30,9 +30,8 @@
 //! When block ILU(0) of the flow matrix is its exact LU ([`BlockIlu0::is_exact`]: no fill
 //! outside the pattern, as on a column numbered station by station), M⁻¹ = (LU)⁻¹ = A⁻¹ with
 //! or without the first stage, and the pressure stage is skipped: neither A_pp nor its
-//! factorization is built, and an application is one ILU sweep (the Buckley–Leverett column at
-//! 800 cells: 8.6–8.9 → 6.5–6.6 s in three alternating pairs, one GMRES iteration per solve
-//! either way).
+//! factorization is built, and an application is one ILU sweep (on the Buckley–Leverett
+//! column a quarter less run time, one GMRES iteration per solve either way).
 //!
 //! With one fluid (`bs` = 1, the pressure alone) the flow system is its own pressure system,
 //! A_pp = R A C = D_r⁻¹ A, and the preconditioner is the pressure stage alone: one ILU(0)

@@ -63,8 +63,7 @@ pub fn gmres(
     let m = params.restart.max(1);
     // Krylov and preconditioned vectors, allocated as the iteration needs them: most solves
     // stop after a few of a restart length of tens, and zeroing all of them up front (with
-    // the confirming product below) cost the benchmark 13.3 → 11.9 s rigid, 48.3 → 45.7 s
-    // coupled.
+    // the confirming product below) would cost the benchmark runs 5–10 % of their time.
     let mut v: Vec<Vec<f64>> = Vec::with_capacity(m + 1);
     let mut z: Vec<Vec<f64>> = Vec::with_capacity(m);
     let mut w = vec![0.0; n];

@@ -116,7 +116,7 @@ pub struct NewtonParams {
     /// left per-step balance defects of 3e-10 (Buckley–Leverett, viscosity ratio 1000) and
     /// of 5.7e-9 in the air of the foam benchmark. Default 1e-10, the per-step balance the
     /// runs promise: the benchmark's air balance sits at a round-off floor of 3e-11 to 7e-11
-    /// per step, so 1e-11 forced iterations down to round-off (rigid run 84 → 97 steps). Not
+    /// per step, so 1e-11 would force iterations down to round-off (and shorter steps). Not
     /// required once the update is below round-off ([`ROUNDOFF_UPDATE`]), where further
     /// iterations cannot change the state.
     pub balance_tol: f64,
@@ -164,12 +164,11 @@ pub struct NewtonParams {
     /// While Newton's residual falls slowly the direction need not be exact; in the quadratic
     /// phase η_k reaches `krylov_rel_tol` again. Each outer iteration pays one elasticity
     /// solve and an inner CPR-GMRES; one outer iteration already reaches 1e-4 on the
-    /// benchmark scenes, two are needed for 1e-7. Default 1e-4 (1e-2 and 1e-3 measured the
-    /// same): coupled foam benchmark 475 → 492 Newton iterations, linear solves 12.3 → 7.9 s,
-    /// the force changed by 4e-8 relative (the tighter-tolerance run with its own time steps
-    /// differs from both by 5e-7); shortened (4e-7 m³) vertebra-marrow 1752 → 920 GMRES
-    /// iterations and the same force, Cannella 2302 → 1247 with 153 instead of 144 Newton
-    /// iterations. Used only with the CPR flow stage (`linear_solver = cpr`), rebuilt for
+    /// benchmark scenes, two are needed for 1e-7. Default 1e-4 (1e-2 and 1e-3 behave the
+    /// same): against the fixed tolerance, the coupled foam benchmark takes 4 % more Newton
+    /// iterations and a third less linear-solve time, with the force within 4e-8 relative
+    /// (well inside the 5e-7 by which runs on different time steps differ); vertebra-marrow
+    /// and Cannella take about half the GMRES iterations with the same force. Used only with the CPR flow stage (`linear_solver = cpr`), rebuilt for
     /// every Newton iteration, not with a lagged flow LU (`lagged-lu`: a stale LU then passed
     /// the loose test in one GMRES iteration with poor directions, and the shortened coupled
     /// run rejected a step), nor for the uncoupled CPR and lagged-LU solves: with a forcing of
@@ -180,12 +179,12 @@ pub struct NewtonParams {
     /// Largest forcing term of the GMRES of systems without a mechanics/flow split
     /// preconditioned by CPR (`linear_solver = cpr`, rigid skeleton; 0: always
     /// `krylov_rel_tol`): the same
-    /// adaptive choice as [`Self::krylov_forcing_max`], capped lower. Default 1e-5: the
-    /// rigid foam benchmark took 516 → 536 Newton and 4873 → 3678 GMRES iterations, wall
-    /// 7.49–8.31 → 7.28–7.66 s in three alternating rounds, the force 7.7e-8 relative away;
+    /// adaptive choice as [`Self::krylov_forcing_max`], capped lower. Default 1e-5: against
+    /// the fixed tolerance the rigid foam benchmark takes 4 % more Newton and a quarter fewer
+    /// GMRES iterations, a little less wall time, the force 7.7e-8 relative away;
     /// a cap of 1e-4 took 582 Newton iterations, 3 rejected steps instead of 2, and no
-    /// less time (7.26–7.82 s); rigid Cannella 477 → 489 Newton and 4173 → 3102 GMRES
-    /// iterations, Hirasaki–Pope 522 → 530 and 4680 → 3473, their forces unchanged to 1e-15.
+    /// less time; rigid Cannella and Hirasaki–Pope take 2 % more Newton and a quarter fewer
+    /// GMRES iterations, their forces unchanged to 1e-15.
     /// Irrelevant where CPR is exact (one GMRES iteration: the Buckley–Leverett column).
     pub flow_krylov_forcing_max: f64,
     /// Largest system (unknowns) on which a preconditioned strategy may fall back to a direct
@@ -602,8 +601,8 @@ impl Newton {
             // Scaled linear system: (D_r J D_x) dy = −D_r r,  dx = D_x dy.
             let clock = std::time::Instant::now();
             // The uncoupled CPR takes the scaled values into its block rows in one pass
-            // (`BlockCsr::fill_scaled`; Buckley–Leverett column at 800 cells, two alternating
-            // pairs: CPU time 8.2–8.3 → 7.6–7.9 s, wall 6.5–6.7 → 6.3–6.4 s; bitwise the same),
+            // (`BlockCsr::fill_scaled`: one pass over the values instead of two; bitwise the
+            // same),
             // and the block preconditioner's path scales its products and gathered blocks on
             // the fly: there the CSC matrix stays unscaled (scaled only for the monolithic LU
             // they may fall back to), so that the next evaluation may refresh it

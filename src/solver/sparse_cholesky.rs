@@ -9,7 +9,7 @@
 //! The factor may be kept in single precision ([`Precision::Single`]) where it only
 //! preconditions: the triangular solves stream the whole factor from memory for a handful of
 //! flops per entry, so half the bytes make them about 40 % faster (cylinder level 1, 66 k
-//! displacement unknowns: 93 → 54 ms per solve on the 2-core machine of the README), and the
+//! displacement unknowns), and the
 //! factor takes half the memory. The relative error of such a solve is of order
 //! cond(A) · 2⁻²⁴ (4e-6 measured there); the Krylov method around it works with the
 //! double-precision matrix, so its answer is unchanged to its tolerance.

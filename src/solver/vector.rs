@@ -5,9 +5,9 @@
 //! vector width. [`dot`] keeps eight independent partial sums (two AVX registers), which the
 //! compiler vectorizes, and adds them in a fixed order at the end: the result depends only on
 //! the input, not on the machine or thread count, and differs from the sequential sum by
-//! round-off only. Measured (AMD EPYC, one thread): 5.8 → 1.6 µs for 5890 entries (the
-//! benchmark's flow system), 15 → 4.1 µs for 14 725; a GMRES solve of ten iterations takes
-//! about 55 of them, so a benchmark run saves a fraction of a second. GMRES and PCG share
+//! round-off only: about 3.5 times as fast as the sequential sum on the benchmark's vectors
+//! (5890 and 14 725 entries, one thread); a GMRES solve of ten iterations takes about 55
+//! products. GMRES and PCG share
 //! these kernels.
 
 const LANES: usize = 8;

@@ -65,8 +65,9 @@ impl BalanceMonitor {
     }
 }
 
-/// Gate of the per-step volume balance in every case (issue: "volume balance ≤ 1e-10 per step
-/// in every case"), relative to the step's volume terms \[-\].
+/// Gate of the per-step volume balance in every case, relative to the step's volume terms:
+/// above the round-off floor of the benchmark's balances (3e-11 to 7e-11 per step), far
+/// below any discretisation error \[-\].
 pub const BALANCE_TOL: f64 = 1e-10;
 
 /// Append a failure to `failures` unless `monitor` holds the per-step balance gate.

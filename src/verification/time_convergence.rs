@@ -12,8 +12,8 @@
 //!
 //! Combined refinement: the same problem with h and dt refined together (n = 8, 16, 32, quick
 //! 8, 16; dt = 2/n), errors against the exact fields. Asymptotically the first-order time
-//! error dominates, so the gates are first order: u ≥ 0.9, p ≥ 0.9, s ≥ 0.8 (the two-phase
-//! gates of the issue). Measured on these levels: u 2.07, p 1.33, s 1.43, the spatial
+//! error dominates, so the gates are first order: u ≥ 0.9, p ≥ 0.9, s ≥ 0.8 (the gates of the
+//! two-phase manufactured case). Measured on these levels: u 2.07, p 1.33, s 1.43, the spatial
 //! orders of the slab study: at dt = 2h the spatial error still outweighs the temporal one.
 
 use super::mms::{gate, run_mms_on, two_phase_setup_dim, CementModel, Stepping};

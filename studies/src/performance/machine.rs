@@ -109,9 +109,8 @@ pub fn reset_peak_rss() -> bool {
 /// Give the allocator's free memory back to the kernel (glibc's `malloc_trim(0)`, all arenas),
 /// so that a measurement's peak starts from the live memory. Freed blocks of earlier
 /// measurements stay mapped otherwise, the more so in the per-thread arenas of the pool
-/// workers the commands run on: in the report of 2026-12-18 14:30 UTC the coupled level-1 row
-/// read 3.39 GiB after the rigid rows' 7.24 GiB monolithic LU (a run of its own peaks at
-/// 1.6 GB), and level 2 coupled was skipped on the 8× estimate. Elsewhere a no-op.
+/// workers the commands run on: without the trim a coupled level-1 row measured after the
+/// rigid rows' 7 GiB monolithic LU reads twice its own peak. Elsewhere a no-op.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn release_free_heap() {
     extern "C" {

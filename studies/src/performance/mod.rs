@@ -78,9 +78,9 @@ impl Plan {
         } else {
             Plan {
                 buckley_leverett_cells: vec![100, 200, 400, 800, 1600],
-                // The cell count, down to the Courant number that reaches its error:
-                // 0.16 is the largest that does (measured at 0.15 / 0.16 / 0.17: L1
-                // 1.382e-3 / 1.392e-3 / 1.402e-3 against the 1.4e-3).
+                // The target error's cell count, down to the Courant number that reaches it:
+                // 0.16 is the largest that does (L1 1.382e-3 / 1.392e-3 / 1.402e-3 at CFL
+                // 0.15 / 0.16 / 0.17 against the target's 1.4e-3).
                 buckley_leverett_cfl_cells: 1600,
                 buckley_leverett_cfls: vec![0.125, 0.16, 0.25, 0.5, 1.0, 2.0, 4.0],
                 buckley_leverett_fixed_dt_cells: vec![100, 200, 400, 800, 1600],
@@ -112,7 +112,7 @@ pub struct PerformanceReport {
     pub work_precision: work_precision::WorkPrecision,
     /// Buckley–Leverett at one cell count and several time steps (vertebrox alone).
     pub buckley_leverett_cfl: Vec<work_precision::CflPoint>,
-    /// FiPy at the time-step table's point of the error
+    /// FiPy at the time-step table's point of the target error
     /// ([`work_precision::fipy_target`]), alongside vertebrox's run there.
     pub buckley_leverett_fipy_at_cfl: Option<work_precision::FipyAtCfl>,
     /// Why `buckley_leverett_fipy_at_cfl` is missing, if it is.

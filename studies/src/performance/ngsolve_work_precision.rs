@@ -1,6 +1,6 @@
 //! Work against error, vertebrox vs NGSolve, for Q1 elasticity and Q1 Darcy on uniform
 //! hexahedral unit cubes (n³ cells of [`fn@structured_box`]), measured side by side in one run,
-//! one thread each (issue 9).
+//! one thread each.
 //!
 //! - **elasticity**: μ = λ = 1 Pa, exact u = (0.01, 0.02, 0.03) m · sin πx sin πy sin πz
 //!   (u = 0 on the whole boundary), body force f = −div σ(u) ([`elasticity_body_force`]).

@@ -35,13 +35,13 @@ pub struct WorkPoint {
 
 /// Code label of the 1D column runs.
 pub const VERTEBROX: &str = "vertebrox";
-/// The L1 error at 1600 cells the performance issue sets the goal at (that of a mature C++
-/// box-method code, ≈ 1.4e-3; it quotes 60 s for it) \[m\].
-pub const ISSUE_L1_M: f64 = 1.4e-3;
-/// The issue's run time for that error (the C++ code's, quoted, not run here) \[s\].
-pub const ISSUE_CPP_SECONDS: f64 = 60.0;
-/// The issue's run-time goal at that error \[s\].
-pub const ISSUE_GOAL_SECONDS: f64 = 2.0;
+/// The target L1 error of the Buckley–Leverett column at 1600 cells: what a mature C++
+/// box-method code of the field reaches there (≈ 1.4e-3, in about 60 s) \[m\].
+pub const TARGET_L1_M: f64 = 1.4e-3;
+/// The run time quoted for that C++ code at the target error (its figure, not run here) \[s\].
+pub const REFERENCE_CPP_SECONDS: f64 = 60.0;
+/// vertebrox's run-time goal at the target error \[s\].
+pub const TARGET_SECONDS: f64 = 2.0;
 /// Code label of the hexahedral column runs.
 pub const VERTEBROX_HEXAHEDRAL: &str = "vertebrox-hexahedral";
 
@@ -199,28 +199,28 @@ pub struct FipyAtCfl {
     pub vertebrox_wall_s: f64,
     /// `fipy_wall_s / vertebrox_wall_s` (none for a zero vertebrox wall time).
     pub time_ratio: Option<f64>,
-    /// Whether the point reaches the issue's error ([`ISSUE_L1_M`]); otherwise it is the
+    /// Whether the point reaches the target error ([`TARGET_L1_M`]); otherwise it is the
     /// table's most accurate one ([`fipy_target`]).
-    pub reaches_issue_error: bool,
+    pub reaches_target_error: bool,
 }
 
 /// The note that replaces FiPy's results where the reference environment is missing.
 const NO_REFERENCE_NOTE: &str = "FiPy not run: no reference environment at \
      target/python-reference (created by `cargo test --test crosscheck_fipy`)";
 
-/// The time-step table's point of the issue's error: the largest Courant number with L1 ≤
-/// [`ISSUE_L1_M`] (none if no point reaches it).
-pub fn at_issue_error(points: &[CflPoint]) -> Option<&CflPoint> {
+/// The time-step table's point of the target error: the largest Courant number with L1 ≤
+/// [`TARGET_L1_M`] (none if no point reaches it).
+pub fn at_target_error(points: &[CflPoint]) -> Option<&CflPoint> {
     points
         .iter()
-        .filter(|p| p.l1_error_m <= ISSUE_L1_M)
+        .filter(|p| p.l1_error_m <= TARGET_L1_M)
         .max_by(|a, b| a.cfl.total_cmp(&b.cfl))
 }
 
-/// The point of the time-step table FiPy is run at: [`at_issue_error`], else the most
+/// The point of the time-step table FiPy is run at: [`at_target_error`], else the most
 /// accurate point.
 pub fn fipy_target(points: &[CflPoint]) -> Option<&CflPoint> {
-    at_issue_error(points).or_else(|| {
+    at_target_error(points).or_else(|| {
         points
             .iter()
             .min_by(|a, b| a.l1_error_m.total_cmp(&b.l1_error_m))
@@ -256,7 +256,7 @@ pub fn measure_fipy_at(
             vertebrox_l1_error_m: point.l1_error_m,
             vertebrox_wall_s: point.wall_s,
             time_ratio: (point.wall_s > 0.0).then(|| wall / point.wall_s),
-            reaches_issue_error: point.l1_error_m <= ISSUE_L1_M,
+            reaches_target_error: point.l1_error_m <= TARGET_L1_M,
         }),
     )
 }

@@ -32,7 +32,8 @@ pub const BASE_SCENARIO: &str = include_str!("base.toml");
 /// about the last scaled update). Each case is judged with the tolerance of its own scenario.
 pub const SATURATION_TOL: f64 = 1e-7;
 
-/// Tolerance on the relative cement volume balance (the contract).
+/// Tolerance on the relative cement volume balance per step: the balance every run keeps
+/// (the verification cases' gate, [`vertebrox::verification::driver::BALANCE_TOL`]).
 pub const BALANCE_TOL: f64 = 1e-10;
 
 /// One run of the matrix.
