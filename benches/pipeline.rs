@@ -8,8 +8,8 @@
 //! Run with `cargo bench --bench pipeline`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::assembly::sample_state::benchmark_state;
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::simulation::{self, Progress, RunOptions};
 use vertebrox::solver::newton::{Newton, NewtonParams, NonlinearSystem};

@@ -6,8 +6,8 @@
 //! Run with `cargo bench --bench solver`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::assembly::sample_state::benchmark_state;
+use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::solver::cpr::Cpr;
 use vertebrox::solver::newton::NonlinearSystem;

@@ -13,12 +13,14 @@
 //! (SI units; `volume_m3` = Σ box volumes, `min_det_j` over cell corners and centres, reference
 //! cell `[0,1]³`, so in m³).
 
+use std::path::PathBuf;
+use std::time::Instant;
 use vertebrox::error::{Error, Result};
 use vertebrox::fe::BoxGeometry;
 use vertebrox::io::{write_vtu, FieldData};
-use vertebrox::mesh::{benchmark_cylinder, perturb_interior, read_msh, structured_box, CylinderSpec};
-use std::path::PathBuf;
-use std::time::Instant;
+use vertebrox::mesh::{
+    benchmark_cylinder, perturb_interior, read_msh, structured_box, CylinderSpec,
+};
 
 /// Command-line arguments of `vertebrox mesh`.
 #[derive(Debug, clap::Args)]

@@ -1,8 +1,8 @@
 //! `vertebrox paper`: reproduce the source paper's runs, figures and findings.
 
+use std::path::PathBuf;
 use vertebrox::error::Result;
 use vertebrox_studies::paper::{run_paper, PaperOptions};
-use std::path::PathBuf;
 
 /// Reproduce the source paper: benchmark, marrow and parameter studies, figures, report.
 ///

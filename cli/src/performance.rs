@@ -1,8 +1,8 @@
 //! `vertebrox performance`: measure the performance report side by side on this machine.
 
+use std::path::PathBuf;
 use vertebrox::error::{Error, Result};
 use vertebrox_studies::performance::{markdown, run, PerformanceOptions};
-use std::path::PathBuf;
 
 /// Measure the performance report: work against error, scaling, physics options.
 ///

@@ -17,12 +17,12 @@
 // rustdoc would read those as intra-doc links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use vertebrox::error::{Error, Result};
 use vertebrox::physics::average_viscosity::Variant;
 use vertebrox::physics::carreau::Carreau;
 use vertebrox::physics::upscaling::{PoreState, Upscaling, UpscalingModel};
-use std::io::Write;
-use std::path::{Path, PathBuf};
 
 /// CSV header written by this command.
 pub const HEADER: &str = "seepage_velocity_m_per_s,shear_rate_per_s,viscosity_pa_s";

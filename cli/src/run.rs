@@ -4,12 +4,12 @@
 // (`<scenario name>`); rustdoc would read those as HTML tags.
 #![allow(rustdoc::invalid_html_tags)]
 
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use vertebrox::error::{Error, Result};
 use vertebrox::scenario::{builtin, load};
 use vertebrox::simulation::outputs::Summary;
 use vertebrox::simulation::{self, Progress, RunOptions};
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
 
 /// Run a scenario: a built-in name (see `vertebrox scenarios`) or a TOML file.
 ///

@@ -1,8 +1,8 @@
 //! `vertebrox stress`: run the numerical stress matrix and write its report.
 
+use std::path::PathBuf;
 use vertebrox::error::{Error, Result};
 use vertebrox_studies::stress::{self, Outcome};
-use std::path::PathBuf;
 
 /// Run the numerical stress matrix (extreme rheologies, meshes, steps) and report it.
 ///

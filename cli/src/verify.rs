@@ -4,9 +4,9 @@
 // brackets (`<case>`); rustdoc would read those as HTML tags.
 #![allow(rustdoc::invalid_html_tags)]
 
+use std::path::PathBuf;
 use vertebrox::error::{Error, Result};
 use vertebrox::verification;
-use std::path::PathBuf;
 
 /// Run verification cases (manufactured solutions, Buckley–Leverett, Terzaghi, cross-checks).
 ///

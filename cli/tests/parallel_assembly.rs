@@ -3,8 +3,8 @@
 //! entry in cell order whatever the number of threads; see its doc comment).
 
 use std::path::Path;
-use vertebrox::assembly::tpm_system::{AssemblyOptions, PhaseRates, TpmSystem};
 use vertebrox::assembly::sample_state::benchmark_state;
+use vertebrox::assembly::tpm_system::{AssemblyOptions, PhaseRates, TpmSystem};
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::simulation::{self, Progress, RunOptions};
 use vertebrox::solver::newton::NonlinearSystem;

@@ -26,10 +26,10 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the sparse formulas
 
+use vertebrox::error::{Error, Result};
 use vertebrox::solver::block_ilu::invert_small;
 use vertebrox::solver::csc_matrix::CscMatrix;
 use vertebrox::solver::vector::dot;
-use vertebrox::error::{Error, Result};
 
 /// Stopping parameters of [`pcg`].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -15,10 +15,14 @@ use std::path::{Path, PathBuf};
 /// root, `cli/` or `studies/` one folder below it).
 pub fn workspace_root() -> &'static Path {
     let here = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if here.join("verification/reference/requirements.txt").exists() {
+    if here
+        .join("verification/reference/requirements.txt")
+        .exists()
+    {
         here
     } else {
-        here.parent().expect("a workspace member sits inside the workspace")
+        here.parent()
+            .expect("a workspace member sits inside the workspace")
     }
 }
 use std::process::Command;
@@ -145,9 +149,7 @@ pub fn run_python(script: &str, args: &[&str]) -> String {
 
 /// A fresh empty scratch directory under `target/test-scratch/<name>`.
 pub fn scratch_dir(name: &str) -> PathBuf {
-    let d = workspace_root()
-        .join("target/test-scratch")
-        .join(name);
+    let d = workspace_root().join("target/test-scratch").join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

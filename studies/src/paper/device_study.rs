@@ -2,12 +2,12 @@
 //! n_rh from tube-flow pressures at 0.1 and 0.4 ml/s with μ_0, μ_∞ fixed) and the sensitivity
 //! of the device part of the force, A_plunger Δp_device(Q), to the assumed cannula.
 
+use std::f64::consts::PI;
 use vertebrox::error::Result;
 use vertebrox::physics::carreau::Carreau;
 use vertebrox::physics::rheology_fit::{fit_rheology, FitParams, TubeFlowPoint};
 use vertebrox::physics::tube_flow::Pipe;
 use vertebrox::scenario::schema::DeviceSpec;
-use std::f64::consts::PI;
 
 /// The published cement (source Table 1): μ_0 = 1930 Pa s, μ_∞ = 1.93 Pa s, λ_rh = 1.38 s,
 /// n_rh = 0.30.

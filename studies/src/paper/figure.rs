@@ -2,10 +2,10 @@
 //! data beside them as CSV (`name.csv`: panel, series, x, y), so every figure can be checked
 //! and re-plotted.
 
-use vertebrox::error::{Error, Result};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
+use vertebrox::error::{Error, Result};
 
 /// DejaVu Sans (free license, `paper/fonts/DejaVu-LICENSE.txt`), embedded so that figures
 /// have labels on any machine.

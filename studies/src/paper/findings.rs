@@ -6,8 +6,8 @@
 use super::run_data::{cement_viscosity_stats, cloud_metrics, CloudMetrics, HistoryPoint};
 use super::run_set::{self, lbc_id, sweep_id};
 use super::{device_study, RunResult};
-use vertebrox::error::Result;
 use std::collections::BTreeMap;
+use vertebrox::error::Result;
 
 /// Force of one benchmark run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

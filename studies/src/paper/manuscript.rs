@@ -7,10 +7,10 @@ use super::findings::{fmt, Findings, Verdict};
 use super::run_data::{profile_x, profile_z, read_snapshot, Snapshot};
 use super::run_set::{self, lbc_id};
 use super::RunResult;
-use vertebrox::error::{Error, Result};
-use vertebrox::physics::upscaling::{PoreState, UpscalingModel};
 use std::collections::BTreeMap;
 use std::path::Path;
+use vertebrox::error::{Error, Result};
+use vertebrox::physics::upscaling::{PoreState, UpscalingModel};
 
 fn label(model: &str) -> &str {
     match model {
@@ -180,8 +180,12 @@ pub fn figures(
             d.cannula_length_m,
         )?;
         let published = device_study::published_cement()?;
-        let fitted =
-            vertebrox::physics::carreau::Carreau::new(1930.0, 1.93, f.rheology.lambda_s, f.rheology.n)?;
+        let fitted = vertebrox::physics::carreau::Carreau::new(
+            1930.0,
+            1.93,
+            f.rheology.lambda_s,
+            f.rheology.n,
+        )?;
         let qs: Vec<f64> = (1..=50).map(|k| 0.01e-6 * k as f64).collect();
         let pc = |c: &vertebrox::physics::carreau::Carreau| -> Result<Vec<(f64, f64)>> {
             qs.iter()

@@ -14,14 +14,14 @@ pub mod manuscript;
 pub mod run_data;
 pub mod run_set;
 
-use vertebrox::error::{Error, Result};
-use vertebrox::scenario::build::build;
-use vertebrox::scenario::load::load;
-use vertebrox::simulation::{self, Progress, RunOptions};
 use run_data::{read_history, read_pvd, read_snapshot, read_summary, HistoryPoint, Snapshot};
 use run_set::RunSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use vertebrox::error::{Error, Result};
+use vertebrox::scenario::build::build;
+use vertebrox::scenario::load::load;
+use vertebrox::simulation::{self, Progress, RunOptions};
 
 /// How to run the reproduction.
 #[derive(Debug, Clone)]

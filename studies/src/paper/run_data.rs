@@ -1,8 +1,8 @@
 //! Reading a finished run back: `history.csv`, `summary.json`, the VTU snapshots listed in
 //! `fields.pvd` (ASCII, written by [`vertebrox::io::vtu`]), and the cloud metrics of model.md §7.
 
-use vertebrox::error::{Error, Result};
 use std::path::{Path, PathBuf};
+use vertebrox::error::{Error, Result};
 
 /// One row of `history.csv` (SI units; the columns used here).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -15,10 +15,10 @@ pub mod two_phase_work_precision;
 pub mod variants;
 pub mod work_precision;
 
-use vertebrox::error::{Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use vertebrox::error::{Error, Result};
 
 /// What to measure.
 #[derive(Debug, Clone)]

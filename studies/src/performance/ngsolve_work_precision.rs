@@ -22,6 +22,12 @@
 //! times in log–log at vertebrox's error ([`super::work_precision::time_at_error`]).
 
 use super::work_precision::{reference_python, time_at_error};
+use crate::pcg::{PcgInfo, PcgParams, PreconditionerKind, ReducedSpd};
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::error::{Error, Result};
 use vertebrox::fe::{cell_quadrature, BoxGeometry};
@@ -34,12 +40,6 @@ use vertebrox::problem::{
 };
 use vertebrox::solver::csc_matrix::CscMatrix;
 use vertebrox::solver::newton::{LinearSolverChoice, Newton, NewtonParams, NonlinearSystem};
-use crate::pcg::{PcgInfo, PcgParams, PreconditionerKind, ReducedSpd};
-use serde::Serialize;
-use std::f64::consts::PI;
-use std::path::Path;
-use std::sync::Arc;
-use std::time::Instant;
 
 /// Amplitudes of the exact displacement \[m\].
 pub const ELASTICITY_AMPLITUDE_M: [f64; 3] = [0.01, 0.02, 0.03];

@@ -3,14 +3,14 @@
 //! throughput in bytes moved per second; a power-law extrapolation of direct LU.
 
 use super::machine::{peak_rss_bytes, reset_peak_rss};
+use serde::Serialize;
+use std::time::Instant;
 use vertebrox::assembly::sample_state::benchmark_state;
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::error::{Error, Result};
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::solver::newton::{Newton, NewtonParams, NonlinearSystem};
 use vertebrox::solver::sparse_lu::SparseLu;
-use serde::Serialize;
-use std::time::Instant;
 
 /// One (level, mechanics) measurement.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -209,18 +209,19 @@ pub fn measure(
     } else {
         1
     };
-    let mut time = |threads: usize, r: &mut [f64], j: &mut vertebrox::solver::csc_matrix::CscMatrix| {
-        let p = pool(threads)?;
-        let mut best = f64::INFINITY;
-        let (cpu0, wall0) = (process_cpu_seconds(), Instant::now());
-        for _ in 0..repeats {
-            let t0 = Instant::now();
-            p.install(|| sys.evaluate(&x, r, Some(j)))?;
-            best = best.min(t0.elapsed().as_secs_f64());
-        }
-        let cpu_per_wall = (process_cpu_seconds() - cpu0) / wall0.elapsed().as_secs_f64();
-        Ok::<(f64, f64), Error>((best, cpu_per_wall))
-    };
+    let mut time =
+        |threads: usize, r: &mut [f64], j: &mut vertebrox::solver::csc_matrix::CscMatrix| {
+            let p = pool(threads)?;
+            let mut best = f64::INFINITY;
+            let (cpu0, wall0) = (process_cpu_seconds(), Instant::now());
+            for _ in 0..repeats {
+                let t0 = Instant::now();
+                p.install(|| sys.evaluate(&x, r, Some(j)))?;
+                best = best.min(t0.elapsed().as_secs_f64());
+            }
+            let cpu_per_wall = (process_cpu_seconds() - cpu0) / wall0.elapsed().as_secs_f64();
+            Ok::<(f64, f64), Error>((best, cpu_per_wall))
+        };
     let (a1, _) = time(1, &mut r1, &mut j1)?;
     let (a2, cpu_per_wall) = time(2, &mut r2, &mut j2)?;
     let bitwise = r1.iter().zip(&r2).all(|(a, b)| a.to_bits() == b.to_bits())

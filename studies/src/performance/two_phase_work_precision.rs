@@ -6,14 +6,14 @@
 //! solver. Per level: unknowns, wall time of the whole run (set-up, every step and Newton
 //! iteration) and the L2 errors of u, p and s at the final time.
 
+use manufactured::{Dimension, TimeLaw};
+use serde::Serialize;
 use vertebrox::error::Result;
 use vertebrox::mesh::structured_box;
 use vertebrox::verification::mms::{
     run_mms_on, two_phase_setup_dim, CementModel, Stepping, MMS_DT_S as DT_S,
     MMS_T_END_S as T_END_S,
 };
-use manufactured::{Dimension, TimeLaw};
-use serde::Serialize;
 
 /// One level.
 #[derive(Debug, Clone, Serialize)]

@@ -2,14 +2,14 @@
 //! option changed at a time — rigid vs coupled, single- vs two-phase, Newtonian vs Carreau,
 //! tabulated vs direct average-viscosity closure — timed per assembly and per (shortened) run.
 
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
 use vertebrox::assembly::tpm_system::{AssemblyOptions, TpmSystem};
 use vertebrox::error::Result;
 use vertebrox::scenario::{build::build, load::load};
 use vertebrox::simulation::{self, Progress, RunOptions};
 use vertebrox::solver::newton::NonlinearSystem;
-use serde::Serialize;
-use std::path::Path;
-use std::time::Instant;
 
 /// The variants: label and the `--set` overrides of the default scenario.
 pub fn variants() -> Vec<(&'static str, Vec<&'static str>)> {

@@ -8,12 +8,12 @@
 //! cross-check verifies (the same scheme on N × 1 × 1 hexahedra, four vertices per station) is
 //! timed alongside, with the largest difference of its saturations from the 1D ones.
 
-use vertebrox::error::{Error, Result};
-use vertebrox::verification::crosscheck::buckley_leverett as bl_case;
 use bl_case::ColumnScheme;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use vertebrox::error::{Error, Result};
+use vertebrox::verification::crosscheck::buckley_leverett as bl_case;
 
 /// One code at one cell count.
 #[derive(Debug, Clone, Serialize)]

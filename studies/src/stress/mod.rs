@@ -14,15 +14,15 @@
 //! this outcome). Anything else — a panic, a NaN, a bound or balance violation, an error
 //! without step and time, a left-over folder — is a **failure**.
 
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
 use vertebrox::error::{Error, Result};
 use vertebrox::scenario::load::apply_override;
 use vertebrox::scenario::Scenario;
 use vertebrox::simulation::observables::saturation_tolerance;
 use vertebrox::simulation::{self, Progress, RunOptions};
-use serde::Serialize;
-use std::collections::BTreeMap;
-use std::path::Path;
-use std::time::Instant;
 
 /// TOML text of the base scenario of every case.
 pub const BASE_SCENARIO: &str = include_str!("base.toml");
@@ -709,6 +709,9 @@ pub fn run_matrix(quick: bool, out: &Path, log: bool) -> Result<StressReport> {
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::numerical("stress report", e.to_string()))?;
     vertebrox::io::atomic::write_atomic(&out.join("stress.json"), json.as_bytes())?;
-    vertebrox::io::atomic::write_atomic(&out.join("stress.md"), markdown_table(&report).as_bytes())?;
+    vertebrox::io::atomic::write_atomic(
+        &out.join("stress.md"),
+        markdown_table(&report).as_bytes(),
+    )?;
     Ok(report)
 }
