@@ -2,7 +2,6 @@
 //! easy steps, shrinks and is retried after a failed one, with a bounded number of retries and
 //! a clear error below the minimum step.
 
-use crate::assembly::tpm_system::TpmSystem;
 use crate::error::{Error, Result};
 use crate::solver::newton::{Newton, NewtonInfo, NonlinearSystem};
 
@@ -31,18 +30,6 @@ fn no_transport_sweep() -> Error {
         "time stepping",
         "the transport sweep (TimeStepParams::transport_sweep) is implemented for the 1D column system only",
     )
-}
-
-impl SteppedSystem for TpmSystem<'_> {
-    fn set_step(&mut self, x_old: &[f64], t_s: f64, dt_s: f64) {
-        self.x_old.copy_from_slice(x_old);
-        self.time_s = t_s;
-        self.dt_s = dt_s;
-    }
-
-    fn impose_dirichlet_at(&self, x: &mut [f64], t_s: f64) {
-        self.impose_dirichlet(x, t_s);
-    }
 }
 
 /// Step-size control parameters \[s\].
