@@ -24,7 +24,8 @@ pub(super) struct ScvPoint {
 }
 
 /// 2×2×2 Gauss points in each of the 8 sub-control volumes of cell `c` (each scv is an octant
-/// of the reference cube; math-reference §6.2 asks for at least 2×2 Gauss points per scv).
+/// of the reference cube; manufactured sources need at least 2×2 Gauss points per scv,
+/// docs/verification.md §3.2).
 ///
 /// A parallelepiped cell (every cell of a structured box) has a constant Jacobian and an
 /// affine map: det J once and x = x₀ + J ξ instead of the trilinear map and Jacobian at each

@@ -1,5 +1,5 @@
 //! The monolithic TPM system: residual and exact Jacobian of momentum (Galerkin Q1) and the
-//! two fluid balances (box method, full upwinding, mass lumping, implicit Euler), model.md §2–5.
+//! two fluid balances (box method, full upwinding, mass lumping, implicit Euler), docs/model.md §2–5.
 //!
 //! Residual rows per vertex i (only those the physics needs):
 //!
@@ -16,7 +16,7 @@
 //!
 //! Dirichlet rows are replaced by x − x̄; fluxes into Dirichlet vertices are computed from the
 //! interior side like any other and summed as the outflow of each phase, so every interior box
-//! conserves exactly and the volume balance closes (model.md §5).
+//! conserves exactly and the volume balance closes (docs/model.md §5).
 //!
 //! The parts, by what they compute:
 //!
@@ -69,7 +69,7 @@ use rayon::prelude::*;
 pub struct AssemblyOptions {
     /// Parameters of the rheology closure at every flux face.
     pub closure: ClosureParams,
-    /// Largest saturation change per Newton iteration (limits the update, math-reference §4.4).
+    /// Largest saturation change per Newton iteration (limits the update, docs/verification.md §6.4).
     pub max_saturation_change: f64,
     /// Pressure stabilisation of the equal-order u–p pair (coupled mechanics only; default
     /// off), see [`super::stabilization`].
