@@ -14,12 +14,16 @@
 //! | Q1 elements, quadrature, box-method geometry | [`fe`] |
 //! | pointwise physics (laws, rheology closure, tube flow) | [`physics`] |
 //! | residual and exact Jacobian of the monolithic system | [`assembly`] |
-//! | sparse LU, Newton | [`solver`] |
+//! | Newton; the linear solvers behind one interface (sparse LU, CPR-GMRES, block GMRES) | [`solver`], [`solver::linear`] |
 //! | adaptive implicit Euler | [`time`] |
 //! | the run driver: force, volume balance, outputs | [`simulation`] |
 //! | file output (VTU, PVD, atomic writes) | [`io`] |
 //! | verification cases (MMS, Buckley–Leverett, Terzaghi, cross-checks) | [`verification`] |
-//! | command line | [`cli`]; printing that survives a closed pipe: [`console`] |
+//! | printing that survives a closed pipe | [`console`] |
+//!
+//! The `vertebrox` command line is the workspace member `cli/` (crate `vertebrox-cli`), and the
+//! report generators behind `vertebrox paper`, `vertebrox performance` and `vertebrox stress`
+//! are `studies/` (crate `vertebrox-studies`); both depend on this library alone.
 
 #[macro_use]
 pub mod console;

@@ -1,5 +1,5 @@
 //! Rendering of the performance report: CSV tables, the work–precision figure and the
-//! markdown section that the top-level README includes between
+//! markdown report (`performance.md`), which `--readme FILE` also splices into FILE between
 //! [`BEGIN_MARKER`] and [`END_MARKER`] ([`splice`]).
 
 use super::ngsolve_work_precision::{CaseComparison, NgsolveWorkPrecision};
