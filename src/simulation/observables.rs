@@ -13,7 +13,6 @@ use crate::scenario::build::BuiltScenario;
 use crate::scenario::schema::{MechanicsChoice, PhasesChoice, Scenario};
 use crate::time::adaptive_euler::{StepInfo, TimeInfo};
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 
 /// What the recorder has accumulated, for checkpoints (see [`super::checkpoint`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,12 +68,34 @@ pub struct RunTotals {
     pub solver_work: super::outputs::SolverWork,
 }
 
+/// Resolution of the progress bar: simulated time in thousandths of the end time.
+const PROGRESS_TICKS: u64 = 1000;
+
+/// The progress bar of a run on a terminal, on standard error (which indicatif redraws at most
+/// a few times a second, whatever the step rate).
+fn progress_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(PROGRESS_TICKS),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    let style = indicatif::ProgressStyle::with_template(
+        "[{bar:30}] {msg}  ({elapsed} elapsed, about {eta} left)",
+    )
+    .map(|s| s.progress_chars("#>-"))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
+}
+
 /// Records a run.
 pub struct Observer<'a> {
     scenario: &'a Scenario,
     built: &'a BuiltScenario,
     folder: &'a OutputFolder,
     progress: Progress,
+    /// The terminal's progress bar ([`Progress::Bar`]): simulated time against the end time,
+    /// with the elapsed wall time and an estimate of the rest.
+    bar: Option<indicatif::ProgressBar>,
     inlet_pieces: Vec<usize>,
     inlet_area: f64,
     device_pressure: f64,
@@ -120,11 +141,13 @@ impl<'a> Observer<'a> {
         } else {
             None
         };
+        let bar = (progress == Progress::Bar).then(progress_bar);
         Ok(Observer {
             scenario,
             built,
             folder,
             progress,
+            bar,
             inlet_pieces,
             inlet_area,
             device_pressure,
@@ -410,20 +433,18 @@ impl<'a> Observer<'a> {
                 force * n
             ),
             Progress::Bar => {
-                let frac = (step.time_s / self.built.t_end_s).clamp(0.0, 1.0);
-                let w = 30;
-                let filled = (frac * w as f64).round() as usize;
-                log!(
-                    "\r[{}{}] t = {:.3} / {:.3} s  dt = {:.2e} s  newton = {:2}  F = {:.3e} N ",
-                    "#".repeat(filled),
-                    " ".repeat(w - filled),
-                    step.time_s,
-                    self.built.t_end_s,
-                    step.dt_s,
-                    step.newton.iterations,
-                    force * n
-                );
-                let _ = std::io::stderr().flush();
+                if let Some(bar) = &self.bar {
+                    let frac = (step.time_s / self.built.t_end_s).clamp(0.0, 1.0);
+                    bar.set_position((frac * PROGRESS_TICKS as f64).round() as u64);
+                    bar.set_message(format!(
+                        "t = {:.3} / {:.3} s  dt = {:.2e} s  newton = {:2}  F = {:.3e} N",
+                        step.time_s,
+                        self.built.t_end_s,
+                        step.dt_s,
+                        step.newton.iterations,
+                        force * n
+                    ));
+                }
             }
         }
         Ok(())
@@ -439,8 +460,8 @@ impl<'a> Observer<'a> {
     ) -> Result<Summary> {
         let info_lu = totals.lu_factorizations;
         let wall_seconds = totals.wall_seconds;
-        if self.progress == Progress::Bar {
-            logln!();
+        if let Some(bar) = self.bar.take() {
+            bar.finish();
         }
         let units = self.built.units;
         let (l, l3, pa) = (

@@ -164,24 +164,23 @@ pub const HISTORY_HEADER: &str = "t_s,dt_s,newton_iterations,inlet_pressure_pa,d
 
 /// CSV text of the history.
 pub fn history_csv(rows: &[HistoryRow]) -> String {
-    let mut s = String::from(HISTORY_HEADER);
-    s.push('\n');
+    let mut table = crate::io::CsvTable::new(HISTORY_HEADER.split(','));
     for r in rows {
-        s.push_str(&format!(
-            "{:.9e},{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}\n",
-            r.t_s,
-            r.dt_s,
-            r.newton_iterations,
-            r.inlet_pressure_pa,
-            r.device_pressure_pa,
-            r.injection_force_n,
-            r.injected_volume_m3,
-            r.cement_volume_m3,
-            r.cement_outflow_m3,
-            r.volume_balance_rel_error
-        ));
+        let e9 = |v: f64| format!("{v:.9e}");
+        table.row([
+            e9(r.t_s),
+            e9(r.dt_s),
+            r.newton_iterations.to_string(),
+            e9(r.inlet_pressure_pa),
+            e9(r.device_pressure_pa),
+            e9(r.injection_force_n),
+            e9(r.injected_volume_m3),
+            e9(r.cement_volume_m3),
+            e9(r.cement_outflow_m3),
+            format!("{:.3e}", r.volume_balance_rel_error),
+        ]);
     }
-    s
+    table.finish()
 }
 
 /// Where a run's solver work went, summed over every Newton solve (rejected attempts included).

@@ -25,29 +25,29 @@ pub fn table_csv(report: &CaseReport) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = format!("level,h,dt,dofs,{},wall_seconds\n", names.join(","));
+    let header = ["level", "h", "dt", "dofs"]
+        .into_iter()
+        .chain(names.iter().map(String::as_str))
+        .chain(["wall_seconds"]);
+    let mut table = crate::io::CsvTable::new(header);
     for (i, l) in report.levels.iter().enumerate() {
-        let errs: Vec<String> = names
-            .iter()
-            .map(|n| {
-                // A quantity not computed at this level is an empty cell.
-                l.errors
-                    .get(n)
-                    .map(|v| format!("{v:.6e}"))
-                    .unwrap_or_default()
-            })
-            .collect();
-        s.push_str(&format!(
-            "{},{:.6e},{:.6e},{},{},{:.3}\n",
-            i,
-            l.h,
-            l.dt,
-            l.dofs,
-            errs.join(","),
-            l.wall_seconds
-        ));
+        let mut row = vec![
+            i.to_string(),
+            format!("{:.6e}", l.h),
+            format!("{:.6e}", l.dt),
+            l.dofs.to_string(),
+        ];
+        // A quantity not computed at this level is an empty cell.
+        row.extend(names.iter().map(|n| {
+            l.errors
+                .get(n)
+                .map(|v| format!("{v:.6e}"))
+                .unwrap_or_default()
+        }));
+        row.push(format!("{:.3}", l.wall_seconds));
+        table.row(row);
     }
-    s
+    table.finish()
 }
 
 /// Write `DIR/<case>.csv`.
@@ -59,24 +59,15 @@ pub fn write_table(report: &CaseReport, dir: &Path) -> Result<()> {
     )
 }
 
-/// Civil date (UTC) of a Unix time, `YYYY-MM-DD HH:MM` (Howard Hinnant's days-to-civil).
+/// Civil date (UTC) of a Unix time, `YYYY-MM-DD HH:MM UTC`.
 pub fn utc_date(unix_s: u64) -> String {
-    let days = (unix_s / 86_400) as i64;
-    let sod = unix_s % 86_400;
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02} {:02}:{:02} UTC",
-        sod / 3600,
-        (sod % 3600) / 60
-    )
+    i64::try_from(unix_s)
+        .ok()
+        .and_then(|t| chrono::DateTime::from_timestamp(t, 0))
+        .map_or_else(
+            || format!("{unix_s} s after the Unix epoch (UTC)"),
+            |t| t.format("%Y-%m-%d %H:%M UTC").to_string(),
+        )
 }
 
 fn machine() -> String {
@@ -98,8 +89,13 @@ fn machine() -> String {
 /// Markdown table from a CSV text (first line header).
 fn markdown(csv: &str) -> String {
     let mut out = String::new();
-    for (i, line) in csv.lines().enumerate() {
-        let cells: Vec<&str> = line.split(',').collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(csv.as_bytes());
+    // The tables are this module's own CSV text, so every record parses.
+    for (i, record) in reader.records().flatten().enumerate() {
+        let cells: Vec<&str> = record.iter().collect();
         out.push_str(&format!("| {} |\n", cells.join(" | ")));
         if i == 0 {
             out.push_str(&format!("|{}\n", "---|".repeat(cells.len())));

@@ -35,16 +35,24 @@ fn read(path: &Path) -> Result<String> {
 /// Read `history.csv` (header row naming the columns; see `simulation::outputs`).
 pub fn read_history(path: &Path) -> Result<Vec<HistoryPoint>> {
     let text = read(path)?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| input_err(path, "line 1", "empty file, expected a CSV header"))?
-        .split(',')
-        .collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| input_err(path, "line 1", format!("expected a CSV header: {e}")))?
+        .clone();
+    if header.is_empty() {
+        return Err(input_err(
+            path,
+            "line 1",
+            "empty file, expected a CSV header",
+        ));
+    }
     let col = |name: &str| {
         header
             .iter()
-            .position(|h| *h == name)
+            .position(|h| h == name)
             .ok_or_else(|| input_err(path, "line 1", format!("no column '{name}'")))
     };
     let (ct, cp, cd, cf) = (
@@ -54,19 +62,21 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryPoint>> {
         col("injection_force_n")?,
     );
     let mut rows = Vec::new();
-    for (i, line) in lines.enumerate() {
-        if line.trim().is_empty() {
+    for record in reader.records() {
+        let record = record.map_err(|e| input_err(path, "CSV", format!("not a CSV table: {e}")))?;
+        let line = record.position().map_or(0, |p| p.line());
+        if record.iter().all(|c| c.trim().is_empty()) {
             continue;
         }
-        let f: Vec<&str> = line.split(',').collect();
         let num = |c: usize| -> Result<f64> {
-            f.get(c)
+            record
+                .get(c)
                 .and_then(|s| s.trim().parse::<f64>().ok())
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
                     input_err(
                         path,
-                        format!("line {}", i + 2),
+                        format!("line {line}"),
                         format!("column {} is not a finite number", c + 1),
                     )
                 })

@@ -12,6 +12,7 @@ use crate::paper::figure::{write_figure, Panel, Series};
 use std::fmt::Write as _;
 use std::path::Path;
 use vertebrox::error::{Error, Result};
+use vertebrox::io::CsvTable;
 
 /// Line before the generated section in the file given to `--readme`.
 pub const BEGIN_MARKER: &str =
@@ -25,24 +26,39 @@ fn opt(v: Option<f64>) -> String {
 
 /// scaling.csv.
 pub fn scaling_csv(rows: &[ScalingRow]) -> String {
-    let mut s = String::from(
-        "level,mechanics,cells,dofs,nnz,assembly_1_thread_s,assembly_2_threads_s,speedup,bitwise_equal,bytes_moved,throughput_bytes_per_s,lu_first_factor_s,lu_factor_s,lu_solve_s,newton_iteration_s,newton_krylov_iterations,newton_flow_lu_factorizations,peak_rss_bytes\n",
-    );
+    let mut t = CsvTable::new([
+        "level",
+        "mechanics",
+        "cells",
+        "dofs",
+        "nnz",
+        "assembly_1_thread_s",
+        "assembly_2_threads_s",
+        "speedup",
+        "bitwise_equal",
+        "bytes_moved",
+        "throughput_bytes_per_s",
+        "lu_first_factor_s",
+        "lu_factor_s",
+        "lu_solve_s",
+        "newton_iteration_s",
+        "newton_krylov_iterations",
+        "newton_flow_lu_factorizations",
+        "peak_rss_bytes",
+    ]);
     for r in rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{:.6e},{:.6e},{:.4},{},{:.6e},{:.6e},{},{},{},{},{},{},{}",
-            r.level,
-            r.mechanics,
-            r.cells,
-            r.dofs,
-            r.nnz,
-            r.assembly_1_thread_s,
-            r.assembly_2_threads_s,
-            r.assembly_speedup_2_threads,
-            r.assembly_bitwise_equal,
-            r.assembly_bytes_moved,
-            r.assembly_throughput_bytes_per_s,
+        t.row([
+            r.level.to_string(),
+            r.mechanics.to_string(),
+            r.cells.to_string(),
+            r.dofs.to_string(),
+            r.nnz.to_string(),
+            format!("{:.6e}", r.assembly_1_thread_s),
+            format!("{:.6e}", r.assembly_2_threads_s),
+            format!("{:.4}", r.assembly_speedup_2_threads),
+            r.assembly_bitwise_equal.to_string(),
+            format!("{:.6e}", r.assembly_bytes_moved),
+            format!("{:.6e}", r.assembly_throughput_bytes_per_s),
             opt(r.lu_first_factor_s),
             opt(r.lu_factor_s),
             opt(r.lu_solve_s),
@@ -53,87 +69,130 @@ pub fn scaling_csv(rows: &[ScalingRow]) -> String {
             r.newton_step
                 .as_ref()
                 .map_or(String::new(), |n| n.flow_lu_factorizations.to_string()),
-            r.peak_rss_bytes
-        );
+            r.peak_rss_bytes.to_string(),
+        ]);
     }
-    s
+    t.finish()
 }
 
 /// variants.csv.
 pub fn variants_csv(rows: &[VariantRow]) -> String {
-    let mut s = String::from(
-        "label,dofs,assembly_s,residual_s,run_volume_m3,run_wall_s,steps,rejected,newton_iterations,status\n",
-    );
+    let mut t = CsvTable::new([
+        "label",
+        "dofs",
+        "assembly_s",
+        "residual_s",
+        "run_volume_m3",
+        "run_wall_s",
+        "steps",
+        "rejected",
+        "newton_iterations",
+        "status",
+    ]);
     for r in rows {
-        let _ = writeln!(
-            s,
-            "\"{}\",{},{:.6e},{:.6e},{:e},{:.4},{},{},{},\"{}\"",
-            r.label,
-            r.dofs,
-            r.assembly_s,
-            r.residual_s,
-            r.run_volume_m3,
-            r.run_wall_s,
-            r.run_steps,
-            r.run_rejected_steps,
-            r.run_newton_iterations,
-            r.run_status.replace('"', "'")
-        );
+        t.row([
+            r.label.to_string(),
+            r.dofs.to_string(),
+            format!("{:.6e}", r.assembly_s),
+            format!("{:.6e}", r.residual_s),
+            format!("{:e}", r.run_volume_m3),
+            format!("{:.4}", r.run_wall_s),
+            r.run_steps.to_string(),
+            r.run_rejected_steps.to_string(),
+            r.run_newton_iterations.to_string(),
+            r.run_status.to_string(),
+        ]);
     }
-    s
+    t.finish()
 }
 
 /// work-precision-points.csv.
 pub fn work_csv(w: &WorkPrecision) -> String {
-    let mut s = String::from("code,cells,l1_error_m,wall_s\n");
+    let mut t = CsvTable::new(["code", "cells", "l1_error_m", "wall_s"]);
     for p in &w.points {
-        let _ = writeln!(
-            s,
-            "{},{},{:.6e},{:.6e}",
-            p.code, p.cells, p.l1_error_m, p.wall_s
-        );
+        t.row([
+            p.code.to_string(),
+            p.cells.to_string(),
+            format!("{:.6e}", p.l1_error_m),
+            format!("{:.6e}", p.wall_s),
+        ]);
     }
-    s
+    t.finish()
 }
 
 /// ngsolve-work-precision.csv: one row per case, level and code/solver.
 pub fn ngsolve_work_csv(w: &NgsolveWorkPrecision) -> String {
-    let mut s = String::from("case,n,dofs,code,solver,iterations,l2_error,assembly_s,solve_s\n");
+    let mut t = CsvTable::new([
+        "case",
+        "n",
+        "dofs",
+        "code",
+        "solver",
+        "iterations",
+        "l2_error",
+        "assembly_s",
+        "solve_s",
+    ]);
+    let e6 = |v: f64| format!("{v:.6e}");
     for c in [&w.elasticity, &w.darcy] {
         let case = c.case.name();
         for v in &c.vertebrox {
             let asm = v.setup_s + v.assembly_s;
             for p in &v.pcg {
-                let _ = writeln!(
-                    s,
-                    "{case},{},{},vertebrox,\"PCG {}\",{},{:.6e},{:.6e},{:.6e}",
-                    v.n, v.field_dofs, p.preconditioner, p.iterations, p.l2_error, asm, p.solve_s
-                );
+                t.row([
+                    case.to_string(),
+                    v.n.to_string(),
+                    v.field_dofs.to_string(),
+                    "vertebrox".into(),
+                    format!("PCG {}", p.preconditioner),
+                    p.iterations.to_string(),
+                    e6(p.l2_error),
+                    e6(asm),
+                    e6(p.solve_s),
+                ]);
             }
-            if let (Some(e), Some(t)) = (v.direct_l2_error, v.direct_solve_s) {
-                let _ = writeln!(
-                    s,
-                    "{case},{},{},vertebrox,direct LU (Newton),,{e:.6e},{asm:.6e},{t:.6e}",
-                    v.n, v.field_dofs
-                );
+            if let (Some(e), Some(s)) = (v.direct_l2_error, v.direct_solve_s) {
+                t.row([
+                    case.to_string(),
+                    v.n.to_string(),
+                    v.field_dofs.to_string(),
+                    "vertebrox".into(),
+                    "direct LU (Newton)".into(),
+                    String::new(),
+                    e6(e),
+                    e6(asm),
+                    e6(s),
+                ]);
             }
         }
         for l in &c.ngsolve {
-            let _ = writeln!(
-                s,
-                "{case},{},{},NGSolve,Jacobi-CG,{},{:.6e},{:.6e},{:.6e}",
-                l.n, l.dofs, l.cg_iterations, l.cg_l2_error, l.assembly_s, l.cg_s
-            );
-            if let (Some(e), Some(t)) = (l.cholesky_l2_error, l.cholesky_s) {
-                let _ = writeln!(
-                    s,
-                    "{case},{},{},NGSolve,sparsecholesky,,{e:.6e},{:.6e},{t:.6e}",
-                    l.n, l.dofs, l.assembly_s
-                );
+            t.row([
+                case.to_string(),
+                l.n.to_string(),
+                l.dofs.to_string(),
+                "NGSolve".into(),
+                "Jacobi-CG".into(),
+                l.cg_iterations.to_string(),
+                e6(l.cg_l2_error),
+                e6(l.assembly_s),
+                e6(l.cg_s),
+            ]);
+            if let (Some(e), Some(s)) = (l.cholesky_l2_error, l.cholesky_s) {
+                t.row([
+                    case.to_string(),
+                    l.n.to_string(),
+                    l.dofs.to_string(),
+                    "NGSolve".into(),
+                    "sparsecholesky".into(),
+                    String::new(),
+                    e6(e),
+                    e6(l.assembly_s),
+                    e6(s),
+                ]);
             }
         }
     }
-    s
+    t.finish()
 }
 
 /// Fitted orders log2(e_coarse / e_fine) between consecutive levels (h halves).
