@@ -461,7 +461,10 @@ impl<'a> Observer<'a> {
         let info_lu = totals.lu_factorizations;
         let wall_seconds = totals.wall_seconds;
         if let Some(bar) = self.bar.take() {
+            // The bar's last state stays on screen, the cursor at its end: the summary starts
+            // on the next line.
             bar.finish();
+            logln!();
         }
         let units = self.built.units;
         let (l, l3, pa) = (
