@@ -119,6 +119,18 @@ fn the_good_scenario_runs() {
     assert!(!dir.join("res/checkpoint").exists(), "checkpoints removed");
 }
 
+/// This build has no PETSc (the default features): asking for it is an input error that says
+/// how to build with it.
+#[test]
+fn petsc_backend_without_the_feature_says_how_to_build_it() {
+    expect(
+        "petsc_not_built",
+        GOOD,
+        &["--set", "linear.backend=petsc"],
+        &["linear.backend", "petsc", "--features petsc"],
+    );
+}
+
 #[test]
 fn malformed_toml_names_file_and_line() {
     // Line 14 (porosity) breaks: not a number.

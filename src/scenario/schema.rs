@@ -49,6 +49,9 @@ pub struct Scenario {
     /// Newton parameters.
     #[serde(default)]
     pub newton: NewtonParams,
+    /// The linear-solver backend (`[linear]`: `backend`, `petsc_options`).
+    #[serde(default)]
+    pub linear: crate::solver::linear::LinearBackendSpec,
     /// Discretization options.
     #[serde(default)]
     pub discretization: DiscretizationSpec,

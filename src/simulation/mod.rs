@@ -19,6 +19,7 @@ use crate::error::{Error, Result};
 use crate::problem::Phases;
 use crate::scenario::build::{build, BuiltScenario};
 use crate::scenario::Scenario;
+use crate::solver::linear::LinearBackendSpec;
 use crate::solver::newton::Newton;
 use crate::time::adaptive_euler::{integrate, StepInfo, TimeInfo, TimeStepParams};
 use checkpoint::{Checkpoint, Restored, SavedScenario, CHECKPOINT_VERSION};
@@ -196,7 +197,8 @@ fn drive(
             ..AssemblyOptions::default()
         },
     )?;
-    let mut newton = Newton::new(&system, scenario.newton);
+    let mut newton = Newton::with_backend(&system, scenario.newton, &scenario.linear)?;
+    let linear_backend = LinearBackendSpec::name(scenario.linear.resolve()?);
     let mut observer = Observer::new(scenario, &built, &folder, options.progress)?;
     let ends = segment_ends(built.t_end_s, ci);
     // State at the start of the first segment to integrate.
@@ -318,6 +320,8 @@ fn drive(
         lu_factorizations: lu_before + newton.factorizations(),
         wall_seconds: wall_before + wall.elapsed().as_secs_f64(),
         solver_work: work_before.plus(&newton.totals),
+        linear_backend,
+        linear_solver: newton.linear_solver_name(),
     };
     let summary = observer.finish(&mut system, &x, &totals, &run_totals)?;
     folder.commit()?;

@@ -66,6 +66,10 @@ pub struct RunTotals {
     pub wall_seconds: f64,
     /// Newton's work (evaluations, GMRES iterations, time in assembly and linear solves).
     pub solver_work: super::outputs::SolverWork,
+    /// The linear-solver backend (`native` or `petsc`).
+    pub linear_backend: &'static str,
+    /// The linear-solver strategy within it (e.g. `block-gmres`, `petsc`).
+    pub linear_solver: &'static str,
 }
 
 /// Resolution of the progress bar: simulated time in thousandths of the end time.
@@ -509,6 +513,8 @@ impl<'a> Observer<'a> {
             newton_iterations: info.newton_iterations,
             closure_evaluations: totals.closure_evaluations,
             lu_factorizations: info_lu,
+            linear_backend: totals.linear_backend.to_string(),
+            linear_solver: totals.linear_solver.to_string(),
             solver_work: totals.solver_work,
             wall_seconds,
             threads: rayon::current_num_threads(),

@@ -241,6 +241,11 @@ pub struct Summary {
     pub newton_iterations: u64,
     pub closure_evaluations: u64,
     pub lu_factorizations: usize,
+    /// The linear-solver backend: `native` or `petsc` (scenario key `linear.backend`).
+    pub linear_backend: String,
+    /// The strategy that solved Newton's linear systems (`direct`, `lagged-lu`,
+    /// `block-tridiagonal-lu`, `cpr-gmres`, `block-gmres-cpr`, `block-gmres-lagged-lu`, `petsc`).
+    pub linear_solver: String,
     /// Residual evaluations, GMRES iterations, backtracks and the wall time in assembly and in
     /// linear solves (flattened into the summary).
     #[serde(flatten)]

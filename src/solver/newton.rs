@@ -18,8 +18,8 @@
 
 use super::csc_matrix::CscMatrix;
 use super::linear::{
-    linear_solver_for, Jacobian, LinearSolveInfo, LinearSolver, LinearSolverParams, Scaling,
-    SolveRequest, SystemStructure,
+    linear_solver_for, linear_solver_with, Jacobian, LinearBackendSpec, LinearSolveInfo,
+    LinearSolver, LinearSolverParams, Scaling, SolveRequest, SystemStructure,
 };
 pub use super::linear::{LinearSolverChoice, EXTENDED_KRYLOV_ITERATIONS, EXTENDED_KRYLOV_RESTART};
 use crate::error::{Error, Result};
@@ -411,15 +411,41 @@ impl NewtonParams {
 impl Newton {
     /// A solver for `system` (takes its pattern, variable scale and block structure).
     pub fn new(system: &impl NonlinearSystem, params: NewtonParams) -> Self {
-        let var_scale = system.variable_scale();
-        // The pattern, built once (the linear solvers' set-ups read it).
-        let pattern = system.jacobian_pattern();
+        let (pattern, structure) = Self::structure(system);
+        let linear = linear_solver_for(params.linear_solver_params(), &pattern, &structure);
+        Self::with_linear(params, pattern, structure, linear)
+    }
+
+    /// Newton with the linear solvers of the backend `spec` (`[linear]` of a scenario):
+    /// an error when the backend is not built in or cannot be set up.
+    pub fn with_backend(
+        system: &impl NonlinearSystem,
+        params: NewtonParams,
+        spec: &LinearBackendSpec,
+    ) -> Result<Self> {
+        let (pattern, structure) = Self::structure(system);
+        let linear = linear_solver_with(params.linear_solver_params(), spec, &pattern, &structure)?;
+        Ok(Self::with_linear(params, pattern, structure, linear))
+    }
+
+    /// The Jacobian's pattern (built once: the linear solvers' set-ups read it) and the
+    /// system's block structure.
+    fn structure(system: &impl NonlinearSystem) -> (CscMatrix, SystemStructure) {
         let structure = SystemStructure {
             flow_blocks: system.flow_blocks(),
             block_split: system.block_split(),
-            variable_scale: var_scale.clone(),
+            variable_scale: system.variable_scale(),
         };
-        let linear = linear_solver_for(params.linear_solver_params(), &pattern, &structure);
+        (system.jacobian_pattern(), structure)
+    }
+
+    fn with_linear(
+        params: NewtonParams,
+        pattern: CscMatrix,
+        structure: SystemStructure,
+        linear: Box<dyn LinearSolver>,
+    ) -> Self {
+        let var_scale = structure.variable_scale;
         Newton {
             params,
             jac: Jacobian::new(pattern),

@@ -89,6 +89,56 @@ fn run(cmd: &mut Command, what: &str) {
     }
 }
 
+/// Make sure the system's PETSc (pkg-config module `PETSc`, Debian's `petsc-dev`) is installed,
+/// installing it through apt-get where it is missing (under an inter-process lock, with a
+/// package-list update first if the plain install fails). Panics with apt's output if it
+/// cannot: a test that needs PETSc never skips.
+pub fn ensure_petsc() {
+    let present = || {
+        Command::new("pkg-config")
+            .args(["--exists", "PETSc"])
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if present() {
+        return;
+    }
+    let target = workspace_root().join("target");
+    std::fs::create_dir_all(&target).unwrap();
+    let _lock = Lock::acquire(&target.join("petsc-install.lock"));
+    if present() {
+        return;
+    }
+    let apt = |args: &[&str]| {
+        Command::new("apt-get")
+            .args(["-y", "-o", "DPkg::Lock::Timeout=600"])
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .output()
+    };
+    let install = ["install", "petsc-dev", "pkg-config"];
+    let first = apt(&install).is_ok_and(|o| o.status.success());
+    if !first {
+        run(
+            Command::new("apt-get")
+                .args(["-o", "DPkg::Lock::Timeout=600", "update"])
+                .env("DEBIAN_FRONTEND", "noninteractive"),
+            "apt-get update",
+        );
+        run(
+            Command::new("apt-get")
+                .args(["-y", "-o", "DPkg::Lock::Timeout=600"])
+                .args(install)
+                .env("DEBIAN_FRONTEND", "noninteractive"),
+            "apt-get install petsc-dev pkg-config",
+        );
+    }
+    assert!(
+        present(),
+        "petsc-dev is installed but pkg-config finds no module PETSc"
+    );
+}
+
 /// Inter-process lock: a directory created atomically; removed on drop. A lock older than
 /// 30 minutes is taken to be left over from a killed run and broken.
 struct Lock(PathBuf);

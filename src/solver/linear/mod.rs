@@ -32,6 +32,8 @@
 pub mod block_gmres;
 pub mod cpr_gmres;
 pub mod direct;
+#[cfg(feature = "petsc")]
+pub mod petsc;
 
 pub use block_gmres::BlockGmres;
 pub use cpr_gmres::{CprGmres, TridiagonalLu};
@@ -62,6 +64,91 @@ pub enum LinearSolverChoice {
     /// for the rest of that Newton solve, within [`LinearSolverParams::direct_max_unknowns`];
     /// the next time step starts with ILU(0) again).
     Cpr,
+}
+
+/// Which library solves Newton's linear systems (scenario key `linear.backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// vertebrox's own solvers (`newton.linear_solver`): sparse LU (faer), CPR-GMRES, the
+    /// mechanics/flow block preconditioner. Needs no system library.
+    Native,
+    /// A PETSc KSP configured by `linear.petsc_options` (a vertebrox built with the cargo
+    /// feature `petsc`).
+    Petsc,
+    /// PETSc where it is built in and `linear.petsc_options` asks for a method, else native.
+    #[default]
+    Auto,
+}
+
+/// The `[linear]` section of a scenario: which backend, and PETSc's options.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinearBackendSpec {
+    /// `native`, `petsc` or `auto` (default).
+    pub backend: Backend,
+    /// Options for PETSc's options database, as on a PETSc command line (`-ksp_type fgmres
+    /// -pc_type hypre -pc_hypre_type boomeramg`); empty: the backend's defaults (flexible GMRES
+    /// with ILU(0)). Newton sets the relative tolerance of every solve.
+    pub petsc_options: String,
+}
+
+/// True when this build has the PETSc backend (cargo feature `petsc`).
+pub const PETSC_BUILT_IN: bool = cfg!(feature = "petsc");
+
+impl LinearBackendSpec {
+    /// The backend this section takes: an input error for `petsc` in a build without it.
+    pub fn resolve(&self) -> Result<Backend> {
+        match self.backend {
+            Backend::Native => Ok(Backend::Native),
+            Backend::Petsc if PETSC_BUILT_IN => Ok(Backend::Petsc),
+            Backend::Petsc => Err(Error::invalid(
+                "linear.backend",
+                "petsc",
+                "native or auto: this vertebrox is built without PETSc (build it with                  `cargo build --release --features petsc`, which needs PETSc's development                  files, e.g. Debian's petsc-dev)",
+            )),
+            Backend::Auto if PETSC_BUILT_IN && !self.petsc_options.trim().is_empty() => {
+                Ok(Backend::Petsc)
+            }
+            Backend::Auto => Ok(Backend::Native),
+        }
+    }
+
+    /// The backend's name as `summary.json` reports it.
+    pub fn name(backend: Backend) -> &'static str {
+        match backend {
+            Backend::Native => "native",
+            Backend::Petsc => "petsc",
+            Backend::Auto => "auto",
+        }
+    }
+}
+
+/// The strategy of `spec`'s backend for a system of `pattern` and `structure` under `params`
+/// (the native one by [`linear_solver_for`]).
+pub fn linear_solver_with(
+    params: LinearSolverParams,
+    spec: &LinearBackendSpec,
+    pattern: &CscMatrix,
+    structure: &SystemStructure,
+) -> Result<Box<dyn LinearSolver>> {
+    match spec.resolve()? {
+        #[cfg(feature = "petsc")]
+        Backend::Petsc => {
+            // PETSc's block methods see the vertex blocks of a flow-only system.
+            let block_size = structure
+                .flow_blocks
+                .filter(|_| structure.block_split.is_none())
+                .map(|(bs, _)| bs);
+            Ok(Box::new(petsc::PetscKsp::new(
+                params,
+                &spec.petsc_options,
+                pattern,
+                block_size,
+            )?))
+        }
+        _ => Ok(linear_solver_for(params, pattern, structure)),
+    }
 }
 
 /// The parameters the linear solvers take from [`crate::solver::newton::NewtonParams`] (where

@@ -1,0 +1,22 @@
+//! With the cargo feature `petsc`, find the system's PETSc through pkg-config and link it;
+//! without it, nothing.
+
+fn main() {
+    println!("cargo:rerun-if-changed=build.rs");
+    #[cfg(feature = "petsc")]
+    petsc();
+}
+
+#[cfg(feature = "petsc")]
+fn petsc() {
+    if let Err(e) = pkg_config::Config::new()
+        .atleast_version("3.18")
+        .probe("PETSc")
+    {
+        eprintln!(
+            "vertebrox: the feature `petsc` needs PETSc ≥ 3.18 with its pkg-config file \
+             (Debian: apt-get install petsc-dev pkg-config): {e}"
+        );
+        std::process::exit(1);
+    }
+}
