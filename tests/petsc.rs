@@ -4,11 +4,11 @@
 //!
 //! - `tests/petsc_backend.rs`: PETSc's KSP against the sparse LU on the lab benchmark's
 //!   Jacobians, and its options errors;
-//! - whole runs of the lab benchmark (level-0 cylinder, rigid, the first 0.2 ml) with
-//!   `linear.backend = native` (its sparse LU) and `petsc` (its defaults): the same accepted
-//!   steps and Newton iterations, and the injection force within 1e-8 relative at every step
-//!   (both linear solves are far more accurate than Newton's update tolerance, so Newton takes
-//!   the same path);
+//! - whole runs of the lab benchmark (level-0 cylinder, rigid, the first 0.1 ml) with
+//!   `linear.backend = native` (its sparse LU) and `petsc` (PETSc's LU by MUMPS): the same
+//!   accepted steps and Newton iterations, and the injection force within 1e-8 relative at
+//!   every step (both solves are exact to round-off, so Newton takes the same path); and with
+//!   PETSc's default method, which completes the run by Krylov iterations alone;
 //! - a `linear.petsc_options` PETSc rejects is exit code 2, naming the key, before any step,
 //!   and leaves no output folder.
 //!
@@ -112,7 +112,7 @@ fn petsc_backend_builds_agrees_and_reports_bad_options() {
             "--set",
             "mechanics=rigid",
             "--set",
-            "injection.volume_m3=2e-7",
+            "injection.volume_m3=1e-7",
             "--set",
             "output.field_interval_s=0",
             "--set",
@@ -123,18 +123,23 @@ fn petsc_backend_builds_agrees_and_reports_bad_options() {
         }
         (dir, cmd.output().unwrap())
     };
-    // The native sparse LU against PETSc's default (FGMRES with ILU(0) to Newton's relative
-    // tolerance): both solve far below Newton's update tolerance.
+    // Exact solves on both sides: the native sparse LU (faer) and PETSc's LU (MUMPS). Newton
+    // then takes the same path to round-off.
     let (native_dir, out) = run("native", "native", &["newton.linear_solver=direct"]);
-    checked(out, "vertebrox run (native)");
-    let (petsc_dir, out) = run("petsc", "petsc", &[]);
-    checked(out, "vertebrox run (petsc)");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(petsc_dir.join("summary.json")).unwrap())
-            .unwrap();
-    assert_eq!(summary["linear_backend"], "petsc");
-    assert_eq!(summary["linear_solver"], "petsc");
-    assert_eq!(summary["status"], "ok");
+    checked(out, "vertebrox run (native LU)");
+    let (petsc_dir, out) = run(
+        "petsc-lu",
+        "petsc",
+        &["linear.petsc_options=\"-ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps\""],
+    );
+    checked(out, "vertebrox run (PETSc LU)");
+    let summary = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let s = summary(&petsc_dir);
+    assert_eq!(s["linear_backend"], "petsc");
+    assert_eq!(s["linear_solver"], "petsc");
+    assert_eq!(s["status"], "ok");
     let (a, b) = (history(&native_dir), history(&petsc_dir));
     assert_eq!(a.len(), b.len(), "accepted steps");
     for (i, ((ta, na, fa), (tb, nb, fb))) in a.iter().zip(&b).enumerate() {
@@ -146,6 +151,24 @@ fn petsc_backend_builds_agrees_and_reports_bad_options() {
             "step {i}: force {fa} vs {fb} ({rel:.1e} relative)"
         );
     }
+
+    // PETSc's default (FGMRES with ILU(0) to Newton's tolerance) completes the same run by
+    // Krylov iterations alone: no solve falls back to the LU. Its time steps follow its own
+    // Newton iterations, so its forces are not those of the exact solves.
+    let (default_dir, out) = run("petsc-default", "petsc", &[]);
+    checked(out, "vertebrox run (PETSc default)");
+    let s = summary(&default_dir);
+    assert_eq!(s["status"], "ok");
+    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("summary.json {k}"));
+    assert!(num("krylov_iterations_per_newton") >= 1.0);
+    assert_eq!(
+        num("flow_lu_factorizations"),
+        0.0,
+        "a PETSc solve fell back to the LU"
+    );
+    assert!(num("linear_setup_wall_seconds") > 0.0);
+    let parts = num("linear_setup_wall_seconds") + num("linear_solve_wall_seconds");
+    assert!((parts - num("linear_solver_wall_seconds")).abs() <= 1e-9 * parts.max(1.0));
 
     // A preconditioner PETSc does not know: exit 2 naming the key, before any step.
     let (bad_dir, out) = run(

@@ -3,8 +3,9 @@
 //! - on the lab benchmark's Jacobians (level-0 cylinder, rigid and coupled, two-phase, at a
 //!   state with a cement cloud at the tip), Newton's scaled system solved by PETSc's KSP agrees
 //!   with the sparse LU (faer) to 1e-8 relative in the 2-norm: the KSP is asked for a relative
-//!   residual of 1e-12 and the scaled systems' condition numbers keep the error within 1e4 of
-//!   that;
+//!   residual of 1e-10 (the backend accepts up to ten times that in the true residual), and
+//!   the bound leaves a factor 10 to 100 for the conditioning of the scaled systems (their
+//!   differences are 2e-10 to 5e-10);
 //! - option values PETSc rejects and options it does not use are input errors naming
 //!   `linear.petsc_options`;
 //! - `linear.backend = petsc` with a method PETSc cannot make converge falls back to the LU, as
@@ -28,7 +29,7 @@ fn params() -> LinearSolverParams {
     LinearSolverParams {
         choice: LinearSolverChoice::Direct,
         refactor_krylov_iterations: 8,
-        krylov_rel_tol: 1e-12,
+        krylov_rel_tol: 1e-10,
         krylov_forcing_max: 0.0,
         flow_krylov_forcing_max: 0.0,
         direct_max_unknowns: 0,
@@ -150,4 +151,39 @@ fn rejected_or_unused_options_name_the_key() {
         assert!(text.contains("linear.petsc_options"), "{options}: {text}");
         assert!(text.contains(says), "{options}: {text}");
     }
+}
+
+/// BoomerAMG on the whole two-phase flow system (pressure and saturation together, which it is
+/// not built for) makes FGMRES stop at once with a zero update that PETSc reports as converged.
+/// The backend checks the true residual: without a direct fallback the solve is an error that
+/// says it did not converge; with one, the answer is the sparse LU's.
+#[test]
+fn a_breakdown_reported_as_convergence_is_caught() {
+    let system = benchmark_system(&["mechanics=rigid"]);
+    let options = "-ksp_type fgmres -pc_type hypre -pc_hypre_type boomeramg";
+    let (m, row, var, rhs) = &system;
+    let mut petsc = PetscKsp::new(params(), options, m, None).unwrap();
+    let mut jac = Jacobian::new(m.clone());
+    let mut dy = vec![0.0; rhs.len()];
+    let request = SolveRequest {
+        scaling: Scaling { row, var },
+        rhs,
+        forcing: 0.0,
+        flow_block: None,
+    };
+    let err = petsc
+        .solve(&mut jac, request, &mut dy, &mut LinearSolveInfo::default())
+        .unwrap_err();
+    assert!(err.to_string().contains("did not converge"), "{err}");
+
+    let with_fallback = LinearSolverParams {
+        direct_max_unknowns: 50_000,
+        ..params()
+    };
+    let (reference, _) = solve(&mut DirectLu::default(), &system);
+    let mut petsc = PetscKsp::new(with_fallback, options, m, None).unwrap();
+    let (dy, _) = solve(&mut petsc, &system);
+    let d = rel_diff(&dy, &reference);
+    // Both are the same sparse LU of the same matrix.
+    assert!(d <= 1e-12, "the fallback differs from the LU by {d:.1e}");
 }

@@ -514,6 +514,11 @@ impl<'a> Observer<'a> {
             closure_evaluations: totals.closure_evaluations,
             lu_factorizations: info_lu,
             linear_backend: totals.linear_backend.to_string(),
+            krylov_iterations_per_newton: totals.solver_work.krylov_iterations as f64
+                / (info.newton_iterations.max(1)) as f64,
+            linear_solve_wall_seconds: (totals.solver_work.linear_solver_wall_seconds
+                - totals.solver_work.linear_setup_wall_seconds)
+                .max(0.0),
             linear_solver: totals.linear_solver.to_string(),
             solver_work: totals.solver_work,
             wall_seconds,

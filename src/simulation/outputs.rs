@@ -197,6 +197,8 @@ pub struct SolverWork {
     pub assembly_wall_seconds: f64,
     /// Wall time in linear solves (factorizations, preconditioners, GMRES) \[s\].
     pub linear_solver_wall_seconds: f64,
+    /// The part of it in set-ups: factorizations and preconditioner builds \[s\].
+    pub linear_setup_wall_seconds: f64,
     /// Linear solves retried with the longer GMRES budget instead of a direct fallback above
     /// `newton.direct_max_unknowns` (`NewtonInfo::extended_krylov_solves`).
     pub extended_krylov_solves: u64,
@@ -215,6 +217,7 @@ impl SolverWork {
             line_search_backtracks: self.line_search_backtracks + u64::from(n.backtracks),
             assembly_wall_seconds: self.assembly_wall_seconds + n.assembly_seconds,
             linear_solver_wall_seconds: self.linear_solver_wall_seconds + n.linear_solver_seconds,
+            linear_setup_wall_seconds: self.linear_setup_wall_seconds + n.linear_setup_seconds,
             extended_krylov_solves: self.extended_krylov_solves
                 + u64::from(n.extended_krylov_solves),
             flow_lu_factorizations: self.flow_lu_factorizations
@@ -243,6 +246,11 @@ pub struct Summary {
     pub lu_factorizations: usize,
     /// The linear-solver backend: `native` or `petsc` (scenario key `linear.backend`).
     pub linear_backend: String,
+    /// GMRES (or PETSc KSP) iterations per Newton iteration.
+    pub krylov_iterations_per_newton: f64,
+    /// Wall time in linear solves outside their set-ups (Krylov iterations, triangular
+    /// solves, scalings): `linear_solver_wall_seconds − linear_setup_wall_seconds` \[s\].
+    pub linear_solve_wall_seconds: f64,
     /// The strategy that solved Newton's linear systems (`direct`, `lagged-lu`,
     /// `block-tridiagonal-lu`, `cpr-gmres`, `block-gmres-cpr`, `block-gmres-lagged-lu`, `petsc`).
     pub linear_solver: String,

@@ -250,6 +250,8 @@ pub struct NewtonInfo {
     pub assembly_seconds: f64,
     /// Wall time in LU factorization and solves \[s\].
     pub linear_solver_seconds: f64,
+    /// The part of it in set-ups: factorizations and preconditioner builds \[s\].
+    pub linear_setup_seconds: f64,
     /// LU factorizations in this solve.
     pub factorizations: u32,
     /// GMRES iterations in this solve (every GMRES strategy; inner and outer ones of coupled
@@ -275,6 +277,7 @@ impl NewtonInfo {
         self.evaluations += other.evaluations;
         self.assembly_seconds += other.assembly_seconds;
         self.linear_solver_seconds += other.linear_solver_seconds;
+        self.linear_setup_seconds += other.linear_setup_seconds;
         self.factorizations += other.factorizations;
         self.krylov_iterations += other.krylov_iterations;
         self.watchdog_returns += other.watchdog_returns;
@@ -531,6 +534,7 @@ impl Newton {
         info.flow_lu_factorizations += linear.flow_lu_factorizations;
         info.krylov_iterations += linear.krylov_iterations;
         info.extended_krylov_solves += linear.extended_krylov_solves;
+        info.linear_setup_seconds += linear.setup_seconds;
         self.exact_solve = result.is_ok() && linear.exact;
         result
     }

@@ -96,7 +96,11 @@ impl LinearSolver for BlockGmres {
             let block = &mut self.block;
             if block.is_empty() || self.refactor_next || attempt > 0 {
                 // Loads the current flow block as well.
-                block.refactor(jac.matrix(), flow_block, row_scale, var_scale, attempt > 1)?;
+                let clock = std::time::Instant::now();
+                let built =
+                    block.refactor(jac.matrix(), flow_block, row_scale, var_scale, attempt > 1);
+                info.setup_seconds += clock.elapsed().as_secs_f64();
+                built?;
                 info.factorizations += 1;
                 info.flow_lu_factorizations += u32::from(!block.has_cpr());
                 self.refactor_next = false;

@@ -102,7 +102,10 @@ impl LinearSolver for CprGmres {
         let mut extended = false;
         loop {
             if refactor {
-                if self.cpr.factor(&self.jac_blocks, scaling.row).is_err() {
+                let clock = std::time::Instant::now();
+                let factored = self.cpr.factor(&self.jac_blocks, scaling.row);
+                info.setup_seconds += clock.elapsed().as_secs_f64();
+                if factored.is_err() {
                     break;
                 }
                 info.factorizations += 1;
@@ -233,7 +236,10 @@ impl LinearSolver for TridiagonalLu {
     ) -> Result<()> {
         let SolveRequest { scaling, rhs, .. } = request;
         let t = &mut self.tridiagonal;
-        if t.factor(jac.matrix()).is_ok() {
+        let clock = std::time::Instant::now();
+        let factored = t.factor(jac.matrix());
+        info.setup_seconds += clock.elapsed().as_secs_f64();
+        if factored.is_ok() {
             info.factorizations += 1;
             debug_assert_eq!(self.inv_row_scale.len(), rhs.len(), "row scale not set");
             let b = &mut self.rhs;

@@ -261,6 +261,8 @@ pub struct LinearSolveInfo {
     pub krylov_iterations: u32,
     /// Retries with the extended GMRES budget instead of a direct fallback.
     pub extended_krylov_solves: u32,
+    /// Wall time in set-ups: factorizations and preconditioner builds \[s\].
+    pub setup_seconds: f64,
     /// The solution is exact to round-off (a sparse or block LU, or GMRES with an exact LU as
     /// its preconditioner, each with a relative residual within [`EXACT_SOLVE_RESIDUAL`]).
     pub exact: bool,
@@ -450,7 +452,10 @@ impl MonolithicLu {
         if !jac.is_scaled() {
             jac.scale(scaling.row, scaling.var);
         }
-        self.lu.factor(jac.matrix())?;
+        let clock = std::time::Instant::now();
+        let factored = self.lu.factor(jac.matrix());
+        info.setup_seconds += clock.elapsed().as_secs_f64();
+        factored?;
         info.factorizations += 1;
         info.flow_lu_factorizations += 1;
         dy.copy_from_slice(rhs);

@@ -28,6 +28,12 @@ pub type PetscOptions = *mut c_void;
 
 /// `MAT_FINAL_ASSEMBLY`.
 pub const MAT_FINAL_ASSEMBLY: c_int = 0;
+/// `PC_RIGHT`: right preconditioning, whose Krylov residual is the true one.
+pub const PC_RIGHT: c_int = 1;
+/// `MAT_SHIFT_NONZERO`: a zero pivot of a factorization is shifted off zero.
+pub const MAT_SHIFT_NONZERO: c_int = 1;
+/// `MAT_SHIFT_INBLOCKS`: zero pivots shifted within the diagonal blocks.
+pub const MAT_SHIFT_INBLOCKS: c_int = 3;
 /// `PETSC_DEFAULT`, for tolerances left as they are.
 pub const PETSC_DEFAULT: c_int = -2;
 
@@ -112,6 +118,8 @@ extern "C" {
     pub fn KSPSetType(ksp: KSP, kind: *const c_char) -> PetscErrorCode;
     pub fn KSPGetPC(ksp: KSP, pc: *mut PC) -> PetscErrorCode;
     pub fn PCSetType(pc: PC, kind: *const c_char) -> PetscErrorCode;
+    pub fn PCSetUp(pc: PC) -> PetscErrorCode;
+    pub fn PCFactorSetShiftType(pc: PC, kind: c_int) -> PetscErrorCode;
     pub fn KSPSetTolerances(
         ksp: KSP,
         rtol: PetscReal,
@@ -119,6 +127,7 @@ extern "C" {
         dtol: PetscReal,
         maxits: PetscInt,
     ) -> PetscErrorCode;
+    pub fn KSPSetPCSide(ksp: KSP, side: c_int) -> PetscErrorCode;
     pub fn KSPGMRESSetRestart(ksp: KSP, restart: PetscInt) -> PetscErrorCode;
     pub fn KSPSetFromOptions(ksp: KSP) -> PetscErrorCode;
     pub fn KSPSetUp(ksp: KSP) -> PetscErrorCode;

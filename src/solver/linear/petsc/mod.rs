@@ -6,9 +6,10 @@
 //!
 //! Defaults (what applies where `linear.petsc_options` says nothing): flexible GMRES
 //! restarted every [`super::EXTENDED_KRYLOV_RESTART`] iterations, at most
-//! [`super::EXTENDED_KRYLOV_ITERATIONS`], preconditioned by PETSc's ILU(0). The relative
+//! [`super::EXTENDED_KRYLOV_ITERATIONS`], right-preconditioned by PETSc's ILU(0). The relative
 //! tolerance of every solve is Newton's (`newton.krylov_rel_tol`, or the inexact-Newton
-//! forcing term where it is larger), whatever `-ksp_rtol` says. A solve that does not
+//! forcing term where it is larger), whatever `-ksp_rtol` says, and it is checked on the true
+//! residual (a KSP may report convergence on a breakdown). A solve that does not
 //! converge falls back to the monolithic sparse LU within `newton.direct_max_unknowns`, as
 //! every preconditioned strategy does, and is a Newton failure above it.
 //!
@@ -234,6 +235,9 @@ impl PetscKsp {
                 "KSPSetOperators",
             )?;
             check(KSPSetType(solver.ksp, c"fgmres".as_ptr()), "KSPSetType")?;
+            // Right preconditioning for every method that has it: the residual the KSP tests
+            // is then the true one, which Newton's tolerance is about.
+            check(KSPSetPCSide(solver.ksp, PC_RIGHT), "KSPSetPCSide")?;
             check(
                 KSPGMRESSetRestart(solver.ksp, EXTENDED_KRYLOV_RESTART as PetscInt),
                 "KSPGMRESSetRestart",
@@ -251,6 +255,12 @@ impl PetscKsp {
             let mut pc: PC = null_mut();
             check(KSPGetPC(solver.ksp, &mut pc), "KSPGetPC")?;
             check(PCSetType(pc, c"ilu".as_ptr()), "PCSetType")?;
+            // Where no cement has arrived its saturation equation has no diagonal term of its
+            // own (zero mobility): a zero pivot, which a point ILU must shift.
+            check(
+                PCFactorSetShiftType(pc, MAT_SHIFT_NONZERO),
+                "PCFactorSetShiftType",
+            )?;
         }
         drop(_lock);
         // The identity on the pattern: a system every method solves, to read and check the
@@ -359,14 +369,14 @@ impl PetscKsp {
     }
 
     /// One KSP solve of the scaled matrix in `m` with right-hand side `rhs` into `dy`:
-    /// the iterations, whether it converged, and the final residual norm.
+    /// the iterations, whether it converged, the final residual norm and the set-up time [s].
     fn ksp_solve(
         &mut self,
         m: &CscMatrix,
         rhs: &[f64],
         dy: &mut [f64],
         rel_tol: f64,
-    ) -> Result<(u32, bool, f64)> {
+    ) -> Result<(u32, bool, f64, f64)> {
         let _lock = petsc()?;
         // SAFETY: C calls under the lock; the arrays PETSc lends are of length n (the
         // vectors) and nnz (the matrix) and are returned before the next call.
@@ -386,6 +396,13 @@ impl PetscKsp {
                 ),
                 "KSPSetTolerances",
             )?;
+            // The set-up (the preconditioner of the new matrix) apart from the iterations.
+            let clock = std::time::Instant::now();
+            check(KSPSetUp(self.ksp), "KSPSetUp")?;
+            let mut pc: PC = null_mut();
+            check(KSPGetPC(self.ksp, &mut pc), "KSPGetPC")?;
+            check(PCSetUp(pc), "PCSetUp")?;
+            let setup_seconds = clock.elapsed().as_secs_f64();
             check(KSPSolve(self.ksp, self.b, self.x), "KSPSolve")?;
             self.setups += 1;
             let mut reason = 0;
@@ -407,7 +424,7 @@ impl PetscKsp {
             check(VecGetArray(self.x, &mut xp), "VecGetArray")?;
             dy.copy_from_slice(std::slice::from_raw_parts(xp, self.n));
             check(VecRestoreArray(self.x, &mut xp), "VecRestoreArray")?;
-            Ok((its.max(0) as u32, reason > 0, rnorm))
+            Ok((its.max(0) as u32, reason > 0, rnorm, setup_seconds))
         }
     }
 
@@ -466,11 +483,25 @@ impl LinearSolver for PetscKsp {
             jac.scale(scaling.row, scaling.var);
         }
         let rel_tol = self.params.krylov_rel_tol.max(forcing);
-        let (its, converged, rnorm) = self.ksp_solve(jac.matrix(), rhs, dy, rel_tol)?;
+        let (its, converged, _, setup_seconds) = self.ksp_solve(jac.matrix(), rhs, dy, rel_tol)?;
         info.factorizations += 1;
+        info.setup_seconds += setup_seconds;
         info.krylov_iterations += its;
+        // The true residual: a KSP may report convergence on a breakdown (a preconditioner
+        // that annihilates the residual gives a zero update), so its own estimate is not
+        // taken on trust.
+        let mut r = vec![0.0; rhs.len()];
+        jac.product(dy, &mut r);
+        let rnorm = r
+            .iter()
+            .zip(rhs)
+            .map(|(a, b)| (b - a) * (b - a))
+            .sum::<f64>()
+            .sqrt();
         let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if converged {
+        // Ten times the tolerance: the KSP tests its own recurrence of the residual, which
+        // drifts from the true one by round-off near tight tolerances.
+        if converged && rnorm <= 10.0 * rel_tol * rhs_norm {
             info.exact = rnorm <= EXACT_SOLVE_RESIDUAL * rhs_norm;
             return Ok(());
         }
@@ -483,7 +514,7 @@ impl LinearSolver for PetscKsp {
                 Error::numerical(
                     "PETSc KSPSolve",
                     format!(
-                        "did not converge in {its} iterations (relative residual {:.1e}, \
+                        "did not converge in {its} iterations (true relative residual {:.1e}, \
                          tolerance {rel_tol:.1e}); {e}",
                         rnorm / rhs_norm.max(f64::MIN_POSITIVE)
                     ),
