@@ -10,11 +10,13 @@ fn main() {
 #[cfg(feature = "petsc")]
 fn petsc() {
     if let Err(e) = pkg_config::Config::new()
-        .atleast_version("3.18")
+        // 3.18 to 3.21: the tolerance calls rely on PETSC_DEFAULT keeping a value, which
+        // PETSc 3.22 changed to resetting it.
+        .range_version("3.18".."3.22")
         .probe("PETSc")
     {
         eprintln!(
-            "vertebrox: the feature `petsc` needs PETSc ≥ 3.18 with its pkg-config file \
+            "vertebrox: the feature `petsc` needs PETSc 3.18 to 3.21 with its pkg-config file \
              (Debian: apt-get install petsc-dev pkg-config): {e}"
         );
         std::process::exit(1);

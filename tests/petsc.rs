@@ -87,6 +87,11 @@ fn petsc_backend_builds_agrees_and_reports_bad_options() {
         "cargo test --features petsc --test petsc_backend",
     );
     eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("test result: ok. 3 passed; 0 failed"),
+        "tests/petsc_backend.rs did not run its 3 tests:\n{stdout}"
+    );
     checked(
         cargo()
             .current_dir(root)

@@ -8,8 +8,8 @@
 //!   differences are 2e-10 to 5e-10);
 //! - option values PETSc rejects and options it does not use are input errors naming
 //!   `linear.petsc_options`;
-//! - `linear.backend = petsc` with a method PETSc cannot make converge falls back to the LU, as
-//!   every preconditioned strategy does.
+//! - a preconditioner that fails is caught (also when PETSc reports convergence) and falls back
+//!   to the LU, as every preconditioned strategy does.
 //!
 //! Run through `tests/petsc.rs`, which installs PETSc where it is missing and runs this file
 //! with the feature.
@@ -134,6 +134,23 @@ fn petsc_agrees_with_the_sparse_lu_on_benchmark_jacobians() {
             petsc.method().unwrap()
         );
         assert!(d <= 1e-8, "{label}: PETSc differs from the LU by {d:.2e}");
+        assert_eq!(
+            info.flow_lu_factorizations, 0,
+            "{label}: fell back to the LU"
+        );
+        let (ksp, pc) = petsc.method().unwrap();
+        let expected = if options.is_empty() {
+            ("fgmres", "ilu")
+        } else if options.contains("preonly") {
+            ("preonly", "lu")
+        } else {
+            ("gmres", "ilu")
+        };
+        assert_eq!(
+            (ksp.as_str(), pc.as_str()),
+            expected,
+            "{label}: the method the options chose"
+        );
     }
 }
 
@@ -154,13 +171,14 @@ fn rejected_or_unused_options_name_the_key() {
 }
 
 /// BoomerAMG on the whole two-phase flow system (pressure and saturation together, which it is
-/// not built for) makes FGMRES stop at once with a zero update that PETSc reports as converged.
-/// The backend checks the true residual: without a direct fallback the solve is an error that
-/// says it did not converge; with one, the answer is the sparse LU's.
+/// not built for) fails: PETSc reports NaN, or, on some set-ups, a zero update it counts as
+/// converged, which the backend's check of the true residual catches. Without a direct
+/// fallback the solve is an error giving PETSc's reason and the true residual; with one, the
+/// answer is the sparse LU's.
 #[test]
-fn a_breakdown_reported_as_convergence_is_caught() {
+fn a_failing_preconditioner_is_caught_and_falls_back() {
     let system = benchmark_system(&["mechanics=rigid"]);
-    let options = "-ksp_type fgmres -pc_type hypre -pc_hypre_type boomeramg";
+    let options = "-pc_type hypre -pc_hypre_type boomeramg";
     let (m, row, var, rhs) = &system;
     let mut petsc = PetscKsp::new(params(), options, m, None).unwrap();
     let mut jac = Jacobian::new(m.clone());
@@ -174,7 +192,11 @@ fn a_breakdown_reported_as_convergence_is_caught() {
     let err = petsc
         .solve(&mut jac, request, &mut dy, &mut LinearSolveInfo::default())
         .unwrap_err();
-    assert!(err.to_string().contains("did not converge"), "{err}");
+    let text = err.to_string();
+    assert!(
+        text.contains("true relative residual") && text.contains("reason"),
+        "{text}"
+    );
 
     let with_fallback = LinearSolverParams {
         direct_max_unknowns: 50_000,
@@ -182,7 +204,8 @@ fn a_breakdown_reported_as_convergence_is_caught() {
     };
     let (reference, _) = solve(&mut DirectLu::default(), &system);
     let mut petsc = PetscKsp::new(with_fallback, options, m, None).unwrap();
-    let (dy, _) = solve(&mut petsc, &system);
+    let (dy, info) = solve(&mut petsc, &system);
+    assert_eq!(info.flow_lu_factorizations, 1, "the fallback LU");
     let d = rel_diff(&dy, &reference);
     // Both are the same sparse LU of the same matrix.
     assert!(d <= 1e-12, "the fallback differs from the LU by {d:.1e}");

@@ -105,7 +105,9 @@ impl LinearBackendSpec {
             Backend::Petsc => Err(Error::invalid(
                 "linear.backend",
                 "petsc",
-                "native or auto: this vertebrox is built without PETSc (build it with                  `cargo build --release --features petsc`, which needs PETSc's development                  files, e.g. Debian's petsc-dev)",
+                "native or auto: this vertebrox is built without PETSc (build it with \
+                 `cargo build --release --features petsc`, which needs PETSc's development \
+                 files, e.g. Debian's petsc-dev)",
             )),
             Backend::Auto if PETSC_BUILT_IN && !self.petsc_options.trim().is_empty() => {
                 Ok(Backend::Petsc)

@@ -28,6 +28,8 @@ pub type PetscOptions = *mut c_void;
 
 /// `MAT_FINAL_ASSEMBLY`.
 pub const MAT_FINAL_ASSEMBLY: c_int = 0;
+/// `MPI_THREAD_SERIALIZED`: any thread may call, one at a time (OpenMPI's value).
+pub const MPI_THREAD_SERIALIZED: c_int = 2;
 /// `PC_RIGHT`: right preconditioning, whose Krylov residual is the true one.
 pub const PC_RIGHT: c_int = 1;
 /// `MAT_SHIFT_NONZERO`: a zero pivot of a factorization is shifted off zero.
@@ -51,9 +53,17 @@ pub type ErrorHandler = unsafe extern "C" fn(
 
 // Linked by build.rs (pkg-config module PETSc).
 extern "C" {
-    pub static PETSC_COMM_WORLD: MPI_Comm;
+    /// Written by PetscInitialize: read it only after, through a raw pointer.
+    pub static mut PETSC_COMM_WORLD: MPI_Comm;
+    /// The MPI thread level PETSc asks MPI for; set before PetscInitialize.
+    pub static mut PETSC_MPI_THREAD_REQUIRED: c_int;
 
-    pub fn PetscInitializeNoArguments() -> PetscErrorCode;
+    pub fn PetscInitialize(
+        argc: *mut c_int,
+        args: *mut *mut *mut c_char,
+        file: *const c_char,
+        help: *const c_char,
+    ) -> PetscErrorCode;
     pub fn PetscPushErrorHandler(handler: ErrorHandler, ctx: *mut c_void) -> PetscErrorCode;
     pub fn PetscReturnErrorHandler(
         comm: MPI_Comm,
@@ -131,6 +141,7 @@ extern "C" {
     pub fn KSPGMRESSetRestart(ksp: KSP, restart: PetscInt) -> PetscErrorCode;
     pub fn KSPSetFromOptions(ksp: KSP) -> PetscErrorCode;
     pub fn KSPSetUp(ksp: KSP) -> PetscErrorCode;
+    pub fn KSPSetUpOnBlocks(ksp: KSP) -> PetscErrorCode;
     pub fn KSPSolve(ksp: KSP, b: PetscVec, x: PetscVec) -> PetscErrorCode;
     pub fn KSPGetConvergedReason(ksp: KSP, reason: *mut c_int) -> PetscErrorCode;
     pub fn KSPGetIterationNumber(ksp: KSP, its: *mut PetscInt) -> PetscErrorCode;

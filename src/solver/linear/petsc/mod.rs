@@ -43,13 +43,25 @@ static PETSC: Mutex<Option<std::result::Result<(), String>>> = Mutex::new(None);
 fn petsc() -> Result<MutexGuard<'static, Option<std::result::Result<(), String>>>> {
     let mut guard = PETSC.lock().unwrap_or_else(|p| p.into_inner());
     if guard.is_none() {
-        // SAFETY: plain C calls on process-global state, under the lock.
+        // SAFETY: plain C calls on process-global state, under the lock. PETSc keeps the
+        // argument vector, so it is leaked: it lives as long as the process.
         let init = unsafe {
-            let code = PetscInitializeNoArguments();
+            // Calls come from whichever thread holds the lock, one at a time.
+            std::ptr::addr_of_mut!(PETSC_MPI_THREAD_REQUIRED).write(MPI_THREAD_SERIALIZED);
+            // No PETSc signal handlers: they would replace Rust's (SIGPIPE ignored, stack
+            // overflow reported) and turn a signal into an abort of the process.
+            let args: &'static mut [*mut std::os::raw::c_char] = Box::leak(Box::new([
+                CString::new("vertebrox").unwrap_or_default().into_raw(),
+                CString::new("-no_signal_handler")
+                    .unwrap_or_default()
+                    .into_raw(),
+                null_mut(),
+            ]));
+            let mut argc: std::os::raw::c_int = 2;
+            let mut argv = args.as_mut_ptr();
+            let code = PetscInitialize(&mut argc, &mut argv, std::ptr::null(), std::ptr::null());
             if code != 0 {
-                Err(format!(
-                    "PetscInitializeNoArguments failed with code {code}"
-                ))
+                Err(format!("PetscInitialize failed with code {code}"))
             } else {
                 let code = PetscPushErrorHandler(PetscReturnErrorHandler, null_mut());
                 if code != 0 {
@@ -70,15 +82,20 @@ fn petsc() -> Result<MutexGuard<'static, Option<std::result::Result<(), String>>
 /// PETSc's text for an error code.
 fn message(code: PetscErrorCode) -> String {
     let mut text: *const std::os::raw::c_char = std::ptr::null();
-    // SAFETY: PetscErrorMessage writes a pointer to a static string (or leaves it null).
-    let ok = unsafe { PetscErrorMessage(code, &mut text, null_mut()) } == 0;
-    if ok && !text.is_null() {
-        // SAFETY: a NUL-terminated static string of PETSc's.
-        unsafe { CStr::from_ptr(text) }
-            .to_string_lossy()
-            .into_owned()
-    } else {
-        "no message".into()
+    let mut specific: *mut std::os::raw::c_char = null_mut();
+    // SAFETY: PetscErrorMessage writes pointers to PETSc's own NUL-terminated strings (or
+    // leaves them null).
+    let ok = unsafe { PetscErrorMessage(code, &mut text, &mut specific) } == 0;
+    let read = |p: *const std::os::raw::c_char| {
+        (!p.is_null()).then(|| {
+            // SAFETY: see above.
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        })
+    };
+    match (ok, read(text), read(specific)) {
+        (true, Some(t), Some(sp)) if !sp.trim().is_empty() => format!("{t}: {}", sp.trim()),
+        (true, Some(t), _) => t,
+        _ => "no message".into(),
     }
 }
 
@@ -160,7 +177,26 @@ impl PetscKsp {
         let options = CString::new(options).map_err(|_| {
             Error::invalid(OPTIONS_KEY, options, "PETSc options without NUL characters")
         })?;
+        let user_chooses_method = options
+            .to_string_lossy()
+            .split_whitespace()
+            .any(|o| o == "-ksp_type" || o == "-ksp_pc_side");
         let n = pattern.n;
+        // PETSc's CSR copy keeps every entry in place only for rows strictly increasing in
+        // each column (a repeated entry would be merged, and the value copies run past it).
+        let well_formed = pattern.col_ptr.len() == n + 1
+            && pattern.col_ptr[n] <= pattern.row_idx.len().min(pattern.values.len())
+            && (0..n).all(|j| {
+                let rows = &pattern.row_idx[pattern.col_ptr[j]..pattern.col_ptr[j + 1]];
+                rows.windows(2).all(|w| w[0] < w[1]) && rows.iter().all(|&r| r < n)
+            });
+        if !well_formed || n == 0 {
+            return Err(Error::numerical(
+                "PETSc",
+                "the Jacobian's pattern is empty or not a CSC matrix with strictly increasing \
+                 rows in each column",
+            ));
+        }
         let too_large = |what: &str| {
             Error::numerical(
                 "PETSc",
@@ -192,7 +228,6 @@ impl PetscKsp {
                 values[p] = pattern.values[k];
             }
         }
-        let _lock = petsc()?;
         let mut solver = PetscKsp {
             params,
             options,
@@ -206,63 +241,73 @@ impl PetscKsp {
             lu: MonolithicLu::default(),
             setups: 0,
         };
+        // The solver is declared before the lock is taken, so that an error (which drops it,
+        // and its Drop takes the lock) is returned after the lock is released.
+        let lock = petsc()?;
         // SAFETY: C calls under the lock on handles this struct owns (destroyed in Drop).
-        unsafe {
-            let comm = PETSC_COMM_WORLD;
-            check(MatCreate(comm, &mut solver.mat), "MatCreate")?;
-            check(MatSetSizes(solver.mat, n_i, n_i, n_i, n_i), "MatSetSizes")?;
-            check(MatSetType(solver.mat, c"seqaij".as_ptr()), "MatSetType")?;
-            if let Some(bs) = block_size.filter(|&bs| bs > 1 && n % bs == 0) {
+        let created = unsafe {
+            (|| -> Result<()> {
+                let comm = std::ptr::addr_of!(PETSC_COMM_WORLD).read();
+                check(MatCreate(comm, &mut solver.mat), "MatCreate")?;
+                check(MatSetSizes(solver.mat, n_i, n_i, n_i, n_i), "MatSetSizes")?;
+                check(MatSetType(solver.mat, c"seqaij".as_ptr()), "MatSetType")?;
+                if let Some(bs) = block_size.filter(|&bs| bs > 1 && n % bs == 0) {
+                    check(
+                        MatSetBlockSize(solver.mat, bs as PetscInt),
+                        "MatSetBlockSize",
+                    )?;
+                }
                 check(
-                    MatSetBlockSize(solver.mat, bs as PetscInt),
-                    "MatSetBlockSize",
+                    MatSeqAIJSetPreallocationCSR(
+                        solver.mat,
+                        row_ptr.as_ptr(),
+                        col_idx.as_ptr(),
+                        values.as_ptr(),
+                    ),
+                    "MatSeqAIJSetPreallocationCSR",
                 )?;
-            }
-            check(
-                MatSeqAIJSetPreallocationCSR(
-                    solver.mat,
-                    row_ptr.as_ptr(),
-                    col_idx.as_ptr(),
-                    values.as_ptr(),
-                ),
-                "MatSeqAIJSetPreallocationCSR",
-            )?;
-            check(VecCreateSeq(comm, n_i, &mut solver.b), "VecCreateSeq")?;
-            check(VecCreateSeq(comm, n_i, &mut solver.x), "VecCreateSeq")?;
-            check(KSPCreate(comm, &mut solver.ksp), "KSPCreate")?;
-            check(
-                KSPSetOperators(solver.ksp, solver.mat, solver.mat),
-                "KSPSetOperators",
-            )?;
-            check(KSPSetType(solver.ksp, c"fgmres".as_ptr()), "KSPSetType")?;
-            // Right preconditioning for every method that has it: the residual the KSP tests
-            // is then the true one, which Newton's tolerance is about.
-            check(KSPSetPCSide(solver.ksp, PC_RIGHT), "KSPSetPCSide")?;
-            check(
-                KSPGMRESSetRestart(solver.ksp, EXTENDED_KRYLOV_RESTART as PetscInt),
-                "KSPGMRESSetRestart",
-            )?;
-            check(
-                KSPSetTolerances(
-                    solver.ksp,
-                    params.krylov_rel_tol,
-                    PETSC_DEFAULT as PetscReal,
-                    PETSC_DEFAULT as PetscReal,
-                    EXTENDED_KRYLOV_ITERATIONS as PetscInt,
-                ),
-                "KSPSetTolerances",
-            )?;
-            let mut pc: PC = null_mut();
-            check(KSPGetPC(solver.ksp, &mut pc), "KSPGetPC")?;
-            check(PCSetType(pc, c"ilu".as_ptr()), "PCSetType")?;
-            // Where no cement has arrived its saturation equation has no diagonal term of its
-            // own (zero mobility): a zero pivot, which a point ILU must shift.
-            check(
-                PCFactorSetShiftType(pc, MAT_SHIFT_NONZERO),
-                "PCFactorSetShiftType",
-            )?;
-        }
-        drop(_lock);
+                check(VecCreateSeq(comm, n_i, &mut solver.b), "VecCreateSeq")?;
+                check(VecCreateSeq(comm, n_i, &mut solver.x), "VecCreateSeq")?;
+                check(KSPCreate(comm, &mut solver.ksp), "KSPCreate")?;
+                check(
+                    KSPSetOperators(solver.ksp, solver.mat, solver.mat),
+                    "KSPSetOperators",
+                )?;
+                check(KSPSetType(solver.ksp, c"fgmres".as_ptr()), "KSPSetType")?;
+                // Right preconditioning for the default method: the residual it tests is then
+                // the true one, which Newton's tolerance is about. A method the user chooses
+                // keeps its own side (not every method has a right one).
+                if !user_chooses_method {
+                    check(KSPSetPCSide(solver.ksp, PC_RIGHT), "KSPSetPCSide")?;
+                }
+                check(
+                    KSPGMRESSetRestart(solver.ksp, EXTENDED_KRYLOV_RESTART as PetscInt),
+                    "KSPGMRESSetRestart",
+                )?;
+                check(
+                    KSPSetTolerances(
+                        solver.ksp,
+                        params.krylov_rel_tol,
+                        PETSC_DEFAULT as PetscReal,
+                        PETSC_DEFAULT as PetscReal,
+                        EXTENDED_KRYLOV_ITERATIONS as PetscInt,
+                    ),
+                    "KSPSetTolerances",
+                )?;
+                let mut pc: PC = null_mut();
+                check(KSPGetPC(solver.ksp, &mut pc), "KSPGetPC")?;
+                check(PCSetType(pc, c"ilu".as_ptr()), "PCSetType")?;
+                // Where no cement has arrived its saturation equation has no diagonal term of its
+                // own (zero mobility): a zero pivot, which a point ILU must shift.
+                check(
+                    PCFactorSetShiftType(pc, MAT_SHIFT_NONZERO),
+                    "PCFactorSetShiftType",
+                )?;
+                Ok(())
+            })()
+        };
+        drop(lock);
+        created?;
         // The identity on the pattern: a system every method solves, to read and check the
         // options before the first time step.
         let identity: Vec<f64> = (0..n)
@@ -369,14 +414,20 @@ impl PetscKsp {
     }
 
     /// One KSP solve of the scaled matrix in `m` with right-hand side `rhs` into `dy`:
-    /// the iterations, whether it converged, the final residual norm and the set-up time [s].
+    /// the iterations, PETSc's converged reason (> 0 converged) and the set-up time [s].
     fn ksp_solve(
         &mut self,
         m: &CscMatrix,
         rhs: &[f64],
         dy: &mut [f64],
         rel_tol: f64,
-    ) -> Result<(u32, bool, f64, f64)> {
+    ) -> Result<(u32, i32, f64)> {
+        if m.nnz() != self.nnz || rhs.len() != self.n || dy.len() != self.n {
+            return Err(Error::numerical(
+                "PETSc",
+                "the Jacobian or the vectors are not of the pattern the backend was set up for",
+            ));
+        }
         let _lock = petsc()?;
         // SAFETY: C calls under the lock; the arrays PETSc lends are of length n (the
         // vectors) and nnz (the matrix) and are returned before the next call.
@@ -398,10 +449,17 @@ impl PetscKsp {
             )?;
             // The set-up (the preconditioner of the new matrix) apart from the iterations.
             let clock = std::time::Instant::now();
+            // The operator again: the KSP redoes what depends on the matrix, the preconditioner
+            // is rebuilt (its matrix's state has changed), and so are its sub-blocks'.
+            check(
+                KSPSetOperators(self.ksp, self.mat, self.mat),
+                "KSPSetOperators",
+            )?;
             check(KSPSetUp(self.ksp), "KSPSetUp")?;
             let mut pc: PC = null_mut();
             check(KSPGetPC(self.ksp, &mut pc), "KSPGetPC")?;
             check(PCSetUp(pc), "PCSetUp")?;
+            check(KSPSetUpOnBlocks(self.ksp), "KSPSetUpOnBlocks")?;
             let setup_seconds = clock.elapsed().as_secs_f64();
             check(KSPSolve(self.ksp, self.b, self.x), "KSPSolve")?;
             self.setups += 1;
@@ -415,16 +473,11 @@ impl PetscKsp {
                 KSPGetIterationNumber(self.ksp, &mut its),
                 "KSPGetIterationNumber",
             )?;
-            let mut rnorm: PetscReal = 0.0;
-            check(
-                KSPGetResidualNorm(self.ksp, &mut rnorm),
-                "KSPGetResidualNorm",
-            )?;
             let mut xp: *mut PetscScalar = null_mut();
             check(VecGetArray(self.x, &mut xp), "VecGetArray")?;
             dy.copy_from_slice(std::slice::from_raw_parts(xp, self.n));
             check(VecRestoreArray(self.x, &mut xp), "VecRestoreArray")?;
-            Ok((its.max(0) as u32, reason > 0, rnorm, setup_seconds))
+            Ok((its.max(0) as u32, reason, setup_seconds))
         }
     }
 
@@ -483,43 +536,49 @@ impl LinearSolver for PetscKsp {
             jac.scale(scaling.row, scaling.var);
         }
         let rel_tol = self.params.krylov_rel_tol.max(forcing);
-        let (its, converged, _, setup_seconds) = self.ksp_solve(jac.matrix(), rhs, dy, rel_tol)?;
-        info.factorizations += 1;
-        info.setup_seconds += setup_seconds;
-        info.krylov_iterations += its;
-        // The true residual: a KSP may report convergence on a breakdown (a preconditioner
-        // that annihilates the residual gives a zero update), so its own estimate is not
-        // taken on trust.
-        let mut r = vec![0.0; rhs.len()];
-        jac.product(dy, &mut r);
-        let rnorm = r
-            .iter()
-            .zip(rhs)
-            .map(|(a, b)| (b - a) * (b - a))
-            .sum::<f64>()
-            .sqrt();
         let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-        // Ten times the tolerance: the KSP tests its own recurrence of the residual, which
-        // drifts from the true one by round-off near tight tolerances.
-        if converged && rnorm <= 10.0 * rel_tol * rhs_norm {
-            info.exact = rnorm <= EXACT_SOLVE_RESIDUAL * rhs_norm;
-            return Ok(());
-        }
-        self.params
-            .direct_allowed(
-                self.n,
-                "the fallback after a PETSc solve that did not converge",
-            )
-            .map_err(|e| {
-                Error::numerical(
-                    "PETSc KSPSolve",
+        let why = match self.ksp_solve(jac.matrix(), rhs, dy, rel_tol) {
+            Ok((its, reason, setup_seconds)) => {
+                info.factorizations += 1;
+                info.setup_seconds += setup_seconds;
+                info.krylov_iterations += its;
+                // The true residual: a KSP may report convergence on a breakdown (a
+                // preconditioner that annihilates the residual gives a zero update), so its own
+                // estimate is not taken on trust.
+                let mut r = vec![0.0; rhs.len()];
+                jac.product(dy, &mut r);
+                let rnorm = r
+                    .iter()
+                    .zip(rhs)
+                    .map(|(a, b)| (b - a) * (b - a))
+                    .sum::<f64>()
+                    .sqrt();
+                let rel = rnorm / rhs_norm.max(f64::MIN_POSITIVE);
+                // Ten times the tolerance: the KSP tests its own recurrence of the residual,
+                // which drifts from the true one by round-off near tight tolerances.
+                if reason > 0 && rnorm <= 10.0 * rel_tol * rhs_norm {
+                    info.exact = rnorm <= EXACT_SOLVE_RESIDUAL * rhs_norm;
+                    return Ok(());
+                }
+                if reason > 0 {
                     format!(
-                        "did not converge in {its} iterations (true relative residual {:.1e}, \
-                         tolerance {rel_tol:.1e}); {e}",
-                        rnorm / rhs_norm.max(f64::MIN_POSITIVE)
-                    ),
-                )
-            })?;
+                        "reported convergence (reason {reason}) after {its} iterations, but the \
+                         true relative residual is {rel:.1e} for a tolerance of {rel_tol:.1e}"
+                    )
+                } else {
+                    format!(
+                        "did not converge (reason {reason}) in {its} iterations: true relative \
+                         residual {rel:.1e}, tolerance {rel_tol:.1e}"
+                    )
+                }
+            }
+            // A PETSc failure in the set-up or the iterations (memory, a zero pivot) is
+            // answered like a solve that did not converge.
+            Err(e) => e.to_string(),
+        };
+        self.params
+            .direct_allowed(self.n, "the fallback after a failed PETSc solve")
+            .map_err(|e| Error::numerical("PETSc KSPSolve", format!("{why}; {e}")))?;
         self.lu.solve(jac, scaling, rhs, dy, info)
     }
 
