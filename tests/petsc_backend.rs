@@ -38,14 +38,7 @@ fn params() -> LinearSolverParams {
 
 /// Newton's scaled system of the benchmark at its sample state: (pattern with values, row
 /// scale, variable scale, right-hand side −D_r r).
-fn benchmark_system(
-    overrides: &[&str],
-) -> (
-    vertebrox::solver::csc_matrix::CscMatrix,
-    Vec<f64>,
-    Vec<f64>,
-    Vec<f64>,
-) {
+fn benchmark_system(overrides: &[&str]) -> BenchmarkSystem {
     let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let sc = load("foam-benchmark", &overrides).unwrap().scenario;
     let b = build(&sc, None).unwrap();
@@ -73,15 +66,19 @@ fn benchmark_system(
     (jac, row, var, rhs)
 }
 
-fn solve(
+/// Newton's scaled system of the benchmark: CSC Jacobian, row scale, variable scale, rhs.
+type BenchmarkSystem = (
+    vertebrox::solver::csc_matrix::CscMatrix,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<f64>,
+);
+
+/// One solve of `system` by `solver`: the solution, or the solver's error.
+fn try_solve(
     solver: &mut dyn LinearSolver,
-    system: &(
-        vertebrox::solver::csc_matrix::CscMatrix,
-        Vec<f64>,
-        Vec<f64>,
-        Vec<f64>,
-    ),
-) -> (Vec<f64>, LinearSolveInfo) {
+    system: &BenchmarkSystem,
+) -> vertebrox::error::Result<(Vec<f64>, LinearSolveInfo)> {
     let (m, row, var, rhs) = system;
     let mut jac = Jacobian::new(m.clone());
     let mut dy = vec![0.0; rhs.len()];
@@ -92,8 +89,12 @@ fn solve(
         forcing: 0.0,
         flow_block: None,
     };
-    solver.solve(&mut jac, request, &mut dy, &mut info).unwrap();
-    (dy, info)
+    solver.solve(&mut jac, request, &mut dy, &mut info)?;
+    Ok((dy, info))
+}
+
+fn solve(solver: &mut dyn LinearSolver, system: &BenchmarkSystem) -> (Vec<f64>, LinearSolveInfo) {
+    try_solve(solver, system).unwrap()
 }
 
 fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -179,19 +180,9 @@ fn rejected_or_unused_options_name_the_key() {
 fn a_failing_preconditioner_is_caught_and_falls_back() {
     let system = benchmark_system(&["mechanics=rigid"]);
     let options = "-pc_type hypre -pc_hypre_type boomeramg";
-    let (m, row, var, rhs) = &system;
+    let m = &system.0;
     let mut petsc = PetscKsp::new(params(), options, m, None).unwrap();
-    let mut jac = Jacobian::new(m.clone());
-    let mut dy = vec![0.0; rhs.len()];
-    let request = SolveRequest {
-        scaling: Scaling { row, var },
-        rhs,
-        forcing: 0.0,
-        flow_block: None,
-    };
-    let err = petsc
-        .solve(&mut jac, request, &mut dy, &mut LinearSolveInfo::default())
-        .unwrap_err();
+    let err = try_solve(&mut petsc, &system).unwrap_err();
     let text = err.to_string();
     assert!(
         text.contains("true relative residual") && text.contains("reason"),

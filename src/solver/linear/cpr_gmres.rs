@@ -219,8 +219,6 @@ impl LinearSolver for TridiagonalLu {
         self.params.flow_krylov_forcing_max
     }
 
-    fn start_solve(&mut self) {}
-
     fn row_scale_changed(&mut self, row_scale: &[f64]) {
         self.inv_row_scale.clear();
         self.inv_row_scale

@@ -20,16 +20,6 @@ impl LinearSolver for DirectLu {
         "direct"
     }
 
-    fn takes_unscaled_jacobian(&self) -> bool {
-        false
-    }
-
-    fn forcing_max(&self) -> f64 {
-        0.0
-    }
-
-    fn start_solve(&mut self) {}
-
     fn solve(
         &mut self,
         jac: &mut Jacobian,
@@ -91,10 +81,6 @@ impl LaggedLu {
 impl LinearSolver for LaggedLu {
     fn name(&self) -> &'static str {
         "lagged-lu"
-    }
-
-    fn takes_unscaled_jacobian(&self) -> bool {
-        false
     }
 
     fn forcing_max(&self) -> f64 {

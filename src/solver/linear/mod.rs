@@ -406,16 +406,20 @@ pub trait LinearSolver: std::fmt::Debug + Send {
 
     /// True when [`Self::solve`] takes the Jacobian as the system evaluated it (unscaled) and
     /// applies the scalings itself; false when Newton must scale it in place first.
-    fn takes_unscaled_jacobian(&self) -> bool;
+    fn takes_unscaled_jacobian(&self) -> bool {
+        false
+    }
 
     /// The largest inexact-Newton forcing term this strategy admits (0: always the fixed
     /// tolerance).
-    fn forcing_max(&self) -> f64;
+    fn forcing_max(&self) -> f64 {
+        0.0
+    }
 
     /// A Newton solve starts: forget what was lagged from the last one, so that each time
     /// step's iterates depend on that step alone (a resumed or segmented run repeats an
     /// uninterrupted one exactly).
-    fn start_solve(&mut self);
+    fn start_solve(&mut self) {}
 
     /// Newton has set a new row scale D_r.
     fn row_scale_changed(&mut self, _row_scale: &[f64]) {}

@@ -28,6 +28,7 @@ use super::{
 };
 use crate::error::{Error, Result};
 use crate::solver::csc_matrix::CscMatrix;
+use crate::solver::vector::{axpy, norm2};
 use ffi::*;
 use std::ffi::{CStr, CString};
 use std::ptr::null_mut;
@@ -509,16 +510,6 @@ impl LinearSolver for PetscKsp {
         "petsc"
     }
 
-    fn takes_unscaled_jacobian(&self) -> bool {
-        false
-    }
-
-    fn forcing_max(&self) -> f64 {
-        0.0
-    }
-
-    fn start_solve(&mut self) {}
-
     fn solve(
         &mut self,
         jac: &mut Jacobian,
@@ -536,7 +527,7 @@ impl LinearSolver for PetscKsp {
             jac.scale(scaling.row, scaling.var);
         }
         let rel_tol = self.params.krylov_rel_tol.max(forcing);
-        let rhs_norm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let rhs_norm = norm2(rhs);
         let why = match self.ksp_solve(jac.matrix(), rhs, dy, rel_tol) {
             Ok((its, reason, setup_seconds)) => {
                 info.factorizations += 1;
@@ -547,12 +538,8 @@ impl LinearSolver for PetscKsp {
                 // estimate is not taken on trust.
                 let mut r = vec![0.0; rhs.len()];
                 jac.product(dy, &mut r);
-                let rnorm = r
-                    .iter()
-                    .zip(rhs)
-                    .map(|(a, b)| (b - a) * (b - a))
-                    .sum::<f64>()
-                    .sqrt();
+                axpy(-1.0, rhs, &mut r);
+                let rnorm = norm2(&r);
                 let rel = rnorm / rhs_norm.max(f64::MIN_POSITIVE);
                 // Ten times the tolerance: the KSP tests its own recurrence of the residual,
                 // which drifts from the true one by round-off near tight tolerances.
